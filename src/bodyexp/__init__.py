@@ -1,0 +1,25 @@
+"""bodyexp: body-expansion behaviour of two robots that learn to pass each other.
+
+A fast, faithful implementation of "Adaptive Action Selection of Body Expansion
+Behavior in Multi-Robot System Using Communication": SMDP Q-learning robots whose
+actions include requests to the other robot, with an action adjustment function.
+"""
+
+__version__ = "0.1.0"
+
+from .config import Settings, SettingsError, from_dict, load_toml  # noqa: E402
+from .run import RunResult, run  # noqa: E402
+from .world import World, crossroad, straightway  # noqa: E402
+
+__all__ = [
+    "RunResult",
+    "Settings",
+    "SettingsError",
+    "World",
+    "__version__",
+    "crossroad",
+    "from_dict",
+    "load_toml",
+    "run",
+    "straightway",
+]

@@ -1,0 +1,335 @@
+"""The compiled trial loop: world, sensing and learning tied together.
+
+The step functions (:func:`reset`, :func:`apply_action`, :func:`advance`) are the
+whole dynamics. :func:`run_trials` drives them with the SMDP learners of
+:mod:`bodyexp.learning`; the multi-agent environment drives the very same functions
+with actions from outside.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .geometry import distance, nearest_wall
+from .jit import jit
+from .layout import (
+    ACTION,
+    ACTIVE,
+    ALPHA,
+    CASE,
+    CASE_A,
+    CASE_B,
+    DGOAL,
+    DIAMETER,
+    DT,
+    FASTER,
+    GAMMA,
+    GOAL,
+    GOAL_TOL,
+    GPOW,
+    HEAD,
+    LEFT,
+    LIFETIME,
+    MAX_STEPS,
+    MU_MM,
+    N_ACTIONS,
+    N_HEAD,
+    N_LF,
+    N_RF,
+    N_RI,
+    N_MOVES,
+    N_TRAJ,
+    PENDING,
+    R_ACC,
+    R_COLL,
+    R_DEC,
+    R_OUTCOME,
+    R_REACHED,
+    R_REF,
+    R_SENT,
+    R_STEPS,
+    RADIUS,
+    RIGHT,
+    ROBOT_COLLISION,
+    RSUM,
+    RULE,
+    RUNNING,
+    SIG_AGE,
+    SIGNAL,
+    SLOWER,
+    SPEED,
+    STATE,
+    STOP_AT_CONV,
+    STREAK,
+    T_ACTION,
+    T_DECIDED,
+    T_HEAD,
+    T_REWARD,
+    T_SEEN,
+    T_SELFISH,
+    T_SIGNAL,
+    T_SPEED,
+    T_X,
+    T_Y,
+    TEMP,
+    TIMEOUT,
+    V0,
+    VMAX,
+    VMIN,
+    VSTEP,
+    WALL_COLLISION,
+    X,
+    Y,
+)
+from .learning import adjust, boltzmann, smdp_update
+from .sensing import observe
+
+#: Per-robot events of a step.
+NO_EVENT, COLLIDED, REACHED = 0, 1, 2
+
+
+@jit
+def reset(rf, ri, lf, starts, goals, head0, p):
+    """Put both robots at their starts, heading ``head0``, at the initial speed."""
+    for i in range(2):
+        rf[i, X] = starts[i, 0]
+        rf[i, Y] = starts[i, 1]
+        rf[i, SPEED] = p[V0]
+        rf[i, DGOAL] = distance(starts[i, 0], starts[i, 1], goals[i, 0], goals[i, 1])
+        ri[i, HEAD] = head0[i]
+        ri[i, ACTIVE] = 1
+        ri[i, SIGNAL] = -1
+        ri[i, SIG_AGE] = 0
+        ri[i, STATE] = -1
+        ri[i, ACTION] = -1
+        ri[i, PENDING] = 0
+        lf[i, RSUM] = 0.0
+        lf[i, GPOW] = 1.0
+
+
+@jit
+def apply_action(i, a, rf, ri, p):
+    """Execute action ``a`` of robot ``i`` at a decision.
+
+    A move (0..4) changes the robot's own speed or heading once. In case A it also
+    withdraws the robot's request; in case B it is broadcast as the robot's latest
+    move. Speech (5..9, case A) leaves the robot's motion unchanged and makes the
+    request "please do move a - 5" visible to the other robot.
+    """
+    case = int(p[CASE])
+    if a < N_MOVES:
+        if a == SLOWER:
+            rf[i, SPEED] = max(p[VMIN], rf[i, SPEED] - p[VSTEP])
+        elif a == FASTER:
+            rf[i, SPEED] = min(p[VMAX], rf[i, SPEED] + p[VSTEP])
+        elif a == LEFT:
+            ri[i, HEAD] = (ri[i, HEAD] + 1) % int(p[N_HEAD])
+        elif a == RIGHT:
+            ri[i, HEAD] = (ri[i, HEAD] - 1) % int(p[N_HEAD])
+        if case == CASE_B:
+            ri[i, SIGNAL] = a
+            ri[i, SIG_AGE] = 0
+        elif case == CASE_A:
+            ri[i, SIGNAL] = -1
+    else:
+        ri[i, SIGNAL] = a - N_MOVES
+        ri[i, SIG_AGE] = 0
+    ri[i, ACTION] = a
+
+
+@jit
+def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event):
+    """Move both robots by one cycle dt; detect collisions and goals; reward (Eq. 4).
+
+    Writes each robot's ``reward`` and ``event`` (NO_EVENT, COLLIDED, REACHED; only
+    for robots that were active) and returns the trial's status: RUNNING, GOAL (both
+    at their goals), ROBOT_COLLISION or WALL_COLLISION.
+    """
+    dt = p[DT]
+    for i in range(2):
+        reward[i] = 0.0
+        event[i] = NO_EVENT
+        if ri[i, ACTIVE] == 1:
+            h = ri[i, HEAD]
+            rf[i, X] += rf[i, SPEED] * dt * cos_t[h]
+            rf[i, Y] += rf[i, SPEED] * dt * sin_t[h]
+    life = int(p[LIFETIME])
+    for i in range(2):
+        if ri[i, SIGNAL] >= 0:
+            ri[i, SIG_AGE] += 1
+            if life > 0 and ri[i, SIG_AGE] > life:
+                ri[i, SIGNAL] = -1
+    robot_hit = distance(rf[0, X], rf[0, Y], rf[1, X], rf[1, Y]) < p[DIAMETER]
+    wall_hit = False
+    for i in range(2):
+        if ri[i, ACTIVE] == 0:
+            continue
+        dw, _, _ = nearest_wall(rf[i, X], rf[i, Y], segments)
+        dg = distance(rf[i, X], rf[i, Y], goals[i, 0], goals[i, 1])
+        if robot_hit or dw < p[RADIUS]:
+            wall_hit = wall_hit or dw < p[RADIUS]
+            reward[i] = p[R_COLL]
+            event[i] = COLLIDED
+        else:
+            reward[i] = p[MU_MM] * (rf[i, DGOAL] - dg)
+            if dg <= p[GOAL_TOL]:
+                event[i] = REACHED
+        rf[i, DGOAL] = dg
+    n_active = 0
+    for i in range(2):
+        if event[i] == REACHED:
+            # an arrived robot stops, stays an obstacle, and stops talking
+            ri[i, ACTIVE] = 0
+            rf[i, SPEED] = 0.0
+            ri[i, SIGNAL] = -1
+        n_active += ri[i, ACTIVE]
+    if robot_hit:
+        return ROBOT_COLLISION
+    if wall_hit:
+        return WALL_COLLISION
+    if n_active == 0:
+        return GOAL
+    return RUNNING
+
+
+@jit
+def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, rec_f, traj):
+    """One trial with learning; per-trial counts into ``rec_i`` / ``rec_f`` (one row).
+
+    ``traj`` (rows x 2*N_TRAJ) receives the trajectory when it has rows, else nothing.
+    Returns the number of steps.
+    """
+    rf = np.empty((2, N_RF))
+    ri = np.empty((2, N_RI), dtype=np.int64)
+    lf = np.empty((2, N_LF))
+    reward = np.zeros(2)
+    event = np.zeros(2, dtype=np.int64)
+    obs = np.zeros(2, dtype=np.int64)
+    seen = np.zeros(2, dtype=np.int64)
+    w = np.empty(int(p[N_ACTIONS]))
+    reset(rf, ri, lf, starts, goals, head0, p)
+    for c in range(rec_i.shape[0]):
+        rec_i[c] = 0
+    rec_f[0] = 0.0
+    rec_f[1] = 0.0
+    n_act = int(p[N_ACTIONS])
+    alpha = p[ALPHA]
+    gamma = p[GAMMA]
+    temp = p[TEMP]
+    rule = int(p[RULE])
+    case_a = int(p[CASE]) == CASE_A
+    max_steps = int(p[MAX_STEPS])
+    record = traj.shape[0] > 0
+    status = RUNNING
+    t = 0
+    while status == RUNNING and t < max_steps:
+        # every robot perceives the world as it stands, then the robots whose state
+        # changed decide, simultaneously
+        for i in range(2):
+            obs[i] = observe(i, rf, ri, segments, goals, p, cos_t, sin_t) if ri[i, ACTIVE] else -1
+            seen[i] = ri[1 - i, SIGNAL] if case_a else -1
+        for i in range(2):
+            decided = False
+            selfish = -1
+            if ri[i, ACTIVE] == 1 and obs[i] != ri[i, STATE]:
+                s = obs[i]
+                qi = q[i]
+                if ri[i, PENDING] == 1:
+                    smdp_update(
+                        qi, ri[i, STATE], ri[i, ACTION], lf[i, RSUM], lf[i, GPOW], s,
+                        n_act, alpha, False,
+                    )  # fmt: skip
+                selfish = boltzmann(qi, s, n_act, temp, rng, w)
+                a = adjust(qi, s, selfish, seen[i], rule, temp, rng)
+                apply_action(i, a, rf, ri, p)
+                ri[i, STATE] = s
+                ri[i, PENDING] = 1
+                lf[i, RSUM] = 0.0
+                lf[i, GPOW] = 1.0
+                rec_i[R_DEC + i] += 1
+                if a >= N_MOVES:
+                    rec_i[R_SENT + i] += 1
+                if seen[i] >= 0:
+                    if a == seen[i]:
+                        rec_i[R_ACC + i] += 1
+                    else:
+                        rec_i[R_REF + i] += 1
+                decided = True
+            if record:
+                _record(traj, t, i, rf, ri, decided, selfish, seen[i])
+        was_active0 = ri[0, ACTIVE]
+        was_active1 = ri[1, ACTIVE]
+        status = advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event)
+        t += 1
+        ends = status != RUNNING or t >= max_steps
+        for i in range(2):
+            if (was_active0 if i == 0 else was_active1) == 0 or ri[i, PENDING] == 0:
+                continue
+            r = reward[i]
+            rec_f[i] += r
+            if record:
+                traj[t - 1, i * N_TRAJ + T_REWARD] = r
+            lf[i, RSUM] += lf[i, GPOW] * r
+            lf[i, GPOW] *= gamma
+            if event[i] != NO_EVENT:
+                smdp_update(q[i], ri[i, STATE], ri[i, ACTION], lf[i, RSUM], lf[i, GPOW], 0,
+                            n_act, alpha, True)  # fmt: skip
+                ri[i, PENDING] = 0
+                if event[i] == REACHED:
+                    rec_i[R_REACHED + i] = 1
+            elif ends:
+                # the trial ends for a reason outside this robot: bootstrap from its state
+                s2 = observe(i, rf, ri, segments, goals, p, cos_t, sin_t)
+                smdp_update(q[i], ri[i, STATE], ri[i, ACTION], lf[i, RSUM], lf[i, GPOW], s2,
+                            n_act, alpha, False)  # fmt: skip
+                ri[i, PENDING] = 0
+    if record:
+        for i in range(2):
+            _record(traj, t, i, rf, ri, False, -1, -1)
+    rec_i[R_OUTCOME] = TIMEOUT if status == RUNNING else status
+    rec_i[R_STEPS] = t
+    return t
+
+
+@jit
+def _record(traj, t, i, rf, ri, decided, selfish, seen):
+    if t >= traj.shape[0]:
+        return
+    o = i * N_TRAJ
+    traj[t, o + T_X] = rf[i, X]
+    traj[t, o + T_Y] = rf[i, Y]
+    traj[t, o + T_HEAD] = ri[i, HEAD]
+    traj[t, o + T_SPEED] = rf[i, SPEED]
+    traj[t, o + T_DECIDED] = 1.0 if decided else 0.0
+    traj[t, o + T_ACTION] = ri[i, ACTION] if decided else -1
+    traj[t, o + T_SELFISH] = selfish
+    traj[t, o + T_SEEN] = seen
+    traj[t, o + T_SIGNAL] = ri[i, SIGNAL]
+    traj[t, o + T_REWARD] = 0.0
+
+
+@jit
+def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, rec_i, rec_f,
+               first, count, traj_trial, traj):  # fmt: skip
+    """Trials ``first`` .. ``first + count - 1`` of a learning run.
+
+    ``conv`` holds [current streak of goal trials, trials to convergence (0 = not
+    yet)] and carries over between calls, as do ``q`` and ``rng``. The trajectory of
+    trial ``traj_trial`` goes into ``traj``. Returns the number of trials played (fewer
+    than ``count`` when the run stops at convergence).
+    """
+    empty = np.zeros((0, traj.shape[1]))
+    streak_len = int(p[STREAK])
+    stop = p[STOP_AT_CONV] > 0.5
+    for k in range(first, first + count):
+        tr = traj if k == traj_trial else empty
+        play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i[k], rec_f[k], tr)
+        if rec_i[k, R_OUTCOME] == GOAL:
+            conv[0] += 1
+        else:
+            conv[0] = 0
+        if conv[0] >= streak_len and conv[1] == 0:
+            conv[1] = k + 1
+            if stop:
+                return k + 1 - first
+    return count

@@ -1,0 +1,140 @@
+"""Layout of the arrays the compiled code reads: parameters, robots, records.
+
+Settings reach compiled code as one ``float64`` vector ``p`` (never as module
+globals, which numba would freeze into its cache). Each robot is a row of a float
+array ``rf`` and an int array ``ri``. The names below index those arrays.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .config import ADJUSTMENT_RULES, CASES, Settings
+
+# --- parameter vector p -------------------------------------------------------
+DT, RADIUS, DIAMETER, VMIN, VMAX, VSTEP, V0 = 0, 1, 2, 3, 4, 5, 6
+NEAR, WALL_RANGE, FAST, GOAL_TOL = 7, 8, 9, 10
+ALPHA, GAMMA, TEMP, MU_MM, R_COLL = 11, 12, 13, 14, 15
+N_OTHER, N_GOAL, N_WALL, CENTRED, N_COMM, N_ACTIONS = 16, 17, 18, 19, 20, 21
+CASE, RULE, LIFETIME, MAX_STEPS, STREAK, STOP_AT_CONV, N_HEAD = 22, 23, 24, 25, 26, 27, 28
+N_PARAMS = 29
+
+CASE_A, CASE_B, CASE_C = 0, 1, 2
+RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER = 0, 1, 2, 3
+
+#: Table 1: moves 0..4; in case A, speech k = 5..9 asks "please do move k - 5".
+N_MOVES = 5
+KEEP, SLOWER, FASTER, LEFT, RIGHT = 0, 1, 2, 3, 4
+
+# --- robot rows ---------------------------------------------------------------
+#: rf columns: position, speed (mm/s), distance to goal at the start of the step.
+X, Y, SPEED, DGOAL = 0, 1, 2, 3
+N_RF = 4
+#: ri columns: heading index, active (not at goal), outgoing signal (request in A,
+#: latest move in B, -1 none), its age in steps, state and executed action of the
+#: last decision (-1 none), whether an SMDP update is pending.
+HEAD, ACTIVE, SIGNAL, SIG_AGE, STATE, ACTION, PENDING = 0, 1, 2, 3, 4, 5, 6
+N_RI = 7
+#: lf columns (learner): discounted reward sum since the last decision, gamma^N.
+RSUM, GPOW = 0, 1
+N_LF = 2
+
+# --- outcomes and records -----------------------------------------------------
+OUTCOMES = ("goal", "robot_collision", "wall_collision", "timeout")
+GOAL, ROBOT_COLLISION, WALL_COLLISION, TIMEOUT = 0, 1, 2, 3
+RUNNING = -1
+
+#: Integer per-trial record columns (per robot columns end in _0 / _1).
+REC_INT = (
+    "outcome", "steps",
+    "decisions_0", "decisions_1",
+    "requests_sent_0", "requests_sent_1",
+    "requests_accepted_0", "requests_accepted_1",
+    "requests_refused_0", "requests_refused_1",
+    "reached_0", "reached_1",
+)  # fmt: skip
+R_OUTCOME, R_STEPS, R_DEC, R_SENT, R_ACC, R_REF, R_REACHED = 0, 1, 2, 4, 6, 8, 10
+#: Float per-trial record columns: each robot's undiscounted return.
+REC_FLOAT = ("return_0", "return_1")
+
+#: Trajectory columns per robot (a row per step, the state before the move).
+TRAJ_ROBOT = (
+    "x", "y", "heading", "speed", "decided", "action", "selfish",
+    "request_seen", "signal", "reward",
+)  # fmt: skip
+T_X, T_Y, T_HEAD, T_SPEED, T_DECIDED, T_ACTION, T_SELFISH, T_SEEN, T_SIGNAL, T_REWARD = range(10)
+N_TRAJ = len(TRAJ_ROBOT)
+
+
+def n_headings(settings: Settings) -> int:
+    return round(360.0 / settings.robot.turn_step)
+
+
+def pack(settings: Settings) -> np.ndarray:
+    """The parameter vector ``p`` for ``settings``."""
+    s = settings
+    p = np.zeros(N_PARAMS, dtype=np.float64)
+    p[DT] = s.robot.dt
+    p[RADIUS] = s.robot.diameter / 2
+    p[DIAMETER] = s.robot.diameter
+    p[VMIN], p[VMAX], p[VSTEP], p[V0] = (
+        s.robot.speed_min, s.robot.speed_max, s.robot.speed_step, s.robot.initial_speed)
+    p[NEAR], p[WALL_RANGE] = s.sensing.near_distance, s.sensing.wall_range
+    p[FAST], p[GOAL_TOL] = s.sensing.fast_speed, s.sensing.goal_tolerance
+    p[ALPHA], p[GAMMA], p[TEMP] = s.learning.alpha, s.learning.gamma, s.learning.temperature
+    p[MU_MM] = s.learning.mu / s.learning.distance_unit
+    p[R_COLL] = s.learning.collision_reward
+    p[N_OTHER], p[N_GOAL] = s.sensing.other_sectors, s.sensing.goal_sectors
+    p[N_WALL], p[CENTRED] = s.sensing.wall_sectors, float(s.sensing.sectors_centred)
+    case = CASES.index(s.case.name)
+    p[CASE] = case
+    p[N_COMM] = 1 if case == CASE_C else N_MOVES + 1
+    p[N_ACTIONS] = 2 * N_MOVES if case == CASE_A else N_MOVES
+    p[RULE] = ADJUSTMENT_RULES.index(s.adjustment.rule)
+    p[LIFETIME] = s.case.request_lifetime
+    p[MAX_STEPS] = s.run.max_steps
+    p[STREAK] = s.run.convergence_streak
+    p[STOP_AT_CONV] = float(s.run.stop_at_convergence)
+    p[N_HEAD] = n_headings(s)
+    return p
+
+
+def heading_tables(settings: Settings) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin of every heading index (multiples of the turn step)."""
+    n = n_headings(settings)
+    ang = np.array([2 * math.pi * k / n for k in range(n)])
+    c, s = np.cos(ang), np.sin(ang)
+    # exact zeros and ones where the angle is a multiple of 90 degrees
+    c[np.abs(c) < 1e-12] = 0.0
+    s[np.abs(s) < 1e-12] = 0.0
+    return c, s
+
+
+def heading_index(degrees: float, settings: Settings) -> int:
+    """Index of a heading given in degrees; it must be a multiple of the turn step."""
+    k = degrees / settings.robot.turn_step
+    if abs(k - round(k)) > 1e-9:
+        from .config import SettingsError
+
+        raise SettingsError(
+            f"initial heading {degrees:g} deg is not a multiple of robot.turn_step "
+            f"({settings.robot.turn_step:g})"
+        )
+    return round(k) % n_headings(settings)
+
+
+def n_actions(settings: Settings) -> int:
+    return 2 * N_MOVES if settings.case.name == "A" else N_MOVES
+
+
+def state_shape(settings: Settings) -> tuple[int, ...]:
+    """Sizes of the state's components: size, other robot, goal, wall, message, speed."""
+    s = settings.sensing
+    n_comm = 1 if settings.case.name == "C" else N_MOVES + 1
+    return (2, s.other_sectors, s.goal_sectors, s.wall_sectors + 1, n_comm, 2)
+
+
+def n_states(settings: Settings) -> int:
+    return math.prod(state_shape(settings))

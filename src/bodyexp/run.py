@@ -1,0 +1,250 @@
+"""One learning run: settings + seed -> per-trial records, convergence, Q-tables."""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .config import Settings
+from .kernel import run_trials
+from .layout import (
+    GOAL,
+    N_TRAJ,
+    OUTCOMES,
+    R_OUTCOME,
+    R_STEPS,
+    REC_FLOAT,
+    REC_INT,
+    TRAJ_ROBOT,
+    heading_index,
+    heading_tables,
+    n_actions,
+    n_states,
+    pack,
+)
+from .rng import seed_state
+from .world import World, build
+
+#: Trials per call of the compiled loop between progress updates.
+CHUNK = 1000
+
+
+@dataclass
+class Records:
+    """Per-trial records, one array per column (``REC_INT`` + ``REC_FLOAT``)."""
+
+    columns: dict[str, np.ndarray]
+
+    def __len__(self) -> int:
+        return len(self.columns["outcome"])
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+    def outcome_counts(self) -> dict[str, int]:
+        counts = np.bincount(self.columns["outcome"], minlength=len(OUTCOMES))
+        return {name: int(n) for name, n in zip(OUTCOMES, counts)}
+
+    def outcome_names(self) -> np.ndarray:
+        return np.array(OUTCOMES)[self.columns["outcome"]]
+
+
+@dataclass
+class RunResult:
+    """What one learning run returns.
+
+    Attributes:
+        settings: the settings used (validated).
+        seed: the seed.
+        records: per-trial records (trial i is row i; trial numbers start at 1).
+        trials_to_convergence: number of the trial that completes the first streak of
+            ``run.convergence_streak`` goal trials, or None.
+        steps_at_convergence: mean trial length over that streak, or None.
+        q: final Q-tables, shape (2, states, actions).
+        seconds: wall time of the learning loop.
+    """
+
+    settings: Settings
+    seed: int
+    records: Records
+    trials_to_convergence: int | None
+    steps_at_convergence: float | None
+    q: np.ndarray
+    seconds: float
+    version: str = field(default=__version__)
+
+    @property
+    def converged(self) -> bool:
+        return self.trials_to_convergence is not None
+
+    @property
+    def trials_run(self) -> int:
+        return len(self.records)
+
+    @property
+    def env_steps(self) -> int:
+        return int(self.records["steps"].sum())
+
+    def summary(self) -> dict:
+        """The run's summary as plain JSON-ready values."""
+        return {
+            "converged": self.converged,
+            "trials_to_convergence": self.trials_to_convergence,
+            "steps_at_convergence": self.steps_at_convergence,
+            "trials_run": self.trials_run,
+            "env_steps": self.env_steps,
+            "decisions": int(self.records["decisions_0"].sum() + self.records["decisions_1"].sum()),
+            "outcomes": self.records.outcome_counts(),
+            "requests_sent": int(
+                self.records["requests_sent_0"].sum() + self.records["requests_sent_1"].sum()
+            ),
+            "requests_accepted": int(
+                self.records["requests_accepted_0"].sum()
+                + self.records["requests_accepted_1"].sum()
+            ),
+            "seconds": round(self.seconds, 4),
+            "seed": self.seed,
+            "settings_hash": self.settings.hash,
+            "world": self.settings.world.name,
+            "width": self.settings.world.width,
+            "case": self.settings.case.name,
+            "version": self.version,
+        }
+
+    def save(self, out: str | Path) -> Path:
+        """Write settings.json, summary.json, trials.csv and qtables.npz into ``out``.
+
+        Files are written under temporary names and renamed when complete, so a
+        folder never holds a partial file under a final name.
+        """
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        settings = {"settings": self.settings.to_dict(), "settings_hash": self.settings.hash,
+                    "seed": self.seed, "version": self.version}  # fmt: skip
+        _write_atomic(out / "settings.json", json.dumps(settings, indent=2, sort_keys=True))
+        _write_atomic(out / "summary.json", json.dumps(self.summary(), indent=2))
+        tmp = out / ".trials.csv.tmp"
+        write_records_csv(self.records, tmp)
+        tmp.replace(out / "trials.csv")
+        tmp = out / ".qtables.tmp.npz"
+        np.savez_compressed(tmp, q=self.q)
+        tmp.replace(out / "qtables.npz")
+        return out
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text + "\n")
+    tmp.replace(path)
+
+
+def write_records_csv(records: Records, path: str | Path) -> None:
+    """Per-trial records as CSV: trial, outcome name, then every column."""
+    cols = ["trial", *REC_INT, *REC_FLOAT]
+    n = len(records)
+    table = np.empty((n, len(cols)), dtype=object)
+    table[:, 0] = np.arange(1, n + 1)
+    for k, name in enumerate(REC_INT):
+        table[:, k + 1] = records[name]
+    table[:, 1] = records.outcome_names()
+    for k, name in enumerate(REC_FLOAT):
+        table[:, len(REC_INT) + 1 + k] = [repr(float(v)) for v in records[name]]
+    with open(path, "w") as f:
+        f.write(",".join(cols) + "\n")
+        for row in table:
+            f.write(",".join(str(v) for v in row) + "\n")
+
+
+@dataclass
+class Model:
+    """Everything the compiled loop reads for one setting, built once."""
+
+    settings: Settings
+    world: World
+    p: np.ndarray
+    cos_t: np.ndarray
+    sin_t: np.ndarray
+    head0: np.ndarray
+
+    @classmethod
+    def build(cls, settings: Settings) -> Model:
+        settings = settings.validate()
+        world = build(settings.world, settings.robot.diameter / 2)
+        cos_t, sin_t = heading_tables(settings)
+        head0 = np.array([heading_index(h, settings) for h in world.headings], dtype=np.int64)
+        return cls(settings, world, pack(settings), cos_t, sin_t, head0)
+
+    def new_q(self) -> np.ndarray:
+        s = self.settings
+        return np.full((2, n_states(s), n_actions(s)), s.learning.q_init, dtype=np.float64)
+
+
+def run(
+    settings: Settings,
+    seed: int,
+    *,
+    trajectory_of: int | None = None,
+    progress: Callable[[int, int, int], None] | None = None,
+) -> RunResult:
+    """One learning run: trials until convergence or the trial budget.
+
+    Args:
+        settings: the model's settings.
+        seed: the seed (integer >= 0); the run is a function of settings and seed.
+        trajectory_of: a trial number (1-based) whose trajectory to record; it is then
+            in ``result.trajectory`` (rows = steps, see :data:`TRAJ_ROBOT`).
+        progress: called after each chunk as ``progress(trials_done, budget, streak)``.
+    """
+    model = Model.build(settings)
+    s = model.settings
+    rng = seed_state(seed)
+    q = model.new_q()
+    budget = s.run.trials
+    rec_i = np.zeros((budget, len(REC_INT)), dtype=np.int64)
+    rec_f = np.zeros((budget, len(REC_FLOAT)), dtype=np.float64)
+    conv = np.zeros(2, dtype=np.int64)
+    traj_trial = -1 if trajectory_of is None else trajectory_of - 1
+    traj = np.zeros((s.run.max_steps + 1 if trajectory_of else 0, 2 * N_TRAJ))
+    w = model.world
+    done = 0
+    t0 = time.perf_counter()
+    while done < budget:
+        count = min(CHUNK, budget - done)
+        played = run_trials(w.segments, w.starts, w.goals, model.head0, model.cos_t,
+                            model.sin_t, model.p, q, rng, conv, rec_i, rec_f, done, count,
+                            traj_trial, traj)  # fmt: skip
+        done += played
+        if progress is not None:
+            progress(done, budget, int(conv[0]))
+        if played < count:
+            break
+    seconds = time.perf_counter() - t0
+    cols = {name: rec_i[:done, k].copy() for k, name in enumerate(REC_INT)}
+    cols.update({name: rec_f[:done, k].copy() for k, name in enumerate(REC_FLOAT)})
+    records = Records(cols)
+    ttc = int(conv[1]) or None
+    sac = None
+    if ttc is not None:
+        streak = s.run.convergence_streak
+        sac = float(rec_i[ttc - streak : ttc, R_STEPS].mean())
+        assert (rec_i[ttc - streak : ttc, R_OUTCOME] == GOAL).all()
+    result = RunResult(s, int(seed), records, ttc, sac, q, seconds)
+    if trajectory_of is not None:
+        n = int(rec_i[traj_trial, R_STEPS]) + 1 if traj_trial < done else 0
+        result.trajectory = trajectory_table(traj[:n])  # type: ignore[attr-defined]
+    return result
+
+
+def trajectory_table(traj: np.ndarray) -> dict[str, np.ndarray]:
+    """Trajectory columns by name: ``x_0``, ``y_0``, ... (see :data:`TRAJ_ROBOT`)."""
+    return {
+        f"{name}_{i}": traj[:, i * N_TRAJ + k]
+        for i in range(2)
+        for k, name in enumerate(TRAJ_ROBOT)
+    }
