@@ -36,11 +36,12 @@ def nearest_wall(x, y, segments):
                 t = 1.0
         px = ax + t * ex
         py = ay + t * ey
-        d = math.sqrt((x - px) * (x - px) + (y - py) * (y - py))
-        if d < best:
-            best = d
+        d2 = (x - px) * (x - px) + (y - py) * (y - py)
+        if d2 < best:
+            best = d2
             bx = px
             by = py
+    best = math.sqrt(best)
     return best, bx, by
 
 

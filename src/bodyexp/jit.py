@@ -35,4 +35,4 @@ if not os.environ.get("NUMBA_CACHE_DIR"):
 
 def jit(fn):
     """Compile ``fn`` in nopython mode, cached on disk, releasing the GIL (for Dask)."""
-    return numba.njit(cache=True, nogil=True)(fn)
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)

@@ -78,6 +78,9 @@ from .layout import (
     VMIN,
     VSTEP,
     WALL_COLLISION,
+    WALL_D,
+    WALL_X,
+    WALL_Y,
     X,
     Y,
 )
@@ -89,11 +92,12 @@ NO_EVENT, COLLIDED, REACHED = 0, 1, 2
 
 
 @jit
-def reset(rf, ri, lf, starts, goals, head0, p):
+def reset(rf, ri, lf, segments, starts, goals, head0, p):
     """Put both robots at their starts, heading ``head0``, at the initial speed."""
     for i in range(2):
         rf[i, X] = starts[i, 0]
         rf[i, Y] = starts[i, 1]
+        _sense_wall(i, rf, segments)
         rf[i, SPEED] = p[V0]
         rf[i, DGOAL] = distance(starts[i, 0], starts[i, 1], goals[i, 0], goals[i, 1])
         ri[i, HEAD] = head0[i]
@@ -105,6 +109,15 @@ def reset(rf, ri, lf, starts, goals, head0, p):
         ri[i, PENDING] = 0
         lf[i, RSUM] = 0.0
         lf[i, GPOW] = 1.0
+
+
+@jit
+def _sense_wall(i, rf, segments):
+    d, wx, wy = nearest_wall(rf[i, X], rf[i, Y], segments)
+    rf[i, WALL_D] = d
+    rf[i, WALL_X] = wx
+    rf[i, WALL_Y] = wy
+    return d
 
 
 @jit
@@ -164,7 +177,7 @@ def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event):
     for i in range(2):
         if ri[i, ACTIVE] == 0:
             continue
-        dw, _, _ = nearest_wall(rf[i, X], rf[i, Y], segments)
+        dw = _sense_wall(i, rf, segments)
         dg = distance(rf[i, X], rf[i, Y], goals[i, 0], goals[i, 1])
         if robot_hit or dw < p[RADIUS]:
             wall_hit = wall_hit or dw < p[RADIUS]
@@ -207,7 +220,7 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
     obs = np.zeros(2, dtype=np.int64)
     seen = np.zeros(2, dtype=np.int64)
     w = np.empty(int(p[N_ACTIONS]))
-    reset(rf, ri, lf, starts, goals, head0, p)
+    reset(rf, ri, lf, segments, starts, goals, head0, p)
     for c in range(rec_i.shape[0]):
         rec_i[c] = 0
     rec_f[0] = 0.0
@@ -226,7 +239,7 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
         # every robot perceives the world as it stands, then the robots whose state
         # changed decide, simultaneously
         for i in range(2):
-            obs[i] = observe(i, rf, ri, segments, goals, p, cos_t, sin_t) if ri[i, ACTIVE] else -1
+            obs[i] = observe(i, rf, ri, goals, p, cos_t, sin_t) if ri[i, ACTIVE] else -1
             seen[i] = ri[1 - i, SIGNAL] if case_a else -1
         for i in range(2):
             decided = False
@@ -279,7 +292,7 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
                     rec_i[R_REACHED + i] = 1
             elif ends:
                 # the trial ends for a reason outside this robot: bootstrap from its state
-                s2 = observe(i, rf, ri, segments, goals, p, cos_t, sin_t)
+                s2 = observe(i, rf, ri, goals, p, cos_t, sin_t)
                 smdp_update(q[i], ri[i, STATE], ri[i, ACTION], lf[i, RSUM], lf[i, GPOW], s2,
                             n_act, alpha, False)  # fmt: skip
                 ri[i, PENDING] = 0

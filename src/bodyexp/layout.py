@@ -19,7 +19,8 @@ NEAR, WALL_RANGE, FAST, GOAL_TOL = 7, 8, 9, 10
 ALPHA, GAMMA, TEMP, MU_MM, R_COLL = 11, 12, 13, 14, 15
 N_OTHER, N_GOAL, N_WALL, CENTRED, N_COMM, N_ACTIONS = 16, 17, 18, 19, 20, 21
 CASE, RULE, LIFETIME, MAX_STEPS, STREAK, STOP_AT_CONV, N_HEAD = 22, 23, 24, 25, 26, 27, 28
-N_PARAMS = 29
+OFFSET, N_OTHER_INV, N_GOAL_INV, N_WALL_INV = 29, 30, 31, 32
+N_PARAMS = 33
 
 CASE_A, CASE_B, CASE_C = 0, 1, 2
 RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER = 0, 1, 2, 3
@@ -29,9 +30,10 @@ N_MOVES = 5
 KEEP, SLOWER, FASTER, LEFT, RIGHT = 0, 1, 2, 3, 4
 
 # --- robot rows ---------------------------------------------------------------
-#: rf columns: position, speed (mm/s), distance to goal at the start of the step.
-X, Y, SPEED, DGOAL = 0, 1, 2, 3
-N_RF = 4
+#: rf columns: position, speed (mm/s), distance to goal at the start of the step,
+#: distance to the nearest wall point and that point (kept by reset and advance).
+X, Y, SPEED, DGOAL, WALL_D, WALL_X, WALL_Y = 0, 1, 2, 3, 4, 5, 6
+N_RF = 7
 #: ri columns: heading index, active (not at goal), outgoing signal (request in A,
 #: latest move in B, -1 none), its age in steps, state and executed action of the
 #: last decision (-1 none), whether an SMDP update is pending.
@@ -98,6 +100,11 @@ def pack(settings: Settings) -> np.ndarray:
     p[STREAK] = s.run.convergence_streak
     p[STOP_AT_CONV] = float(s.run.stop_at_convergence)
     p[N_HEAD] = n_headings(s)
+    # sector offsets as multiples of pi / n, precomputed (no division per step)
+    p[OFFSET] = math.pi if s.sensing.sectors_centred else 0.0
+    p[N_OTHER_INV] = 1.0 / s.sensing.other_sectors
+    p[N_GOAL_INV] = 1.0 / s.sensing.goal_sectors
+    p[N_WALL_INV] = 1.0 / s.sensing.wall_sectors
     return p
 
 

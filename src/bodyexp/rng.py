@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .config import SettingsError
 from .jit import jit
 
 M1 = 4294967087
@@ -24,7 +25,7 @@ NORM = 1.0 / (M1 + 1)
 def seed_state(seed: int) -> np.ndarray:
     """A fresh generator state for ``seed`` (any integer >= 0)."""
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
-        raise ValueError(f"seed = {seed!r} is not allowed: an integer >= 0")
+        raise SettingsError(f"seed = {seed!r} is not allowed: an integer >= 0")
     mask = (1 << 64) - 1
     x = int(seed) & mask
     out = []

@@ -213,12 +213,13 @@ def run(
     traj = np.zeros((s.run.max_steps + 1 if trajectory_of else 0, 2 * N_TRAJ))
     w = model.world
     done = 0
+    args = (w.segments, w.starts, w.goals, model.head0, model.cos_t, model.sin_t, model.p, q, rng,
+            conv, rec_i, rec_f)  # fmt: skip
+    run_trials(*args, 0, 0, traj_trial, traj)  # compiles or loads the kernel outside the timing
     t0 = time.perf_counter()
     while done < budget:
         count = min(CHUNK, budget - done)
-        played = run_trials(w.segments, w.starts, w.goals, model.head0, model.cos_t,
-                            model.sin_t, model.p, q, rng, conv, rec_i, rec_f, done, count,
-                            traj_trial, traj)  # fmt: skip
+        played = run_trials(*args, done, count, traj_trial, traj)
         done += played
         if progress is not None:
             progress(done, budget, int(conv[0]))

@@ -11,37 +11,43 @@ from __future__ import annotations
 
 import math
 
-from .geometry import distance, nearest_wall
 from .jit import jit
 from .layout import (
-    CENTRED,
     FAST,
     HEAD,
     N_COMM,
     N_GOAL,
     N_OTHER,
+    N_GOAL_INV,
+    N_OTHER_INV,
     N_WALL,
+    N_WALL_INV,
+    OFFSET,
     NEAR,
     SIGNAL,
     SPEED,
+    WALL_D,
     WALL_RANGE,
+    WALL_X,
+    WALL_Y,
     X,
     Y,
 )
 
 
 @jit
-def sector(dx, dy, c, s, n, centred):
+def sector(dx, dy, c, s, n, offset):
     """Sector (0..n-1, counter-clockwise) of vector (dx, dy) seen from a heading with
-    cosine ``c`` and sine ``s``; sector 0 is centred on the heading if ``centred``,
-    else it starts at the heading. Sectors are half-open: [start, end)."""
+    cosine ``c`` and sine ``s``. Sector k covers angles [k w - offset, (k+1) w - offset)
+    from the heading, w = 360 / n degrees; ``offset`` is in radians (w / 2 centres
+    sector 0 on the heading)."""
     u = dx * c + dy * s
     v = dy * c - dx * s
-    ang = math.atan2(v, u)
-    width = 2.0 * math.pi / n
-    if centred:
-        ang += 0.5 * width
-    k = int(math.floor(ang / width)) % n
+    k = int(math.floor((math.atan2(v, u) + offset) * (n / (2.0 * math.pi))))
+    if k < 0:
+        k += n
+    elif k >= n:
+        k -= n
     return k
 
 
@@ -75,24 +81,24 @@ def decode(state, p, out):
 
 
 @jit
-def observe(i, rf, ri, segments, goals, p, cos_t, sin_t):
-    """The discrete state of robot ``i`` (the other robot is ``1 - i``)."""
+def observe(i, rf, ri, goals, p, cos_t, sin_t):
+    """The discrete state of robot ``i`` (the other robot is ``1 - i``); the nearest
+    wall point is the one :func:`bodyexp.kernel.advance` stored in ``rf``."""
     j = 1 - i
     x = rf[i, X]
     y = rf[i, Y]
     c = cos_t[ri[i, HEAD]]
     s = sin_t[ri[i, HEAD]]
-    centred = p[CENTRED] > 0.5
+    off = p[OFFSET]
     ox = rf[j, X] - x
     oy = rf[j, Y] - y
-    size = 1 if distance(rf[j, X], rf[j, Y], x, y) < p[NEAR] else 0
-    other = sector(ox, oy, c, s, int(p[N_OTHER]), centred)
-    goal = sector(goals[i, 0] - x, goals[i, 1] - y, c, s, int(p[N_GOAL]), centred)
+    size = 1 if ox * ox + oy * oy < p[NEAR] * p[NEAR] else 0
+    other = sector(ox, oy, c, s, int(p[N_OTHER]), off * p[N_OTHER_INV])
+    goal = sector(goals[i, 0] - x, goals[i, 1] - y, c, s, int(p[N_GOAL]), off * p[N_GOAL_INV])
     n_w = int(p[N_WALL])
-    d, wx, wy = nearest_wall(x, y, segments)
     wall = n_w
-    if d <= p[WALL_RANGE]:
-        wall = sector(wx - x, wy - y, c, s, n_w, centred)
+    if rf[i, WALL_D] <= p[WALL_RANGE]:
+        wall = sector(rf[i, WALL_X] - x, rf[i, WALL_Y] - y, c, s, n_w, off * p[N_WALL_INV])
     comm = 0
     n_c = int(p[N_COMM])
     if n_c > 1:

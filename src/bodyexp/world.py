@@ -91,9 +91,20 @@ def crossroad(width: float, length: float = 3000.0, start_offset: float = 500.0)
     if c > 0:
         for x0, y0 in ((0.0, 0.0), (length - c, 0.0), (0.0, length - c), (length - c, length - c)):
             blocks.append((x0, y0, x0 + c, y0 + c))
-    segs = _rect_edges(0.0, 0.0, length, length)
-    for b in blocks:
-        segs += _rect_edges(*b)
+    if c > 0:
+        # only the surfaces a robot on the roads can reach: each block's two inner
+        # edges and the four open road ends on the outer boundary
+        lo, hi = c, length - c
+        segs = [
+            (0.0, lo, lo, lo), (lo, lo, lo, 0.0),
+            (hi, 0.0, hi, lo), (hi, lo, length, lo),
+            (0.0, hi, lo, hi), (lo, hi, lo, length),
+            (hi, length, hi, hi), (hi, hi, length, hi),
+            (0.0, lo, 0.0, hi), (length, lo, length, hi),
+            (lo, 0.0, hi, 0.0), (lo, length, hi, length),
+        ]  # fmt: skip
+    else:
+        segs = _rect_edges(0.0, 0.0, length, length)
     starts, goals, headings = _face_to_face(length, start_offset, length / 2)
     return World(
         name="crossroad",
