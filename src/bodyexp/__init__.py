@@ -7,9 +7,9 @@ actions include requests to the other robot, with an action adjustment function.
 
 __version__ = "0.1.0"
 
-from .config import Settings, SettingsError, from_dict, load_toml  # noqa: E402
-from .run import RunResult, run  # noqa: E402
-from .world import World, crossroad, straightway  # noqa: E402
+from .config import Settings, SettingsError, from_dict, load_toml
+from .run import RunResult, run
+from .world import World, crossroad, straightway
 
 __all__ = [
     "RunResult",

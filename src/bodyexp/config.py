@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import itertools
 import json
 import tomllib
 import typing
@@ -131,9 +132,7 @@ class SensingSettings:
     def validate(self) -> None:
         for key in ("other_sectors", "goal_sectors", "wall_sectors"):
             v = getattr(self, key)
-            _check(
-                isinstance(v, int) and 1 <= v <= 360, f"sensing.{key}", "an integer 1..360", v
-            )
+            _check(isinstance(v, int) and 1 <= v <= 360, f"sensing.{key}", "an integer 1..360", v)
         _check(self.near_distance > 0, "sensing.near_distance", "> 0 mm", self.near_distance)
         _check(self.wall_range >= 0, "sensing.wall_range", ">= 0 mm", self.wall_range)
         _check(self.fast_speed >= 0, "sensing.fast_speed", ">= 0 mm/s", self.fast_speed)
@@ -343,18 +342,12 @@ def from_dict(data: dict[str, Any], base: Settings | None = None) -> Settings:
     for key, value in _flatten(data).items():
         section, _, name = key.partition(".")
         if section not in SECTIONS:
-            raise SettingsError(
-                f"unknown setting {key!r}: sections are {', '.join(SECTIONS)}"
-            )
+            raise SettingsError(f"unknown setting {key!r}: sections are {', '.join(SECTIONS)}")
         types = _field_types(SECTIONS[section])
         if name not in types:
-            raise SettingsError(
-                f"unknown setting {key!r}: {section}.* has {', '.join(types)}"
-            )
+            raise SettingsError(f"unknown setting {key!r}: {section}.* has {', '.join(types)}")
         changes.setdefault(section, {})[name] = _coerce(key, types[name], value)
-    new = {
-        s: dataclasses.replace(getattr(base, s), **changes.get(s, {})) for s in SECTIONS
-    }
+    new = {s: dataclasses.replace(getattr(base, s), **changes.get(s, {})) for s in SECTIONS}
     return Settings(**new).validate()
 
 
@@ -388,7 +381,7 @@ def describe() -> list[tuple[str, str, Any, str]]:
         docs: dict[str, str] = {}
         tree = ast.parse(inspect.getsource(cls))
         body = tree.body[0].body  # type: ignore[attr-defined]
-        for node, nxt in zip(body, body[1:]):
+        for node, nxt in itertools.pairwise(body):
             if (
                 isinstance(node, ast.AnnAssign)
                 and isinstance(nxt, ast.Expr)
@@ -397,5 +390,6 @@ def describe() -> list[tuple[str, str, Any, str]]:
                 docs[node.target.id] = " ".join(str(nxt.value.value).split())  # type: ignore[attr-defined]
         inst = cls()
         for name, typ in _field_types(cls).items():
-            rows.append((f"{section}.{name}", typ.__name__, getattr(inst, name), docs.get(name, "")))
+            default = getattr(inst, name)
+            rows.append((f"{section}.{name}", typ.__name__, default, docs.get(name, "")))
     return rows

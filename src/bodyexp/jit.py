@@ -15,7 +15,9 @@ from pathlib import Path
 import numba
 
 #: Modules whose functions are compiled; their text keys the cache folder.
-COMPILED_MODULES = ("jit.py", "layout.py", "rng.py", "geometry.py", "sensing.py", "learning.py", "kernel.py")
+COMPILED_MODULES = (
+    "jit.py", "layout.py", "rng.py", "geometry.py", "sensing.py", "learning.py", "kernel.py",
+)  # fmt: skip
 
 
 def _cache_dir() -> str:

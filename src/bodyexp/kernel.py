@@ -35,9 +35,9 @@ from .layout import (
     N_ACTIONS,
     N_HEAD,
     N_LF,
+    N_MOVES,
     N_RF,
     N_RI,
-    N_MOVES,
     N_TRAJ,
     PENDING,
     R_ACC,
@@ -206,6 +206,52 @@ def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event):
 
 
 @jit
+def decide(qi, i, s, seen, ri, rf, lf, p, rng, w):
+    """Robot ``i`` decides in its new state ``s``, having seen request ``seen`` (-1 none).
+
+    Closes the pending SMDP transition with ``s`` as s' (Eq. 2), draws the selfish
+    action (Eq. 3), lets the action adjustment answer the request, and executes the
+    result. ``w`` is scratch space. Returns (executed action, selfish action).
+    """
+    n_act = int(p[N_ACTIONS])
+    if ri[i, PENDING] == 1:
+        smdp_update(qi, ri[i, STATE], ri[i, ACTION], lf[i, RSUM], lf[i, GPOW], s, n_act,
+                    p[ALPHA], False)  # fmt: skip
+    selfish = boltzmann(qi, s, n_act, p[TEMP], rng, w)
+    a = adjust(qi, s, selfish, seen, int(p[RULE]), p[TEMP], rng)
+    apply_action(i, a, rf, ri, p)
+    ri[i, STATE] = s
+    ri[i, PENDING] = 1
+    lf[i, RSUM] = 0.0
+    lf[i, GPOW] = 1.0
+    return a, selfish
+
+
+@jit
+def credit(qi, i, r, ev, ends, rf, ri, lf, goals, p, cos_t, sin_t):
+    """After a step, robot ``i`` adds its reward ``r`` to Eq. 1's discounted sum.
+
+    On its own goal or collision (``ev``) the transition closes with no bootstrap
+    term; when the trial ends for another reason (``ends``: the other robot's wall
+    collision, the step limit) it closes bootstrapping from the robot's current state.
+    """
+    if ri[i, PENDING] == 0:
+        return
+    lf[i, RSUM] += lf[i, GPOW] * r
+    lf[i, GPOW] *= p[GAMMA]
+    n_act = int(p[N_ACTIONS])
+    if ev != NO_EVENT:
+        smdp_update(qi, ri[i, STATE], ri[i, ACTION], lf[i, RSUM], lf[i, GPOW], 0, n_act,
+                    p[ALPHA], True)  # fmt: skip
+        ri[i, PENDING] = 0
+    elif ends:
+        s2 = observe(i, rf, ri, goals, p, cos_t, sin_t)
+        smdp_update(qi, ri[i, STATE], ri[i, ACTION], lf[i, RSUM], lf[i, GPOW], s2, n_act,
+                    p[ALPHA], False)  # fmt: skip
+        ri[i, PENDING] = 0
+
+
+@jit
 def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, rec_f, traj):
     """One trial with learning; per-trial counts into ``rec_i`` / ``rec_f`` (one row).
 
@@ -219,24 +265,20 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
     event = np.zeros(2, dtype=np.int64)
     obs = np.zeros(2, dtype=np.int64)
     seen = np.zeros(2, dtype=np.int64)
+    was_active = np.zeros(2, dtype=np.int64)
     w = np.empty(int(p[N_ACTIONS]))
     reset(rf, ri, lf, segments, starts, goals, head0, p)
     for c in range(rec_i.shape[0]):
         rec_i[c] = 0
     rec_f[0] = 0.0
     rec_f[1] = 0.0
-    n_act = int(p[N_ACTIONS])
-    alpha = p[ALPHA]
-    gamma = p[GAMMA]
-    temp = p[TEMP]
-    rule = int(p[RULE])
     case_a = int(p[CASE]) == CASE_A
     max_steps = int(p[MAX_STEPS])
     record = traj.shape[0] > 0
     status = RUNNING
     t = 0
     while status == RUNNING and t < max_steps:
-        # every robot perceives the world as it stands, then the robots whose state
+        # every robot perceives the world as it stands; then the robots whose state
         # changed decide, simultaneously
         for i in range(2):
             obs[i] = observe(i, rf, ri, goals, p, cos_t, sin_t) if ri[i, ACTIVE] else -1
@@ -245,20 +287,7 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
             decided = False
             selfish = -1
             if ri[i, ACTIVE] == 1 and obs[i] != ri[i, STATE]:
-                s = obs[i]
-                qi = q[i]
-                if ri[i, PENDING] == 1:
-                    smdp_update(
-                        qi, ri[i, STATE], ri[i, ACTION], lf[i, RSUM], lf[i, GPOW], s,
-                        n_act, alpha, False,
-                    )  # fmt: skip
-                selfish = boltzmann(qi, s, n_act, temp, rng, w)
-                a = adjust(qi, s, selfish, seen[i], rule, temp, rng)
-                apply_action(i, a, rf, ri, p)
-                ri[i, STATE] = s
-                ri[i, PENDING] = 1
-                lf[i, RSUM] = 0.0
-                lf[i, GPOW] = 1.0
+                a, selfish = decide(q[i], i, obs[i], seen[i], ri, rf, lf, p, rng, w)
                 rec_i[R_DEC + i] += 1
                 if a >= N_MOVES:
                     rec_i[R_SENT + i] += 1
@@ -270,32 +299,19 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
                 decided = True
             if record:
                 _record(traj, t, i, rf, ri, decided, selfish, seen[i])
-        was_active0 = ri[0, ACTIVE]
-        was_active1 = ri[1, ACTIVE]
+            was_active[i] = ri[i, ACTIVE]
         status = advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event)
         t += 1
         ends = status != RUNNING or t >= max_steps
         for i in range(2):
-            if (was_active0 if i == 0 else was_active1) == 0 or ri[i, PENDING] == 0:
+            if was_active[i] == 0:
                 continue
-            r = reward[i]
-            rec_f[i] += r
+            rec_f[i] += reward[i]
+            if event[i] == REACHED:
+                rec_i[R_REACHED + i] = 1
             if record:
-                traj[t - 1, i * N_TRAJ + T_REWARD] = r
-            lf[i, RSUM] += lf[i, GPOW] * r
-            lf[i, GPOW] *= gamma
-            if event[i] != NO_EVENT:
-                smdp_update(q[i], ri[i, STATE], ri[i, ACTION], lf[i, RSUM], lf[i, GPOW], 0,
-                            n_act, alpha, True)  # fmt: skip
-                ri[i, PENDING] = 0
-                if event[i] == REACHED:
-                    rec_i[R_REACHED + i] = 1
-            elif ends:
-                # the trial ends for a reason outside this robot: bootstrap from its state
-                s2 = observe(i, rf, ri, goals, p, cos_t, sin_t)
-                smdp_update(q[i], ri[i, STATE], ri[i, ACTION], lf[i, RSUM], lf[i, GPOW], s2,
-                            n_act, alpha, False)  # fmt: skip
-                ri[i, PENDING] = 0
+                traj[t - 1, i * N_TRAJ + T_REWARD] = reward[i]
+            credit(q[i], i, reward[i], event[i], ends, rf, ri, lf, goals, p, cos_t, sin_t)
     if record:
         for i in range(2):
             _record(traj, t, i, rf, ri, False, -1, -1)

@@ -82,7 +82,11 @@ def pack(settings: Settings) -> np.ndarray:
     p[RADIUS] = s.robot.diameter / 2
     p[DIAMETER] = s.robot.diameter
     p[VMIN], p[VMAX], p[VSTEP], p[V0] = (
-        s.robot.speed_min, s.robot.speed_max, s.robot.speed_step, s.robot.initial_speed)
+        s.robot.speed_min,
+        s.robot.speed_max,
+        s.robot.speed_step,
+        s.robot.initial_speed,
+    )
     p[NEAR], p[WALL_RANGE] = s.sensing.near_distance, s.sensing.wall_range
     p[FAST], p[GOAL_TOL] = s.sensing.fast_speed, s.sensing.goal_tolerance
     p[ALPHA], p[GAMMA], p[TEMP] = s.learning.alpha, s.learning.gamma, s.learning.temperature

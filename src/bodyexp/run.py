@@ -49,7 +49,7 @@ class Records:
 
     def outcome_counts(self) -> dict[str, int]:
         counts = np.bincount(self.columns["outcome"], minlength=len(OUTCOMES))
-        return {name: int(n) for name, n in zip(OUTCOMES, counts)}
+        return {name: int(n) for name, n in zip(OUTCOMES, counts, strict=True)}
 
     def outcome_names(self) -> np.ndarray:
         return np.array(OUTCOMES)[self.columns["outcome"]]
