@@ -151,6 +151,116 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _open_store(path: str, must_exist: bool = False):
+    from .store import Store, StoreError
+
+    if must_exist and not Path(path).exists():
+        raise CLIError(f"database {path!r} does not exist")
+    try:
+        return Store(path)
+    except StoreError as e:
+        raise CLIError(str(e)) from None
+
+
+def _execute_sweep(spec, args) -> int:
+    from .sweep import run_sweep
+
+    store = _open_store(args.db)
+    try:
+        report = run_sweep(spec, store, workers=args.workers, scheduler=args.scheduler,
+                           progress=not args.no_progress)  # fmt: skip
+    finally:
+        store.close()
+    stored = report.already + report.ran
+    print(
+        f"{spec.name}: {stored} of {report.total} runs stored in {args.db} "
+        f"({report.ran} run now, {report.already} already there; {report.seconds:.1f} s)",
+        file=sys.stderr,
+    )
+    if report.interrupted:
+        print(f"bodyexp: interrupted; {stored} finished runs are kept, run the same "
+              "command again to resume", file=sys.stderr)  # fmt: skip
+        return 130
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import load_spec
+
+    spec = load_spec(args.file, quick=args.quick, runs=args.runs)
+    if args.dry_run:
+        for s, seed in spec.tasks():
+            print(f"{s.hash} seed {seed}: {s.world.name} width {s.world.width:g} "
+                  f"case {s.case.name}")  # fmt: skip
+        return 0
+    return _execute_sweep(spec, args)
+
+
+def config_path(name: str) -> Path:
+    """A shipped experiment (sim1, sim2) or a path to a sweep file."""
+    here = Path(__file__).parent / "configs" / f"{name}.toml"
+    if here.exists():
+        return here
+    if Path(name).exists():
+        return Path(name)
+    shipped = sorted(p.stem for p in (Path(__file__).parent / "configs").glob("*.toml"))
+    raise CLIError(f"experiment {name!r} is not allowed: one of {', '.join(shipped)}, "
+                   "or a sweep file")  # fmt: skip
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from .figures import plot_paper_figures, sweep_points, write_tables
+    from .sweep import load_spec
+
+    spec = load_spec(config_path(args.experiment), quick=args.quick, runs=args.runs)
+    code = _execute_sweep(spec, args)
+    if code != 0:
+        return code
+    store = _open_store(args.db, must_exist=True)
+    try:
+        points = sweep_points(store, spec)
+    finally:
+        store.close()
+    out = Path(args.out or Path("results") / spec.name)
+    world = spec.axes["world.name"][0]
+    title = f"{spec.name} ({world}), {spec.runs} runs per point"
+    files = plot_paper_figures(points, out, title)
+    files += list(write_tables(points, out))
+    print(Path(out / "points.md").read_text())
+    for f in files:
+        print(f"wrote {f}", file=sys.stderr)
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from .export import export
+
+    store = _open_store(args.db, must_exist=True)
+    try:
+        files = export(store, args.out, args.format)
+    except ValueError as e:
+        raise CLIError(str(e)) from None
+    finally:
+        store.close()
+    for f in files:
+        print(f"wrote {f}")
+    return 0
+
+
+def _execution_args(p: argparse.ArgumentParser, default_db: str) -> None:
+    p.add_argument("--db", default=default_db,
+                   help=f"SQLite results database, created if missing (default {default_db})")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="local worker processes (default: the machine's cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run on this Dask scheduler (e.g. tcp://host:8786) instead; "
+                        "also read from $BODYEXP_SCHEDULER")
+    p.add_argument("--runs", type=int, default=None, metavar="N",
+                   help="runs (seeds) per point, overriding the file")
+    p.add_argument("--quick", action="store_true", help="the file's [quick] variant")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")  # fmt: skip
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="bodyexp",
@@ -209,6 +319,46 @@ def build_parser() -> argparse.ArgumentParser:
                    help="trials of the plain-Python run (default 200)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser(
+        "sweep",
+        help="run a grid of runs from a sweep file into the results database",
+        description=(
+            "Runs every (setting, seed) of a sweep file that the database does not hold "
+            "yet, storing each run when it finishes. Stop it at any time (Ctrl-C, or even "
+            "kill -9): the same command resumes. See bodyexp.sweep for the file format."
+        ),
+    )
+    p.add_argument("file", metavar="FILE.toml", help="sweep file")
+    _execution_args(p, "results/bodyexp.db")
+    p.add_argument("--dry-run", action="store_true", help="list the runs, run nothing")
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser(
+        "reproduce",
+        help="run (or resume) the paper's Simulation 1 or 2 and draw Fig. 7 and Fig. 8",
+        description=(
+            "Runs the shipped experiment (configs/sim1.toml or sim2.toml) into --db, then "
+            "writes fig7 and fig8 (PNG and SVG), points.csv and points.md into --out. With "
+            "16 or more runs per point the figures add 95%% bootstrap intervals and the "
+            "convergence rate per width."
+        ),
+    )
+    p.add_argument("experiment", metavar="sim1|sim2", help="sim1, sim2, or a sweep file")
+    _execution_args(p, "results/bodyexp.db")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="folder for figures and tables (default results/<sweep name>)")
+    p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser(
+        "export",
+        help="write the database's runs and trials tables as Parquet or CSV",
+        description="Writes runs.<fmt> (one row per run) and trials.<fmt> (one row per trial).",
+    )
+    p.add_argument("db", metavar="DB", help="results database")
+    p.add_argument("--format", choices=("parquet", "csv"), default="parquet")
+    p.add_argument("--out", metavar="DIR", default="export", help="output folder (default export)")
+    p.set_defaults(func=cmd_export)
 
     return parser
 

@@ -297,7 +297,8 @@ def _coerce(key: str, typ: type, value: Any) -> Any:
         try:
             value = int(text) if typ is int else float(text)
         except ValueError:
-            raise SettingsError(f"{key} = {value!r} is not allowed: a {typ.__name__}") from None
+            kind = "an integer" if typ is int else "a number"
+            raise SettingsError(f"{key} = {value!r} is not allowed: {kind}") from None
     if typ is bool:
         if not isinstance(value, bool):
             raise SettingsError(f"{key} = {value!r} is not allowed: true or false")
@@ -319,12 +320,12 @@ def _coerce(key: str, typ: type, value: Any) -> Any:
     raise SettingsError(f"{key}: unsupported type {typ}")  # pragma: no cover
 
 
-def _flatten(data: dict[str, Any]) -> dict[str, Any]:
+def flatten(data: dict[str, Any]) -> dict[str, Any]:
     """Accept nested sections ({'world': {'width': 9}}) and dotted keys alike."""
     flat: dict[str, Any] = {}
     for key, value in data.items():
         if isinstance(value, dict):
-            for sub, v in _flatten(value).items():
+            for sub, v in flatten(value).items():
                 flat[f"{key}.{sub}"] = v
         else:
             flat[key] = value
@@ -339,7 +340,7 @@ def from_dict(data: dict[str, Any], base: Settings | None = None) -> Settings:
     """
     base = base or Settings()
     changes: dict[str, dict[str, Any]] = {}
-    for key, value in _flatten(data).items():
+    for key, value in flatten(data).items():
         section, _, name = key.partition(".")
         if section not in SECTIONS:
             raise SettingsError(f"unknown setting {key!r}: sections are {', '.join(SECTIONS)}")

@@ -1,0 +1,83 @@
+"""Export a results database as two tables, runs and trials, in Parquet or CSV."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .layout import OUTCOMES, REC_FLOAT, REC_INT
+from .store import RUN_COLUMNS, Store
+
+FORMATS = ("parquet", "csv")
+
+
+def _tables(store: Store) -> tuple[dict[str, list], dict[str, np.ndarray]]:
+    runs: dict[str, list] = {c: [] for c in (*RUN_COLUMNS, "settings")}
+    for r in store.runs():
+        for c in RUN_COLUMNS:
+            v = r[c]
+            runs[c].append(json.dumps(v) if c == "outcomes" else v)
+        runs["settings"].append(json.dumps(r.settings, sort_keys=True))
+    parts: dict[str, list[np.ndarray]] = {c: [] for c in ("run_id", "trial", *REC_INT, *REC_FLOAT)}
+    for run_id, cols in store.iter_trials():
+        n = len(cols["outcome"])
+        parts["run_id"].append(np.full(n, run_id, dtype=np.int64))
+        parts["trial"].append(np.arange(1, n + 1, dtype=np.int64))
+        for c in (*REC_INT, *REC_FLOAT):
+            parts[c].append(cols[c])
+    trials = {
+        c: np.concatenate(v) if v else np.zeros(0, dtype=np.float64 if c in REC_FLOAT else np.int64)
+        for c, v in parts.items()
+    }
+    return runs, trials
+
+
+def export(store: Store, out: str | Path, fmt: str) -> list[Path]:
+    """Write ``runs.<fmt>`` and ``trials.<fmt>`` into ``out``; outcomes by name."""
+    if fmt not in FORMATS:
+        raise ValueError(f"--format {fmt!r} is not allowed: one of {', '.join(FORMATS)}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs, trials = _tables(store)
+    outcome = np.array(OUTCOMES)[trials["outcome"]] if len(trials["outcome"]) else np.array([])
+    written = []
+    if fmt == "parquet":
+        try:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+        except ImportError:
+            raise ValueError("--format parquet needs pyarrow: pip install 'bodyexp[parquet]'") from None
+        tcols = dict(trials)
+        tcols["outcome"] = outcome.astype(str)
+        for name, table in (("runs", pa.table(runs)), ("trials", pa.table(tcols))):
+            tmp = out / f".{name}.parquet.tmp"
+            pq.write_table(table, tmp)
+            tmp.replace(out / f"{name}.parquet")
+            written.append(out / f"{name}.parquet")
+        return written
+    for name, cols in (("runs", runs), ("trials", trials)):
+        tmp = out / f".{name}.csv.tmp"
+        keys = list(cols)
+        with open(tmp, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(keys)
+            n = len(cols[keys[0]])
+            for k in range(n):
+                w.writerow([
+                    outcome[k] if (name == "trials" and c == "outcome") else _cell(cols[c][k])
+                    for c in keys
+                ])  # fmt: skip
+        tmp.replace(out / f"{name}.csv")
+        written.append(out / f"{name}.csv")
+    return written
+
+
+def _cell(v):
+    if isinstance(v, np.floating | float):
+        return repr(float(v))
+    if isinstance(v, np.integer):
+        return int(v)
+    return "" if v is None else v

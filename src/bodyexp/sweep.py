@@ -1,0 +1,298 @@
+"""Grids of learning runs, run on a local process pool or a Dask cluster, resumable.
+
+A sweep file (TOML) names the world, the widths, the cases, the runs per point, the trial
+budget and any other setting, for every run or per axis value::
+
+    [sweep]
+    name = "sim1"
+    world = "straightway"
+    widths = { start = 800, stop = 3000, step = 100 }   # or a list
+    cases = ["A", "B", "C"]
+    runs = 4
+    trials = 30000
+    seed = 0                       # run r of every point uses seed + r
+
+    [sweep.axes]                   # more axes, crossed with widths and cases
+    "learning.temperature" = [0.1, 0.2]
+
+    [settings]                     # for every run
+    learning.distance_unit = 1.0
+
+    [overrides."case.name=A"]      # for the runs of one axis value
+    "adjustment.rule" = "greedy"
+
+    [quick]                        # what --quick changes in [sweep]
+    widths = [800, 1500, 3000]
+    trials = 5000
+
+A run's seed depends only on the sweep's seed and the run's number within its point, so
+its numbers do not depend on which worker ran it, or when; ``bodyexp run --seed S``
+with the same settings gives the same run.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import itertools
+import json
+import multiprocessing
+import os
+import time
+import tomllib
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from .config import Settings, SettingsError, flatten, from_dict
+from .store import Store, pack_records
+
+SWEEP_KEYS = ("name", "world", "widths", "cases", "runs", "trials", "seed", "axes")
+TOP_KEYS = ("sweep", "settings", "overrides", "quick")
+SCHEDULER_ENV = "BODYEXP_SCHEDULER"
+#: Times a broken local pool is replaced before the sweep gives up.
+MAX_RESTARTS = 5
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A grid of runs: every combination of the axes, ``runs`` seeds each."""
+
+    name: str
+    axes: dict[str, list[Any]]
+    runs: int = 4
+    seed: int = 0
+    settings: dict[str, Any] = field(default_factory=dict)
+    overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def points(self) -> list[Settings]:
+        """The settings of every grid point, validated, in axis order."""
+        base = from_dict(self.settings)
+        keys = list(self.axes)
+        out = []
+        for values in itertools.product(*(self.axes[k] for k in keys)):
+            changes = dict(zip(keys, values, strict=True))
+            for key, value in zip(keys, values, strict=True):
+                changes.update(self.overrides.get(f"{key}={value}", {}))
+            out.append(from_dict(changes, base))
+        return out
+
+    def tasks(self) -> list[tuple[Settings, int]]:
+        return [(s, self.seed + r) for s in self.points() for r in range(self.runs)]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name, "axes": self.axes, "runs": self.runs, "seed": self.seed,
+            "settings": self.settings, "overrides": self.overrides,
+        }  # fmt: skip
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> SweepSpec:
+        return cls(d["name"], d["axes"], d["runs"], d["seed"], d["settings"], d["overrides"])
+
+
+def _widths(value: Any) -> list[float]:
+    if isinstance(value, dict):
+        unknown = set(value) - {"start", "stop", "step"}
+        if unknown or not {"start", "stop", "step"} <= set(value):
+            raise SettingsError(
+                f"sweep.widths = {value!r} is not allowed: a list of widths or "
+                "{ start = ..., stop = ..., step = ... } (stop included)"
+            )
+        start, stop, step = (float(value[k]) for k in ("start", "stop", "step"))
+        if step <= 0 or stop < start:
+            raise SettingsError(f"sweep.widths = {value!r}: needs step > 0 and stop >= start")
+        n = int(round((stop - start) / step)) + 1
+        return [start + k * step for k in range(n) if start + k * step <= stop + 1e-9]
+    if isinstance(value, list) and value and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+    ):
+        return [float(v) for v in value]
+    raise SettingsError(f"sweep.widths = {value!r} is not allowed: a non-empty list of numbers")
+
+
+def _int(key: str, value: Any, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise SettingsError(f"{key} = {value!r} is not allowed: an integer >= {low}")
+    return value
+
+
+def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = None,
+               source: str = "sweep file") -> SweepSpec:  # fmt: skip
+    """A sweep from the contents of a sweep file; every setting is validated here."""
+    for key in data:
+        if key not in TOP_KEYS:
+            raise SettingsError(
+                f"{source}: unknown section [{key}]: allowed are {', '.join(TOP_KEYS)}"
+            )
+    sw = dict(data.get("sweep", {}))
+    if quick:
+        for key, value in data.get("quick", {}).items():
+            sw[key] = value
+    for key in sw:
+        if key not in SWEEP_KEYS:
+            raise SettingsError(
+                f"{source}: unknown key sweep.{key}: allowed are {', '.join(SWEEP_KEYS)}"
+            )
+    for key in ("name", "world", "widths"):
+        if key not in sw:
+            raise SettingsError(f"{source}: sweep.{key} is missing")
+    axes: dict[str, list[Any]] = {"world.name": [sw["world"]], "world.width": _widths(sw["widths"])}
+    cases = sw.get("cases", ["A", "B", "C"])
+    if not isinstance(cases, list) or not cases:
+        raise SettingsError(f"sweep.cases = {cases!r} is not allowed: a non-empty list of A, B, C")
+    axes["case.name"] = cases
+    for key, values in sw.get("axes", {}).items():
+        if not isinstance(values, list) or not values:
+            raise SettingsError(f"sweep.axes.{key} = {values!r} is not allowed: a non-empty list")
+        axes[key] = values
+    settings = flatten(data.get("settings", {}))
+    if "trials" in sw:
+        settings["run.trials"] = _int("sweep.trials", sw["trials"], 1)
+    overrides = {}
+    for sel, changes in data.get("overrides", {}).items():
+        key, sep, _ = sel.partition("=")
+        if not sep or key not in axes:
+            raise SettingsError(
+                f"{source}: overrides.{sel!r} must be AXIS=VALUE with AXIS one of "
+                f"{', '.join(axes)}"
+            )
+        overrides[sel] = flatten(changes)
+    n_runs = _int("--runs" if runs is not None else "sweep.runs",
+                  runs if runs is not None else sw.get("runs", 4), 1)  # fmt: skip
+    spec = SweepSpec(
+        name=str(sw["name"]), axes=axes, runs=n_runs,
+        seed=_int("sweep.seed", sw.get("seed", 0), 0), settings=settings, overrides=overrides,
+    )  # fmt: skip
+    spec.points()  # validates every point's settings now, before anything runs
+    return spec
+
+
+def load_spec(path: str | Path, **kw: Any) -> SweepSpec:
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise SettingsError(f"sweep file {str(p)!r} does not exist") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SettingsError(f"sweep file {str(p)!r} is not valid TOML: {e}") from None
+    return parse_spec(data, source=str(p), **kw)
+
+
+def _now() -> str:
+    return datetime.now(UTC).isoformat(timespec="milliseconds")
+
+
+def execute(settings_json: str, seed: int) -> dict[str, Any]:
+    """One run of a sweep, in a worker: everything the database stores about it."""
+    from .run import run
+
+    settings = from_dict(json.loads(settings_json))
+    started = _now()
+    result = run(settings, seed)
+    return {
+        "summary": result.summary(),
+        "settings": settings.to_dict(),
+        "records": pack_records(result.records.columns),
+        "started": started,
+        "finished": _now(),
+    }
+
+
+def _warm() -> None:
+    """Load the compiled kernel once per worker, before the first run."""
+    from .run import run
+
+    run(Settings().replace(**{"run.trials": 1}), 0)
+
+
+@dataclass
+class SweepReport:
+    """What a call of :func:`run_sweep` did."""
+
+    total: int
+    already: int
+    ran: int = 0
+    converged: int = 0
+    seconds: float = 0.0
+    interrupted: bool = False
+
+
+class _Executors:
+    """A local process pool, or a Dask cluster when an address is given."""
+
+    def __init__(self, workers: int | None, scheduler: str | None):
+        self.workers = workers or os.cpu_count() or 1
+        self.scheduler = scheduler
+        self.client = None
+
+    def make(self) -> cf.Executor:
+        if self.scheduler:
+            try:
+                from dask.distributed import Client
+            except ImportError:
+                raise SettingsError(
+                    "--scheduler needs Dask: pip install 'bodyexp[dask]'"
+                ) from None
+            if self.client is None:
+                self.client = Client(self.scheduler)
+            return self.client.get_executor(pure=False)
+        ctx = multiprocessing.get_context("spawn")
+        return cf.ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_warm)
+
+    def close(self) -> None:
+        if self.client is not None:
+            self.client.close()
+
+
+def run_sweep(spec: SweepSpec, store: Store, *, workers: int | None = None,
+              scheduler: str | None = None, progress: bool = True) -> SweepReport:  # fmt: skip
+    """Run what of ``spec`` is not in ``store`` yet, storing each run as it finishes.
+
+    Ctrl-C stops at once and keeps every finished run; so does a crashed worker, whose
+    pool is restarted and the missing runs resubmitted.
+    """
+    from tqdm.auto import tqdm
+
+    scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
+    tasks = spec.tasks()
+    done = store.done_keys()
+    todo = {(s.hash, seed): (s, seed) for s, seed in tasks if (s.hash, seed) not in done}
+    report = SweepReport(total=len(tasks), already=len(tasks) - len(todo))
+    store.add_sweep(spec.name, spec.to_dict(), _now())
+    converged_before = sum(r["converged"] for r in store.runs({(s.hash, sd) for s, sd in tasks}))
+    bar = tqdm(total=len(tasks), initial=report.already, desc=spec.name, unit="run",
+               disable=None if progress else True, dynamic_ncols=True)  # fmt: skip
+    bar.set_postfix(converged=converged_before)
+    t0 = time.perf_counter()
+    executors = _Executors(workers, scheduler)
+    restarts = 0
+    try:
+        while todo:
+            ex = executors.make()
+            try:
+                futures = {ex.submit(execute, s.to_json(), seed): key
+                           for key, (s, seed) in todo.items()}  # fmt: skip
+                for fut in cf.as_completed(futures):
+                    payload = fut.result()
+                    if store.add_run(payload):
+                        report.ran += 1
+                        report.converged += int(payload["summary"]["converged"])
+                    todo.pop(futures[fut], None)
+                    bar.update(1)
+                    bar.set_postfix(converged=converged_before + report.converged)
+            except cf.process.BrokenProcessPool:
+                # a worker died: a new pool takes what is not stored yet
+                restarts += 1
+                if restarts > MAX_RESTARTS:
+                    raise
+                continue
+            finally:
+                ex.shutdown(wait=False, cancel_futures=True)
+    except KeyboardInterrupt:
+        report.interrupted = True
+    finally:
+        bar.close()
+        executors.close()
+        report.seconds = time.perf_counter() - t0
+    return report

@@ -1,0 +1,61 @@
+"""Shared fixtures: small settings and the state arrays of the compiled step functions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bodyexp import Settings
+from bodyexp.layout import N_LF, N_RF, N_RI
+from bodyexp.run import Model
+
+
+def settings(**changes) -> Settings:
+    """Default settings with dotted-key changes."""
+    return Settings().replace(**changes)
+
+
+class Sim:
+    """The arrays of one trial, reset, for driving the compiled step functions."""
+
+    def __init__(self, s: Settings):
+        from bodyexp.kernel import reset
+
+        self.model = Model.build(s)
+        self.rf = np.zeros((2, N_RF))
+        self.ri = np.zeros((2, N_RI), dtype=np.int64)
+        self.lf = np.zeros((2, N_LF))
+        self.reward = np.zeros(2)
+        self.event = np.zeros(2, dtype=np.int64)
+        w = self.model.world
+        reset(self.rf, self.ri, self.lf, w.segments, w.starts, w.goals, self.model.head0,
+              self.model.p)  # fmt: skip
+
+    @property
+    def p(self):
+        return self.model.p
+
+    def place(self, i: int, x: float, y: float) -> None:
+        from bodyexp.kernel import _sense_wall
+
+        self.rf[i, 0] = x
+        self.rf[i, 1] = y
+        _sense_wall(i, self.rf, self.model.world.segments)
+
+    def observe(self, i: int) -> int:
+        from bodyexp.sensing import observe
+
+        m = self.model
+        return observe(i, self.rf, self.ri, m.world.goals, m.p, m.cos_t, m.sin_t)
+
+    def advance(self) -> int:
+        from bodyexp.kernel import advance
+
+        m = self.model
+        return advance(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,
+                       m.sin_t, self.reward, self.event)  # fmt: skip
+
+
+@pytest.fixture
+def sim_factory():
+    return lambda **changes: Sim(settings(**changes))

@@ -1,0 +1,96 @@
+import json
+
+import numpy as np
+import pytest
+
+from bodyexp.cli import main
+
+
+def test_help_explains_every_command(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    for cmd in ("run", "settings", "bench"):
+        assert cmd in out
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    out = capsys.readouterr().out
+    for opt in ("--world", "--width", "--case", "--seed", "--trials", "--json", "--out", "--set"):
+        assert opt in out
+
+
+def test_run_json_summary(capsys):
+    code = main(["run", "--width", "1200", "--case", "A", "--seed", "5", "--trials", "300",
+                 "--json", "--no-progress"])  # fmt: skip
+    assert code == 0
+    s = json.loads(capsys.readouterr().out)
+    for key in ("converged", "trials_to_convergence", "steps_at_convergence", "trials_run",
+                "env_steps", "outcomes", "seconds", "settings_hash"):  # fmt: skip
+        assert key in s
+    assert s["converged"] is True and s["trials_to_convergence"] == 214
+
+
+def test_run_readable_summary_and_out(capsys, tmp_path):
+    out = tmp_path / "r"
+    code = main(["run", "--world", "crossroad", "--width", "1000", "--case", "C", "--trials",
+                 "50", "--out", str(out), "--no-progress"])  # fmt: skip
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "crossroad width 1000 mm, case C" in text and "trials run 50" in text
+    q = np.load(out / "qtables.npz", allow_pickle=False)["q"]
+    assert q.shape == (2, 720, 5)
+
+
+def test_config_file_and_set(capsys, tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text("[learning]\nalpha = 0.1\n[run]\ntrials = 20\n")
+    assert main(["settings", "--config", str(f), "--set", "learning.gamma=0.5", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)["settings"]
+    assert s["learning"]["alpha"] == 0.1 and s["learning"]["gamma"] == 0.5
+    assert s["run"]["trials"] == 20
+
+
+def test_settings_lists_documentation(capsys):
+    assert main(["settings", "--width", "900"]) == 0
+    out = capsys.readouterr().out
+    assert "world.width = 900.0" in out and "(default 1500.0)" in out
+    assert "learning.alpha = 0.04" in out and "(P)" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["run", "--set", "learning.temperature=0"], "learning.temperature"),
+        (["run", "--set", "learning.alfa=1"], "unknown setting"),
+        (["run", "--width", "100"], "world.width"),
+        (["run", "--seed", "-3"], "seed"),
+        (["run", "--set", "oops"], "SECTION.KEY=VALUE"),
+        (["settings", "--config", "/nonexistent.toml"], "does not exist"),
+    ],
+)
+def test_bad_settings_exit_2_with_the_key_named(capsys, argv, words):
+    assert main(argv) == 2
+    assert words in capsys.readouterr().err
+
+
+def test_bad_choice_exits_2(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["run", "--case", "D"])
+    assert e.value.code == 2
+
+
+def test_out_must_not_be_a_file(capsys, tmp_path):
+    f = tmp_path / "file"
+    f.write_text("keep me")
+    assert main(["run", "--trials", "5", "--out", str(f)]) == 2
+    assert f.read_text() == "keep me"
+
+
+def test_bench_json(capsys):
+    code = main(["bench", "--bench-trials", "300", "--python-trials", "5", "--json"])
+    assert code == 0
+    b = json.loads(capsys.readouterr().out)
+    for key in ("steps_per_s", "decisions_per_s", "python_steps_per_s", "speedup"):
+        assert b[key] > 0
+    assert b["speedup"] == pytest.approx(b["steps_per_s"] / b["python_steps_per_s"], rel=0.01)

@@ -1,0 +1,116 @@
+import dataclasses
+
+import pytest
+
+from bodyexp import Settings, SettingsError, from_dict, load_toml
+from bodyexp.config import describe, parse_assignment
+from bodyexp.layout import n_actions, n_states
+
+
+def test_defaults_are_the_model_contract():
+    s = Settings()
+    assert (s.robot.diameter, s.robot.speed_min, s.robot.speed_max) == (300, 10, 40)
+    assert (s.robot.speed_step, s.robot.turn_step, s.robot.dt) == (2, 45, 1.0)
+    lr = s.learning
+    assert (lr.alpha, lr.gamma, lr.temperature, lr.mu, lr.collision_reward) == (
+        0.04, 0.9, 0.2, 0.1, -5)  # fmt: skip
+    assert s.run.max_steps == 3000 and s.run.convergence_streak == 100
+    assert s.sensing.near_distance == 1000 and s.sensing.wall_range == 500
+    assert s.sensing.fast_speed == 25 and s.sensing.goal_tolerance == 150
+    assert s.robot.initial_speed == 40 and s.adjustment.rule == "boltzmann"
+
+
+def test_state_and_action_counts_per_case():
+    assert n_states(Settings()) == 4320 and n_actions(Settings()) == 10
+    b = Settings().replace(**{"case.name": "B"})
+    assert n_states(b) == 4320 and n_actions(b) == 5
+    c = Settings().replace(**{"case.name": "C"})
+    assert n_states(c) == 720 and n_actions(c) == 5
+
+
+def test_settings_are_frozen():
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        Settings().learning.alpha = 0.5  # type: ignore[misc]
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "words"),
+    [
+        ("learning.temperature", 0, "learning.temperature"),
+        ("learning.temperature", -1, "> 0"),
+        ("learning.alpha", 0, "(0, 1]"),
+        ("learning.alpha", 1.5, "(0, 1]"),
+        ("learning.gamma", 2, "[0, 1]"),
+        ("world.name", "maze", "straightway, crossroad"),
+        ("case.name", "D", "A, B, C"),
+        ("adjustment.rule", "sometimes", "boltzmann, greedy, always, never"),
+        ("world.width", 299, "robot.diameter"),
+        ("robot.turn_step", 50, "divisor of 360"),
+        ("robot.initial_speed", 50, "[10, 40]"),
+        ("run.trials", 0, ">= 1"),
+        ("run.trials", "many", "an integer"),
+        ("learning.alpha", "fast", "a number"),
+        ("run.stop_at_convergence", "perhaps", "true or false"),
+        ("case.request_lifetime", -1, ">= 0"),
+    ],
+)
+def test_bad_values_name_the_key_and_what_is_allowed(key, value, words):
+    with pytest.raises(SettingsError) as e:
+        from_dict({key: value})
+    assert key in str(e.value) and words in str(e.value)
+
+
+def test_crossroad_wider_than_its_square_is_refused():
+    with pytest.raises(SettingsError, match="world.width"):
+        from_dict({"world.name": "crossroad", "world.width": 3100})
+
+
+@pytest.mark.parametrize("key", ["learning.alfa", "robots.diameter", "width"])
+def test_unknown_keys_are_errors(key):
+    with pytest.raises(SettingsError, match="unknown setting"):
+        from_dict({key: 1})
+
+
+def test_toml_nested_sections_and_dotted_overrides(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('[world]\nname = "crossroad"\nwidth = 1200\n[learning]\nalpha = 0.1\n')
+    s = load_toml(f)
+    assert s.world.name == "crossroad" and s.world.width == 1200.0 and s.learning.alpha == 0.1
+    s2 = s.replace(**{"learning.alpha": "0.2"})
+    assert s2.learning.alpha == 0.2 and s2.world.width == 1200.0
+
+
+def test_toml_errors(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text("[world\nwidth = 1")
+    with pytest.raises(SettingsError, match="not valid TOML"):
+        load_toml(f)
+    f.write_text("[world]\nlength_mm = 1")
+    with pytest.raises(SettingsError, match="world.length_mm"):
+        load_toml(f)
+    with pytest.raises(SettingsError, match="does not exist"):
+        load_toml(tmp_path / "missing.toml")
+
+
+def test_hash_is_stable_and_sensitive():
+    a = Settings()
+    assert a.hash == Settings().hash == from_dict({}).hash
+    assert len(a.hash) == 16
+    assert a.replace(**{"learning.alpha": 0.05}).hash != a.hash
+    # known value: changing it means every stored run's identity changes
+    assert a.to_json().startswith('{"adjustment":{"rule":"boltzmann"}')
+
+
+def test_parse_assignment():
+    assert parse_assignment("learning.alpha=0.3") == ("learning.alpha", "0.3")
+    with pytest.raises(SettingsError, match="SECTION.KEY=VALUE"):
+        parse_assignment("alpha")
+
+
+def test_every_setting_is_documented_with_its_source():
+    rows = describe()
+    assert len(rows) == sum(len(dataclasses.fields(type(getattr(Settings(), f.name))))
+                            for f in dataclasses.fields(Settings))  # fmt: skip
+    for key, _typ, _default, doc in rows:
+        assert doc, key
+        assert "(P" in doc or "(D" in doc or "D)" in doc or "P)" in doc, key

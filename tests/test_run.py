@@ -1,0 +1,168 @@
+import hashlib
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from bodyexp import run
+from bodyexp.layout import GOAL, OUTCOMES, TIMEOUT
+from conftest import settings
+
+GOLDEN = settings(**{"run.trials": 300, "world.width": 1200})
+
+
+def fingerprint(result) -> str:
+    h = hashlib.sha256(result.q.tobytes())
+    for name in sorted(result.records.columns):
+        h.update(result.records[name].tobytes())
+    return h.hexdigest()
+
+
+def test_golden_short_run():
+    r = run(GOLDEN, 5)
+    assert r.trials_to_convergence == 214
+    assert r.steps_at_convergence == 58.0
+    assert r.records["steps"][:10].tolist() == [20, 16, 22, 22, 12, 29, 19, 57, 27, 17]
+    assert r.records.outcome_counts() == {
+        "goal": 101, "robot_collision": 50, "wall_collision": 63, "timeout": 0}  # fmt: skip
+    assert hashlib.sha256(r.q.tobytes()).hexdigest().startswith("6dbfefef9ff8ae0f")
+
+
+def test_convergence_measures_follow_their_definition():
+    r = run(GOLDEN, 5)
+    k = r.trials_to_convergence
+    out = r.records["outcome"]
+    assert (out[k - 100 : k] == GOAL).all()
+    # no earlier streak of 100
+    run_len = 0
+    for o in out[: k - 1]:
+        run_len = run_len + 1 if o == GOAL else 0
+        assert run_len < 100
+    assert r.steps_at_convergence == pytest.approx(r.records["steps"][k - 100 : k].mean())
+    assert r.trials_run == k  # stops at convergence by default
+    longer = run(GOLDEN.replace(**{"run.stop_at_convergence": False}), 5)
+    assert longer.trials_run == 300 and longer.trials_to_convergence == k
+
+
+def test_same_seed_same_numbers_other_seed_other_numbers():
+    assert fingerprint(run(GOLDEN, 5)) == fingerprint(run(GOLDEN, 5))
+    assert fingerprint(run(GOLDEN, 6)) != fingerprint(run(GOLDEN, 5))
+
+
+SCRIPT = """
+import hashlib, sys
+sys.path.insert(0, {tests!r})
+from test_run import GOLDEN, fingerprint
+from bodyexp import run
+print(fingerprint(run(GOLDEN.replace(**{{"run.trials": {trials}}}), 5)))
+"""
+
+
+def _in_new_process(trials: int, disable_jit: bool) -> str:
+    env = dict(os.environ)
+    if disable_jit:
+        env["NUMBA_DISABLE_JIT"] = "1"
+    code = SCRIPT.format(tests=os.path.dirname(__file__), trials=trials)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True)  # fmt: skip
+    return out.stdout.strip().splitlines()[-1]
+
+
+def test_bit_identical_in_a_new_process():
+    assert _in_new_process(300, False) == fingerprint(run(GOLDEN, 5))
+
+
+def test_bit_identical_as_plain_python():
+    """NUMBA_DISABLE_JIT=1 runs the very same functions as Python: same bits."""
+    short = GOLDEN.replace(**{"run.trials": 40})
+    assert _in_new_process(40, True) == fingerprint(run(short, 5))
+
+
+@pytest.mark.parametrize(
+    ("changes", "outcome"),
+    [
+        ({"run.max_steps": 5}, "timeout"),
+        ({"world.start_offset": 1320, "robot.turn_step": 180}, "robot_collision"),
+        ({"world.width": 300, "robot.initial_speed": 10}, None),
+    ],
+)
+def test_termination_reasons(changes, outcome):
+    r = run(settings(**{"run.trials": 50, **changes}), 1)
+    counts = r.records.outcome_counts()
+    if outcome == "timeout":
+        assert counts["timeout"] == 50 and (r.records["steps"] == 5).all()
+    elif outcome == "robot_collision":
+        # 360 mm apart, only 180-degree turns: they meet within two steps or turn away
+        assert counts["robot_collision"] > 0
+    else:
+        # a road exactly one robot wide: any turn hits a wall at once
+        assert counts["wall_collision"] > 0
+
+
+def test_goal_outcome_and_reached_flags():
+    r = run(settings(**{"run.trials": 50, "sensing.goal_tolerance": 1950}), 1)
+    goal = r.records["outcome"] == GOAL
+    assert goal.any()
+    assert (r.records["reached_0"][goal] == 1).all() and (r.records["reached_1"][goal] == 1).all()
+    assert (r.records["outcome"] != TIMEOUT).all()
+
+
+def test_records_have_every_column_and_counts_add_up():
+    r = run(GOLDEN, 5)
+    n = r.trials_run
+    for name in ("outcome", "steps", "decisions_0", "requests_sent_1", "requests_accepted_0",
+                 "requests_refused_1", "reached_0", "return_0", "return_1"):  # fmt: skip
+        assert len(r.records[name]) == n
+    assert sum(r.records.outcome_counts().values()) == n
+    assert set(r.records.outcome_counts()) == set(OUTCOMES)
+    for i in (0, 1):
+        assert (r.records[f"requests_sent_{i}"] <= r.records[f"decisions_{i}"]).all()
+        seen = r.records[f"requests_accepted_{i}"] + r.records[f"requests_refused_{i}"]
+        assert (seen <= r.records[f"decisions_{i}"]).all()
+    s = r.summary()
+    json.dumps(s)
+    assert s["env_steps"] == int(r.records["steps"].sum())
+
+
+def test_case_c_sends_no_requests_and_b_accepts_none():
+    for case in "BC":
+        r = run(settings(**{"run.trials": 50, "case.name": case}), 2)
+        assert r.records["requests_sent_0"].sum() == 0
+        assert r.records["requests_accepted_1"].sum() == 0
+        assert r.q.shape == (2, 4320 if case == "B" else 720, 5)
+
+
+def test_never_rule_refuses_every_differing_request():
+    r = run(settings(**{"run.trials": 100, "adjustment.rule": "never"}), 3)
+    a = run(settings(**{"run.trials": 100, "adjustment.rule": "always"}), 3)
+    assert r.records["requests_refused_0"].sum() > 0
+    assert a.records["requests_refused_0"].sum() == 0
+    assert a.records["requests_accepted_0"].sum() > 0
+
+
+def test_trajectory_of_a_trial_matches_its_record():
+    r = run(GOLDEN, 5, trajectory_of=3)
+    tr = r.trajectory
+    steps = int(r.records["steps"][2])
+    assert len(tr["x_0"]) == steps + 1
+    assert tr["x_0"][0] == 500 and tr["x_1"][0] == 2500
+    assert tr["decided_0"].sum() == r.records["decisions_0"][2]
+    assert tr["reward_1"].sum() == pytest.approx(r.records["return_1"][2])
+    # recording changes nothing
+    assert fingerprint(r) == fingerprint(run(GOLDEN, 5))
+
+
+def test_save_writes_readable_files(tmp_path):
+    r = run(GOLDEN, 5)
+    r.save(tmp_path / "out")
+    files = sorted(p.name for p in (tmp_path / "out").iterdir())
+    assert files == ["qtables.npz", "settings.json", "summary.json", "trials.csv"]
+    q = np.load(tmp_path / "out" / "qtables.npz", allow_pickle=False)["q"]
+    np.testing.assert_array_equal(q, r.q)
+    lines = (tmp_path / "out" / "trials.csv").read_text().splitlines()
+    assert len(lines) == r.trials_run + 1 and lines[0].startswith("trial,outcome,steps")
+    saved = json.loads((tmp_path / "out" / "settings.json").read_text())
+    assert saved["settings_hash"] == GOLDEN.hash and saved["seed"] == 5

@@ -1,0 +1,71 @@
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bodyexp import SettingsError, crossroad, straightway
+from bodyexp.geometry import nearest_wall
+
+
+def brute_force_wall_distance(world, x, y, n=4001):
+    best = math.inf
+    for ax, ay, bx, by in world.segments:
+        t = np.linspace(0, 1, n)
+        px, py = ax + t * (bx - ax), ay + t * (by - ay)
+        best = min(best, float(np.min(np.hypot(px - x, py - y))))
+    return best
+
+
+def test_straightway_layout():
+    w = straightway(1200)
+    assert w.size == (3000.0, 1200.0)
+    assert w.starts.tolist() == [[500, 600], [2500, 600]]
+    assert w.goals.tolist() == [[2500, 600], [500, 600]]
+    assert w.headings.tolist() == [0, 180]
+    assert len(w.segments) == 4 and len(w.blocks) == 0
+
+
+def test_crossroad_layout():
+    w = crossroad(1000)
+    assert w.size == (3000.0, 3000.0)
+    assert len(w.blocks) == 4
+    assert w.blocks[0].tolist() == [0, 0, 1000, 1000]
+    assert w.starts.tolist() == [[500, 1500], [2500, 1500]]
+    # open square at full width: the same walls as a 3000-wide straightway
+    open_sq = crossroad(3000)
+    assert len(open_sq.blocks) == 0
+    assert sorted(map(tuple, open_sq.segments)) == sorted(map(tuple, straightway(3000).segments))
+
+
+def test_narrow_roads_are_refused():
+    with pytest.raises(SettingsError, match="radius"):
+        straightway(250).check(150)
+    with pytest.raises(SettingsError, match="world.width"):
+        crossroad(3200)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    width=st.sampled_from([600, 800, 1400, 2200, 3000]),
+    fx=st.floats(0.02, 0.98),
+    fy=st.floats(0.02, 0.98),
+)
+def test_nearest_wall_matches_brute_force_in_crossroads(width, fx, fy):
+    w = crossroad(width)
+    c = (3000 - width) / 2
+    # a point on the horizontal road
+    x, y = 3000 * fx, c + width * fy
+    d, px, py = nearest_wall(x, y, w.segments)
+    assert d == pytest.approx(brute_force_wall_distance(w, x, y), abs=2.0)
+    assert math.hypot(px - x, py - y) == pytest.approx(d)
+
+
+@settings(max_examples=60, deadline=None)
+@given(width=st.floats(300, 3000), fx=st.floats(0, 1), fy=st.floats(0, 1))
+def test_nearest_wall_in_straightway_is_the_nearest_side(width, fx, fy):
+    w = straightway(width)
+    x, y = 3000 * fx, width * fy
+    d, _, _ = nearest_wall(x, y, w.segments)
+    assert d == pytest.approx(min(x, 3000 - x, y, width - y), abs=1e-9)
