@@ -61,7 +61,7 @@ def test_bad_values_name_the_key_and_what_is_allowed(key, value, words):
 
 
 def test_crossroad_wider_than_its_square_is_refused():
-    with pytest.raises(SettingsError, match="world.width"):
+    with pytest.raises(SettingsError, match=r"world\.width"):
         from_dict({"world.name": "crossroad", "world.width": 3100})
 
 
@@ -86,7 +86,7 @@ def test_toml_errors(tmp_path):
     with pytest.raises(SettingsError, match="not valid TOML"):
         load_toml(f)
     f.write_text("[world]\nlength_mm = 1")
-    with pytest.raises(SettingsError, match="world.length_mm"):
+    with pytest.raises(SettingsError, match=r"world\.length_mm"):
         load_toml(f)
     with pytest.raises(SettingsError, match="does not exist"):
         load_toml(tmp_path / "missing.toml")
@@ -103,7 +103,7 @@ def test_hash_is_stable_and_sensitive():
 
 def test_parse_assignment():
     assert parse_assignment("learning.alpha=0.3") == ("learning.alpha", "0.3")
-    with pytest.raises(SettingsError, match="SECTION.KEY=VALUE"):
+    with pytest.raises(SettingsError, match=r"SECTION\.KEY=VALUE"):
         parse_assignment("alpha")
 
 

@@ -42,7 +42,7 @@ def test_crossroad_layout():
 def test_narrow_roads_are_refused():
     with pytest.raises(SettingsError, match="radius"):
         straightway(250).check(150)
-    with pytest.raises(SettingsError, match="world.width"):
+    with pytest.raises(SettingsError, match=r"world\.width"):
         crossroad(3200)
 
 

@@ -248,15 +248,32 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def _execution_args(p: argparse.ArgumentParser, default_db: str) -> None:
-    p.add_argument("--db", default=default_db,
-                   help=f"SQLite results database, created if missing (default {default_db})")
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="local worker processes (default: the machine's cores)")
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="run on this Dask scheduler (e.g. tcp://host:8786) instead; "
-                        "also read from $BODYEXP_SCHEDULER")
-    p.add_argument("--runs", type=int, default=None, metavar="N",
-                   help="runs (seeds) per point, overriding the file")
+    p.add_argument(
+        "--db",
+        default=default_db,
+        help=f"SQLite results database, created if missing (default {default_db})",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="local worker processes (default: the machine's cores)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="run on this Dask scheduler (e.g. tcp://host:8786) instead; "
+        "also read from $BODYEXP_SCHEDULER",
+    )
+    p.add_argument(
+        "--runs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="runs (seeds) per point, overriding the file",
+    )
     p.add_argument("--quick", action="store_true", help="the file's [quick] variant")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")  # fmt: skip
 
@@ -346,8 +363,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("experiment", metavar="sim1|sim2", help="sim1, sim2, or a sweep file")
     _execution_args(p, "results/bodyexp.db")
-    p.add_argument("--out", metavar="DIR", default=None,
-                   help="folder for figures and tables (default results/<sweep name>)")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default=None,
+        help="folder for figures and tables (default results/<sweep name>)",
+    )
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser(

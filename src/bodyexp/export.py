@@ -49,7 +49,9 @@ def export(store: Store, out: str | Path, fmt: str) -> list[Path]:
             import pyarrow as pa
             import pyarrow.parquet as pq
         except ImportError:
-            raise ValueError("--format parquet needs pyarrow: pip install 'bodyexp[parquet]'") from None
+            raise ValueError(
+                "--format parquet needs pyarrow: pip install 'bodyexp[parquet]'"
+            ) from None
         tcols = dict(trials)
         tcols["outcome"] = outcome.astype(str)
         for name, table in (("runs", pa.table(runs)), ("trials", pa.table(tcols))):

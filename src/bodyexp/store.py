@@ -120,13 +120,20 @@ class Store:
                     )
         else:
             self.path.parent.mkdir(parents=True, exist_ok=True)
+        if existed:
+            # look before touching: read-only, so a foreign file stays byte-identical
+            self.db = sqlite3.connect(f"file:{self.path}?mode=ro", uri=True, timeout=30)
+            try:
+                self._check()
+            except sqlite3.DatabaseError as e:
+                raise StoreError(f"{self.path} is damaged or not a database: {e}") from None
+            finally:
+                self.db.close()
         self.db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
         try:
             self.db.execute("PRAGMA journal_mode=WAL")
             self.db.execute("PRAGMA synchronous=NORMAL")
-            if existed:
-                self._check()
-            else:
+            if not existed:
                 self._create()
         except sqlite3.DatabaseError as e:
             self.db.close()
@@ -146,20 +153,16 @@ class Store:
         except sqlite3.OperationalError:
             meta = {}
         if meta.get("app") != APP:
-            self.db.close()
             raise StoreError(
                 f"{self.path} is an SQLite database but not a bodyexp results database; "
                 "refusing to touch it (give a new --db path)"
             )
         if meta.get("schema") != str(SCHEMA_VERSION):
-            self.db.close()
             raise StoreError(
-                f"{self.path} has schema {meta.get('schema')}, this bodyexp reads "
-                f"{SCHEMA_VERSION}"
+                f"{self.path} has schema {meta.get('schema')}, this bodyexp reads {SCHEMA_VERSION}"
             )
         ok = self.db.execute("PRAGMA quick_check").fetchone()[0]
         if ok != "ok":
-            self.db.close()
             raise StoreError(f"{self.path} failed its integrity check: {ok}")
 
     def transaction(self):

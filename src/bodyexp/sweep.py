@@ -104,8 +104,10 @@ def _widths(value: Any) -> list[float]:
             raise SettingsError(f"sweep.widths = {value!r}: needs step > 0 and stop >= start")
         n = int(round((stop - start) / step)) + 1
         return [start + k * step for k in range(n) if start + k * step <= stop + 1e-9]
-    if isinstance(value, list) and value and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+    if (
+        isinstance(value, list)
+        and value
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
     ):
         return [float(v) for v in value]
     raise SettingsError(f"sweep.widths = {value!r} is not allowed: a non-empty list of numbers")
@@ -154,8 +156,7 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
         key, sep, _ = sel.partition("=")
         if not sep or key not in axes:
             raise SettingsError(
-                f"{source}: overrides.{sel!r} must be AXIS=VALUE with AXIS one of "
-                f"{', '.join(axes)}"
+                f"{source}: overrides.{sel!r} must be AXIS=VALUE with AXIS one of {', '.join(axes)}"
             )
         overrides[sel] = flatten(changes)
     n_runs = _int("--runs" if runs is not None else "sweep.runs",
@@ -231,9 +232,7 @@ class _Executors:
             try:
                 from dask.distributed import Client
             except ImportError:
-                raise SettingsError(
-                    "--scheduler needs Dask: pip install 'bodyexp[dask]'"
-                ) from None
+                raise SettingsError("--scheduler needs Dask: pip install 'bodyexp[dask]'") from None
             if self.client is None:
                 self.client = Client(self.scheduler)
             return self.client.get_executor(pure=False)
@@ -288,7 +287,10 @@ def run_sweep(spec: SweepSpec, store: Store, *, workers: int | None = None,
                     raise
                 continue
             finally:
-                ex.shutdown(wait=False, cancel_futures=True)
+                if isinstance(ex, cf.ProcessPoolExecutor):
+                    ex.shutdown(wait=False, cancel_futures=True)
+                else:  # Dask's executor cancels what is pending when shut down
+                    ex.shutdown(wait=False)
     except KeyboardInterrupt:
         report.interrupted = True
     finally:

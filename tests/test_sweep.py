@@ -1,0 +1,255 @@
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bodyexp import SettingsError
+from bodyexp.store import Store, StoreError
+from bodyexp.sweep import load_spec, parse_spec, run_sweep
+
+SWEEP = """
+[sweep]
+name = "small"
+world = "straightway"
+widths = [800, 1500]
+cases = ["A", "C"]
+runs = 2
+trials = 400
+seed = 10
+"""
+
+# runs of even length that never converge, for killing a sweep mid-way
+SLOW = """
+[sweep]
+name = "slow"
+world = "straightway"
+widths = {{ start = 800, stop = 800, step = 100 }}
+cases = ["C"]
+runs = {runs}
+trials = 40000
+[settings.run]
+stop_at_convergence = false
+"""
+
+
+def content(path) -> dict:
+    """Everything a database holds about its runs, except wall times."""
+    with Store(path) as st:
+        out = {}
+        for r in st.runs():
+            row = {k: v for k, v in r.row.items()
+                   if k not in ("id", "started", "finished", "seconds")}  # fmt: skip
+            recs = st.records(r["id"])
+            out[(r["settings_hash"], r["seed"])] = (
+                row, {k: v.tobytes() for k, v in recs.items()})  # fmt: skip
+        return out
+
+
+def write(tmp_path, text, name="s.toml") -> Path:
+    f = tmp_path / name
+    f.write_text(text)
+    return f
+
+
+def test_spec_grid_seeds_and_overrides(tmp_path):
+    text = SWEEP + '\n[overrides."case.name=A"]\n"adjustment.rule" = "greedy"\n'
+    spec = load_spec(write(tmp_path, text))
+    tasks = spec.tasks()
+    assert len(tasks) == 2 * 2 * 2
+    assert [seed for _, seed in tasks[:2]] == [10, 11]
+    rules = {(s.case.name, s.adjustment.rule) for s, _ in tasks}
+    assert rules == {("A", "greedy"), ("C", "boltzmann")}
+    assert all(s.run.trials == 400 for s, _ in tasks)
+    rng = parse_spec({"sweep": {"name": "x", "world": "crossroad",
+                                "widths": {"start": 600, "stop": 3000, "step": 200}}})  # fmt: skip
+    assert rng.axes["world.width"] == [600.0 + 200 * k for k in range(13)]
+
+
+def test_shipped_experiments_match_the_paper():
+    from bodyexp.cli import config_path
+
+    s1 = load_spec(config_path("sim1"))
+    assert s1.axes["world.width"] == [800.0 + 100 * k for k in range(23)]
+    assert s1.runs == 4 and s1.axes["case.name"] == ["A", "B", "C"]
+    assert s1.points()[0].run.trials == 30000 and s1.points()[0].world.name == "straightway"
+    s2 = load_spec(config_path("sim2"))
+    assert s2.axes["world.width"] == [600.0 + 200 * k for k in range(13)]
+    assert s2.points()[0].run.trials == 100000 and s2.points()[0].world.name == "crossroad"
+    assert len(load_spec(config_path("sim1"), quick=True).axes["world.width"]) < 23
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        (SWEEP.replace("runs = 2", "rnus = 2"), "sweep.rnus"),
+        (SWEEP.replace("[800, 1500]", "[200, 1500]"), "world.width"),
+        (SWEEP.replace('["A", "C"]', '["A", "E"]'), "case.name"),
+        (SWEEP + "\n[setings]\n", "[setings]"),
+        (SWEEP + "\n[settings.learning]\nalpha = 7\n", "learning.alpha"),
+        (SWEEP + '\n[overrides."learning.alpha=1"]\n', "AXIS=VALUE"),
+        (SWEEP.replace("trials = 400", "trials = -4"), "sweep.trials"),
+        (SWEEP.replace("[800, 1500]", '"wide"'), "sweep.widths"),
+        (SWEEP.replace('world = "straightway"', ""), "sweep.world is missing"),
+        ("[sweep\n", "not valid TOML"),
+    ],
+)
+def test_bad_sweep_files_fail_with_the_key_named(tmp_path, text, words):
+    with pytest.raises(SettingsError) as e:
+        load_spec(write(tmp_path, text))
+    assert words in str(e.value)
+
+
+def test_bad_sweep_file_exits_2_on_the_cli(tmp_path, capsys):
+    from bodyexp.cli import main
+
+    f = write(tmp_path, SWEEP.replace("runs = 2", "runs = 0"))
+    assert main(["sweep", str(f), "--db", str(tmp_path / "x.db")]) == 2
+    assert "sweep.runs" in capsys.readouterr().err
+    assert not (tmp_path / "x.db").exists()
+
+
+def test_one_and_two_workers_give_identical_databases_and_resume_runs_nothing(tmp_path):
+    spec = load_spec(write(tmp_path, SWEEP))
+    for n in (1, 2):
+        with Store(tmp_path / f"w{n}.db") as st:
+            rep = run_sweep(spec, st, workers=n, progress=False)
+            assert rep.ran == 8 and rep.already == 0
+    assert content(tmp_path / "w1.db") == content(tmp_path / "w2.db")
+    with Store(tmp_path / "w1.db") as st:
+        rep = run_sweep(spec, st, workers=2, progress=False)
+        assert rep.ran == 0 and rep.already == 8
+        assert len(st.runs()) == 8
+
+
+def test_sweep_runs_equal_single_runs(tmp_path):
+    from bodyexp import run
+
+    spec = load_spec(write(tmp_path, SWEEP))
+    with Store(tmp_path / "a.db") as st:
+        run_sweep(spec, st, workers=1, progress=False)
+        s, seed = spec.tasks()[3]
+        stored = next(r for r in st.runs() if (r["settings_hash"], r["seed"]) == (s.hash, seed))
+        recs = st.records(stored["id"])
+    direct = run(s, seed)
+    for name, col in direct.records.columns.items():
+        np.testing.assert_array_equal(recs[name], col)
+    assert stored["trials_to_convergence"] == direct.trials_to_convergence
+
+
+def test_dask_cluster_gives_identical_records(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    spec = load_spec(write(tmp_path, SWEEP))
+    with Store(tmp_path / "local.db") as st:
+        run_sweep(spec, st, workers=2, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:  # fmt: skip
+        with Store(tmp_path / "dask.db") as st:
+            rep = run_sweep(spec, st, scheduler=cluster.scheduler_address, progress=False)
+            assert rep.ran == 8
+    assert content(tmp_path / "local.db") == content(tmp_path / "dask.db")
+
+
+def _start_sweep(f, db) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "bodyexp.cli", "sweep", str(f), "--db", str(db),
+         "--workers", "1", "--no-progress"],
+        start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+    )  # fmt: skip
+
+
+def _stored(db) -> int:
+    try:
+        con = sqlite3.connect(db, timeout=5)
+        try:
+            return con.execute("SELECT count(*) FROM runs").fetchone()[0]
+        finally:
+            con.close()
+    except sqlite3.OperationalError:
+        return 0
+
+
+def _wait_for_runs(proc, db, n, timeout=120.0) -> int:
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        k = _stored(db)
+        if k >= n or proc.poll() is not None:
+            return k
+        time.sleep(0.02)
+    raise AssertionError("sweep made no progress")
+
+
+def test_kill_9_mid_sweep_then_resume_equals_an_uninterrupted_sweep(tmp_path):
+    f = write(tmp_path, SLOW.format(runs=10))
+    db = tmp_path / "killed.db"
+    proc = _start_sweep(f, db)
+    k = _wait_for_runs(proc, db, 3)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.communicate()
+    assert 0 < k < 10, "the sweep must be killed mid-way"
+    con = sqlite3.connect(db)
+    assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    stored = con.execute("SELECT count(*) FROM runs").fetchone()[0]
+    blobs = con.execute("SELECT count(*) FROM trials").fetchone()[0]
+    con.close()
+    assert stored == blobs and 0 < stored < 10  # whole runs only
+    spec = load_spec(f)
+    with Store(db) as st:
+        rep = run_sweep(spec, st, workers=2, progress=False)
+    assert rep.already == stored and rep.ran == 10 - stored
+    with Store(tmp_path / "whole.db") as st:
+        run_sweep(spec, st, workers=2, progress=False)
+    assert content(db) == content(tmp_path / "whole.db")
+
+
+def test_ctrl_c_stops_and_keeps_finished_runs(tmp_path):
+    f = write(tmp_path, SLOW.format(runs=10))
+    db = tmp_path / "int.db"
+    proc = _start_sweep(f, db)
+    _wait_for_runs(proc, db, 2)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err.decode()
+    assert b"interrupted" in err
+    n = _stored(db)
+    assert 2 <= n < 10
+    with Store(db) as st:
+        assert len(st.runs()) == n
+        assert all(len(st.records(r["id"])["outcome"]) == 40000 for r in st.runs())
+
+
+def test_corrupt_or_foreign_databases_are_refused_untouched(tmp_path, capsys):
+    from bodyexp.cli import main
+
+    junk = tmp_path / "junk.db"
+    junk.write_bytes(b"not a database at all" * 10)
+    before = junk.read_bytes()
+    with pytest.raises(StoreError, match="not an SQLite database"):
+        Store(junk)
+    foreign = tmp_path / "foreign.db"
+    con = sqlite3.connect(foreign)
+    con.execute("CREATE TABLE people (name TEXT)")
+    con.execute("INSERT INTO people VALUES ('ada')")
+    con.commit()
+    con.close()
+    fbefore = foreign.read_bytes()
+    with pytest.raises(StoreError, match="not a bodyexp results database"):
+        Store(foreign)
+    f = write(tmp_path, SWEEP)
+    assert main(["sweep", str(f), "--db", str(junk), "--no-progress"]) == 2
+    assert main(["sweep", str(f), "--db", str(foreign), "--no-progress"]) == 2
+    assert "refusing" in capsys.readouterr().err
+    assert junk.read_bytes() == before and foreign.read_bytes() == fbefore
+    # a damaged bodyexp database: header intact, pages overwritten
+    good = tmp_path / "good.db"
+    Store(good).close()
+    data = bytearray(good.read_bytes())
+    data[100:4096] = b"\xff" * (4096 - 100)
+    good.write_bytes(bytes(data))
+    with pytest.raises(StoreError):
+        Store(good)
