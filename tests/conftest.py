@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bodyexp import Settings
-from bodyexp.layout import N_LF, N_RF, N_RI
+from bodyexp.layout import N_LF, N_LI, N_RF, N_RI
 from bodyexp.run import Model
 
 
@@ -24,12 +24,12 @@ class Sim:
         self.model = Model.build(s)
         self.rf = np.zeros((2, N_RF))
         self.ri = np.zeros((2, N_RI), dtype=np.int64)
+        self.li = np.zeros((2, N_LI), dtype=np.int64)
         self.lf = np.zeros((2, N_LF))
         self.reward = np.zeros(2)
         self.event = np.zeros(2, dtype=np.int64)
         w = self.model.world
-        reset(self.rf, self.ri, self.lf, w.segments, w.starts, w.goals, self.model.head0,
-              self.model.p)  # fmt: skip
+        reset(self.rf, self.ri, w.segments, w.starts, w.goals, self.model.head0, self.model.p)
 
     @property
     def p(self):

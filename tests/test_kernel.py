@@ -3,23 +3,23 @@
 import numpy as np
 import pytest
 
-from bodyexp.kernel import COLLIDED, NO_EVENT, REACHED, apply_action, credit, decide
+from bodyexp.kernel import COLLIDED, NO_EVENT, REACHED, apply_action
 from bodyexp.layout import (
     ACTIVE,
     GOAL,
     GPOW,
     HEAD,
-    PENDING,
+    L_PENDING,
     ROBOT_COLLISION,
     RSUM,
     RUNNING,
     SIGNAL,
     SPEED,
-    STATE,
     WALL_COLLISION,
     X,
     Y,
 )
+from bodyexp.learning import choose, credit
 from bodyexp.rng import seed_state
 
 
@@ -131,55 +131,51 @@ def test_both_goals_end_the_trial(sim_factory):
 
 
 def _pending(sim, i, state, action, rsum, gpow):
-    sim.ri[i, STATE], sim.ri[i, 5], sim.ri[i, PENDING] = state, action, 1
-    sim.lf[i, RSUM], sim.lf[i, GPOW] = rsum, gpow
+    sim.li[i] = (state, action, 1)
+    sim.lf[i] = (rsum, gpow)
 
 
 def test_credit_on_collision_and_goal_does_not_bootstrap(sim_factory):
     sim = sim_factory(**{"learning.q_init": 1.0})
-    m = sim.model
-    q = m.new_q()[0]
+    q = sim.model.new_q()[0]
     _pending(sim, 0, 10, 3, 2.0, 0.9)
-    credit(q, 0, -5.0, COLLIDED, True, sim.rf, sim.ri, sim.lf, m.world.goals, m.p, m.cos_t,
-           m.sin_t)  # fmt: skip
+    credit(q, 0, -5.0, True, False, 7, sim.li, sim.lf, sim.p)
     # R = 2 + 0.9 * -5; target R (no gamma^N max Q)
     assert q[10, 3] == pytest.approx(0.96 * 1.0 + 0.04 * (2.0 + 0.9 * -5.0))
-    assert sim.ri[0, PENDING] == 0
+    assert sim.li[0, L_PENDING] == 0
+    credit(q, 0, 1.0, True, False, 7, sim.li, sim.lf, sim.p)  # nothing pending: no change
+    assert q[10, 3] == pytest.approx(0.96 * 1.0 + 0.04 * (2.0 + 0.9 * -5.0))
 
 
 def test_credit_on_truncation_bootstraps(sim_factory):
     sim = sim_factory(**{"learning.q_init": 1.0})
-    m = sim.model
-    q = m.new_q()[0]
+    q = sim.model.new_q()[0]
+    q[7] = 3.0
     _pending(sim, 0, 10, 3, 0.0, 1.0)
-    credit(q, 0, 4.0, NO_EVENT, True, sim.rf, sim.ri, sim.lf, m.world.goals, m.p, m.cos_t,
-           m.sin_t)  # fmt: skip
-    assert q[10, 3] == pytest.approx(0.96 + 0.04 * (4.0 + 0.9 * 1.0))
+    credit(q, 0, 4.0, False, True, 7, sim.li, sim.lf, sim.p)
+    assert q[10, 3] == pytest.approx(0.96 + 0.04 * (4.0 + 0.9 * 3.0))
 
 
 def test_credit_mid_trial_accumulates_eq1(sim_factory):
     sim = sim_factory()
-    m = sim.model
-    q = m.new_q()[0]
+    q = sim.model.new_q()[0]
     _pending(sim, 0, 10, 3, 0.0, 1.0)
     for r in (1.0, 2.0, 3.0):
-        credit(q, 0, r, NO_EVENT, False, sim.rf, sim.ri, sim.lf, m.world.goals, m.p, m.cos_t,
-               m.sin_t)  # fmt: skip
+        credit(q, 0, r, False, False, 0, sim.li, sim.lf, sim.p)
     assert sim.lf[0, RSUM] == pytest.approx(1 + 0.9 * 2 + 0.81 * 3)
     assert sim.lf[0, GPOW] == pytest.approx(0.729)
     assert not q.any()
 
 
-def test_decide_closes_the_transition_and_credits_the_executed_action(sim_factory):
+def test_choose_closes_the_transition_and_credits_the_executed_action(sim_factory):
     sim = sim_factory(**{"adjustment.rule": "always"})
-    m = sim.model
-    q = m.new_q()[1]
+    q = sim.model.new_q()[1]
     s_new = sim.observe(1)
     q[s_new] = 0.5
     _pending(sim, 1, 99, 4, 1.0, 0.81)
     w = np.zeros(10)
-    a, selfish = decide(q, 1, s_new, 2, sim.ri, sim.rf, sim.lf, m.p, seed_state(0), w)
+    a, selfish = choose(q, 1, s_new, 2, sim.li, sim.lf, sim.p, seed_state(0), w)
     assert q[99, 4] == pytest.approx(0.04 * (1.0 + 0.81 * 0.5))
     assert a == 2 and 0 <= selfish < 10  # the request obeyed
-    assert sim.ri[1, 5] == 2 and sim.ri[1, STATE] == s_new  # executed action recorded
-    assert sim.lf[1, RSUM] == 0 and sim.lf[1, GPOW] == 1
+    assert sim.li[1].tolist() == [s_new, 2, 1]  # the new transition: the executed action
+    assert sim.lf[1].tolist() == [0.0, 1.0]

@@ -15,18 +15,16 @@ from .jit import jit
 from .layout import (
     ACTION,
     ACTIVE,
-    ALPHA,
     CASE,
     CASE_A,
     CASE_B,
     DGOAL,
     DIAMETER,
+    DSTATE,
     DT,
     FASTER,
-    GAMMA,
     GOAL,
     GOAL_TOL,
-    GPOW,
     HEAD,
     LEFT,
     LIFETIME,
@@ -35,11 +33,11 @@ from .layout import (
     N_ACTIONS,
     N_HEAD,
     N_LF,
+    N_LI,
     N_MOVES,
     N_RF,
     N_RI,
     N_TRAJ,
-    PENDING,
     R_ACC,
     R_COLL,
     R_DEC,
@@ -51,14 +49,11 @@ from .layout import (
     RADIUS,
     RIGHT,
     ROBOT_COLLISION,
-    RSUM,
-    RULE,
     RUNNING,
     SIG_AGE,
     SIGNAL,
     SLOWER,
     SPEED,
-    STATE,
     STOP_AT_CONV,
     STREAK,
     T_ACTION,
@@ -71,7 +66,6 @@ from .layout import (
     T_SPEED,
     T_X,
     T_Y,
-    TEMP,
     TIMEOUT,
     V0,
     VMAX,
@@ -84,7 +78,7 @@ from .layout import (
     X,
     Y,
 )
-from .learning import adjust, boltzmann, smdp_update
+from .learning import choose, credit, reset_learner
 from .sensing import observe
 
 #: Per-robot events of a step.
@@ -92,7 +86,7 @@ NO_EVENT, COLLIDED, REACHED = 0, 1, 2
 
 
 @jit
-def reset(rf, ri, lf, segments, starts, goals, head0, p):
+def reset(rf, ri, segments, starts, goals, head0, p):
     """Put both robots at their starts, heading ``head0``, at the initial speed."""
     for i in range(2):
         rf[i, X] = starts[i, 0]
@@ -104,11 +98,8 @@ def reset(rf, ri, lf, segments, starts, goals, head0, p):
         ri[i, ACTIVE] = 1
         ri[i, SIGNAL] = -1
         ri[i, SIG_AGE] = 0
-        ri[i, STATE] = -1
+        ri[i, DSTATE] = -1
         ri[i, ACTION] = -1
-        ri[i, PENDING] = 0
-        lf[i, RSUM] = 0.0
-        lf[i, GPOW] = 1.0
 
 
 @jit
@@ -206,52 +197,6 @@ def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event):
 
 
 @jit
-def decide(qi, i, s, seen, ri, rf, lf, p, rng, w):
-    """Robot ``i`` decides in its new state ``s``, having seen request ``seen`` (-1 none).
-
-    Closes the pending SMDP transition with ``s`` as s' (Eq. 2), draws the selfish
-    action (Eq. 3), lets the action adjustment answer the request, and executes the
-    result. ``w`` is scratch space. Returns (executed action, selfish action).
-    """
-    n_act = int(p[N_ACTIONS])
-    if ri[i, PENDING] == 1:
-        smdp_update(qi, ri[i, STATE], ri[i, ACTION], lf[i, RSUM], lf[i, GPOW], s, n_act,
-                    p[ALPHA], False)  # fmt: skip
-    selfish = boltzmann(qi, s, n_act, p[TEMP], rng, w)
-    a = adjust(qi, s, selfish, seen, int(p[RULE]), p[TEMP], rng)
-    apply_action(i, a, rf, ri, p)
-    ri[i, STATE] = s
-    ri[i, PENDING] = 1
-    lf[i, RSUM] = 0.0
-    lf[i, GPOW] = 1.0
-    return a, selfish
-
-
-@jit
-def credit(qi, i, r, ev, ends, rf, ri, lf, goals, p, cos_t, sin_t):
-    """After a step, robot ``i`` adds its reward ``r`` to Eq. 1's discounted sum.
-
-    On its own goal or collision (``ev``) the transition closes with no bootstrap
-    term; when the trial ends for another reason (``ends``: the other robot's wall
-    collision, the step limit) it closes bootstrapping from the robot's current state.
-    """
-    if ri[i, PENDING] == 0:
-        return
-    lf[i, RSUM] += lf[i, GPOW] * r
-    lf[i, GPOW] *= p[GAMMA]
-    n_act = int(p[N_ACTIONS])
-    if ev != NO_EVENT:
-        smdp_update(qi, ri[i, STATE], ri[i, ACTION], lf[i, RSUM], lf[i, GPOW], 0, n_act,
-                    p[ALPHA], True)  # fmt: skip
-        ri[i, PENDING] = 0
-    elif ends:
-        s2 = observe(i, rf, ri, goals, p, cos_t, sin_t)
-        smdp_update(qi, ri[i, STATE], ri[i, ACTION], lf[i, RSUM], lf[i, GPOW], s2, n_act,
-                    p[ALPHA], False)  # fmt: skip
-        ri[i, PENDING] = 0
-
-
-@jit
 def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, rec_f, traj):
     """One trial with learning; per-trial counts into ``rec_i`` / ``rec_f`` (one row).
 
@@ -260,6 +205,7 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
     """
     rf = np.empty((2, N_RF))
     ri = np.empty((2, N_RI), dtype=np.int64)
+    li = np.empty((2, N_LI), dtype=np.int64)
     lf = np.empty((2, N_LF))
     reward = np.zeros(2)
     event = np.zeros(2, dtype=np.int64)
@@ -267,7 +213,9 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
     seen = np.zeros(2, dtype=np.int64)
     was_active = np.zeros(2, dtype=np.int64)
     w = np.empty(int(p[N_ACTIONS]))
-    reset(rf, ri, lf, segments, starts, goals, head0, p)
+    reset(rf, ri, segments, starts, goals, head0, p)
+    for i in range(2):
+        reset_learner(i, li, lf)
     for c in range(rec_i.shape[0]):
         rec_i[c] = 0
     rec_f[0] = 0.0
@@ -286,8 +234,10 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
         for i in range(2):
             decided = False
             selfish = -1
-            if ri[i, ACTIVE] == 1 and obs[i] != ri[i, STATE]:
-                a, selfish = decide(q[i], i, obs[i], seen[i], ri, rf, lf, p, rng, w)
+            if ri[i, ACTIVE] == 1 and obs[i] != ri[i, DSTATE]:
+                a, selfish = choose(q[i], i, obs[i], seen[i], li, lf, p, rng, w)
+                apply_action(i, a, rf, ri, p)
+                ri[i, DSTATE] = obs[i]
                 rec_i[R_DEC + i] += 1
                 if a >= N_MOVES:
                     rec_i[R_SENT + i] += 1
@@ -311,7 +261,9 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
                 rec_i[R_REACHED + i] = 1
             if record:
                 traj[t - 1, i * N_TRAJ + T_REWARD] = reward[i]
-            credit(q[i], i, reward[i], event[i], ends, rf, ri, lf, goals, p, cos_t, sin_t)
+            truncated = ends and event[i] == NO_EVENT
+            s_next = observe(i, rf, ri, goals, p, cos_t, sin_t) if truncated else 0
+            credit(q[i], i, reward[i], event[i] != NO_EVENT, truncated, s_next, li, lf, p)
     if record:
         for i in range(2):
             _record(traj, t, i, rf, ri, False, -1, -1)

@@ -35,11 +35,17 @@ KEEP, SLOWER, FASTER, LEFT, RIGHT = 0, 1, 2, 3, 4
 X, Y, SPEED, DGOAL, WALL_D, WALL_X, WALL_Y = 0, 1, 2, 3, 4, 5, 6
 N_RF = 7
 #: ri columns: heading index, active (not at goal), outgoing signal (request in A,
-#: latest move in B, -1 none), its age in steps, state and executed action of the
-#: last decision (-1 none), whether an SMDP update is pending.
-HEAD, ACTIVE, SIGNAL, SIG_AGE, STATE, ACTION, PENDING = 0, 1, 2, 3, 4, 5, 6
-N_RI = 7
-#: lf columns (learner): discounted reward sum since the last decision, gamma^N.
+#: latest move in B, -1 none), its age in steps, the state at the robot's last
+#: decision (-1 none: a robot decides whenever its state differs from it), the action
+#: executed at that decision (-1 none).
+HEAD, ACTIVE, SIGNAL, SIG_AGE, DSTATE, ACTION = 0, 1, 2, 3, 4, 5
+N_RI = 6
+
+# --- learner rows (one per robot; the SMDP transition in progress) ---------------
+#: li columns: state and executed action of the transition, whether one is pending.
+L_STATE, L_ACTION, L_PENDING = 0, 1, 2
+N_LI = 3
+#: lf columns: discounted reward sum since the decision (Eq. 1), gamma^N.
 RSUM, GPOW = 0, 1
 N_LF = 2
 

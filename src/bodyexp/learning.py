@@ -9,7 +9,21 @@ from __future__ import annotations
 import math
 
 from .jit import jit
-from .layout import RULE_ALWAYS, RULE_BOLTZMANN, RULE_GREEDY
+from .layout import (
+    ALPHA,
+    GAMMA,
+    GPOW,
+    L_ACTION,
+    L_PENDING,
+    L_STATE,
+    N_ACTIONS,
+    RSUM,
+    RULE,
+    RULE_ALWAYS,
+    RULE_BOLTZMANN,
+    RULE_GREEDY,
+    TEMP,
+)
 from .rng import uniform
 
 
@@ -90,3 +104,54 @@ def smdp_update(q, s, a, rsum, gpow, s_next, n, alpha, terminal):
                 m = q[s_next, b]
         target += gpow * m
     q[s, a] = (1.0 - alpha) * q[s, a] + alpha * target
+
+
+@jit
+def reset_learner(i, li, lf):
+    """No transition pending for robot ``i`` (the start of a trial)."""
+    li[i, L_STATE] = -1
+    li[i, L_ACTION] = -1
+    li[i, L_PENDING] = 0
+    lf[i, RSUM] = 0.0
+    lf[i, GPOW] = 1.0
+
+
+@jit
+def choose(qi, i, s, seen, li, lf, p, rng, w):
+    """Robot ``i``'s decision in its new state ``s``, having seen request ``seen``.
+
+    Closes the pending SMDP transition with ``s`` as s' (Eq. 2), draws the selfish
+    action (Eq. 3), and lets the action adjustment answer the request (-1: none). The
+    new transition starts with the action to execute. ``w`` is scratch space.
+    Returns (action to execute, selfish action).
+    """
+    n_act = int(p[N_ACTIONS])
+    if li[i, L_PENDING] == 1:
+        smdp_update(qi, li[i, L_STATE], li[i, L_ACTION], lf[i, RSUM], lf[i, GPOW], s, n_act,
+                    p[ALPHA], False)  # fmt: skip
+    selfish = boltzmann(qi, s, n_act, p[TEMP], rng, w)
+    a = adjust(qi, s, selfish, seen, int(p[RULE]), p[TEMP], rng)
+    li[i, L_STATE] = s
+    li[i, L_ACTION] = a
+    li[i, L_PENDING] = 1
+    lf[i, RSUM] = 0.0
+    lf[i, GPOW] = 1.0
+    return a, selfish
+
+
+@jit
+def credit(qi, i, r, terminal, truncated, s_next, li, lf, p):
+    """Robot ``i`` receives reward ``r`` for a step: Eq. 1's sum grows by gamma^N r.
+
+    ``terminal`` (its own goal or collision) closes the transition with no bootstrap
+    term; ``truncated`` (the trial ends for another reason: the other robot's wall
+    collision, the step limit) closes it bootstrapping from ``s_next``, its state now.
+    """
+    if li[i, L_PENDING] == 0:
+        return
+    lf[i, RSUM] += lf[i, GPOW] * r
+    lf[i, GPOW] *= p[GAMMA]
+    if terminal or truncated:
+        smdp_update(qi, li[i, L_STATE], li[i, L_ACTION], lf[i, RSUM], lf[i, GPOW], s_next,
+                    int(p[N_ACTIONS]), p[ALPHA], terminal)  # fmt: skip
+        li[i, L_PENDING] = 0
