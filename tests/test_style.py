@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_ruff(args):
     if importlib.util.find_spec("ruff") is None:
         pytest.skip("ruff is not installed (pip install 'bodyexp[test]')")
-    cmd = [sys.executable, "-m", "ruff", *args, "src", "tests", "benchmarks"]
+    cmd = [sys.executable, "-m", "ruff", *args, "src", "tests", "benchmarks", "examples"]
     proc = subprocess.run(cmd, cwd=ROOT,
                           capture_output=True, text=True)  # fmt: skip
     assert proc.returncode == 0, proc.stdout + proc.stderr

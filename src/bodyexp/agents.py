@@ -1,0 +1,83 @@
+"""bodyexp's own SMDP Q-learners, driven through the multi-agent environment's API.
+
+They call the same compiled learning functions as the trial loop
+(:func:`bodyexp.learning.choose`, :func:`bodyexp.learning.credit`) and draw from one
+random stream in the same order (robot 0 first), so a run driven through
+:mod:`bodyexp.env` gives exactly the records and Q-tables of :func:`bodyexp.run`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .config import Settings
+from .layout import N_LF, N_LI, N_MOVES, state_shape
+from .learning import choose, credit, reset_learner
+from .rng import seed_state
+from .run import Model
+
+AGENTS = ("robot_0", "robot_1")
+
+
+class SMDPQLearners:
+    """Two independent SMDP Q-learners with Boltzmann selection and action adjustment."""
+
+    def __init__(self, settings: Settings, seed: int):
+        self.model = Model.build(settings)
+        self.q = self.model.new_q()
+        self.rng = seed_state(seed)
+        self.li = np.zeros((2, N_LI), dtype=np.int64)
+        self.lf = np.zeros((2, N_LF))
+        self.w = np.zeros(self.q.shape[2])
+        self.shape = state_shape(self.model.settings)
+        self.case_a = self.model.settings.case.name == "A"
+        self.start_trial()
+
+    def start_trial(self) -> None:
+        for i in range(2):
+            reset_learner(i, self.li, self.lf)
+
+    def state(self, observation: Any) -> int:
+        """Flat state index of an observation (MultiDiscrete vector or Discrete index)."""
+        if np.ndim(observation) == 0:
+            return int(observation)
+        return int(np.ravel_multi_index(tuple(int(v) for v in observation), self.shape))
+
+    def request(self, observation: Any) -> int:
+        """The request in an observation (case A), -1 for none."""
+        if not self.case_a:
+            return -1
+        comm = np.unravel_index(self.state(observation), self.shape)[4]
+        return int(comm) if comm < N_MOVES else -1
+
+    def act(self, observations: dict, infos: dict) -> tuple[dict, dict]:
+        """Actions for every agent; the choice happens at decision points only.
+
+        Returns (actions, choices) where choices[agent] = (executed, selfish, request).
+        """
+        actions, choices = {}, {}
+        for i, agent in enumerate(AGENTS):
+            if agent not in observations:
+                continue
+            if not infos[agent]["decision"]:
+                actions[agent] = 0  # ignored by the environment: the robot holds
+                continue
+            s = self.state(observations[agent])
+            seen = self.request(observations[agent])
+            a, selfish = choose(self.q[i], i, s, seen, self.li, self.lf, self.model.p,
+                                self.rng, self.w)  # fmt: skip
+            actions[agent] = int(a)
+            choices[agent] = (int(a), int(selfish), seen)
+        return actions, choices
+
+    def learn(self, observations: dict, rewards: dict, terminations: dict,
+              truncations: dict) -> None:  # fmt: skip
+        """Credit each agent's reward (Eq. 1); close transitions that end (Eq. 2)."""
+        for i, agent in enumerate(AGENTS):
+            if agent not in rewards:
+                continue
+            credit(self.q[i], i, float(rewards[agent]), bool(terminations[agent]),
+                   bool(truncations[agent]), self.state(observations[agent]), self.li,
+                   self.lf, self.model.p)  # fmt: skip

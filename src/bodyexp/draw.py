@@ -1,0 +1,112 @@
+"""Drawing the world and the robots with matplotlib: one scene for every picture.
+
+The environment's ``render``, the animations and the trajectory plots all draw with
+:class:`Scene`, to scale, in mm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .config import Settings
+from .world import World
+
+ROBOT_COLORS = ("tab:red", "tab:blue")
+MOVE_NAMES = ("keep", "slower", "faster", "left", "right")
+
+
+@dataclass
+class RobotView:
+    """What is drawn of one robot in one frame."""
+
+    x: float
+    y: float
+    heading: float  # degrees
+    speed: float
+    trail: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    active: bool = True
+
+
+@dataclass
+class RequestView:
+    """A request drawn from sender to receiver; ``accepted`` None = not answered yet."""
+
+    sender: int
+    move: int
+    accepted: bool | None = None
+
+
+class Scene:
+    """Artists for a world and two robots, updated frame by frame."""
+
+    def __init__(self, ax, world: World, settings: Settings, title: str = ""):
+        from matplotlib.patches import Circle, Rectangle
+
+        self.ax = ax
+        self.world = world
+        self.radius = settings.robot.diameter / 2
+        w, h = world.size
+        ax.add_patch(Rectangle((0, 0), w, h, fill=False, lw=2, color="black"))
+        for x0, y0, x1, y1 in world.blocks:
+            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.35"))
+        for i, (gx, gy) in enumerate(world.goals):
+            ax.plot(gx, gy, marker="x", ms=10, mew=2, color=ROBOT_COLORS[i])
+            ax.add_patch(Circle((gx, gy), settings.sensing.goal_tolerance, fill=False,
+                                ls=":", color=ROBOT_COLORS[i]))  # fmt: skip
+        pad = 0.04 * max(w, h)
+        ax.set_xlim(-pad, w + pad)
+        ax.set_ylim(-pad, h + pad)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel("y [mm]")
+        if title:
+            ax.set_title(title, fontsize=9)
+        self.bodies, self.sense, self.arrows, self.trails = [], [], [], []
+        for i in range(2):
+            c = ROBOT_COLORS[i]
+            self.trails.append(ax.plot([], [], lw=1, color=c, alpha=0.6)[0])
+            ring = Circle((0, 0), settings.sensing.wall_range, fill=False, ls="--", lw=0.6, color=c)
+            self.sense.append(ax.add_patch(ring))
+            self.bodies.append(ax.add_patch(Circle((0, 0), self.radius, color=c, alpha=0.8)))
+            self.arrows.append(ax.annotate("", xy=(0, 0), xytext=(0, 0),
+                                           arrowprops={"arrowstyle": "->", "lw": 1.5}))  # fmt: skip
+        self.request_arrow = ax.annotate("", xy=(0, 0), xytext=(0, 0), visible=False,
+                                         arrowprops={"arrowstyle": "-|>", "lw": 2,
+                                                     "color": "tab:purple"})  # fmt: skip
+        self.request_text = ax.text(0, 0, "", fontsize=8, color="tab:purple", ha="center")
+        self.info = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", fontsize=8,
+                            family="monospace")  # fmt: skip
+
+    def update(self, robots: list[RobotView], request: RequestView | None = None,
+               text: str = "") -> None:  # fmt: skip
+        for i, r in enumerate(robots):
+            self.bodies[i].center = (r.x, r.y)
+            self.bodies[i].set_alpha(0.8 if r.active else 0.35)
+            self.sense[i].center = (r.x, r.y)
+            self.sense[i].set_visible(r.active)
+            length = self.radius + 8 * r.speed
+            h = np.radians(r.heading)
+            self.arrows[i].xy = (r.x + length * np.cos(h), r.y + length * np.sin(h))
+            self.arrows[i].set_position((r.x, r.y))
+            self.trails[i].set_data(r.trail[:, 0], r.trail[:, 1]) if len(r.trail) else None
+        if request is None:
+            self.request_arrow.set_visible(False)
+            self.request_text.set_text("")
+        else:
+            s, t = robots[request.sender], robots[1 - request.sender]
+            self.request_arrow.set_position((s.x, s.y))
+            self.request_arrow.xy = (t.x, t.y)
+            self.request_arrow.set_visible(True)
+            answer = {None: "", True: ": accepted", False: ": refused"}[request.accepted]
+            self.request_text.set_position(((s.x + t.x) / 2, (s.y + t.y) / 2 + 1.3 * self.radius))
+            self.request_text.set_text(f"robot {request.sender}: please "
+                                       f"{MOVE_NAMES[request.move]}{answer}")  # fmt: skip
+        self.info.set_text(text)
+
+
+def figure_rgb(fig) -> np.ndarray:
+    """The figure as an (height, width, 3) uint8 array."""
+    fig.canvas.draw()
+    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()

@@ -1,0 +1,238 @@
+"""The paper's task as a PettingZoo ``ParallelEnv`` (``pip install 'bodyexp[env]'``).
+
+The environment calls the very functions the compiled trial loop calls
+(:func:`bodyexp.kernel.reset`, :func:`bodyexp.kernel.apply_action`,
+:func:`bodyexp.kernel.advance`, :func:`bodyexp.sensing.observe`); only the choice of
+actions comes from outside. One ``step`` is one decision cycle dt for both robots.
+
+SMDP semantics: an agent's action takes effect only at a *decision point*, a step where
+its discrete state differs from its state at its previous decision (``infos[agent]
+["decision"]``); at other steps the robot holds its speed and heading (and its request
+stands) and the action is ignored. Terminations are a robot's own goal or collision;
+truncations end a robot's episode for another reason (the other robot's wall
+collision, the step limit), as in the model's bootstrap rule.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import numpy as np
+
+try:
+    from gymnasium import spaces
+    from pettingzoo import ParallelEnv
+except ImportError as e:  # pragma: no cover
+    raise ImportError("bodyexp.env needs PettingZoo: pip install 'bodyexp[env]'") from e
+
+from .config import Settings
+from .kernel import NO_EVENT, REACHED, advance, apply_action, reset
+from .layout import (
+    ACTIVE,
+    CASE,
+    CASE_A,
+    DSTATE,
+    HEAD,
+    N_RF,
+    N_RI,
+    OUTCOMES,
+    RUNNING,
+    SIGNAL,
+    SPEED,
+    TIMEOUT,
+    X,
+    Y,
+    n_actions,
+    state_shape,
+)
+from .run import Model
+from .sensing import observe
+
+AGENTS = ("robot_0", "robot_1")
+
+
+class BodyExpEnv(ParallelEnv):
+    """Two robots, a straightway or a crossroad; observations are Table 2's state."""
+
+    metadata: ClassVar[dict] = {
+        "name": "bodyexp_v0", "render_modes": ["rgb_array"], "is_parallelizable": True}  # fmt: skip
+
+    def __init__(self, settings: Settings | None = None, render_mode: str | None = None,
+                 flat_observation: bool = False):  # fmt: skip
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode = {render_mode!r} is not allowed: None or 'rgb_array'")
+        self.settings = (settings or Settings()).validate()
+        self.model = Model.build(self.settings)
+        self.render_mode = render_mode
+        self.flat_observation = flat_observation
+        self.possible_agents = list(AGENTS)
+        self.agents: list[str] = []
+        self._shape = state_shape(self.settings)
+        n_states = math.prod(self._shape)
+        obs_space = spaces.Discrete(n_states) if flat_observation else spaces.MultiDiscrete(
+            np.array(self._shape, dtype=np.int64))  # fmt: skip
+        self.observation_spaces = {a: obs_space for a in AGENTS}
+        self.action_spaces = {a: spaces.Discrete(n_actions(self.settings)) for a in AGENTS}
+        self.rf = np.zeros((2, N_RF))
+        self.ri = np.zeros((2, N_RI), dtype=np.int64)
+        self._reward = np.zeros(2)
+        self._event = np.zeros(2, dtype=np.int64)
+        self._state = np.zeros(2, dtype=np.int64)
+        self.t = 0
+        self._trails: list[list[tuple[float, float]]] = [[], []]
+        self._last_request: tuple[int, int, bool | None] | None = None
+        self._fig = None
+        self._scene = None
+
+    def observation_space(self, agent: str) -> spaces.Space:
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Space:
+        return self.action_spaces[agent]
+
+    # --- the API ---------------------------------------------------------------------
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Both robots at their starts. The dynamics use no random numbers; ``seed``
+        seeds the action spaces (for ``sample()``)."""
+        if seed is not None:
+            for k, a in enumerate(AGENTS):
+                self.action_spaces[a].seed(seed + k)
+                self.observation_spaces[a].seed(seed + k)
+        m = self.model
+        w = m.world
+        reset(self.rf, self.ri, w.segments, w.starts, w.goals, m.head0, m.p)
+        self.t = 0
+        self.agents = list(AGENTS)
+        self._trails = [[(float(x), float(y))] for x, y in w.starts]
+        self._last_request = None
+        for i in range(2):
+            self._state[i] = self._observe(i)
+        obs = {a: self._obs(i) for i, a in enumerate(AGENTS)}
+        infos = {a: self._info(i, -1, None, NO_EVENT, None) for i, a in enumerate(AGENTS)}
+        return obs, infos
+
+    def step(self, actions: dict[str, Any]):
+        m = self.model
+        alive = [AGENTS.index(a) for a in self.agents]
+        executed = {i: -1 for i in alive}
+        accepted: dict[int, bool | None] = {i: None for i in alive}
+        seen = {i: self._request_seen(i) for i in alive}
+        decisions = {i: self._is_decision(i) for i in alive}
+        for i in alive:
+            agent = AGENTS[i]
+            if agent not in actions:
+                raise ValueError(f"step: no action for {agent}; agents are {self.agents}")
+            a = actions[agent]
+            if not self.action_spaces[agent].contains(np.int64(a)):
+                n = self.action_spaces[agent].n
+                raise ValueError(f"step: action {a!r} of {agent} is not allowed: 0..{n - 1}")
+            if decisions[i]:
+                a = int(a)
+                apply_action(i, a, self.rf, self.ri, m.p)
+                self.ri[i, DSTATE] = self._state[i]
+                executed[i] = a
+                if seen[i] >= 0:
+                    accepted[i] = a == seen[i]
+                    self._last_request = (1 - i, int(seen[i]), accepted[i])
+                if a >= 5:
+                    self._last_request = (i, a - 5, None)
+        status = advance(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,
+                         m.sin_t, self._reward, self._event)  # fmt: skip
+        self.t += 1
+        ends = status != RUNNING or self.t >= int(self.settings.run.max_steps)
+        outcome = None
+        if ends:
+            outcome = OUTCOMES[TIMEOUT if status == RUNNING else status]
+        for i in range(2):
+            self._trails[i].append((float(self.rf[i, X]), float(self.rf[i, Y])))
+            self._state[i] = self._observe(i)
+        obs, rewards, terms, truncs, infos = {}, {}, {}, {}, {}
+        for i in alive:
+            a = AGENTS[i]
+            obs[a] = self._obs(i)
+            rewards[a] = float(self._reward[i])
+            terms[a] = bool(self._event[i] != NO_EVENT)
+            truncs[a] = bool(ends and not terms[a])
+            infos[a] = self._info(i, executed[i], accepted[i], int(self._event[i]), outcome)
+        self.agents = [AGENTS[i] for i in alive if not (terms[AGENTS[i]] or truncs[AGENTS[i]])]
+        return obs, rewards, terms, truncs, infos
+
+    # --- helpers ---------------------------------------------------------------------
+    def _observe(self, i: int) -> int:
+        m = self.model
+        return int(observe(i, self.rf, self.ri, m.world.goals, m.p, m.cos_t, m.sin_t))
+
+    def _obs(self, i: int):
+        s = int(self._state[i])
+        if self.flat_observation:
+            return s
+        return np.array(np.unravel_index(s, self._shape), dtype=np.int64)
+
+    def _is_decision(self, i: int) -> bool:
+        return bool(self.ri[i, ACTIVE] == 1 and self._state[i] != self.ri[i, DSTATE])
+
+    def _request_seen(self, i: int) -> int:
+        if int(self.model.p[CASE]) != CASE_A:
+            return -1
+        return int(self.ri[1 - i, SIGNAL])
+
+    def _info(self, i: int, executed: int, accepted: bool | None, event: int,
+              outcome: str | None) -> dict[str, Any]:  # fmt: skip
+        return {
+            "decision": self._is_decision(i),
+            "state": int(self._state[i]),
+            "request": self._request_seen(i),
+            "message": int(self.ri[1 - i, SIGNAL]),
+            "executed": executed,
+            "accepted": accepted,
+            "event": {NO_EVENT: None, REACHED: "goal"}.get(event, "collision"),
+            "outcome": outcome,
+            "step": self.t,
+        }
+
+    def render(self):
+        """An RGB frame (``render_mode="rgb_array"``) drawn by :class:`bodyexp.draw.Scene`."""
+        if self.render_mode is None:
+            return None
+        from .draw import RequestView, RobotView, Scene, figure_rgb
+
+        if self._fig is None:
+            from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
+
+            w, h = self.model.world.size
+            self._fig = Figure(figsize=(6, 6 * h / w + 0.8))
+            FigureCanvasAgg(self._fig)
+            ax = self._fig.add_subplot()
+            s = self.settings
+            self._scene = Scene(ax, self.model.world, s, title=f"{s.world.name}, width "
+                                f"{s.world.width:g} mm, case {s.case.name}")  # fmt: skip
+            self._fig.tight_layout()
+        n_head = len(self.model.cos_t)
+        robots = [
+            RobotView(float(self.rf[i, X]), float(self.rf[i, Y]),
+                      360.0 * float(self.ri[i, HEAD]) / n_head, float(self.rf[i, SPEED]),
+                      np.array(self._trails[i]), bool(self.ri[i, ACTIVE]))
+            for i in range(2)
+        ]  # fmt: skip
+        req = RequestView(*self._last_request) if self._last_request else None
+        self._scene.update(robots, req, f"step {self.t}")
+        return figure_rgb(self._fig)
+
+    def close(self) -> None:
+        self._fig = None
+        self._scene = None
+
+
+def parallel_env(settings: Settings | None = None, render_mode: str | None = None,
+                 flat_observation: bool = False) -> BodyExpEnv:  # fmt: skip
+    """The environment for ``settings`` (default: the model's defaults).
+
+    Args:
+        settings: the model's settings; ``run.max_steps`` is the truncation limit.
+        render_mode: None or "rgb_array".
+        flat_observation: observations as one ``Discrete`` state index instead of a
+            ``MultiDiscrete`` vector (size, other robot, goal, wall, message, speed).
+    """
+    return BodyExpEnv(settings, render_mode=render_mode, flat_observation=flat_observation)
