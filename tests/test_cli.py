@@ -22,7 +22,7 @@ def test_help_explains_every_command(capsys):
 
 def test_run_json_summary(capsys):
     code = main(["run", "--width", "1200", "--case", "A", "--seed", "5", "--trials", "300",
-                 "--json", "--no-progress"])  # fmt: skip
+                 "--set", "learning.distance_unit=1", "--json", "--no-progress"])  # fmt: skip
     assert code == 0
     s = json.loads(capsys.readouterr().out)
     for key in ("converged", "trials_to_convergence", "steps_at_convergence", "trials_run",

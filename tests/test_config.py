@@ -18,6 +18,8 @@ def test_defaults_are_the_model_contract():
     assert s.sensing.near_distance == 1000 and s.sensing.wall_range == 500
     assert s.sensing.fast_speed == 25 and s.sensing.goal_tolerance == 150
     assert s.robot.initial_speed == 40 and s.adjustment.rule == "boltzmann"
+    # distance in the reward measured in cm (docs/sensitivity.md): mu stays the paper's 0.1
+    assert s.learning.distance_unit == 10.0
 
 
 def test_state_and_action_counts_per_case():

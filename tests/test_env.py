@@ -89,7 +89,7 @@ def test_infos_report_decisions_and_requests():
     assert obs["robot_1"][4] == 2  # the request is in the observation
     obs, rewards, _, _, infos = env.step({"robot_0": 0, "robot_1": 2})
     assert infos["robot_1"]["executed"] == 2 and infos["robot_1"]["accepted"] is True
-    assert rewards["robot_0"] == pytest.approx(4.0)
+    assert rewards["robot_0"] == pytest.approx(0.4)  # 0.1 per cm of progress
     assert not infos["robot_0"]["decision"]  # its state did not change
     _, _, _, _, infos = env.step({"robot_0": 3, "robot_1": 0})
     assert infos["robot_0"]["executed"] == -1  # ignored: not a decision point
@@ -130,8 +130,10 @@ def test_example_trains_through_the_env(monkeypatch, capsys):
     from pathlib import Path
 
     script = Path(__file__).resolve().parents[1] / "examples" / "train_env.py"
-    monkeypatch.setattr("sys.argv", ["train_env.py", "--width", "1200", "--seed", "5"])
+    argv = ["train_env.py", "--width", "1500", "--seed", "1", "--trials", "4000"]
+    monkeypatch.setattr("sys.argv", argv)
     runpy.run_path(str(script), run_name="__main__")
-    ref = run(settings(**{"world.width": 1200}), 5)
-    assert capsys.readouterr().out.strip() == (
-        f"converged at trial {ref.trials_to_convergence} (100 goal trials in a row)")  # fmt: skip
+    ref = run(settings(**{"world.width": 1500, "run.trials": 4000}), 1)
+    expect = (f"converged at trial {ref.trials_to_convergence} (100 goal trials in a row)"
+              if ref.converged else "did not converge in 4000 trials")  # fmt: skip
+    assert capsys.readouterr().out.strip() == expect

@@ -75,7 +75,7 @@ def test_case_c_sends_nothing(sim_factory):
 
 
 def test_motion_and_progress_reward(sim_factory):
-    sim = sim_factory(**{"learning.mu": 0.1})
+    sim = sim_factory(**{"learning.mu": 0.1, "learning.distance_unit": 1.0})
     assert sim.advance() == RUNNING
     assert sim.rf[0, X] == 540 and sim.rf[1, X] == 2460 and sim.rf[0, Y] == 750
     np.testing.assert_allclose(sim.reward, [4.0, 4.0])  # 0.1 per mm of progress
@@ -89,6 +89,9 @@ def test_distance_unit_scales_the_reward(sim_factory):
     sim = sim_factory(**{"learning.distance_unit": 10.0})
     sim.advance()
     np.testing.assert_allclose(sim.reward, [0.4, 0.4])
+    sim = sim_factory(**{"learning.distance_unit": 1000.0})
+    sim.advance()
+    np.testing.assert_allclose(sim.reward, [0.004, 0.004])
 
 
 def test_robot_collision_punishes_both(sim_factory):
@@ -105,7 +108,7 @@ def test_wall_collision_punishes_only_the_robot_at_the_wall(sim_factory):
     sim.ri[0, HEAD] = 2  # +y, toward the wall at 1500
     assert sim.advance() == WALL_COLLISION  # centre at 1380: 120 < 150 from the wall
     assert sim.reward[0] == -5 and sim.event[0] == COLLIDED
-    assert sim.reward[1] == pytest.approx(4.0) and sim.event[1] == NO_EVENT
+    assert sim.reward[1] == pytest.approx(0.4) and sim.event[1] == NO_EVENT
 
 
 def test_goal_stops_the_robot_which_stays_an_obstacle(sim_factory):

@@ -11,7 +11,8 @@ from bodyexp import run
 from bodyexp.layout import GOAL, OUTCOMES, TIMEOUT
 from conftest import settings
 
-GOLDEN = settings(**{"run.trials": 300, "world.width": 1200})
+# distance in mm: a run that converges within 300 trials (the defaults need thousands)
+GOLDEN = settings(**{"run.trials": 300, "world.width": 1200, "learning.distance_unit": 1.0})
 
 
 def fingerprint(result) -> str:
@@ -125,6 +126,19 @@ def test_records_have_every_column_and_counts_add_up():
     s = r.summary()
     json.dumps(s)
     assert s["env_steps"] == int(r.records["steps"].sum())
+
+
+def test_request_types_add_up_to_the_records():
+    r = run(GOLDEN, 5)
+    rt = r.summary()["request_types"]
+    assert list(rt) == ["keep", "slower", "faster", "left", "right"]
+    sent = sum(v["sent"] for v in rt.values())
+    accepted = sum(v["accepted"] for v in rt.values())
+    seen = sum(v["seen"] for v in rt.values())
+    rec = r.records
+    assert sent == rec["requests_sent_0"].sum() + rec["requests_sent_1"].sum()
+    assert accepted == rec["requests_accepted_0"].sum() + rec["requests_accepted_1"].sum()
+    assert seen == accepted + rec["requests_refused_0"].sum() + rec["requests_refused_1"].sum()
 
 
 def test_case_c_sends_no_requests_and_b_accepts_none():

@@ -162,9 +162,10 @@ def _open_store(path: str, must_exist: bool = False):
         raise CLIError(str(e)) from None
 
 
-def _execute_sweep(spec, args) -> int:
+def _execute_sweep(spec, args, name: str | None = None) -> int:
     from .sweep import run_sweep
 
+    name = name or spec.name
     store = _open_store(args.db)
     try:
         report = run_sweep(spec, store, workers=args.workers, scheduler=args.scheduler,
@@ -173,7 +174,7 @@ def _execute_sweep(spec, args) -> int:
         store.close()
     stored = report.already + report.ran
     print(
-        f"{spec.name}: {stored} of {report.total} runs stored in {args.db} "
+        f"{name}: {stored} of {report.total} runs stored in {args.db} "
         f"({report.ran} run now, {report.already} already there; {report.seconds:.1f} s)",
         file=sys.stderr,
     )
@@ -232,6 +233,25 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_study(args: argparse.Namespace) -> int:
+    from .study import load_study, summarise, write_outputs
+
+    study = load_study(config_path(args.file), runs=args.runs)
+    code = _execute_sweep(list(study.specs.values()), args, name=study.name)
+    if code != 0:
+        return code
+    store = _open_store(args.db, must_exist=True)
+    try:
+        rows = summarise(store, study)
+    finally:
+        store.close()
+    out = Path(args.out or Path("results") / study.name)
+    for f in write_outputs(rows, study, out):
+        print(f"wrote {f}", file=sys.stderr)
+    print((out / f"{study.name}.md").read_text())
+    return 0
+
+
 def cmd_export(args: argparse.Namespace) -> int:
     from .export import export
 
@@ -247,7 +267,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def _execution_args(p: argparse.ArgumentParser, default_db: str) -> None:
+def _execution_args(p: argparse.ArgumentParser, default_db: str, quick: bool = True) -> None:
     p.add_argument(
         "--db",
         default=default_db,
@@ -274,7 +294,8 @@ def _execution_args(p: argparse.ArgumentParser, default_db: str) -> None:
         metavar="N",
         help="runs (seeds) per point, overriding the file",
     )
-    p.add_argument("--quick", action="store_true", help="the file's [quick] variant")
+    if quick:
+        p.add_argument("--quick", action="store_true", help="the file's [quick] variant")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")  # fmt: skip
 
 
@@ -370,6 +391,21 @@ def build_parser() -> argparse.ArgumentParser:
         help="folder for figures and tables (default results/<sweep name>)",
     )
     p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser(
+        "study",
+        help="a sensitivity study: each setting varied on its own, then a table and a figure",
+        description=(
+            "Runs a study file (see bodyexp.study; configs/sensitivity.toml is the shipped "
+            "one) into --db, then writes <name>.csv, <name>.md and <name>.png/.svg with the "
+            "convergence rate, trials to convergence and steps per setting value."
+        ),
+    )
+    p.add_argument("file", metavar="FILE.toml", help="study file, or the name of a shipped one")
+    _execution_args(p, "results/bodyexp.db", quick=False)
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="folder for the table and figure (default results/<name>)")  # fmt: skip
+    p.set_defaults(func=cmd_study)
 
     p = sub.add_parser(
         "export",

@@ -151,8 +151,9 @@ class LearningSettings:
     """Boltzmann temperature T, > 0 (P)."""
     mu: float = 0.1
     """Weight of the progress reward per distance unit (P)."""
-    distance_unit: float = 1.0
-    """Length of the reward's distance unit, mm (D: 1 = mm; 10 = cm; 1000 = m)."""
+    distance_unit: float = 10.0
+    """Length of the reward's distance unit, mm (D: 10 = progress measured in cm; 1 = mm,
+    1000 = m). See docs/sensitivity.md for why cm."""
     collision_reward: float = -5.0
     """Reward of a robot that collides with the other robot or a wall (P)."""
     q_init: float = 0.0

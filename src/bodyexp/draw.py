@@ -11,10 +11,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .config import Settings
+from .layout import MOVE_NAMES
 from .world import World
 
 ROBOT_COLORS = ("tab:red", "tab:blue")
-MOVE_NAMES = ("keep", "slower", "faster", "left", "right")
 
 
 @dataclass

@@ -19,7 +19,7 @@ def _tables(store: Store) -> tuple[dict[str, list], dict[str, np.ndarray]]:
     for r in store.runs():
         for c in RUN_COLUMNS:
             v = r[c]
-            runs[c].append(json.dumps(v) if c == "outcomes" else v)
+            runs[c].append(json.dumps(v) if c in ("outcomes", "request_types") else v)
         runs["settings"].append(json.dumps(r.settings, sort_keys=True))
     parts: dict[str, list[np.ndarray]] = {c: [] for c in ("run_id", "trial", *REC_INT, *REC_FLOAT)}
     for run_id, cols in store.iter_trials():

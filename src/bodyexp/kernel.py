@@ -197,8 +197,12 @@ def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event):
 
 
 @jit
-def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, rec_f, traj):
+def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, rec_f, traj,
+               req_types):  # fmt: skip
     """One trial with learning; per-trial counts into ``rec_i`` / ``rec_f`` (one row).
+
+    ``req_types`` (5 x 3) accumulates, per requested move, how often it was sent, seen
+    by the receiver at a decision, and accepted.
 
     ``traj`` (rows x 2*N_TRAJ) receives the trajectory when it has rows, else nothing.
     Returns the number of steps.
@@ -241,9 +245,12 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
                 rec_i[R_DEC + i] += 1
                 if a >= N_MOVES:
                     rec_i[R_SENT + i] += 1
+                    req_types[a - N_MOVES, 0] += 1
                 if seen[i] >= 0:
+                    req_types[seen[i], 1] += 1
                     if a == seen[i]:
                         rec_i[R_ACC + i] += 1
+                        req_types[seen[i], 2] += 1
                     else:
                         rec_i[R_REF + i] += 1
                 decided = True
@@ -290,12 +297,12 @@ def _record(traj, t, i, rf, ri, decided, selfish, seen):
 
 
 @jit
-def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, rec_i, rec_f,
-               first, count, traj_trial, traj):  # fmt: skip
+def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, req_types, rec_i,
+               rec_f, first, count, traj_trial, traj):  # fmt: skip
     """Trials ``first`` .. ``first + count - 1`` of a learning run.
 
     ``conv`` holds [current streak of goal trials, trials to convergence (0 = not
-    yet)] and carries over between calls, as do ``q`` and ``rng``. The trajectory of
+    yet)] and carries over between calls, as do ``q``, ``rng`` and ``req_types``. The trajectory of
     trial ``traj_trial`` goes into ``traj``. Returns the number of trials played (fewer
     than ``count`` when the run stops at convergence).
     """
@@ -304,7 +311,8 @@ def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, re
     stop = p[STOP_AT_CONV] > 0.5
     for k in range(first, first + count):
         tr = traj if k == traj_trial else empty
-        play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i[k], rec_f[k], tr)
+        play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i[k], rec_f[k], tr,
+                   req_types)  # fmt: skip
         if rec_i[k, R_OUTCOME] == GOAL:
             conv[0] += 1
         else:

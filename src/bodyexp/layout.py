@@ -28,6 +28,7 @@ RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER = 0, 1, 2, 3
 #: Table 1: moves 0..4; in case A, speech k = 5..9 asks "please do move k - 5".
 N_MOVES = 5
 KEEP, SLOWER, FASTER, LEFT, RIGHT = 0, 1, 2, 3, 4
+MOVE_NAMES = ("keep", "slower", "faster", "left", "right")
 
 # --- robot rows ---------------------------------------------------------------
 #: rf columns: position, speed (mm/s), distance to goal at the start of the step,

@@ -15,6 +15,8 @@ from .config import Settings
 from .kernel import run_trials
 from .layout import (
     GOAL,
+    MOVE_NAMES,
+    N_MOVES,
     N_TRAJ,
     OUTCOMES,
     R_OUTCOME,
@@ -68,6 +70,8 @@ class RunResult:
         steps_at_convergence: mean trial length over that streak, or None.
         q: final Q-tables, shape (2, states, actions).
         seconds: wall time of the learning loop.
+        request_types: per requested move (keep, slower, faster, left, right), how often
+            it was sent, seen by the receiver at a decision, and accepted; shape (5, 3).
     """
 
     settings: Settings
@@ -77,6 +81,7 @@ class RunResult:
     steps_at_convergence: float | None
     q: np.ndarray
     seconds: float
+    request_types: np.ndarray = field(default_factory=lambda: np.zeros((N_MOVES, 3), np.int64))
     version: str = field(default=__version__)
 
     @property
@@ -108,6 +113,10 @@ class RunResult:
                 self.records["requests_accepted_0"].sum()
                 + self.records["requests_accepted_1"].sum()
             ),
+            "request_types": {
+                name: dict(zip(("sent", "seen", "accepted"), map(int, row), strict=True))
+                for name, row in zip(MOVE_NAMES, self.request_types, strict=True)
+            },
             "seconds": round(self.seconds, 4),
             "seed": self.seed,
             "settings_hash": self.settings.hash,
@@ -209,12 +218,13 @@ def run(
     rec_i = np.zeros((budget, len(REC_INT)), dtype=np.int64)
     rec_f = np.zeros((budget, len(REC_FLOAT)), dtype=np.float64)
     conv = np.zeros(2, dtype=np.int64)
+    req_types = np.zeros((N_MOVES, 3), dtype=np.int64)
     traj_trial = -1 if trajectory_of is None else trajectory_of - 1
     traj = np.zeros((s.run.max_steps + 1 if trajectory_of else 0, 2 * N_TRAJ))
     w = model.world
     done = 0
     args = (w.segments, w.starts, w.goals, model.head0, model.cos_t, model.sin_t, model.p, q, rng,
-            conv, rec_i, rec_f)  # fmt: skip
+            conv, req_types, rec_i, rec_f)  # fmt: skip
     run_trials(*args, 0, 0, traj_trial, traj)  # compiles or loads the kernel outside the timing
     t0 = time.perf_counter()
     while done < budget:
@@ -235,7 +245,7 @@ def run(
         streak = s.run.convergence_streak
         sac = float(rec_i[ttc - streak : ttc, R_STEPS].mean())
         assert (rec_i[ttc - streak : ttc, R_OUTCOME] == GOAL).all()
-    result = RunResult(s, int(seed), records, ttc, sac, q, seconds)
+    result = RunResult(s, int(seed), records, ttc, sac, q, seconds, req_types)
     if trajectory_of is not None:
         n = int(rec_i[traj_trial, R_STEPS]) + 1 if traj_trial < done else 0
         result.trajectory = trajectory_table(traj[:n])  # type: ignore[attr-defined]

@@ -48,6 +48,7 @@ CREATE TABLE runs (
     requests_sent INTEGER NOT NULL,
     requests_accepted INTEGER NOT NULL,
     outcomes TEXT NOT NULL,
+    request_types TEXT NOT NULL,
     seconds REAL NOT NULL,
     UNIQUE (settings_hash, seed)
 );
@@ -60,7 +61,7 @@ RUN_COLUMNS = (
     "id", "settings_hash", "seed", "version", "started", "finished", "status", "world",
     "width", "case_name", "rule", "converged", "trials_to_convergence",
     "steps_at_convergence", "trials_run", "env_steps", "decisions", "requests_sent",
-    "requests_accepted", "outcomes", "seconds",
+    "requests_accepted", "outcomes", "request_types", "seconds",
 )  # fmt: skip
 
 
@@ -188,8 +189,8 @@ class Store:
                 "INSERT OR IGNORE INTO runs (settings_hash, seed, settings, version, started,"
                 " finished, status, world, width, case_name, rule, converged,"
                 " trials_to_convergence, steps_at_convergence, trials_run, env_steps,"
-                " decisions, requests_sent, requests_accepted, outcomes, seconds)"
-                " VALUES (?,?,?,?,?,?,'done',?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                " decisions, requests_sent, requests_accepted, outcomes, request_types, seconds)"
+                " VALUES (?,?,?,?,?,?,'done',?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
                 (
                     s["settings_hash"], s["seed"], json.dumps(st, sort_keys=True),
                     s["version"], payload["started"], payload["finished"],
@@ -197,7 +198,8 @@ class Store:
                     st["adjustment"]["rule"], int(s["converged"]),
                     s["trials_to_convergence"], s["steps_at_convergence"], s["trials_run"],
                     s["env_steps"], s["decisions"], s["requests_sent"],
-                    s["requests_accepted"], json.dumps(s["outcomes"]), s["seconds"],
+                    s["requests_accepted"], json.dumps(s["outcomes"]),
+                    json.dumps(s["request_types"]), s["seconds"],
                 ),
             )  # fmt: skip
             if cur.rowcount == 0:
@@ -227,6 +229,7 @@ class Store:
             if want is not None and (row["settings_hash"], row["seed"]) not in want:
                 continue
             row["outcomes"] = json.loads(row["outcomes"])
+            row["request_types"] = json.loads(row["request_types"])
             out.append(StoredRun(row, json.loads(r[-1])))
         return out
 

@@ -244,23 +244,27 @@ class _Executors:
             self.client.close()
 
 
-def run_sweep(spec: SweepSpec, store: Store, *, workers: int | None = None,
+def run_sweep(spec: SweepSpec | list[SweepSpec], store: Store, *, workers: int | None = None,
               scheduler: str | None = None, progress: bool = True) -> SweepReport:  # fmt: skip
-    """Run what of ``spec`` is not in ``store`` yet, storing each run as it finishes.
+    """Run what of ``spec`` (one sweep or several) is not in ``store`` yet, storing each
+    run as it finishes; a run shared by several sweeps runs once.
 
     Ctrl-C stops at once and keeps every finished run; so does a crashed worker, whose
     pool is restarted and the missing runs resubmitted.
     """
     from tqdm.auto import tqdm
 
+    specs = spec if isinstance(spec, list) else [spec]
     scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
-    tasks = spec.tasks()
+    tasks = list({(s.hash, seed): (s, seed) for sp in specs for s, seed in sp.tasks()}.values())
     done = store.done_keys()
     todo = {(s.hash, seed): (s, seed) for s, seed in tasks if (s.hash, seed) not in done}
     report = SweepReport(total=len(tasks), already=len(tasks) - len(todo))
-    store.add_sweep(spec.name, spec.to_dict(), _now())
+    for sp in specs:
+        store.add_sweep(sp.name, sp.to_dict(), _now())
     converged_before = sum(r["converged"] for r in store.runs({(s.hash, sd) for s, sd in tasks}))
-    bar = tqdm(total=len(tasks), initial=report.already, desc=spec.name, unit="run",
+    desc = specs[0].name if len(specs) == 1 else f"{len(specs)} sweeps"
+    bar = tqdm(total=len(tasks), initial=report.already, desc=desc, unit="run",
                disable=None if progress else True, dynamic_ncols=True)  # fmt: skip
     bar.set_postfix(converged=converged_before)
     t0 = time.perf_counter()

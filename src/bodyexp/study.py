@@ -1,0 +1,195 @@
+"""Sensitivity studies: one setting varied at a time, over worlds, widths and cases.
+
+A study file (TOML)::
+
+    [study]
+    name = "sensitivity"
+    runs = 4
+    cases = ["A", "B", "C"]
+
+    [study.worlds.straightway]
+    widths = [800, 1000, 1500, 2200, 3000]
+    trials = 30000
+
+    [study.worlds.crossroad]
+    widths = [600, 1000, 1400, 2200]
+    trials = 100000
+
+    [settings]                       # the base every variation starts from
+    learning.distance_unit = 1.0
+
+    [vary]                           # each key on its own; the others stay at the base
+    "sensing.wall_range" = [300, 500, 800]
+    "adjustment.rule" = { values = ["boltzmann", "greedy"], cases = ["A"] }
+
+Every (setting, value, world) is a sweep of its own; runs they share run once.
+"""
+
+from __future__ import annotations
+
+import csv
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .config import SettingsError, flatten
+from .store import Store
+from .sweep import SweepSpec, parse_spec
+
+STUDY_KEYS = ("name", "runs", "cases", "seed", "worlds")
+
+
+@dataclass(frozen=True)
+class Study:
+    name: str
+    specs: dict[tuple[str, Any, str], SweepSpec]  # (setting, value, world) -> sweep
+
+    @property
+    def keys(self) -> list[str]:
+        return list(dict.fromkeys(k for k, _, _ in self.specs))
+
+
+def parse_study(data: dict[str, Any], source: str = "study file", runs: int | None = None) -> Study:
+    for key in data:
+        if key not in ("study", "settings", "vary"):
+            raise SettingsError(
+                f"{source}: unknown section [{key}]: allowed are study, settings, vary"
+            )
+    st = data.get("study", {})
+    for key in st:
+        if key not in STUDY_KEYS:
+            raise SettingsError(
+                f"{source}: unknown key study.{key}: allowed are {', '.join(STUDY_KEYS)}"
+            )
+    worlds = st.get("worlds", {})
+    if not worlds:
+        raise SettingsError(f"{source}: study.worlds is missing (e.g. [study.worlds.straightway])")
+    base = flatten(data.get("settings", {}))
+    vary = data.get("vary", {})
+    if not vary:
+        raise SettingsError(f"{source}: [vary] is empty: name at least one setting to vary")
+    name = str(st.get("name", "study"))
+    specs = {}
+    for key, entry in vary.items():
+        values, cases = entry, st.get("cases", ["A", "B", "C"])
+        if isinstance(entry, dict):
+            unknown = set(entry) - {"values", "cases"}
+            if unknown or "values" not in entry:
+                raise SettingsError(
+                    f"vary.{key} = {entry!r}: expected a list or "
+                    "{ values = [...], cases = [...] }"
+                )
+            values, cases = entry["values"], entry.get("cases", cases)
+        if not isinstance(values, list) or not values:
+            raise SettingsError(f"vary.{key} = {values!r} is not allowed: a non-empty list")
+        for world, w in worlds.items():
+            for value in values:
+                sweep = {"name": f"{name}/{key}={value}/{world}", "world": world,
+                         "widths": w.get("widths"), "cases": cases,
+                         "runs": st.get("runs", 4), "seed": st.get("seed", 0)}  # fmt: skip
+                if "trials" in w:
+                    sweep["trials"] = w["trials"]
+                spec = parse_spec({"sweep": sweep, "settings": {**base, key: value}},
+                                  source=source, runs=runs)  # fmt: skip
+                specs[(key, value, world)] = spec
+    return Study(name, specs)
+
+
+def load_study(path: str | Path, runs: int | None = None) -> Study:
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise SettingsError(f"study file {str(p)!r} does not exist") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SettingsError(f"study file {str(p)!r} is not valid TOML: {e}") from None
+    return parse_study(data, str(p), runs)
+
+
+def summarise(store: Store, study: Study) -> list[dict[str, Any]]:
+    """A row per (setting, value, world, case): runs, convergence rate, means, over widths."""
+    rows = []
+    for (key, value, world), spec in study.specs.items():
+        by_case: dict[str, list] = {}
+        for s in spec.points():
+            keys = {(s.hash, spec.seed + r) for r in range(spec.runs)}
+            by_case.setdefault(s.case.name, []).extend(store.runs(keys))
+        for case, runs in by_case.items():
+            conv = [r for r in runs if r["converged"]]
+            rows.append({
+                "setting": key, "value": value, "world": world, "case": case,
+                "runs": len(runs), "converged": len(conv),
+                "rate": len(conv) / len(runs) if runs else float("nan"),
+                "trials_to_convergence": float(np.mean([r["trials_to_convergence"] for r in conv]))
+                if conv else None,
+                "steps_at_convergence": float(np.mean([r["steps_at_convergence"] for r in conv]))
+                if conv else None,
+            })  # fmt: skip
+    return rows
+
+
+def write_outputs(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path]:
+    """sensitivity.csv, sensitivity.md and a figure (PNG, SVG) of convergence rates."""
+    out.mkdir(parents=True, exist_ok=True)
+    name = study.name
+    csv_path = out / f"{name}.csv"
+    with open(csv_path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    md = ["| setting | value | world | case | converged / runs | trials to convergence | steps |",
+          "|---|---|---|---|---:|---:|---:|"]  # fmt: skip
+    for r in rows:
+        t = "–" if r["trials_to_convergence"] is None else f"{r['trials_to_convergence']:.0f}"
+        s = "–" if r["steps_at_convergence"] is None else f"{r['steps_at_convergence']:.1f}"
+        md.append(f"| {r['setting']} | {r['value']} | {r['world']} | {r['case']} | "
+                  f"{r['converged']} / {r['runs']} | {t} | {s} |")  # fmt: skip
+    md_path = out / f"{name}.md"
+    md_path.write_text("\n".join(md) + "\n")
+    return [csv_path, md_path, *plot_study(rows, study, out)]
+
+
+def plot_study(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .figures import CASE_STYLE
+
+    keys = study.keys
+    ncol = min(3, len(keys))
+    nrow = -(-len(keys) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 3.4 * nrow), squeeze=False)
+    for ax, key in zip(axes.flat, keys, strict=False):
+        sub = [r for r in rows if r["setting"] == key]
+        values = list(dict.fromkeys(r["value"] for r in sub))
+        for world, ls in (("straightway", "-"), ("crossroad", "--")):
+            for case in ("A", "B", "C"):
+                pts = [r for r in sub if r["world"] == world and r["case"] == case]
+                if not pts:
+                    continue
+                color, marker = CASE_STYLE[case]
+                xs = [values.index(r["value"]) for r in pts]
+                ax.plot(xs, [r["rate"] for r in pts], ls=ls, marker=marker, color=color,
+                        label=f"{case}, {world}")  # fmt: skip
+        ax.set_xticks(range(len(values)), [str(v) for v in values], fontsize=8)
+        ax.set_title(key, fontsize=9)
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_ylabel("share of runs converged")
+        ax.grid(alpha=0.3)
+    for ax in list(axes.flat)[len(keys) :]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7)
+    fig.suptitle(f"{study.name}: convergence rate per setting value (over widths)", fontsize=10)
+    fig.tight_layout()
+    paths = []
+    for ext in ("png", "svg"):
+        p = out / f"{study.name}.{ext}"
+        fig.savefig(p, dpi=110)
+        paths.append(p)
+    plt.close(fig)
+    return paths
