@@ -72,15 +72,32 @@ class Scene:
             self.bodies.append(ax.add_patch(Circle((0, 0), self.radius, color=c, alpha=0.8)))
             self.arrows.append(ax.annotate("", xy=(0, 0), xytext=(0, 0),
                                            arrowprops={"arrowstyle": "->", "lw": 1.5}))  # fmt: skip
-        self.request_arrow = ax.annotate("", xy=(0, 0), xytext=(0, 0), visible=False,
-                                         arrowprops={"arrowstyle": "-|>", "lw": 2,
-                                                     "color": "tab:purple"})  # fmt: skip
-        self.request_text = ax.text(0, 0, "", fontsize=8, color="tab:purple", ha="center")
+        self.request_arrows, self.request_texts = [], []
+        for i in range(2):
+            self.request_arrows.append(
+                ax.annotate(
+                    "",
+                    xy=(0, 0),
+                    xytext=(0, 0),
+                    visible=False,
+                    arrowprops={
+                        "arrowstyle": "-|>",
+                        "lw": 2,
+                        "color": ROBOT_COLORS[i],
+                        "alpha": 0.7,
+                        "connectionstyle": f"arc3,rad={0.25 - 0.5 * i}",
+                    },
+                )
+            )
+            self.request_texts.append(ax.text(0, 0, "", fontsize=8, ha="center",
+                                              color=ROBOT_COLORS[i]))  # fmt: skip
         self.info = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", fontsize=8,
                             family="monospace")  # fmt: skip
 
-    def update(self, robots: list[RobotView], request: RequestView | None = None,
+    def update(self, robots: list[RobotView], requests: list[RequestView] = (),
                text: str = "") -> None:  # fmt: skip
+        """Move the artists to ``robots``; draw each standing request (at most one per
+        sender) as an arrow from sender to receiver with what it asks and its answer."""
         for i, r in enumerate(robots):
             self.bodies[i].center = (r.x, r.y)
             self.bodies[i].set_alpha(0.8 if r.active else 0.35)
@@ -91,18 +108,21 @@ class Scene:
             self.arrows[i].xy = (r.x + length * np.cos(h), r.y + length * np.sin(h))
             self.arrows[i].set_position((r.x, r.y))
             self.trails[i].set_data(r.trail[:, 0], r.trail[:, 1]) if len(r.trail) else None
-        if request is None:
-            self.request_arrow.set_visible(False)
-            self.request_text.set_text("")
-        else:
-            s, t = robots[request.sender], robots[1 - request.sender]
-            self.request_arrow.set_position((s.x, s.y))
-            self.request_arrow.xy = (t.x, t.y)
-            self.request_arrow.set_visible(True)
-            answer = {None: "", True: ": accepted", False: ": refused"}[request.accepted]
-            self.request_text.set_position(((s.x + t.x) / 2, (s.y + t.y) / 2 + 1.3 * self.radius))
-            self.request_text.set_text(f"robot {request.sender}: please "
-                                       f"{MOVE_NAMES[request.move]}{answer}")  # fmt: skip
+        for k in range(2):
+            req = next((r for r in requests if r.sender == k), None)
+            arrow, label = self.request_arrows[k], self.request_texts[k]
+            if req is None:
+                arrow.set_visible(False)
+                label.set_text("")
+                continue
+            s, t = robots[k], robots[1 - k]
+            arrow.set_position((s.x, s.y))
+            arrow.xy = (t.x, t.y)
+            arrow.set_visible(True)
+            answer = {None: " ...", True: ": accepted", False: ": refused"}[req.accepted]
+            offset = (1.4 if k == 0 else -1.9) * self.radius
+            label.set_position(((s.x + t.x) / 2, (s.y + t.y) / 2 + offset))
+            label.set_text(f"robot {k}: please {MOVE_NAMES[req.move]}{answer}")
         self.info.set_text(text)
 
 

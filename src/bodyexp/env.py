@@ -81,7 +81,7 @@ class BodyExpEnv(ParallelEnv):
         self._state = np.zeros(2, dtype=np.int64)
         self.t = 0
         self._trails: list[list[tuple[float, float]]] = [[], []]
-        self._last_request: tuple[int, int, bool | None] | None = None
+        self._answers: dict[int, tuple[int, bool]] = {}  # sender -> (move, accepted)
         self._fig = None
         self._scene = None
 
@@ -105,7 +105,7 @@ class BodyExpEnv(ParallelEnv):
         self.t = 0
         self.agents = list(AGENTS)
         self._trails = [[(float(x), float(y))] for x, y in w.starts]
-        self._last_request = None
+        self._answers = {}
         for i in range(2):
             self._state[i] = self._observe(i)
         obs = {a: self._obs(i) for i, a in enumerate(AGENTS)}
@@ -132,11 +132,10 @@ class BodyExpEnv(ParallelEnv):
                 apply_action(i, a, self.rf, self.ri, m.p)
                 self.ri[i, DSTATE] = self._state[i]
                 executed[i] = a
+                self._answers.pop(i, None)  # a new decision: any earlier answer is stale
                 if seen[i] >= 0:
                     accepted[i] = a == seen[i]
-                    self._last_request = (1 - i, int(seen[i]), accepted[i])
-                if a >= 5:
-                    self._last_request = (i, a - 5, None)
+                    self._answers[1 - i] = (int(seen[i]), bool(accepted[i]))
         status = advance(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,
                          m.sin_t, self._reward, self._event)  # fmt: skip
         self.t += 1
@@ -216,8 +215,15 @@ class BodyExpEnv(ParallelEnv):
                       np.array(self._trails[i]), bool(self.ri[i, ACTIVE]))
             for i in range(2)
         ]  # fmt: skip
-        req = RequestView(*self._last_request) if self._last_request else None
-        self._scene.update(robots, req, f"step {self.t}")
+        reqs = []
+        for k in range(2):
+            move = int(self.ri[k, SIGNAL])
+            if self._request_seen(1 - k) >= 0:
+                answer = self._answers.get(k)
+                reqs.append(
+                    RequestView(k, move, answer[1] if answer and answer[0] == move else None)
+                )
+        self._scene.update(robots, reqs, f"step {self.t}")
         return figure_rgb(self._fig)
 
     def close(self) -> None:

@@ -21,7 +21,7 @@ import numpy as np
 from .layout import OUTCOMES, REC_FLOAT, REC_INT
 
 APP = "bodyexp"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 SQLITE_HEADER = b"SQLite format 3\x00"
 
 SCHEMA = """

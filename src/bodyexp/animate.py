@@ -1,0 +1,114 @@
+"""Animations of a replayed trial: the world to scale, both robots with heading, speed
+and sensing range, goals, trails, and each request drawn from sender to receiver with
+what it asked and whether it was accepted or refused."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .draw import RequestView, RobotView, Scene
+from .layout import MOVE_NAMES, n_headings
+from .replay import Replay
+from .world import build
+
+FORMATS = (".gif", ".mp4")
+
+
+def requests_at(traj: dict[str, np.ndarray], t: int) -> list[RequestView]:
+    """The requests standing at step ``t`` and the receiver's answer so far.
+
+    A request of robot k stands while its signal holds a move; the answer is the
+    receiver's latest decision since the request was made, if any.
+    """
+    out = []
+    for k in range(2):
+        move = int(traj[f"signal_{k}"][t])
+        if move < 0:
+            continue
+        start = t
+        while start > 0 and int(traj[f"signal_{k}"][start - 1]) == move:
+            start -= 1
+        j = 1 - k
+        answer = None
+        for u in range(start + 1, t + 1):
+            if traj[f"decided_{j}"][u] and int(traj[f"request_seen_{j}"][u]) == move:
+                answer = int(traj[f"action_{j}"][u]) == move
+        out.append(RequestView(k, move, answer))
+    return out
+
+
+def robot_views(traj: dict[str, np.ndarray], t: int, n_head: int) -> list[RobotView]:
+    views = []
+    for i in range(2):
+        x, y = traj[f"x_{i}"], traj[f"y_{i}"]
+        views.append(RobotView(
+            float(x[t]), float(y[t]), 360.0 * float(traj[f"heading_{i}"][t]) / n_head,
+            float(traj[f"speed_{i}"][t]), np.column_stack([x[: t + 1], y[: t + 1]]),
+            active=bool(traj[f"speed_{i}"][t] > 0),
+        ))  # fmt: skip
+    return views
+
+
+def frame_text(traj: dict[str, np.ndarray], t: int, steps: int) -> str:
+    lines = [f"step {t} / {steps}"]
+    for i in range(2):
+        a = int(traj[f"action_{i}"][t])
+        act = "" if a < 0 else (f"do {MOVE_NAMES[a]}" if a < 5 else f"ask {MOVE_NAMES[a - 5]}")
+        lines.append(f"robot {i}: {traj[f'speed_{i}'][t]:4.0f} mm/s {act}")
+    return "\n".join(lines)
+
+
+def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = None,
+            max_frames: int = 400) -> Path:  # fmt: skip
+    """Write the trial as a GIF (Pillow) or MP4 (ffmpeg); returns the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+
+    out = Path(out)
+    if out.suffix not in FORMATS:
+        raise ValueError(f"--out {str(out)!r}: the file must end in {' or '.join(FORMATS)}")
+    if out.suffix == ".mp4" and not animation.writers.is_available("ffmpeg"):
+        raise ValueError("--out *.mp4 needs ffmpeg on the PATH; write a .gif instead")
+    s = rep.settings
+    world = build(s.world, s.robot.diameter / 2)
+    traj = rep.trajectory
+    steps = rep.steps
+    n = steps + 1
+    every = every or max(1, math.ceil(n / max_frames))
+    frames = list(range(0, n, every))
+    if frames[-1] != n - 1:
+        frames.append(n - 1)
+    w, h = world.size
+    fig, ax = plt.subplots(figsize=(7, max(3.0, 7 * h / w + 0.9)))
+    outcome = ("goal", "robot collision", "wall collision", "timeout")[int(rep.record["outcome"])]
+    title = (f"{s.world.name}, width {s.world.width:g} mm, case {s.case.name}, seed {rep.seed}, "
+             f"trial {rep.trial} ({outcome})")  # fmt: skip
+    scene = Scene(ax, world, s, title=title)
+    fig.tight_layout()
+    n_head = n_headings(s)
+
+    def draw(t: int):
+        scene.update(robot_views(traj, t, n_head), requests_at(traj, t),
+                     frame_text(traj, t, steps))  # fmt: skip
+        return []
+
+    anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.stem}.tmp{out.suffix}")
+    writer = (
+        animation.PillowWriter(fps=fps) if out.suffix == ".gif" else animation.FFMpegWriter(fps=fps)
+    )
+    try:
+        anim.save(tmp, writer=writer)
+        tmp.replace(out)
+    finally:
+        plt.close(fig)
+        if tmp.exists():
+            tmp.unlink()
+    return out

@@ -1,0 +1,146 @@
+"""Plots of what the robots learned: learning curves and communication of one run, and
+the converged trajectories of the three cases side by side at one width."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .layout import MOVE_NAMES, OUTCOMES, n_headings
+
+OUTCOME_COLORS = {"goal": "tab:green", "robot_collision": "tab:red",
+                  "wall_collision": "tab:gray", "timeout": "tab:orange"}  # fmt: skip
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, out: Path, stem: str) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext in ("png", "svg"):
+        p = out / f"{stem}.{ext}"
+        tmp = out / f".{stem}.tmp.{ext}"
+        fig.savefig(tmp, dpi=110)
+        tmp.replace(p)
+        paths.append(p)
+    return paths
+
+
+def block_means(values: np.ndarray, block: int) -> tuple[np.ndarray, np.ndarray]:
+    """Means over consecutive blocks of ``block`` trials; x = the last trial of each block."""
+    n = len(values) // block * block
+    if n == 0:
+        return np.array([len(values)]), np.array([values.mean()]) if len(values) else np.zeros(1)
+    means = values[:n].reshape(-1, block).mean(axis=1)
+    return np.arange(block, n + 1, block), means
+
+
+def run_title(run_row: dict, seed: int) -> str:
+    return (f"{run_row['world']}, width {run_row['width']:g} mm, case {run_row['case_name']}, "
+            f"rule {run_row['rule']}, seed {seed}")  # fmt: skip
+
+
+def learning_curves(records: dict[str, np.ndarray], title: str, out: Path,
+                    block: int | None = None) -> list[Path]:  # fmt: skip
+    """Share of each outcome, trial length and requests per trial, per block of trials."""
+    plt = _pyplot()
+    n = len(records["outcome"])
+    block = block or max(1, n // 100)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8.5), sharex=True)
+    for code, name in enumerate(OUTCOMES):
+        x, y = block_means((records["outcome"] == code).astype(float), block)
+        axes[0].plot(x, y, label=name.replace("_", " "), color=OUTCOME_COLORS[name])
+    axes[0].set_ylabel(f"share of trials\n(blocks of {block})")
+    axes[0].set_ylim(-0.03, 1.03)
+    axes[0].legend(fontsize=8, ncol=4)
+    x, y = block_means(records["steps"].astype(float), block)
+    axes[1].plot(x, y, color="black")
+    axes[1].set_ylabel("steps per trial")
+    sent = (records["requests_sent_0"] + records["requests_sent_1"]).astype(float)
+    acc = (records["requests_accepted_0"] + records["requests_accepted_1"]).astype(float)
+    ref = (records["requests_refused_0"] + records["requests_refused_1"]).astype(float)
+    for vals, label, color in ((sent, "sent", "tab:purple"), (acc, "accepted", "tab:green"),
+                               (ref, "refused", "tab:red")):  # fmt: skip
+        x, y = block_means(vals, block)
+        axes[2].plot(x, y, label=label, color=color)
+    axes[2].set_ylabel("requests per trial\n(both robots)")
+    axes[2].set_xlabel("trial")
+    axes[2].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].set_title(f"Learning: {title}", fontsize=10)
+    fig.tight_layout()
+    paths = _save(fig, out, "learning")
+    plt.close(fig)
+    return paths
+
+
+def request_types(types: dict[str, dict[str, int]], title: str, out: Path) -> list[Path]:
+    """Requests sent per requested move, and the share of those seen that were accepted."""
+    plt = _pyplot()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
+    x = np.arange(len(MOVE_NAMES))
+    sent = [types[m]["sent"] for m in MOVE_NAMES]
+    seen = [types[m]["seen"] for m in MOVE_NAMES]
+    acc = [types[m]["accepted"] for m in MOVE_NAMES]
+    a1.bar(x, sent, color="tab:purple")
+    a1.set_xticks(x, MOVE_NAMES)
+    a1.set_ylabel("requests sent (whole run)")
+    rate = [a / s if s else np.nan for a, s in zip(acc, seen, strict=True)]
+    a2.bar(x, rate, color="tab:green")
+    a2.set_xticks(x, MOVE_NAMES)
+    a2.set_ylim(0, 1)
+    a2.set_ylabel("accepted / seen at a decision")
+    for ax in (a1, a2):
+        ax.set_xlabel("requested move")
+        ax.grid(alpha=0.3, axis="y")
+    fig.suptitle(f"Requests by type: {title}", fontsize=10)
+    fig.tight_layout()
+    paths = _save(fig, out, "requests")
+    plt.close(fig)
+    return paths
+
+
+def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str) -> list[Path]:
+    """One panel per case: the world and both robots' paths in a replayed trial."""
+    from .animate import requests_at, robot_views
+    from .draw import Scene
+    from .world import build
+
+    plt = _pyplot()
+    cases = list(replays)
+    present = [r for r in replays.values() if r is not None]
+    if not present:
+        raise ValueError("no converged run to draw at this width")
+    first = present[0]
+    w, h = build(first.settings.world, first.settings.robot.diameter / 2).size
+    fig, axes = plt.subplots(1, len(cases), figsize=(5 * len(cases), max(3.0, 5 * h / w + 1)),
+                             squeeze=False)  # fmt: skip
+    for ax, case in zip(axes[0], cases, strict=True):
+        rep = replays[case]
+        if rep is None:
+            ax.set_title(f"case {case}: no converged run", fontsize=9)
+            ax.axis("off")
+            continue
+        s = rep.settings
+        world = build(s.world, s.robot.diameter / 2)
+        scene = Scene(ax, world, s, title=f"case {case}, seed {rep.seed}, trial {rep.trial}: "
+                      f"{rep.steps} steps")  # fmt: skip
+        t = rep.steps
+        scene.update(robot_views(rep.trajectory, t, n_headings(s)), requests_at(rep.trajectory, t),
+                     "")  # fmt: skip
+    s = first.settings
+    fig.suptitle(f"Converged trajectories: {s.world.name}, width {s.world.width:g} mm",
+                 fontsize=10)  # fmt: skip
+    fig.tight_layout()
+    paths = _save(fig, out, stem)
+    plt.close(fig)
+    return paths

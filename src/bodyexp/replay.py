@@ -1,0 +1,64 @@
+"""Replaying a stored trial exactly, from its run's settings and seed.
+
+A run is a function of its settings and seed, so trial N is reproduced by running the
+same learning run up to trial N with the trajectory recorder on (the trial budget does
+not change the dynamics). The replayed per-trial record is returned beside the
+trajectory so that callers can check it against the stored one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import Settings, from_dict
+from .layout import REC_FLOAT, REC_INT
+from .run import run
+
+TRIAL_CHOICES = ("first-converged", "last")
+
+
+@dataclass
+class Replay:
+    """One trial: its record and its trajectory (columns ``x_0``, ``y_0``, ...)."""
+
+    settings: Settings
+    seed: int
+    trial: int
+    record: dict[str, float]
+    trajectory: dict[str, np.ndarray]
+
+    @property
+    def steps(self) -> int:
+        return int(self.record["steps"])
+
+
+def resolve_trial(choice: str | int, trials_run: int, trials_to_convergence: int | None,
+                  streak: int) -> int:  # fmt: skip
+    """A trial number from N, 'first-converged' (the first trial of the streak that
+    made the run converge) or 'last'."""
+    if isinstance(choice, str) and not choice.lstrip("-").isdigit():
+        if choice == "last":
+            return trials_run
+        if choice == "first-converged":
+            if trials_to_convergence is None:
+                raise ValueError("--trial first-converged: this run did not converge")
+            return trials_to_convergence - streak + 1
+        raise ValueError(f"--trial {choice!r} is not allowed: a trial number, "
+                         f"{' or '.join(TRIAL_CHOICES)}")  # fmt: skip
+    n = int(choice)
+    if not 1 <= n <= trials_run:
+        raise ValueError(f"--trial {n} is not allowed: 1..{trials_run} (trials of this run)")
+    return n
+
+
+def replay(settings: Settings | dict, seed: int, trial: int) -> Replay:
+    """Trial ``trial`` (1-based) of the run (settings, seed), recorded step by step."""
+    s = settings if isinstance(settings, Settings) else from_dict(settings)
+    result = run(s.replace(**{"run.trials": trial}), seed, trajectory_of=trial)
+    if result.trials_run < trial:
+        raise ValueError(f"the run stopped at trial {result.trials_run}, before trial {trial}")
+    k = trial - 1
+    record = {name: result.records[name][k].item() for name in (*REC_INT, *REC_FLOAT)}
+    return Replay(s, seed, trial, record, result.trajectory)  # type: ignore[attr-defined]

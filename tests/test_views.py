@@ -1,0 +1,121 @@
+"""Replay, animation and plots, driven as a user would: through the CLI, in-process."""
+
+import json
+
+import numpy as np
+import pytest
+
+from bodyexp.cli import main
+from bodyexp.replay import replay, resolve_trial
+from bodyexp.store import Store
+
+pytest.importorskip("matplotlib")
+
+SWEEP = """
+[sweep]
+name = "views"
+world = "straightway"
+widths = [1200]
+cases = ["A", "C"]
+runs = 1
+trials = 300
+[settings.learning]
+distance_unit = 1.0
+"""
+
+
+@pytest.fixture(scope="module")
+def db(tmp_path_factory):
+    d = tmp_path_factory.mktemp("views")
+    f = d / "s.toml"
+    f.write_text(SWEEP)
+    path = d / "v.db"
+    assert main(["sweep", str(f), "--db", str(path), "--workers", "1", "--no-progress"]) == 0
+    return path
+
+
+def test_replayed_trials_match_their_stored_records(db):
+    with Store(db) as st:
+        for r in st.runs():
+            recs = st.records(r["id"])
+            for trial in (1, 7, r["trials_run"]):
+                rep = replay(r.settings, r["seed"], trial)
+                for name, col in recs.items():
+                    assert rep.record[name] == col[trial - 1], (name, trial)
+                assert len(rep.trajectory["x_0"]) == rep.steps + 1
+                ret = rep.trajectory["reward_0"].sum()
+                assert ret == pytest.approx(recs["return_0"][trial - 1])
+
+
+def test_resolve_trial():
+    assert resolve_trial("last", 500, 300, 100) == 500
+    assert resolve_trial("first-converged", 300, 300, 100) == 201
+    assert resolve_trial("12", 500, None, 100) == 12
+    with pytest.raises(ValueError, match="did not converge"):
+        resolve_trial("first-converged", 500, None, 100)
+    with pytest.raises(ValueError, match=r"1\.\.500"):
+        resolve_trial("501", 500, None, 100)
+    with pytest.raises(ValueError, match="first-converged or last"):
+        resolve_trial("best", 500, None, 100)
+
+
+def test_animate_writes_a_gif_with_a_frame_per_step(db, tmp_path, capsys):
+    from PIL import Image
+
+    out = tmp_path / "a.gif"
+    assert main(["animate", "--db", str(db), "--run", "1", "--trial", "first-converged",
+                 "--out", str(out)]) == 0  # fmt: skip
+    msg = capsys.readouterr().out
+    steps = int(msg.split(", ")[1].split(" ")[0])
+    with Image.open(out) as im:
+        assert im.n_frames == steps + 1
+        first = np.asarray(im.convert("RGB"))
+        im.seek(im.n_frames - 1)
+        last = np.asarray(im.convert("RGB"))
+    assert first.shape[2] == 3 and (first != last).any()
+    assert not list(tmp_path.glob(".*"))  # no temporary file left behind
+
+
+def test_animate_refuses_bad_input_and_leaves_nothing(db, tmp_path, capsys):
+    assert main(["animate", "--db", str(db), "--run", "99", "--out", str(tmp_path / "a.gif")]) == 2
+    assert "no run with id 99" in capsys.readouterr().err
+    assert main(["animate", "--db", str(db), "--run", "1", "--out", str(tmp_path / "a.avi")]) == 2
+    assert ".gif or .mp4" in capsys.readouterr().err
+    assert main(["animate", "--db", str(db), "--run", "1", "--trial", "0",
+                 "--out", str(tmp_path / "a.gif")]) == 2  # fmt: skip
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_requests_drawn_with_their_answers():
+    from bodyexp.animate import requests_at
+
+    # robot 0 asks "faster" (2) at step 1; robot 1 sees it at step 2 and obeys
+    traj = {
+        "signal_0": np.array([-1, 2, 2, 2]), "signal_1": np.array([-1, -1, -1, -1]),
+        "decided_1": np.array([1, 0, 1, 0]), "request_seen_1": np.array([-1, -1, 2, 2]),
+        "action_1": np.array([0, -1, 2, -1]),
+        "decided_0": np.zeros(4), "request_seen_0": -np.ones(4), "action_0": -np.ones(4),
+    }  # fmt: skip
+    assert requests_at(traj, 0) == []
+    (r,) = requests_at(traj, 1)
+    assert (r.sender, r.move, r.accepted) == (0, 2, None)
+    (r,) = requests_at(traj, 3)
+    assert r.accepted is True
+
+
+def test_plot_run_and_sweep_point(db, tmp_path):
+    assert main(["plot", "--db", str(db), "--run", "1", "--out", str(tmp_path)]) == 0
+    for name in ("learning.png", "learning.svg", "requests.png", "requests.svg"):
+        assert (tmp_path / "run1" / name).stat().st_size > 0
+    assert main(["plot", "--db", str(db), "--width", "1200", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "trajectories_straightway_1200.png").read_bytes()[:4] == b"\x89PNG"
+    assert main(["plot", "--db", str(db), "--width", "999", "--out", str(tmp_path)]) == 2
+    assert main(["plot", "--db", str(db), "--out", str(tmp_path)]) == 2
+
+
+def test_request_types_are_stored(db):
+    with Store(db) as st:
+        r = next(r for r in st.runs() if r["case_name"] == "A")
+    sent = sum(v["sent"] for v in r["request_types"].values())
+    assert sent == r["requests_sent"] > 0
+    json.dumps(r["request_types"])
