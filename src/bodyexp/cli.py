@@ -252,6 +252,25 @@ def cmd_study(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    from .report import build_report
+
+    if not Path(args.db).exists():
+        raise CLIError(f"database {args.db!r} does not exist")
+    if args.notes and not Path(args.notes).exists():
+        raise CLIError(f"--notes {args.notes!r} does not exist")
+    from .store import StoreError
+
+    try:
+        files = build_report(args.db, args.out, notes=args.notes,
+                             animations=not args.no_animations)  # fmt: skip
+    except StoreError as e:
+        raise CLIError(str(e)) from None
+    for f in files:
+        print(f"wrote {f}")
+    return 0
+
+
 def cmd_export(args: argparse.Namespace) -> int:
     from .export import export
 
@@ -513,6 +532,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--world", choices=WORLDS, default="straightway", help="with --width")
     p.add_argument("--out", default="plots", metavar="DIR", help="output folder (default plots)")
     p.set_defaults(func=cmd_plot)
+
+    p = sub.add_parser(
+        "report",
+        help="the reproduction report of sim1 and sim2 (Markdown and a self-contained HTML page)",
+        description=(
+            "Reads the sim1 and sim2 sweeps from DB (run them with `bodyexp reproduce`; "
+            "with --runs 16 the report adds the 16-run figures and claims) and writes "
+            "reproduction.md, reproduction.html, the figures and animations into --out."
+        ),
+    )
+    p.add_argument("db", metavar="DB", help="results database")
+    p.add_argument("--out", default="report", metavar="DIR", help="output folder (default report)")
+    p.add_argument("--notes", default=None, metavar="FILE.md",
+                   help="Markdown appended to the report (a discussion)")  # fmt: skip
+    p.add_argument("--no-animations", action="store_true", help="skip the animations")
+    p.set_defaults(func=cmd_report)
 
     p = sub.add_parser(
         "export",

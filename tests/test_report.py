@@ -1,0 +1,77 @@
+"""The reproduction report and the paper's claims, from a small real database."""
+
+from html.parser import HTMLParser
+
+import pytest
+
+from bodyexp.claims import HOLDS, NOT, PARTLY, check_claims
+from bodyexp.cli import main
+from bodyexp.figures import Point
+
+pytest.importorskip("matplotlib")
+
+
+def pt(case, width, conv, trials=100.0, steps=60.0, runs=4):
+    drawn = conv >= 3
+    return Point(case, case, width, runs, conv, trials if conv else None,
+                 steps if conv else None, None, None, drawn)  # fmt: skip
+
+
+def test_claims_on_the_papers_own_pattern():
+    # the pattern Sec. 5.2 reports: B fails at 800/900, C at 800, A everywhere, C fastest
+    # when wide, A shortest
+    sim1 = []
+    for w in (800.0, 900.0, 1500.0, 3000.0):
+        sim1.append(pt("A", w, 4, trials=300, steps=50))
+        sim1.append(pt("B", w, 0 if w < 1000 else 4, trials=400, steps=60))
+        sim1.append(pt("C", w, 0 if w == 800 else 4, trials=200 if w >= 2000 else 500, steps=55))
+    claims = {c.number: c for c in check_claims(sim1, None)}
+    assert [claims[k].verdict for k in range(1, 6)] == [HOLDS] * 5
+    # and the opposite pattern
+    flipped = [pt(p.case, p.width, 4 if p.case != "A" else 0, trials=100 if p.case == "A" else 50,
+                  steps=40 if p.case == "B" else 70) for p in sim1]  # fmt: skip
+    claims = {c.number: c for c in check_claims(flipped, None)}
+    assert claims[2].verdict == NOT and claims[3].verdict == NOT and claims[4].verdict == NOT
+    assert claims[5].verdict == NOT
+    assert {c.verdict for c in claims.values()} <= {HOLDS, PARTLY, NOT}
+
+
+class _Page(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.images, self.links, self.tags = [], [], []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        self.tags.append(tag)
+        if tag == "img":
+            self.images.append(a["src"])
+        if tag == "a":
+            self.links.append(a["href"])
+
+
+def test_report_markdown_and_self_contained_html(tmp_path):
+    f = tmp_path / "sim1.toml"
+    f.write_text('[sweep]\nname = "sim1"\nworld = "straightway"\nwidths = [800, 3000]\n'
+                 'cases = ["A", "B", "C"]\nruns = 4\ntrials = 400\n'
+                 '[settings.learning]\ndistance_unit = 1.0\n')  # fmt: skip
+    db = tmp_path / "r.db"
+    assert main(["sweep", str(f), "--db", str(db), "--no-progress"]) == 0
+    notes = tmp_path / "notes.md"
+    notes.write_text("## Discussion\n\nA hand-written note.\n")
+    out = tmp_path / "report"
+    assert main(["report", str(db), "--out", str(out), "--notes", str(notes)]) == 0
+    md = (out / "reproduction.md").read_text()
+    assert "## The paper's claims, 4 runs per point" in md and "A hand-written note." in md
+    for k in range(1, 6):
+        assert f"| {k} | " in md
+    for ref in ("sim1/fig7.png", "sim1/fig8.png"):
+        assert f"]({ref})" in md and (out / ref).exists()
+    page = _Page()
+    page.feed((out / "reproduction.html").read_text())
+    assert page.tags.count("table") >= 1 and "h1" in page.tags
+    assert len(page.images) >= 2
+    assert all(src.startswith("data:image/") for src in page.images)  # embedded, no network
+    for href in page.links:
+        assert (out / href).exists(), href
+    assert main(["report", str(tmp_path / "none.db")]) == 2
