@@ -72,7 +72,7 @@ def test_spec_grid_seeds_and_overrides(tmp_path):
 
 
 def test_shipped_experiments_match_the_paper():
-    from bodyexp.cli import config_path
+    from bodyexp.sweep import config_path
 
     s1 = load_spec(config_path("sim1"))
     assert s1.axes["world.width"] == [800.0 + 100 * k for k in range(23)]

@@ -14,7 +14,7 @@ from pathlib import Path
 from .claims import Claim, check_claims
 from .figures import Point, plot_paper_figures, sweep_points, write_tables
 from .store import Store
-from .sweep import SweepSpec, load_spec
+from .sweep import SweepSpec, config_path, load_spec
 
 SIMS = {
     "sim1": ("Simulation 1", "straightway", "configs/sim1.toml"),
@@ -32,8 +32,6 @@ PAPER_FIGURES = {
 
 
 def _spec(store: Store, sim: str) -> SweepSpec:
-    from .cli import config_path
-
     stored = store.sweeps()
     for name in (sim, f"{sim}-quick"):
         if name in stored:

@@ -180,6 +180,18 @@ def load_spec(path: str | Path, **kw: Any) -> SweepSpec:
     return parse_spec(data, source=str(p), **kw)
 
 
+def config_path(name: str) -> Path:
+    """A shipped experiment (sim1, sim2, sensitivity) by name, or a path to a file."""
+    shipped = Path(__file__).parent / "configs"
+    here = shipped / f"{name}.toml"
+    if here.exists():
+        return here
+    if Path(name).exists():
+        return Path(name)
+    names = ", ".join(sorted(p.stem for p in shipped.glob("*.toml")))
+    raise SettingsError(f"experiment {name!r} is not allowed: one of {names}, or a file")
+
+
 def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="milliseconds")
 

@@ -1,0 +1,242 @@
+"""Command-line commands that run experiments: sweep, reproduce, study, report, export."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .cli import CLIError
+from .sweep import config_path
+
+
+def _open_store(path: str, must_exist: bool = False):
+    from .store import Store, StoreError
+
+    if must_exist and not Path(path).exists():
+        raise CLIError(f"database {path!r} does not exist")
+    try:
+        return Store(path)
+    except StoreError as e:
+        raise CLIError(str(e)) from None
+
+
+def _execute_sweep(spec, args, name: str | None = None) -> int:
+    from .sweep import run_sweep
+
+    name = name or spec.name
+    store = _open_store(args.db)
+    try:
+        report = run_sweep(spec, store, workers=args.workers, scheduler=args.scheduler,
+                           progress=not args.no_progress)  # fmt: skip
+    finally:
+        store.close()
+    stored = report.already + report.ran
+    print(
+        f"{name}: {stored} of {report.total} runs stored in {args.db} "
+        f"({report.ran} run now, {report.already} already there; {report.seconds:.1f} s)",
+        file=sys.stderr,
+    )
+    if report.interrupted:
+        print(f"bodyexp: interrupted; {stored} finished runs are kept, run the same "
+              "command again to resume", file=sys.stderr)  # fmt: skip
+        return 130
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import load_spec
+
+    spec = load_spec(args.file, quick=args.quick, runs=args.runs)
+    if args.dry_run:
+        for s, seed in spec.tasks():
+            print(f"{s.hash} seed {seed}: {s.world.name} width {s.world.width:g} "
+                  f"case {s.case.name}")  # fmt: skip
+        return 0
+    return _execute_sweep(spec, args)
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from .figures import plot_paper_figures, sweep_points, write_tables
+    from .sweep import load_spec
+
+    spec = load_spec(config_path(args.experiment), quick=args.quick, runs=args.runs)
+    code = _execute_sweep(spec, args)
+    if code != 0:
+        return code
+    store = _open_store(args.db, must_exist=True)
+    try:
+        points = sweep_points(store, spec)
+    finally:
+        store.close()
+    out = Path(args.out or Path("results") / spec.name)
+    world = spec.axes["world.name"][0]
+    title = f"{spec.name} ({world}), {spec.runs} runs per point"
+    files = plot_paper_figures(points, out, title)
+    files += list(write_tables(points, out))
+    print(Path(out / "points.md").read_text())
+    for f in files:
+        print(f"wrote {f}", file=sys.stderr)
+    return 0
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from .study import load_study, summarise, write_outputs
+
+    study = load_study(config_path(args.file), runs=args.runs)
+    code = _execute_sweep(list(study.specs.values()), args, name=study.name)
+    if code != 0:
+        return code
+    store = _open_store(args.db, must_exist=True)
+    try:
+        rows = summarise(store, study)
+    finally:
+        store.close()
+    out = Path(args.out or Path("results") / study.name)
+    for f in write_outputs(rows, study, out):
+        print(f"wrote {f}", file=sys.stderr)
+    print((out / f"{study.name}.md").read_text())
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from .report import build_report
+
+    if not Path(args.db).exists():
+        raise CLIError(f"database {args.db!r} does not exist")
+    if args.notes and not Path(args.notes).exists():
+        raise CLIError(f"--notes {args.notes!r} does not exist")
+    from .store import StoreError
+
+    try:
+        files = build_report(args.db, args.out, notes=args.notes,
+                             animations=not args.no_animations)  # fmt: skip
+    except StoreError as e:
+        raise CLIError(str(e)) from None
+    for f in files:
+        print(f"wrote {f}")
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from .export import export
+
+    store = _open_store(args.db, must_exist=True)
+    try:
+        files = export(store, args.out, args.format)
+    except ValueError as e:
+        raise CLIError(str(e)) from None
+    finally:
+        store.close()
+    for f in files:
+        print(f"wrote {f}")
+    return 0
+
+
+def _execution_args(p: argparse.ArgumentParser, default_db: str, quick: bool = True) -> None:
+    p.add_argument(
+        "--db",
+        default=default_db,
+        help=f"SQLite results database, created if missing (default {default_db})",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="local worker processes (default: the machine's cores)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="run on this Dask scheduler (e.g. tcp://host:8786) instead; "
+        "also read from $BODYEXP_SCHEDULER",
+    )
+    p.add_argument(
+        "--runs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="runs (seeds) per point, overriding the file",
+    )
+    if quick:
+        p.add_argument("--quick", action="store_true", help="the file's [quick] variant")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")  # fmt: skip
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "sweep",
+        help="run a grid of runs from a sweep file into the results database",
+        description=(
+            "Runs every (setting, seed) of a sweep file that the database does not hold "
+            "yet, storing each run when it finishes. Stop it at any time (Ctrl-C, or even "
+            "kill -9): the same command resumes. See bodyexp.sweep for the file format."
+        ),
+    )
+    p.add_argument("file", metavar="FILE.toml", help="sweep file")
+    _execution_args(p, "results/bodyexp.db")
+    p.add_argument("--dry-run", action="store_true", help="list the runs, run nothing")
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser(
+        "reproduce",
+        help="run (or resume) the paper's Simulation 1 or 2 and draw Fig. 7 and Fig. 8",
+        description=(
+            "Runs the shipped experiment (configs/sim1.toml or sim2.toml) into --db, then "
+            "writes fig7 and fig8 (PNG and SVG), points.csv and points.md into --out. With "
+            "16 or more runs per point the figures add 95%% bootstrap intervals and the "
+            "convergence rate per width."
+        ),
+    )
+    p.add_argument("experiment", metavar="sim1|sim2", help="sim1, sim2, or a sweep file")
+    _execution_args(p, "results/bodyexp.db")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default=None,
+        help="folder for figures and tables (default results/<sweep name>)",
+    )
+    p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser(
+        "study",
+        help="a sensitivity study: each setting varied on its own, then a table and a figure",
+        description=(
+            "Runs a study file (see bodyexp.study; configs/sensitivity.toml is the shipped "
+            "one) into --db, then writes <name>.csv, <name>.md and <name>.png/.svg with the "
+            "convergence rate, trials to convergence and steps per setting value."
+        ),
+    )
+    p.add_argument("file", metavar="FILE.toml", help="study file, or the name of a shipped one")
+    _execution_args(p, "results/bodyexp.db", quick=False)
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="folder for the table and figure (default results/<name>)")  # fmt: skip
+    p.set_defaults(func=cmd_study)
+
+    p = sub.add_parser(
+        "report",
+        help="the reproduction report of sim1 and sim2 (Markdown and a self-contained HTML page)",
+        description=(
+            "Reads the sim1 and sim2 sweeps from DB (run them with `bodyexp reproduce`; "
+            "with --runs 16 the report adds the 16-run figures and claims) and writes "
+            "reproduction.md, reproduction.html, the figures and animations into --out."
+        ),
+    )
+    p.add_argument("db", metavar="DB", help="results database")
+    p.add_argument("--out", default="report", metavar="DIR", help="output folder (default report)")
+    p.add_argument("--notes", default=None, metavar="FILE.md",
+                   help="Markdown appended to the report (a discussion)")  # fmt: skip
+    p.add_argument("--no-animations", action="store_true", help="skip the animations")
+    p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser(
+        "export",
+        help="write the database's runs and trials tables as Parquet or CSV",
+        description="Writes runs.<fmt> (one row per run) and trials.<fmt> (one row per trial).",
+    )
+    p.add_argument("db", metavar="DB", help="results database")
+    p.add_argument("--format", choices=("parquet", "csv"), default="parquet")
+    p.add_argument("--out", metavar="DIR", default="export", help="output folder (default export)")
+    p.set_defaults(func=cmd_export)
