@@ -11,27 +11,28 @@ from bodyexp.rng import seed_state, uniform
 
 
 def test_smdp_update_by_hand():
-    q = np.zeros((3, 5))
-    q[2] = [0.5, 2.0, -1.0, 0.0, 1.0]
-    q[0, 3] = 1.0
+    q = np.zeros((1, 3, 5))  # robot 0's table
+    t = q[0]
+    t[2] = [0.5, 2.0, -1.0, 0.0, 1.0]
+    t[0, 3] = 1.0
     # R = r0 + g r1 + g^2 r2 with r = (1, 2, 3), g = 0.9, N = 3
     g = 0.9
     rsum = 1 + g * 2 + g * g * 3
-    smdp_update(q, 0, 3, rsum, g**3, 2, 5, 0.04, False)
-    assert q[0, 3] == pytest.approx(0.96 * 1.0 + 0.04 * (rsum + 0.729 * 2.0), abs=1e-15)
+    smdp_update(q, 0, 0, 3, rsum, g**3, 2, 5, 0.04, False)
+    assert t[0, 3] == pytest.approx(0.96 * 1.0 + 0.04 * (rsum + 0.729 * 2.0), abs=1e-15)
     # terminal: no bootstrap
-    smdp_update(q, 1, 0, -5.0, g, 2, 5, 0.04, True)
-    assert q[1, 0] == pytest.approx(0.04 * -5.0, abs=1e-15)
+    smdp_update(q, 0, 1, 0, -5.0, g, 2, 5, 0.04, True)
+    assert t[1, 0] == pytest.approx(0.04 * -5.0, abs=1e-15)
     # only the first n actions count for the max
-    q[2, 1] = 99.0
-    smdp_update(q, 1, 1, 0.0, 1.0, 2, 1, 0.5, False)
-    assert q[1, 1] == pytest.approx(0.5 * 0.5)
+    t[2, 1] = 99.0
+    smdp_update(q, 0, 1, 1, 0.0, 1.0, 2, 1, 0.5, False)
+    assert t[1, 1] == pytest.approx(0.5 * 0.5)
 
 
 def test_boltzmann_probabilities_by_hand():
-    q = np.array([[0.0, 0.2, -0.2, 0.0, 0.4]])
+    q = np.array([[[0.0, 0.2, -0.2, 0.0, 0.4]]])
     out = np.zeros(5)
-    boltzmann_probabilities(q, 0, 5, 0.2, out)
+    boltzmann_probabilities(q, 0, 0, 5, 0.2, out)
     e = np.exp(np.array([0.0, 1.0, -1.0, 0.0, 2.0]))
     np.testing.assert_allclose(out, e / e.sum(), rtol=1e-12)
     assert out.sum() == pytest.approx(1.0)
@@ -39,22 +40,22 @@ def test_boltzmann_probabilities_by_hand():
 
 @given(big=st.floats(1e3, 1e300), t=st.sampled_from([1e-3, 0.2, 5.0]))
 def test_boltzmann_never_overflows(big, t):
-    q = np.array([[big, big - 1.0, -big, 0.0, big]])
+    q = np.array([[[big, big - 1.0, -big, 0.0, big]]])
     out = np.zeros(5)
-    boltzmann_probabilities(q, 0, 5, t, out)
+    boltzmann_probabilities(q, 0, 0, 5, t, out)
     assert np.all(np.isfinite(out)) and out.sum() == pytest.approx(1.0)
-    a = boltzmann(q, 0, 5, t, seed_state(1), np.zeros(5))
+    a = boltzmann(q, 0, 0, 5, t, seed_state(1), np.zeros(5))
     assert 0 <= a < 5
 
 
 def test_boltzmann_draws_follow_eq3():
-    q = np.array([[0.0, 0.2, -0.2, 0.1, 0.4]])
+    q = np.array([[[0.0, 0.2, -0.2, 0.1, 0.4]]])
     rng = seed_state(7)
     w = np.zeros(5)
     n = 40000
-    counts = np.bincount([boltzmann(q, 0, 5, 0.2, rng, w) for _ in range(n)], minlength=5)
+    counts = np.bincount([boltzmann(q, 0, 0, 5, 0.2, rng, w) for _ in range(n)], minlength=5)
     expect = np.zeros(5)
-    boltzmann_probabilities(q, 0, 5, 0.2, expect)
+    boltzmann_probabilities(q, 0, 0, 5, 0.2, expect)
     # 5 sigma of a binomial count
     sigma = np.sqrt(n * expect * (1 - expect))
     assert np.all(np.abs(counts - n * expect) < 5 * sigma)
@@ -78,22 +79,22 @@ def test_seed_must_be_a_non_negative_integer():
 
 
 def q_row(selfish_q, request_q):
-    q = np.zeros((1, 10))
-    q[0, 7] = selfish_q  # a speech act as the selfish choice
-    q[0, 2] = request_q  # the requested move: speed up
+    q = np.zeros((1, 1, 10))
+    q[0, 0, 7] = selfish_q  # a speech act as the selfish choice
+    q[0, 0, 2] = request_q  # the requested move: speed up
     return q
 
 
 def test_adjustment_rules():
     rng = seed_state(0)
     q = q_row(1.0, 0.5)
-    assert adjust(q, 0, 7, 2, RULE_GREEDY, 0.2, rng) == 7
-    assert adjust(q_row(0.5, 0.5), 0, 7, 2, RULE_GREEDY, 0.2, rng) == 2  # ties accept
-    assert adjust(q, 0, 7, 2, RULE_ALWAYS, 0.2, rng) == 2
-    assert adjust(q_row(-1, 9), 0, 7, 2, RULE_NEVER, 0.2, rng) == 7
+    assert adjust(q, 0, 0, 7, 2, RULE_GREEDY, 0.2, rng) == 7
+    assert adjust(q_row(0.5, 0.5), 0, 0, 7, 2, RULE_GREEDY, 0.2, rng) == 2  # ties accept
+    assert adjust(q, 0, 0, 7, 2, RULE_ALWAYS, 0.2, rng) == 2
+    assert adjust(q_row(-1, 9), 0, 0, 7, 2, RULE_NEVER, 0.2, rng) == 7
     # no request: the selfish action, no random number used
     before = rng.copy()
-    assert adjust(q, 0, 7, -1, RULE_BOLTZMANN, 0.2, rng) == 7
+    assert adjust(q, 0, 0, 7, -1, RULE_BOLTZMANN, 0.2, rng) == 7
     assert rng.tolist() == before.tolist()
 
 
@@ -101,6 +102,6 @@ def test_boltzmann_adjustment_accepts_with_eq3_probability():
     q = q_row(0.3, 0.1)
     rng = seed_state(11)
     n = 20000
-    accepted = sum(adjust(q, 0, 7, 2, RULE_BOLTZMANN, 0.2, rng) == 2 for _ in range(n))
+    accepted = sum(adjust(q, 0, 0, 7, 2, RULE_BOLTZMANN, 0.2, rng) == 2 for _ in range(n))
     p = math.exp(0.1 / 0.2) / (math.exp(0.1 / 0.2) + math.exp(0.3 / 0.2))
     assert abs(accepted / n - p) < 5 * math.sqrt(p * (1 - p) / n)

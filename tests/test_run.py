@@ -23,17 +23,17 @@ def fingerprint(result) -> str:
 
 
 def test_golden_short_run():
-    r = run(GOLDEN, 5)
-    assert r.trials_to_convergence == 214
-    assert r.steps_at_convergence == 58.0
-    assert r.records["steps"][:10].tolist() == [20, 16, 22, 22, 12, 29, 19, 57, 27, 17]
+    r = run(GOLDEN, 0)
+    assert r.trials_to_convergence == 175
+    assert r.steps_at_convergence == 70.0
+    assert r.records["steps"][:10].tolist() == [26, 22, 20, 45, 19, 32, 20, 18, 18, 21]
     assert r.records.outcome_counts() == {
-        "goal": 101, "robot_collision": 50, "wall_collision": 63, "timeout": 0}  # fmt: skip
-    assert hashlib.sha256(r.q.tobytes()).hexdigest().startswith("6dbfefef9ff8ae0f")
+        "goal": 108, "robot_collision": 3, "wall_collision": 64, "timeout": 0}  # fmt: skip
+    assert hashlib.sha256(r.q.tobytes()).hexdigest().startswith("8764b55532400ab3")
 
 
 def test_convergence_measures_follow_their_definition():
-    r = run(GOLDEN, 5)
+    r = run(GOLDEN, 0)
     k = r.trials_to_convergence
     out = r.records["outcome"]
     assert (out[k - 100 : k] == GOAL).all()
@@ -44,13 +44,13 @@ def test_convergence_measures_follow_their_definition():
         assert run_len < 100
     assert r.steps_at_convergence == pytest.approx(r.records["steps"][k - 100 : k].mean())
     assert r.trials_run == k  # stops at convergence by default
-    longer = run(GOLDEN.replace(**{"run.stop_at_convergence": False}), 5)
+    longer = run(GOLDEN.replace(**{"run.stop_at_convergence": False}), 0)
     assert longer.trials_run == 300 and longer.trials_to_convergence == k
 
 
 def test_same_seed_same_numbers_other_seed_other_numbers():
-    assert fingerprint(run(GOLDEN, 5)) == fingerprint(run(GOLDEN, 5))
-    assert fingerprint(run(GOLDEN, 6)) != fingerprint(run(GOLDEN, 5))
+    assert fingerprint(run(GOLDEN, 0)) == fingerprint(run(GOLDEN, 0))
+    assert fingerprint(run(GOLDEN, 1)) != fingerprint(run(GOLDEN, 0))
 
 
 SCRIPT = """
@@ -58,7 +58,7 @@ import hashlib, sys
 sys.path.insert(0, {tests!r})
 from test_run import GOLDEN, fingerprint
 from bodyexp import run
-print(fingerprint(run(GOLDEN.replace(**{{"run.trials": {trials}}}), 5)))
+print(fingerprint(run(GOLDEN.replace(**{{"run.trials": {trials}}}), 0)))
 """
 
 
@@ -73,13 +73,13 @@ def _in_new_process(trials: int, disable_jit: bool) -> str:
 
 
 def test_bit_identical_in_a_new_process():
-    assert _in_new_process(300, False) == fingerprint(run(GOLDEN, 5))
+    assert _in_new_process(300, False) == fingerprint(run(GOLDEN, 0))
 
 
 def test_bit_identical_as_plain_python():
     """NUMBA_DISABLE_JIT=1 runs the very same functions as Python: same bits."""
     short = GOLDEN.replace(**{"run.trials": 40})
-    assert _in_new_process(40, True) == fingerprint(run(short, 5))
+    assert _in_new_process(40, True) == fingerprint(run(short, 0))
 
 
 @pytest.mark.parametrize(
@@ -112,7 +112,7 @@ def test_goal_outcome_and_reached_flags():
 
 
 def test_records_have_every_column_and_counts_add_up():
-    r = run(GOLDEN, 5)
+    r = run(GOLDEN, 0)
     n = r.trials_run
     for name in ("outcome", "steps", "decisions_0", "requests_sent_1", "requests_accepted_0",
                  "requests_refused_1", "reached_0", "return_0", "return_1"):  # fmt: skip
@@ -129,7 +129,7 @@ def test_records_have_every_column_and_counts_add_up():
 
 
 def test_request_types_add_up_to_the_records():
-    r = run(GOLDEN, 5)
+    r = run(GOLDEN, 0)
     rt = r.summary()["request_types"]
     assert list(rt) == ["keep", "slower", "faster", "left", "right"]
     sent = sum(v["sent"] for v in rt.values())
@@ -158,7 +158,7 @@ def test_never_rule_refuses_every_differing_request():
 
 
 def test_trajectory_of_a_trial_matches_its_record():
-    r = run(GOLDEN, 5, trajectory_of=3)
+    r = run(GOLDEN, 0, trajectory_of=3)
     tr = r.trajectory
     steps = int(r.records["steps"][2])
     assert len(tr["x_0"]) == steps + 1
@@ -166,11 +166,11 @@ def test_trajectory_of_a_trial_matches_its_record():
     assert tr["decided_0"].sum() == r.records["decisions_0"][2]
     assert tr["reward_1"].sum() == pytest.approx(r.records["return_1"][2])
     # recording changes nothing
-    assert fingerprint(r) == fingerprint(run(GOLDEN, 5))
+    assert fingerprint(r) == fingerprint(run(GOLDEN, 0))
 
 
 def test_save_writes_readable_files(tmp_path):
-    r = run(GOLDEN, 5)
+    r = run(GOLDEN, 0)
     r.save(tmp_path / "out")
     files = sorted(p.name for p in (tmp_path / "out").iterdir())
     assert files == ["qtables.npz", "settings.json", "summary.json", "trials.csv"]
@@ -179,4 +179,4 @@ def test_save_writes_readable_files(tmp_path):
     lines = (tmp_path / "out" / "trials.csv").read_text().splitlines()
     assert len(lines) == r.trials_run + 1 and lines[0].startswith("trial,outcome,steps")
     saved = json.loads((tmp_path / "out" / "settings.json").read_text())
-    assert saved["settings_hash"] == GOLDEN.hash and saved["seed"] == 5
+    assert saved["settings_hash"] == GOLDEN.hash and saved["seed"] == 0

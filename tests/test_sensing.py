@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from bodyexp.layout import HEAD, SIGNAL, SPEED, state_shape
+from bodyexp.layout import HEAD, SIGNAL, SPEED, sector_table, state_shape
 from bodyexp.sensing import decode, encode, sector
 from conftest import settings
 
@@ -32,28 +32,30 @@ def test_sector_matches_the_definition_away_from_boundaries(ang, heading, n):
         return  # on a boundary rounding decides; see the boundary test
     dx, dy = math.cos(math.radians(ang)), math.sin(math.radians(ang))
     h = math.radians(45 * heading)
-    got = sector(dx, dy, math.cos(h), math.sin(h), n, math.pi / n)
+    got = sector(dx, dy, math.cos(h), math.sin(h), sector_table(n, True), 0, n)
     assert got == reference_sector(dx, dy, 45 * heading, n)
 
 
 def test_sector_boundaries_and_orientation():
     c, s = 1.0, 0.0  # heading +x
-    off6 = math.pi / 6
-    assert sector(1, 0, c, s, 6, off6) == 0  # straight ahead
-    assert sector(-0.01, 1, c, s, 6, off6) == 2  # left (counter-clockwise) past +90
-    assert sector(0.01, 1, c, s, 6, off6) == 1
-    assert sector(-1, 0, c, s, 6, off6) == 3  # behind
-    assert sector(-0.01, -1, c, s, 6, off6) == 4  # right, past -90
-    assert sector(1, math.tan(math.radians(29.9)), c, s, 6, off6) == 0
-    assert sector(1, math.tan(math.radians(30.1)), c, s, 6, off6) == 1
-    assert sector(1, -math.tan(math.radians(29.9)), c, s, 6, off6) == 0
-    assert sector(1, -math.tan(math.radians(30.1)), c, s, 6, off6) == 5
+    t6, t4, u6 = sector_table(6, True), sector_table(4, True), sector_table(6, False)
+    assert sector(1, 0, c, s, t6, 0, 6) == 0  # straight ahead
+    assert sector(-0.01, 1, c, s, t6, 0, 6) == 2  # left (counter-clockwise) past +90
+    assert sector(0.01, 1, c, s, t6, 0, 6) == 1
+    # exactly on a boundary: the sector that starts there (half-open, exact)
+    assert sector(0, 1, c, s, t6, 0, 6) == 2 and sector(0, -1, c, s, t6, 0, 6) == 5
+    assert sector(1, 1, c, s, t4, 0, 4) == 1 and sector(0, 0, c, s, t6, 0, 6) == 0
+    assert sector(-1, 0, c, s, t6, 0, 6) == 3  # behind
+    assert sector(-0.01, -1, c, s, t6, 0, 6) == 4  # right, past -90
+    assert sector(1, math.tan(math.radians(29.9)), c, s, t6, 0, 6) == 0
+    assert sector(1, math.tan(math.radians(30.1)), c, s, t6, 0, 6) == 1
+    assert sector(1, -math.tan(math.radians(29.9)), c, s, t6, 0, 6) == 0
+    assert sector(1, -math.tan(math.radians(30.1)), c, s, t6, 0, 6) == 5
     # walls: front / left / back / right, 90 each, front centred
-    off4 = math.pi / 4
-    assert [sector(x, y, c, s, 4, off4) for x, y in ((1, 0.9), (0.9, 1), (-1, 0), (0, -1))] == [
+    assert [sector(x, y, c, s, t4, 0, 4) for x, y in ((1, 0.9), (0.9, 1), (-1, 0), (0, -1))] == [
         0, 1, 2, 3]  # fmt: skip
     # uncentred: sector 0 starts at the heading
-    assert sector(1, -0.01, c, s, 6, 0.0) == 5 and sector(1, 0.01, c, s, 6, 0.0) == 0
+    assert sector(1, -0.01, c, s, u6, 0, 6) == 5 and sector(1, 0.01, c, s, u6, 0, 6) == 0
 
 
 @pytest.mark.parametrize("case", ["A", "B", "C"])

@@ -66,7 +66,7 @@ class SMDPQLearners:
                 continue
             s = self.state(observations[agent])
             seen = self.request(observations[agent])
-            a, selfish = choose(self.q[i], i, s, seen, self.li, self.lf, self.model.p,
+            a, selfish = choose(self.q, i, s, seen, self.li, self.lf, self.model.p,
                                 self.rng, self.w)  # fmt: skip
             actions[agent] = int(a)
             choices[agent] = (int(a), int(selfish), seen)
@@ -78,6 +78,6 @@ class SMDPQLearners:
         for i, agent in enumerate(AGENTS):
             if agent not in rewards:
                 continue
-            credit(self.q[i], i, float(rewards[agent]), bool(terminations[agent]),
+            credit(self.q, i, float(rewards[agent]), bool(terminations[agent]),
                    bool(truncations[agent]), self.state(observations[agent]), self.li,
                    self.lf, self.model.p)  # fmt: skip

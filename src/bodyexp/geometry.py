@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import math
 
-from .jit import jit
+from .jit import jit_inline
 
 
-@jit
+@jit_inline
 def nearest_wall(x, y, segments):
     """Distance from (x, y) to the nearest wall point, and that point.
 
@@ -45,7 +45,7 @@ def nearest_wall(x, y, segments):
     return best, bx, by
 
 
-@jit
+@jit_inline
 def distance(ax, ay, bx, by):
     """Euclidean distance, computed the same way everywhere (sqrt is exact-rounded)."""
     return math.sqrt((ax - bx) * (ax - bx) + (ay - by) * (ay - by))

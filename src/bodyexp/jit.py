@@ -38,3 +38,40 @@ if not os.environ.get("NUMBA_CACHE_DIR"):
 def jit(fn):
     """Compile ``fn`` in nopython mode, cached on disk, releasing the GIL (for Dask)."""
     return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+
+
+def jit_inline(fn):
+    """As :func:`jit`, and inlined into compiled callers: a small function called per
+    step. (A call that is not inlined costs atomic reference-count updates for every
+    array it is passed, which would dominate the trial loop.)"""
+    return numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(fn)
+
+
+if numba.config.DISABLE_JIT:
+
+    def unmanaged(a):
+        """Plain Python: the array itself."""
+        return a
+
+else:
+    from numba import carray, types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def _data_pointer(typingctx, arr):
+        sig = types.CPointer(arr.dtype)(arr)
+
+        def codegen(context, builder, signature, args):
+            return context.make_array(signature.args[0])(context, builder, args[0]).data
+
+        return sig, codegen
+
+    @jit_inline
+    def unmanaged(a):
+        """A view of C-contiguous ``a`` that numba does not reference-count.
+
+        Passing arrays between the small inlined functions of the trial loop otherwise
+        costs an atomic increment and decrement per array per call, more than the
+        physics itself. The caller must keep ``a`` alive while the view is used.
+        """
+        return carray(_data_pointer(a), a.shape)

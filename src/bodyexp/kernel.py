@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .geometry import distance, nearest_wall
-from .jit import jit
+from .jit import jit, jit_inline, unmanaged
 from .layout import (
     ACTION,
     ACTIVE,
@@ -85,7 +85,7 @@ from .sensing import observe
 NO_EVENT, COLLIDED, REACHED = 0, 1, 2
 
 
-@jit
+@jit_inline
 def reset(rf, ri, segments, starts, goals, head0, p):
     """Put both robots at their starts, heading ``head0``, at the initial speed."""
     for i in range(2):
@@ -102,7 +102,7 @@ def reset(rf, ri, segments, starts, goals, head0, p):
         ri[i, ACTION] = -1
 
 
-@jit
+@jit_inline
 def _sense_wall(i, rf, segments):
     d, wx, wy = nearest_wall(rf[i, X], rf[i, Y], segments)
     rf[i, WALL_D] = d
@@ -111,7 +111,7 @@ def _sense_wall(i, rf, segments):
     return d
 
 
-@jit
+@jit_inline
 def apply_action(i, a, rf, ri, p):
     """Execute action ``a`` of robot ``i`` at a decision.
 
@@ -141,7 +141,7 @@ def apply_action(i, a, rf, ri, p):
     ri[i, ACTION] = a
 
 
-@jit
+@jit_inline
 def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event):
     """Move both robots by one cycle dt; detect collisions and goals; reward (Eq. 4).
 
@@ -198,25 +198,26 @@ def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event):
 
 @jit
 def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, rec_f, traj,
-               req_types):  # fmt: skip
+               req_types, rf, ri, li, lf, reward, event, tmp, w):  # fmt: skip
     """One trial with learning; per-trial counts into ``rec_i`` / ``rec_f`` (one row).
 
     ``req_types`` (5 x 3) accumulates, per requested move, how often it was sent, seen
-    by the receiver at a decision, and accepted.
-
-    ``traj`` (rows x 2*N_TRAJ) receives the trajectory when it has rows, else nothing.
+    by the receiver at a decision, and accepted. ``traj`` (rows x 2*N_TRAJ) receives
+    the trajectory when it has rows, else nothing. The robot, learner and step arrays
+    (``rf`` .. ``event``, ``tmp`` 3 x 2 ints, ``w``) are work space of the caller's.
     Returns the number of steps.
     """
-    rf = np.empty((2, N_RF))
-    ri = np.empty((2, N_RI), dtype=np.int64)
-    li = np.empty((2, N_LI), dtype=np.int64)
-    lf = np.empty((2, N_LF))
-    reward = np.zeros(2)
-    event = np.zeros(2, dtype=np.int64)
-    obs = np.zeros(2, dtype=np.int64)
-    seen = np.zeros(2, dtype=np.int64)
-    was_active = np.zeros(2, dtype=np.int64)
-    w = np.empty(int(p[N_ACTIONS]))
+    # views that numba does not reference-count (see bodyexp.jit.unmanaged); the
+    # caller holds every array for the duration of the call
+    segments, starts, goals = unmanaged(segments), unmanaged(starts), unmanaged(goals)
+    head0, cos_t, sin_t, p = unmanaged(head0), unmanaged(cos_t), unmanaged(sin_t), unmanaged(p)
+    q, rng, rec_i, rec_f = unmanaged(q), unmanaged(rng), unmanaged(rec_i), unmanaged(rec_f)
+    traj, req_types, w = unmanaged(traj), unmanaged(req_types), unmanaged(w)
+    rf, ri, li, lf = unmanaged(rf), unmanaged(ri), unmanaged(li), unmanaged(lf)
+    reward, event, tmp = unmanaged(reward), unmanaged(event), unmanaged(tmp)
+    obs = tmp[0]
+    seen = tmp[1]
+    was_active = tmp[2]
     reset(rf, ri, segments, starts, goals, head0, p)
     for i in range(2):
         reset_learner(i, li, lf)
@@ -239,7 +240,7 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
             decided = False
             selfish = -1
             if ri[i, ACTIVE] == 1 and obs[i] != ri[i, DSTATE]:
-                a, selfish = choose(q[i], i, obs[i], seen[i], li, lf, p, rng, w)
+                a, selfish = choose(q, i, obs[i], seen[i], li, lf, p, rng, w)
                 apply_action(i, a, rf, ri, p)
                 ri[i, DSTATE] = obs[i]
                 rec_i[R_DEC + i] += 1
@@ -270,7 +271,7 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
                 traj[t - 1, i * N_TRAJ + T_REWARD] = reward[i]
             truncated = ends and event[i] == NO_EVENT
             s_next = observe(i, rf, ri, goals, p, cos_t, sin_t) if truncated else 0
-            credit(q[i], i, reward[i], event[i] != NO_EVENT, truncated, s_next, li, lf, p)
+            credit(q, i, reward[i], event[i] != NO_EVENT, truncated, s_next, li, lf, p)
     if record:
         for i in range(2):
             _record(traj, t, i, rf, ri, False, -1, -1)
@@ -279,7 +280,7 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
     return t
 
 
-@jit
+@jit_inline
 def _record(traj, t, i, rf, ri, decided, selfish, seen):
     if t >= traj.shape[0]:
         return
@@ -307,12 +308,20 @@ def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, re
     than ``count`` when the run stops at convergence).
     """
     empty = np.zeros((0, traj.shape[1]))
+    rf = np.zeros((2, N_RF))
+    ri = np.zeros((2, N_RI), dtype=np.int64)
+    li = np.zeros((2, N_LI), dtype=np.int64)
+    lf = np.zeros((2, N_LF))
+    reward = np.zeros(2)
+    event = np.zeros(2, dtype=np.int64)
+    tmp = np.zeros((3, 2), dtype=np.int64)
+    w = np.zeros(int(p[N_ACTIONS]))
     streak_len = int(p[STREAK])
     stop = p[STOP_AT_CONV] > 0.5
     for k in range(first, first + count):
         tr = traj if k == traj_trial else empty
         play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i[k], rec_f[k], tr,
-                   req_types)  # fmt: skip
+                   req_types, rf, ri, li, lf, reward, event, tmp, w)  # fmt: skip
         if rec_i[k, R_OUTCOME] == GOAL:
             conv[0] += 1
         else:

@@ -19,8 +19,9 @@ NEAR, WALL_RANGE, FAST, GOAL_TOL = 7, 8, 9, 10
 ALPHA, GAMMA, TEMP, MU_MM, R_COLL = 11, 12, 13, 14, 15
 N_OTHER, N_GOAL, N_WALL, CENTRED, N_COMM, N_ACTIONS = 16, 17, 18, 19, 20, 21
 CASE, RULE, LIFETIME, MAX_STEPS, STREAK, STOP_AT_CONV, N_HEAD = 22, 23, 24, 25, 26, 27, 28
-OFFSET, N_OTHER_INV, N_GOAL_INV, N_WALL_INV = 29, 30, 31, 32
-N_PARAMS = 33
+#: Where in p each family's sector boundary table starts (see ``sector_table``).
+B_OTHER, B_GOAL, B_WALL = 29, 30, 31
+N_PARAMS = 32
 
 CASE_A, CASE_B, CASE_C = 0, 1, 2
 RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER = 0, 1, 2, 3
@@ -84,7 +85,10 @@ def n_headings(settings: Settings) -> int:
 def pack(settings: Settings) -> np.ndarray:
     """The parameter vector ``p`` for ``settings``."""
     s = settings
-    p = np.zeros(N_PARAMS, dtype=np.float64)
+    sn = s.sensing
+    tables = [sector_table(n, sn.sectors_centred)
+              for n in (sn.other_sectors, sn.goal_sectors, sn.wall_sectors)]  # fmt: skip
+    p = np.zeros(N_PARAMS + sum(len(t) for t in tables), dtype=np.float64)
     p[DT] = s.robot.dt
     p[RADIUS] = s.robot.diameter / 2
     p[DIAMETER] = s.robot.diameter
@@ -111,12 +115,24 @@ def pack(settings: Settings) -> np.ndarray:
     p[STREAK] = s.run.convergence_streak
     p[STOP_AT_CONV] = float(s.run.stop_at_convergence)
     p[N_HEAD] = n_headings(s)
-    # sector offsets as multiples of pi / n, precomputed (no division per step)
-    p[OFFSET] = math.pi if s.sensing.sectors_centred else 0.0
-    p[N_OTHER_INV] = 1.0 / s.sensing.other_sectors
-    p[N_GOAL_INV] = 1.0 / s.sensing.goal_sectors
-    p[N_WALL_INV] = 1.0 / s.sensing.wall_sectors
+    start = N_PARAMS
+    for key, table in zip((B_OTHER, B_GOAL, B_WALL), tables, strict=True):
+        p[key] = start
+        p[start : start + len(table)] = table
+        start += len(table)
     return p
+
+
+def sector_table(n: int, centred: bool) -> np.ndarray:
+    """Unit vectors (cos, sin, interleaved) of the n sector boundaries, in the robot's
+    frame: boundary k is at angle k * 360/n degrees, less half a sector if centred."""
+    off = math.pi / n if centred else 0.0
+    ang = [2 * math.pi * k / n - off for k in range(n)]
+    out = np.empty(2 * n)
+    out[0::2] = np.cos(ang)
+    out[1::2] = np.sin(ang)
+    out[np.abs(out) < 1e-12] = 0.0
+    return out
 
 
 def heading_tables(settings: Settings) -> tuple[np.ndarray, np.ndarray]:

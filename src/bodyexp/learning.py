@@ -1,14 +1,16 @@
 """SMDP Q-learning (Eq. 1-2), Boltzmann selection (Eq. 3), the action adjustment.
 
-Each function works on one robot's Q-table ``q`` (states x actions) and draws its
-random numbers from a generator state ``rng`` (see :mod:`bodyexp.rng`).
+Each function works on robot ``i``'s Q-table ``q[i]`` (``q`` is robots x states x
+actions; indexing it in place, rather than passing the view ``q[i]``, keeps the compiled
+loop free of reference counting) and draws its random numbers from a generator state
+``rng`` (see :mod:`bodyexp.rng`).
 """
 
 from __future__ import annotations
 
 import math
 
-from .jit import jit
+from .jit import jit, jit_inline
 from .layout import (
     ALPHA,
     GAMMA,
@@ -28,33 +30,33 @@ from .rng import uniform
 
 
 @jit
-def boltzmann_probabilities(q, s, n, temperature, out):
+def boltzmann_probabilities(q, i, s, n, temperature, out):
     """p(a|s) of Eq. 3 for the first ``n`` actions, into ``out``; the maximum is
     subtracted before ``exp`` so that no value overflows."""
-    m = q[s, 0]
+    m = q[i, s, 0]
     for a in range(1, n):
-        if q[s, a] > m:
-            m = q[s, a]
+        if q[i, s, a] > m:
+            m = q[i, s, a]
     total = 0.0
     for a in range(n):
-        w = math.exp((q[s, a] - m) / temperature)
+        w = math.exp((q[i, s, a] - m) / temperature)
         out[a] = w
         total += w
     for a in range(n):
         out[a] /= total
 
 
-@jit
-def boltzmann(q, s, n, temperature, rng, w):
+@jit_inline
+def boltzmann(q, i, s, n, temperature, rng, w):
     """An action drawn from Eq. 3 over the first ``n`` actions of state ``s``;
     ``w`` is scratch space of length >= n."""
-    m = q[s, 0]
+    m = q[i, s, 0]
     for a in range(1, n):
-        if q[s, a] > m:
-            m = q[s, a]
+        if q[i, s, a] > m:
+            m = q[i, s, a]
     total = 0.0
     for a in range(n):
-        e = math.exp((q[s, a] - m) / temperature)
+        e = math.exp((q[i, s, a] - m) / temperature)
         w[a] = e
         total += e
     target = uniform(rng) * total
@@ -66,8 +68,8 @@ def boltzmann(q, s, n, temperature, rng, w):
     return n - 1
 
 
-@jit
-def adjust(q, s, selfish, request, rule, temperature, rng):
+@jit_inline
+def adjust(q, i, s, selfish, request, rule, temperature, rng):
     """The action adjustment function: the selfish action or the request ``request``.
 
     Rules: boltzmann (Eq. 3 over the two actions' Q-values), greedy (accept iff
@@ -77,8 +79,8 @@ def adjust(q, s, selfish, request, rule, temperature, rng):
         return selfish
     if rule == RULE_ALWAYS:
         return request
-    qs = q[s, selfish]
-    qr = q[s, request]
+    qs = q[i, s, selfish]
+    qr = q[i, s, request]
     if rule == RULE_GREEDY:
         return request if qr >= qs else selfish
     if rule == RULE_BOLTZMANN:
@@ -89,8 +91,8 @@ def adjust(q, s, selfish, request, rule, temperature, rng):
     return selfish
 
 
-@jit
-def smdp_update(q, s, a, rsum, gpow, s_next, n, alpha, terminal):
+@jit_inline
+def smdp_update(q, i, s, a, rsum, gpow, s_next, n, alpha, terminal):
     """Eq. 2: Q(s,a) <- (1-alpha) Q(s,a) + alpha (R + gamma^N max_a' Q(s',a')).
 
     ``rsum`` is Eq. 1's discounted sum, ``gpow`` is gamma^N; on a terminal
@@ -98,15 +100,15 @@ def smdp_update(q, s, a, rsum, gpow, s_next, n, alpha, terminal):
     """
     target = rsum
     if not terminal:
-        m = q[s_next, 0]
+        m = q[i, s_next, 0]
         for b in range(1, n):
-            if q[s_next, b] > m:
-                m = q[s_next, b]
+            if q[i, s_next, b] > m:
+                m = q[i, s_next, b]
         target += gpow * m
-    q[s, a] = (1.0 - alpha) * q[s, a] + alpha * target
+    q[i, s, a] = (1.0 - alpha) * q[i, s, a] + alpha * target
 
 
-@jit
+@jit_inline
 def reset_learner(i, li, lf):
     """No transition pending for robot ``i`` (the start of a trial)."""
     li[i, L_STATE] = -1
@@ -116,8 +118,8 @@ def reset_learner(i, li, lf):
     lf[i, GPOW] = 1.0
 
 
-@jit
-def choose(qi, i, s, seen, li, lf, p, rng, w):
+@jit_inline
+def choose(q, i, s, seen, li, lf, p, rng, w):
     """Robot ``i``'s decision in its new state ``s``, having seen request ``seen``.
 
     Closes the pending SMDP transition with ``s`` as s' (Eq. 2), draws the selfish
@@ -127,10 +129,10 @@ def choose(qi, i, s, seen, li, lf, p, rng, w):
     """
     n_act = int(p[N_ACTIONS])
     if li[i, L_PENDING] == 1:
-        smdp_update(qi, li[i, L_STATE], li[i, L_ACTION], lf[i, RSUM], lf[i, GPOW], s, n_act,
+        smdp_update(q, i, li[i, L_STATE], li[i, L_ACTION], lf[i, RSUM], lf[i, GPOW], s, n_act,
                     p[ALPHA], False)  # fmt: skip
-    selfish = boltzmann(qi, s, n_act, p[TEMP], rng, w)
-    a = adjust(qi, s, selfish, seen, int(p[RULE]), p[TEMP], rng)
+    selfish = boltzmann(q, i, s, n_act, p[TEMP], rng, w)
+    a = adjust(q, i, s, selfish, seen, int(p[RULE]), p[TEMP], rng)
     li[i, L_STATE] = s
     li[i, L_ACTION] = a
     li[i, L_PENDING] = 1
@@ -139,8 +141,8 @@ def choose(qi, i, s, seen, li, lf, p, rng, w):
     return a, selfish
 
 
-@jit
-def credit(qi, i, r, terminal, truncated, s_next, li, lf, p):
+@jit_inline
+def credit(q, i, r, terminal, truncated, s_next, li, lf, p):
     """Robot ``i`` receives reward ``r`` for a step: Eq. 1's sum grows by gamma^N r.
 
     ``terminal`` (its own goal or collision) closes the transition with no bootstrap
@@ -152,6 +154,6 @@ def credit(qi, i, r, terminal, truncated, s_next, li, lf, p):
     lf[i, RSUM] += lf[i, GPOW] * r
     lf[i, GPOW] *= p[GAMMA]
     if terminal or truncated:
-        smdp_update(qi, li[i, L_STATE], li[i, L_ACTION], lf[i, RSUM], lf[i, GPOW], s_next,
+        smdp_update(q, i, li[i, L_STATE], li[i, L_ACTION], lf[i, RSUM], lf[i, GPOW], s_next,
                     int(p[N_ACTIONS]), p[ALPHA], terminal)  # fmt: skip
         li[i, L_PENDING] = 0

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .config import SettingsError
-from .jit import jit
+from .jit import jit_inline
 
 M1 = 4294967087
 M2 = 4294944443
@@ -43,7 +43,7 @@ def seed_state(seed: int) -> np.ndarray:
     return np.array(out, dtype=np.int64)
 
 
-@jit
+@jit_inline
 def uniform(st):
     """Next number in (0, 1); advances ``st`` in place."""
     p1 = (A12 * st[1] - A13N * st[0]) % M1

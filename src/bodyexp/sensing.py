@@ -9,21 +9,18 @@ other robot's message (5 + none in cases A and B; absent in case C), own speed
 
 from __future__ import annotations
 
-import math
-
-from .jit import jit
+from .jit import jit, jit_inline
 from .layout import (
+    B_GOAL,
+    B_OTHER,
+    B_WALL,
     FAST,
     HEAD,
     N_COMM,
     N_GOAL,
-    N_GOAL_INV,
     N_OTHER,
-    N_OTHER_INV,
     N_WALL,
-    N_WALL_INV,
     NEAR,
-    OFFSET,
     SIGNAL,
     SPEED,
     WALL_D,
@@ -35,23 +32,24 @@ from .layout import (
 )
 
 
-@jit
-def sector(dx, dy, c, s, n, offset):
+@jit_inline
+def sector(dx, dy, c, s, table, start, n):
     """Sector (0..n-1, counter-clockwise) of vector (dx, dy) seen from a heading with
-    cosine ``c`` and sine ``s``. Sector k covers angles [k w - offset, (k+1) w - offset)
-    from the heading, w = 360 / n degrees; ``offset`` is in radians (w / 2 centres
-    sector 0 on the heading)."""
+    cosine ``c`` and sine ``s``. ``table[start:start + 2n]`` holds the unit vectors of
+    the sector boundaries in the robot's frame (``layout.sector_table``); sector k lies
+    between boundary k (included) and boundary k + 1 (excluded). Only products and
+    comparisons: no transcendental function per step."""
     u = dx * c + dy * s
     v = dy * c - dx * s
-    k = int(math.floor((math.atan2(v, u) + offset) * (n / (2.0 * math.pi))))
-    if k < 0:
-        k += n
-    elif k >= n:
-        k -= n
-    return k
+    for k in range(n):
+        j = start + 2 * k
+        nxt = start + 2 * (k + 1) if k + 1 < n else start
+        if table[j] * v - table[j + 1] * u >= 0.0 and table[nxt] * v - table[nxt + 1] * u < 0.0:
+            return k
+    return 0
 
 
-@jit
+@jit_inline
 def encode(size, other, goal, wall, comm, fast, p):
     """Flat state index from the components."""
     n_o = int(p[N_OTHER])
@@ -80,7 +78,7 @@ def decode(state, p, out):
     out[0] = state // n_o
 
 
-@jit
+@jit_inline
 def observe(i, rf, ri, goals, p, cos_t, sin_t):
     """The discrete state of robot ``i`` (the other robot is ``1 - i``); the nearest
     wall point is the one :func:`bodyexp.kernel.advance` stored in ``rf``."""
@@ -89,16 +87,15 @@ def observe(i, rf, ri, goals, p, cos_t, sin_t):
     y = rf[i, Y]
     c = cos_t[ri[i, HEAD]]
     s = sin_t[ri[i, HEAD]]
-    off = p[OFFSET]
     ox = rf[j, X] - x
     oy = rf[j, Y] - y
     size = 1 if ox * ox + oy * oy < p[NEAR] * p[NEAR] else 0
-    other = sector(ox, oy, c, s, int(p[N_OTHER]), off * p[N_OTHER_INV])
-    goal = sector(goals[i, 0] - x, goals[i, 1] - y, c, s, int(p[N_GOAL]), off * p[N_GOAL_INV])
+    other = sector(ox, oy, c, s, p, int(p[B_OTHER]), int(p[N_OTHER]))
+    goal = sector(goals[i, 0] - x, goals[i, 1] - y, c, s, p, int(p[B_GOAL]), int(p[N_GOAL]))
     n_w = int(p[N_WALL])
     wall = n_w
     if rf[i, WALL_D] <= p[WALL_RANGE]:
-        wall = sector(rf[i, WALL_X] - x, rf[i, WALL_Y] - y, c, s, n_w, off * p[N_WALL_INV])
+        wall = sector(rf[i, WALL_X] - x, rf[i, WALL_Y] - y, c, s, p, int(p[B_WALL]), n_w)
     comm = 0
     n_c = int(p[N_COMM])
     if n_c > 1:
