@@ -353,16 +353,20 @@ def from_dict(data: dict[str, Any], base: Settings | None = None) -> Settings:
     return Settings(**new).validate()
 
 
-def load_toml(path: str | Path, base: Settings | None = None) -> Settings:
-    """Settings from a TOML file with sections [world], [robot], ... over ``base``."""
+def read_toml(path: str | Path, what: str = "settings file") -> dict[str, Any]:
+    """The contents of a TOML file; a missing or malformed file is a SettingsError."""
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text())
+        return tomllib.loads(p.read_text())
     except FileNotFoundError:
-        raise SettingsError(f"settings file {str(p)!r} does not exist") from None
+        raise SettingsError(f"{what} {str(p)!r} does not exist") from None
     except tomllib.TOMLDecodeError as e:
-        raise SettingsError(f"settings file {str(p)!r} is not valid TOML: {e}") from None
-    return from_dict(data, base)
+        raise SettingsError(f"{what} {str(p)!r} is not valid TOML: {e}") from None
+
+
+def load_toml(path: str | Path, base: Settings | None = None) -> Settings:
+    """Settings from a TOML file with sections [world], [robot], ... over ``base``."""
+    return from_dict(read_toml(path), base)
 
 
 def parse_assignment(text: str) -> tuple[str, str]:

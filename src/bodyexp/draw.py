@@ -7,6 +7,7 @@ The environment's ``render``, the animations and the trajectory plots all draw w
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -124,6 +125,20 @@ class Scene:
             label.set_position(((s.x + t.x) / 2, (s.y + t.y) / 2 + offset))
             label.set_text(f"robot {k}: please {MOVE_NAMES[req.move]}{answer}")
         self.info.set_text(text)
+
+
+def save_figure(fig, out: Path, stem: str, dpi: int = 110) -> list[Path]:
+    """``out/stem.png`` and ``out/stem.svg``, each written whole under a temporary name
+    first; returns the paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext in ("png", "svg"):
+        path = out / f"{stem}.{ext}"
+        tmp = out / f".{stem}.tmp.{ext}"
+        fig.savefig(tmp, dpi=dpi)
+        tmp.replace(path)
+        paths.append(path)
+    return paths
 
 
 def figure_rgb(fig) -> np.ndarray:

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .draw import save_figure
 from .store import Store
 from .sweep import SweepSpec
 
@@ -169,11 +170,6 @@ def plot_paper_figures(points: list[Point], out: Path, title: str) -> list[Path]
             axes[1, 0].grid(alpha=0.3)
         axes[-1, 0].set_xlabel("road width x [mm]")
         fig.tight_layout()
-        for ext in ("png", "svg"):
-            path = out / f"fig{fig_no}.{ext}"
-            tmp = out / f".fig{fig_no}.tmp.{ext}"
-            fig.savefig(tmp, dpi=120)
-            tmp.replace(path)
-            written.append(path)
+        written += save_figure(fig, out, f"fig{fig_no}", dpi=120)
         plt.close(fig)
     return written

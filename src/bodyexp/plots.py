@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .draw import save_figure
 from .layout import MOVE_NAMES, OUTCOMES, n_headings
 
 OUTCOME_COLORS = {"goal": "tab:green", "robot_collision": "tab:red",
@@ -20,18 +21,6 @@ def _pyplot():
     import matplotlib.pyplot as plt
 
     return plt
-
-
-def _save(fig, out: Path, stem: str) -> list[Path]:
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for ext in ("png", "svg"):
-        p = out / f"{stem}.{ext}"
-        tmp = out / f".{stem}.tmp.{ext}"
-        fig.savefig(tmp, dpi=110)
-        tmp.replace(p)
-        paths.append(p)
-    return paths
 
 
 def block_means(values: np.ndarray, block: int) -> tuple[np.ndarray, np.ndarray]:
@@ -78,7 +67,7 @@ def learning_curves(records: dict[str, np.ndarray], title: str, out: Path,
         ax.grid(alpha=0.3)
     axes[0].set_title(f"Learning: {title}", fontsize=10)
     fig.tight_layout()
-    paths = _save(fig, out, "learning")
+    paths = save_figure(fig, out, "learning")
     plt.close(fig)
     return paths
 
@@ -104,7 +93,7 @@ def request_types(types: dict[str, dict[str, int]], title: str, out: Path) -> li
         ax.grid(alpha=0.3, axis="y")
     fig.suptitle(f"Requests by type: {title}", fontsize=10)
     fig.tight_layout()
-    paths = _save(fig, out, "requests")
+    paths = save_figure(fig, out, "requests")
     plt.close(fig)
     return paths
 
@@ -141,6 +130,6 @@ def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str) 
     fig.suptitle(f"Converged trajectories: {s.world.name}, width {s.world.width:g} mm",
                  fontsize=10)  # fmt: skip
     fig.tight_layout()
-    paths = _save(fig, out, stem)
+    paths = save_figure(fig, out, stem)
     plt.close(fig)
     return paths

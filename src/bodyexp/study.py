@@ -28,14 +28,13 @@ Every (setting, value, world) is a sweep of its own; runs they share run once.
 from __future__ import annotations
 
 import csv
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .config import SettingsError, flatten
+from .config import SettingsError, flatten, read_toml
 from .store import Store
 from .sweep import SweepSpec, parse_spec
 
@@ -99,14 +98,7 @@ def parse_study(data: dict[str, Any], source: str = "study file", runs: int | No
 
 
 def load_study(path: str | Path, runs: int | None = None) -> Study:
-    p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise SettingsError(f"study file {str(p)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as e:
-        raise SettingsError(f"study file {str(p)!r} is not valid TOML: {e}") from None
-    return parse_study(data, str(p), runs)
+    return parse_study(read_toml(path, "study file"), str(path), runs)
 
 
 def summarise(store: Store, study: Study) -> list[dict[str, Any]]:
@@ -158,6 +150,7 @@ def plot_study(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .draw import save_figure
     from .figures import CASE_STYLE
 
     keys = study.keys
@@ -186,10 +179,6 @@ def plot_study(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path
     axes.flat[0].legend(fontsize=7)
     fig.suptitle(f"{study.name}: convergence rate per setting value (over widths)", fontsize=10)
     fig.tight_layout()
-    paths = []
-    for ext in ("png", "svg"):
-        p = out / f"{study.name}.{ext}"
-        fig.savefig(p, dpi=110)
-        paths.append(p)
+    paths = save_figure(fig, out, study.name)
     plt.close(fig)
     return paths

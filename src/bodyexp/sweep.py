@@ -38,13 +38,12 @@ import json
 import multiprocessing
 import os
 import time
-import tomllib
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from .config import Settings, SettingsError, flatten, from_dict
+from .config import Settings, SettingsError, flatten, from_dict, read_toml
 from .store import Store, pack_records
 
 SWEEP_KEYS = ("name", "world", "widths", "cases", "runs", "trials", "seed", "axes")
@@ -170,14 +169,7 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
 
 
 def load_spec(path: str | Path, **kw: Any) -> SweepSpec:
-    p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise SettingsError(f"sweep file {str(p)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as e:
-        raise SettingsError(f"sweep file {str(p)!r} is not valid TOML: {e}") from None
-    return parse_spec(data, source=str(p), **kw)
+    return parse_spec(read_toml(path, "sweep file"), source=str(path), **kw)
 
 
 def config_path(name: str) -> Path:
