@@ -2,7 +2,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bodyexp.layout import RULE_ALWAYS, RULE_BOLTZMANN, RULE_GREEDY, RULE_NEVER
@@ -38,6 +38,7 @@ def test_boltzmann_probabilities_by_hand():
     assert out.sum() == pytest.approx(1.0)
 
 
+@settings(deadline=None)  # the first example compiles
 @given(big=st.floats(1e3, 1e300), t=st.sampled_from([1e-3, 0.2, 5.0]))
 def test_boltzmann_never_overflows(big, t):
     q = np.array([[[big, big - 1.0, -big, 0.0, big]]])

@@ -62,7 +62,7 @@ def frame_text(traj: dict[str, np.ndarray], t: int, steps: int) -> str:
 
 
 def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = None,
-            max_frames: int = 400) -> Path:  # fmt: skip
+            max_frames: int = 400, dpi: int = 100) -> Path:  # fmt: skip
     """Write the trial as a GIF (Pillow) or MP4 (ffmpeg); returns the path."""
     import matplotlib
 
@@ -105,7 +105,7 @@ def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = 
         animation.PillowWriter(fps=fps) if out.suffix == ".gif" else animation.FFMpegWriter(fps=fps)
     )
     try:
-        anim.save(tmp, writer=writer)
+        anim.save(tmp, writer=writer, dpi=dpi)
         tmp.replace(out)
     finally:
         plt.close(fig)

@@ -109,9 +109,13 @@ def claim_a_where_others_fail(points: list[Point]) -> Claim:
         verdict = PARTLY
     else:
         verdict = NOT
+    narrow = min(p.width for p in points)
+    rates = ", ".join(f"{c} {cases[c][narrow].converged}/{cases[c][narrow].runs}"
+                      for c in ("A", "B", "C") if narrow in cases.get(c, {}))  # fmt: skip
     ev = (f"A drawn at {len(drawn['A'])} widths, B at {len(drawn['B'])}, C at {len(drawn['C'])}; "
           f"only A at {[f'{w:g}' for w in only_a] or 'none'}; others but not A at "
-          f"{[f'{w:g}' for w in a_missing] or 'none'}")  # fmt: skip
+          f"{[f'{w:g}' for w in a_missing] or 'none'}; converged at the narrowest road "
+          f"({narrow:g}): {rates}")  # fmt: skip
     return Claim(4, "A converges where the others do not", verdict, ev)
 
 

@@ -29,27 +29,10 @@ from .layout import (
 from .rng import uniform
 
 
-@jit
-def boltzmann_probabilities(q, i, s, n, temperature, out):
-    """p(a|s) of Eq. 3 for the first ``n`` actions, into ``out``; the maximum is
-    subtracted before ``exp`` so that no value overflows."""
-    m = q[i, s, 0]
-    for a in range(1, n):
-        if q[i, s, a] > m:
-            m = q[i, s, a]
-    total = 0.0
-    for a in range(n):
-        w = math.exp((q[i, s, a] - m) / temperature)
-        out[a] = w
-        total += w
-    for a in range(n):
-        out[a] /= total
-
-
 @jit_inline
-def boltzmann(q, i, s, n, temperature, rng, w):
-    """An action drawn from Eq. 3 over the first ``n`` actions of state ``s``;
-    ``w`` is scratch space of length >= n."""
+def boltzmann_weights(q, i, s, n, temperature, w):
+    """exp((Q(s,a) - max Q(s,.)) / T) for the first ``n`` actions, into ``w``; returns
+    their sum. Subtracting the maximum keeps every value finite (Eq. 3)."""
     m = q[i, s, 0]
     for a in range(1, n):
         if q[i, s, a] > m:
@@ -59,6 +42,22 @@ def boltzmann(q, i, s, n, temperature, rng, w):
         e = math.exp((q[i, s, a] - m) / temperature)
         w[a] = e
         total += e
+    return total
+
+
+@jit
+def boltzmann_probabilities(q, i, s, n, temperature, out):
+    """p(a|s) of Eq. 3 for the first ``n`` actions, into ``out``."""
+    total = boltzmann_weights(q, i, s, n, temperature, out)
+    for a in range(n):
+        out[a] /= total
+
+
+@jit_inline
+def boltzmann(q, i, s, n, temperature, rng, w):
+    """An action drawn from Eq. 3 over the first ``n`` actions of state ``s``;
+    ``w`` is scratch space of length >= n."""
+    total = boltzmann_weights(q, i, s, n, temperature, w)
     target = uniform(rng) * total
     acc = 0.0
     for a in range(n - 1):

@@ -70,7 +70,7 @@ def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) ->
         if runs:
             r = runs[0]
             rep = replay(r.settings, r["seed"], r["trials_to_convergence"])
-            return animate(rep, out / f"{spec.name}_A_{p.width:g}.gif", fps=12)
+            return animate(rep, out / f"{spec.name}_A_{p.width:g}.gif", fps=12, dpi=70)
     return None
 
 
