@@ -2,7 +2,8 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
+from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
 from bodyexp.layout import HEAD, SIGNAL, SPEED, sector_table, state_shape
@@ -20,7 +21,7 @@ def reference_sector(dx, dy, heading_deg, n, centred=True):
     return int(rel // w) % n
 
 
-@settings(deadline=None)  # the first example compiles
+@hsettings(deadline=None)  # the first example compiles
 @given(
     ang=st.floats(0, 360, exclude_max=True),
     heading=st.integers(0, 7),
