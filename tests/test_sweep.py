@@ -105,6 +105,23 @@ def test_bad_sweep_files_fail_with_the_key_named(tmp_path, text, words):
     assert words in str(e.value)
 
 
+def test_bad_execution_options_exit_2(tmp_path, capsys, monkeypatch):
+    from bodyexp import sweep
+    from bodyexp.cli import main
+
+    monkeypatch.setattr(sweep, "SCHEDULER_TIMEOUT", 2)
+    f = write(tmp_path, SWEEP)
+    db = tmp_path / "x.db"
+    assert main(["sweep", str(f), "--db", str(db), "--workers", "0", "--no-progress"]) == 2
+    assert "--workers 0" in capsys.readouterr().err
+    pytest.importorskip("dask.distributed")
+    argv = ["sweep", str(f), "--db", str(db), "--scheduler", "tcp://127.0.0.1:9", "--no-progress"]
+    assert main(argv) == 2
+    assert "cannot connect" in capsys.readouterr().err
+    with Store(db) as st:
+        assert st.runs() == []
+
+
 def test_bad_sweep_file_exits_2_on_the_cli(tmp_path, capsys):
     from bodyexp.cli import main
 

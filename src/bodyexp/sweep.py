@@ -49,6 +49,8 @@ from .store import Store, pack_records
 SWEEP_KEYS = ("name", "world", "widths", "cases", "runs", "trials", "seed", "axes")
 TOP_KEYS = ("sweep", "settings", "overrides", "quick")
 SCHEDULER_ENV = "BODYEXP_SCHEDULER"
+#: Seconds to wait for a Dask scheduler to answer.
+SCHEDULER_TIMEOUT = 20
 #: Times a broken local pool is replaced before the sweep gives up.
 MAX_RESTARTS = 5
 
@@ -227,6 +229,8 @@ class _Executors:
     """A local process pool, or a Dask cluster when an address is given."""
 
     def __init__(self, workers: int | None, scheduler: str | None):
+        if workers is not None and workers < 1:
+            raise SettingsError(f"--workers {workers} is not allowed: an integer >= 1")
         self.workers = workers or os.cpu_count() or 1
         self.scheduler = scheduler
         self.client = None
@@ -238,7 +242,13 @@ class _Executors:
             except ImportError:
                 raise SettingsError("--scheduler needs Dask: pip install 'bodyexp[dask]'") from None
             if self.client is None:
-                self.client = Client(self.scheduler)
+                try:
+                    self.client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT)
+                except (OSError, TimeoutError, ValueError) as e:
+                    raise SettingsError(
+                        f"--scheduler {self.scheduler!r}: cannot connect ({e}); give the "
+                        "address a Dask scheduler prints, e.g. tcp://127.0.0.1:8786"
+                    ) from None
             return self.client.get_executor(pure=False)
         ctx = multiprocessing.get_context("spawn")
         return cf.ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_warm)
