@@ -69,3 +69,31 @@ def test_nearest_wall_in_straightway_is_the_nearest_side(width, fx, fy):
     x, y = 3000 * fx, width * fy
     d, _, _ = nearest_wall(x, y, w.segments)
     assert d == pytest.approx(min(x, 3000 - x, y, width - y), abs=1e-9)
+
+
+def test_a_map_of_ones_own_runs_without_kernel_changes():
+    from bodyexp import World, run
+    from conftest import settings
+
+    base = straightway(1500)
+    pillar = np.array([[1400.0, 600.0, 1600.0, 900.0]])  # a block in the middle of the road
+    edges = [(1400, 600, 1600, 600), (1600, 600, 1600, 900), (1600, 900, 1400, 900),
+             (1400, 900, 1400, 600)]  # fmt: skip
+    world = World("pillar", base.size, pillar, np.vstack([base.segments, edges]),
+                  base.starts, base.goals, base.headings)  # fmt: skip
+    s = settings(**{"run.trials": 200, "run.max_steps": 200, "run.stop_at_convergence": False})
+    with_pillar = run(s, 0, world=world)
+    without = run(s, 0)
+    assert with_pillar.records.outcome_counts() != without.records.outcome_counts()
+    # the pillar is a wall like any other: no robot ever gets into it (a collision is seen
+    # at most one step of 40 mm after the centre comes within 150 mm)
+    pillar_only = np.array(edges, dtype=float)
+    for trial in (1, 50, 200):
+        tr = run(s, 0, world=world, trajectory_of=trial).trajectory
+        for i in (0, 1):
+            for x, y in zip(tr[f"x_{i}"], tr[f"y_{i}"], strict=True):
+                assert nearest_wall(float(x), float(y), pillar_only)[0] > 150 - 40 - 1e-9
+    blocked = World("blocked", base.size, pillar, world.segments, np.array([[1500.0, 750.0],
+                    [2500.0, 750.0]]), base.goals, base.headings)  # fmt: skip
+    with pytest.raises(SettingsError, match=r"inside a wall|from a wall"):
+        run(s, 0, world=blocked)

@@ -182,9 +182,12 @@ class Model:
     head0: np.ndarray
 
     @classmethod
-    def build(cls, settings: Settings) -> Model:
+    def build(cls, settings: Settings, world: World | None = None) -> Model:
+        """The model for ``settings``; ``world`` replaces the named map (world.name,
+        world.width) with any map of straight walls."""
         settings = settings.validate()
-        world = build(settings.world, settings.robot.diameter / 2)
+        r = settings.robot.diameter / 2
+        world = build(settings.world, r) if world is None else world.check(r)
         cos_t, sin_t = heading_tables(settings)
         head0 = np.array([heading_index(h, settings) for h in world.headings], dtype=np.int64)
         return cls(settings, world, pack(settings), cos_t, sin_t, head0)
@@ -200,6 +203,7 @@ def run(
     *,
     trajectory_of: int | None = None,
     progress: Callable[[int, int, int], None] | None = None,
+    world: World | None = None,
 ) -> RunResult:
     """One learning run: trials until convergence or the trial budget.
 
@@ -209,8 +213,10 @@ def run(
         trajectory_of: a trial number (1-based) whose trajectory to record; it is then
             in ``result.trajectory`` (rows = steps, see :data:`TRAJ_ROBOT`).
         progress: called after each chunk as ``progress(trials_done, budget, streak)``.
+        world: a map of one's own instead of the named one (see :class:`bodyexp.World`);
+            the run is then a function of settings, seed and this map.
     """
-    model = Model.build(settings)
+    model = Model.build(settings, world)
     s = model.settings
     rng = seed_state(seed)
     q = model.new_q()
