@@ -221,23 +221,25 @@ class Store:
     def runs(self, keys: Iterable[tuple[str, int]] | None = None) -> list[StoredRun]:
         """Stored runs (all, or those with the given (settings hash, seed) keys)."""
         cols = ", ".join(RUN_COLUMNS)
-        rows = self.db.execute(f"SELECT {cols}, settings FROM runs ORDER BY id").fetchall()
+        sql = f"SELECT {cols}, settings FROM runs"
         want = set(keys) if keys is not None else None
-        out = []
-        for r in rows:
-            row = dict(zip(RUN_COLUMNS, r[:-1], strict=True))
-            if want is not None and (row["settings_hash"], row["seed"]) not in want:
-                continue
-            row["outcomes"] = json.loads(row["outcomes"])
-            row["request_types"] = json.loads(row["request_types"])
-            out.append(StoredRun(row, json.loads(r[-1])))
-        return out
+        params: list = []
+        if want is not None:
+            hashes = sorted({h for h, _ in want})
+            sql += f" WHERE settings_hash IN ({', '.join('?' * len(hashes))})"
+            params = hashes
+        rows = self.db.execute(sql + " ORDER BY id", params).fetchall()
+        runs = [_stored(r) for r in rows]
+        if want is None:
+            return runs
+        return [r for r in runs if (r["settings_hash"], r["seed"]) in want]
 
     def run(self, run_id: int) -> StoredRun:
-        found = [r for r in self.runs() if r["id"] == run_id]
-        if not found:
+        cols = ", ".join(RUN_COLUMNS)
+        r = self.db.execute(f"SELECT {cols}, settings FROM runs WHERE id = ?", (run_id,)).fetchone()
+        if r is None:
             raise StoreError(f"no run with id {run_id} in {self.path}")
-        return found[0]
+        return _stored(r)
 
     def records(self, run_id: int) -> dict[str, np.ndarray]:
         row = self.db.execute("SELECT records FROM trials WHERE run_id = ?", (run_id,)).fetchone()
@@ -252,6 +254,14 @@ class Store:
     def iter_trials(self) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
         for run_id, blob in self.db.execute("SELECT run_id, records FROM trials ORDER BY run_id"):
             yield run_id, unpack_records(blob)
+
+
+def _stored(r: tuple) -> StoredRun:
+    """A runs-table row (RUN_COLUMNS, then settings) as a StoredRun."""
+    row = dict(zip(RUN_COLUMNS, r[:-1], strict=True))
+    row["outcomes"] = json.loads(row["outcomes"])
+    row["request_types"] = json.loads(row["request_types"])
+    return StoredRun(row, json.loads(r[-1]))
 
 
 class _Transaction:
