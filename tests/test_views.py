@@ -119,3 +119,16 @@ def test_request_types_are_stored(db):
     sent = sum(v["sent"] for v in r["request_types"].values())
     assert sent == r["requests_sent"] > 0
     json.dumps(r["request_types"])
+
+
+def test_mp4_with_ffmpeg_or_a_clear_error(db, tmp_path, capsys):
+    from matplotlib import animation
+
+    out = tmp_path / "a.mp4"
+    code = main(["animate", "--db", str(db), "--run", "1", "--trial", "3", "--out", str(out)])
+    if animation.writers.is_available("ffmpeg"):
+        assert code == 0 and out.stat().st_size > 0
+        assert out.read_bytes()[4:8] == b"ftyp"  # an MP4 container
+    else:
+        assert code == 2 and "needs ffmpeg" in capsys.readouterr().err
+        assert not out.exists()
