@@ -79,12 +79,18 @@ def test_a_map_of_ones_own_runs_without_kernel_changes():
     pillar = np.array([[1400.0, 600.0, 1600.0, 900.0]])  # a block in the middle of the road
     edges = [(1400, 600, 1600, 600), (1600, 600, 1600, 900), (1600, 900, 1400, 900),
              (1400, 900, 1400, 600)]  # fmt: skip
-    world = World("pillar", base.size, pillar, np.vstack([base.segments, edges]),
-                  base.starts, base.goals, base.headings)  # fmt: skip
+    segs = np.vstack([base.segments, edges])
+    world = World("pillar", base.size, pillar, segs, base.starts, base.goals, base.headings)
+    # a non-contiguous copy of the same walls gives the same run
+    strided = np.zeros((len(segs), 8))
+    strided[:, ::2] = segs
+    same = World("pillar", base.size, pillar, strided[:, ::2], base.starts, base.goals,
+                 base.headings)  # fmt: skip
     s = settings(**{"run.trials": 200, "run.max_steps": 200, "run.stop_at_convergence": False})
     with_pillar = run(s, 0, world=world)
     without = run(s, 0)
     assert with_pillar.records.outcome_counts() != without.records.outcome_counts()
+    np.testing.assert_array_equal(run(s, 0, world=same).q, with_pillar.q)
     # the pillar is a wall like any other: no robot ever gets into it (a collision is seen
     # at most one step of 40 mm after the centre comes within 150 mm)
     pillar_only = np.array(edges, dtype=float)

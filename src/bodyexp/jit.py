@@ -74,4 +74,6 @@ else:
         costs an atomic increment and decrement per array per call, more than the
         physics itself. The caller must keep ``a`` alive while the view is used.
         """
+        if not a.flags.c_contiguous:
+            raise ValueError("unmanaged: the array must be C-contiguous")
         return carray(_data_pointer(a), a.shape)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from collections.abc import Callable
@@ -187,7 +188,14 @@ class Model:
         world.width) with any map of straight walls."""
         settings = settings.validate()
         r = settings.robot.diameter / 2
-        world = build(settings.world, r) if world is None else world.check(r)
+        if world is None:
+            world = build(settings.world, r)
+        else:
+            # the compiled loop reads plain C-contiguous float arrays
+            world = dataclasses.replace(world, **{
+                k: np.ascontiguousarray(getattr(world, k), dtype=np.float64)
+                for k in ("blocks", "segments", "starts", "goals", "headings")
+            }).check(r)  # fmt: skip
         cos_t, sin_t = heading_tables(settings)
         head0 = np.array([heading_index(h, settings) for h in world.headings], dtype=np.int64)
         return cls(settings, world, pack(settings), cos_t, sin_t, head0)
