@@ -18,6 +18,13 @@ def test_help_explains_every_command(capsys):
     out = capsys.readouterr().out
     for opt in ("--world", "--width", "--case", "--seed", "--trials", "--json", "--out", "--set"):
         assert opt in out
+    for cmd, words in (("sweep", "[sweep]"), ("study", "[vary]"), ("reproduce", "--runs"),
+                       ("animate", "first-converged"), ("plot", "--width"),
+                       ("report", "--notes"), ("export", "parquet")):  # fmt: skip
+        with pytest.raises(SystemExit) as e:
+            main([cmd, "--help"])
+        assert e.value.code == 0
+        assert words in capsys.readouterr().out, cmd
 
 
 def test_run_json_summary(capsys):

@@ -165,15 +165,26 @@ def _execution_args(p: argparse.ArgumentParser, default_db: str, quick: bool = T
     p.add_argument("--no-progress", action="store_true", help="no progress bar")  # fmt: skip
 
 
+def _file_format(module) -> str:
+    """The example file in a module's docstring (the indented block after '::')."""
+    doc = module.__doc__ or ""
+    return doc.split("::", 1)[1].strip("\n") if "::" in doc else ""
+
+
 def register(sub) -> None:
+    from . import study as study_module
+    from . import sweep as sweep_module
+
     p = sub.add_parser(
         "sweep",
         help="run a grid of runs from a sweep file into the results database",
         description=(
             "Runs every (setting, seed) of a sweep file that the database does not hold "
             "yet, storing each run when it finishes. Stop it at any time (Ctrl-C, or even "
-            "kill -9): the same command resumes. See bodyexp.sweep for the file format."
+            "kill -9): the same command resumes. The file format:"
         ),
+        epilog=_file_format(sweep_module),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("file", metavar="FILE.toml", help="sweep file")
     _execution_args(p, "results/bodyexp.db")
@@ -206,8 +217,11 @@ def register(sub) -> None:
         description=(
             "Runs a study file (see bodyexp.study; configs/sensitivity.toml is the shipped "
             "one) into --db, then writes <name>.csv, <name>.md and <name>.png/.svg with the "
-            "convergence rate, trials to convergence and steps per setting value."
+            "convergence rate, trials to convergence and steps per setting value. The "
+            "file format:"
         ),
+        epilog=_file_format(study_module),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("file", metavar="FILE.toml", help="study file, or the name of a shipped one")
     _execution_args(p, "results/bodyexp.db", quick=False)

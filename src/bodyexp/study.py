@@ -16,7 +16,7 @@ A study file (TOML)::
     trials = 100000
 
     [settings]                       # the base every variation starts from
-    learning.distance_unit = 1.0
+    sensing.wall_range = 500.0
 
     [vary]                           # each key on its own; the others stay at the base
     "sensing.wall_range" = [300, 500, 800]

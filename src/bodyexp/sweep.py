@@ -16,7 +16,7 @@ budget and any other setting, for every run or per axis value::
     "learning.temperature" = [0.1, 0.2]
 
     [settings]                     # for every run
-    learning.distance_unit = 1.0
+    sensing.wall_range = 500.0
 
     [overrides."case.name=A"]      # for the runs of one axis value
     "adjustment.rule" = "greedy"
