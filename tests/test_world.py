@@ -44,6 +44,8 @@ def test_narrow_roads_are_refused():
         straightway(250).check(150)
     with pytest.raises(SettingsError, match=r"world\.width"):
         crossroad(3200)
+    with pytest.raises(SettingsError, match="closer than a diameter"):
+        straightway(1000, start_offset=1400).check(150)
 
 
 @settings(max_examples=60, deadline=None)

@@ -51,6 +51,15 @@ class World:
             for bx0, by0, bx1, by1 in self.blocks:
                 if bx0 < x < bx1 and by0 < y < by1:
                     raise SettingsError(f"world {self.name}: robot {i} starts inside a wall")
+        gap = float(np.hypot(*(self.starts[0] - self.starts[1])))
+        if gap < 2 * radius:
+            raise SettingsError(
+                f"world {self.name}: the robots start {gap:g} mm apart, closer than a "
+                f"diameter ({2 * radius:g} mm); use a smaller world.start_offset"
+            )
+        for i, (x, y) in enumerate(self.goals):
+            if not (0 <= x <= self.size[0] and 0 <= y <= self.size[1]):
+                raise SettingsError(f"world {self.name}: goal of robot {i} is outside the map")
         return self
 
 
