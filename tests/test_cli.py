@@ -101,3 +101,4 @@ def test_bench_json(capsys):
     for key in ("steps_per_s", "decisions_per_s", "python_steps_per_s", "speedup"):
         assert b[key] > 0
     assert b["speedup"] == pytest.approx(b["steps_per_s"] / b["python_steps_per_s"], rel=0.01)
+    assert b["python_identical"] is True

@@ -1,12 +1,11 @@
-"""Speed of the compiled trial loop against the same code as plain Python."""
+"""Speed of the compiled trial loop against the same code as plain Python, in one process."""
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
 import sys
 import time
+
+import numpy as np
 
 from .config import Settings
 from .run import run
@@ -27,31 +26,64 @@ def measure(settings: Settings, trials: int, seed: int) -> dict:
     }
 
 
+def plain_python_package():
+    """A second copy of bodyexp in this process whose compiled functions stay Python.
+
+    The copy is imported with numba's ``DISABLE_JIT`` switched on for the duration of
+    the import: the very same source, run by the interpreter (what
+    ``NUMBA_DISABLE_JIT=1`` gives a whole process).
+    """
+    import importlib
+    import importlib.util
+    from pathlib import Path
+
+    import numba
+
+    name = "_bodyexp_plain_python"
+    if name in sys.modules:
+        return sys.modules[name]
+    here = Path(__file__).parent
+    spec = importlib.util.spec_from_file_location(
+        name, here / "__init__.py", submodule_search_locations=[str(here)])  # fmt: skip
+    module = importlib.util.module_from_spec(spec)
+    before = numba.config.DISABLE_JIT
+    numba.config.DISABLE_JIT = True
+    try:
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+        for sub in ("kernel", "run", "bench"):
+            importlib.import_module(f"{name}.{sub}")
+    except BaseException:
+        sys.modules.pop(name, None)
+        raise
+    finally:
+        numba.config.DISABLE_JIT = before
+    return module
+
+
 def benchmark(settings: Settings, trials: int = 30000, python_trials: int = 200,
               seed: int = 0) -> dict:  # fmt: skip
-    """Compiled rates in this process; plain-Python rates in a child process that runs
-    the same code with ``NUMBA_DISABLE_JIT=1``."""
+    """Rates of one compiled learning run and of a shorter plain-Python run of the same
+    code, both in this process; and whether the two agree on the shorter run."""
     t0 = time.perf_counter()
     measure(settings, 1, seed)  # loads (or compiles, once per machine) the kernel
     load = time.perf_counter() - t0
     fast = measure(settings, trials, seed)
-    code = (
-        "import json, sys; from bodyexp.bench import measure; from bodyexp.config import "
-        "from_dict; s = from_dict(json.loads(sys.argv[1])); "
-        "print(json.dumps(measure(s, int(sys.argv[2]), int(sys.argv[3]))))"
-    )
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    proc = subprocess.run(
-        [sys.executable, "-c", code, settings.to_json(), str(python_trials), str(seed)],
-        env=env, capture_output=True, text=True, check=True,
-    )  # fmt: skip
-    slow = json.loads(proc.stdout.strip().splitlines()[-1])
+    plain = plain_python_package()
+    plain_settings = plain.config.from_dict(settings.to_dict())
+    slow = plain.bench.measure(plain_settings, python_trials, seed)
+    short = {"run.trials": python_trials, "run.stop_at_convergence": False}
+    a = run(settings.replace(**short), seed)
+    b = plain.run(plain_settings.replace(**short), seed)  # the package exports run()
+    identical = bool(np.array_equal(a.q, b.q)) and all(
+        np.array_equal(a.records[c], b.records[c]) for c in a.records.columns)  # fmt: skip
     return {
         "steps_per_s": round(fast["steps_per_s"]),
         "decisions_per_s": round(fast["decisions_per_s"]),
         "python_steps_per_s": round(slow["steps_per_s"]),
         "python_decisions_per_s": round(slow["decisions_per_s"]),
         "speedup": round(fast["steps_per_s"] / slow["steps_per_s"], 1),
+        "python_identical": identical,
         "env_steps": fast["env_steps"],
         "trials": fast["trials"],
         "seconds": round(fast["seconds"], 3),

@@ -197,8 +197,9 @@ def build_parser() -> argparse.ArgumentParser:
         description=(
             "Measures environment steps per second (one step = both robots advanced by dt) "
             "and decisions per second of the compiled loop in one learning run that ignores "
-            "convergence, then the same code as plain Python (NUMBA_DISABLE_JIT=1, in a "
-            "child process) on a shorter run, and their ratio."
+            "convergence, then the same code as plain Python (a second copy imported with "
+            "numba's JIT disabled, in this process) on a shorter run, their ratio, and "
+            "whether both paths give identical records on the shorter run."
         ),
     )
     _settings_args(p)
