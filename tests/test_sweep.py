@@ -32,7 +32,7 @@ world = "straightway"
 widths = {{ start = 800, stop = 800, step = 100 }}
 cases = ["C"]
 runs = {runs}
-trials = 40000
+trials = 100000
 [settings.run]
 stop_at_convergence = false
 """
@@ -202,30 +202,30 @@ def _wait_for_runs(proc, db, n, timeout=120.0) -> int:
 
 
 def test_kill_9_mid_sweep_then_resume_equals_an_uninterrupted_sweep(tmp_path):
-    f = write(tmp_path, SLOW.format(runs=10))
+    f = write(tmp_path, SLOW.format(runs=12))
     db = tmp_path / "killed.db"
     proc = _start_sweep(f, db)
     k = _wait_for_runs(proc, db, 3)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.communicate()
-    assert 0 < k < 10, "the sweep must be killed mid-way"
+    assert 0 < k < 12, "the sweep must be killed mid-way"
     con = sqlite3.connect(db)
     assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     stored = con.execute("SELECT count(*) FROM runs").fetchone()[0]
     blobs = con.execute("SELECT count(*) FROM trials").fetchone()[0]
     con.close()
-    assert stored == blobs and 0 < stored < 10  # whole runs only
+    assert stored == blobs and 0 < stored < 12  # whole runs only
     spec = load_spec(f)
     with Store(db) as st:
         rep = run_sweep(spec, st, workers=2, progress=False)
-    assert rep.already == stored and rep.ran == 10 - stored
+    assert rep.already == stored and rep.ran == 12 - stored
     with Store(tmp_path / "whole.db") as st:
         run_sweep(spec, st, workers=2, progress=False)
     assert content(db) == content(tmp_path / "whole.db")
 
 
 def test_ctrl_c_stops_and_keeps_finished_runs(tmp_path):
-    f = write(tmp_path, SLOW.format(runs=10))
+    f = write(tmp_path, SLOW.format(runs=12))
     db = tmp_path / "int.db"
     proc = _start_sweep(f, db)
     _wait_for_runs(proc, db, 2)
@@ -234,10 +234,10 @@ def test_ctrl_c_stops_and_keeps_finished_runs(tmp_path):
     assert proc.returncode == 130, err.decode()
     assert b"interrupted" in err
     n = _stored(db)
-    assert 2 <= n < 10
+    assert 2 <= n < 12
     with Store(db) as st:
         assert len(st.runs()) == n
-        assert all(len(st.records(r["id"])["outcome"]) == 40000 for r in st.runs())
+        assert all(len(st.records(r["id"])["outcome"]) == 100000 for r in st.runs())
 
 
 def test_corrupt_or_foreign_databases_are_refused_untouched(tmp_path, capsys):
