@@ -144,6 +144,20 @@ def test_one_and_two_workers_give_identical_databases_and_resume_runs_nothing(tm
         assert len(st.runs()) == 8
 
 
+def test_runs_of_another_version_are_not_mixed_in(tmp_path, capsys):
+    from bodyexp.cli import main
+
+    f = write(tmp_path, SWEEP)
+    db = tmp_path / "old.db"
+    assert main(["sweep", str(f), "--db", str(db), "--workers", "1", "--no-progress"]) == 0
+    con = sqlite3.connect(db)
+    con.execute("UPDATE runs SET version = '0.0.1' WHERE id = 1")
+    con.commit()
+    con.close()
+    assert main(["sweep", str(f), "--db", str(db), "--no-progress"]) == 2
+    assert "bodyexp 0.0.1" in capsys.readouterr().err
+
+
 def test_sweep_runs_equal_single_runs(tmp_path):
     from bodyexp import run
 

@@ -43,6 +43,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from . import __version__
 from .config import Settings, SettingsError, flatten, from_dict, read_toml
 from .store import Store, pack_records
 
@@ -273,6 +274,13 @@ def run_sweep(spec: SweepSpec | list[SweepSpec], store: Store, *, workers: int |
     tasks = list({(s.hash, seed): (s, seed) for sp in specs for s, seed in sp.tasks()}.values())
     done = store.done_keys()
     todo = {(s.hash, seed): (s, seed) for s, seed in tasks if (s.hash, seed) not in done}
+    other = {r["version"] for r in store.runs(set(done) & {(s.hash, sd) for s, sd in tasks})}
+    other.discard(__version__)
+    if other:
+        raise SettingsError(
+            f"{store.path} holds runs of this sweep made by bodyexp {', '.join(sorted(other))}; "
+            f"this is {__version__}, whose runs may differ: give a new --db"
+        )
     report = SweepReport(total=len(tasks), already=len(tasks) - len(todo))
     for sp in specs:
         store.add_sweep(sp.name, sp.to_dict(), _now())
