@@ -11,12 +11,14 @@ from .config import Settings
 from .run import run
 
 
-def measure(settings: Settings, trials: int, seed: int) -> dict:
-    """One learning run of ``trials`` trials (convergence ignored): its rates."""
+def measure(settings: Settings, trials: int, seed: int, run_fn=run) -> dict:
+    """One learning run of ``trials`` trials (convergence ignored): its rates, and the
+    run itself under "result". ``run_fn`` is the run function of the package to time."""
     s = settings.replace(**{"run.trials": trials, "run.stop_at_convergence": False})
-    result = run(s, seed)
+    result = run_fn(s, seed)
     sm = result.summary()
     return {
+        "result": result,
         "trials": result.trials_run,
         "env_steps": sm["env_steps"],
         "decisions": sm["decisions"],
@@ -71,10 +73,9 @@ def benchmark(settings: Settings, trials: int = 30000, python_trials: int = 200,
     fast = measure(settings, trials, seed)
     plain = plain_python_package()
     plain_settings = plain.config.from_dict(settings.to_dict())
-    slow = plain.bench.measure(plain_settings, python_trials, seed)
-    short = {"run.trials": python_trials, "run.stop_at_convergence": False}
-    a = run(settings.replace(**short), seed)
-    b = plain.run(plain_settings.replace(**short), seed)  # the package exports run()
+    slow = measure(plain_settings, python_trials, seed, run_fn=plain.run)
+    a = measure(settings, python_trials, seed)["result"]
+    b = slow["result"]
     identical = bool(np.array_equal(a.q, b.q)) and all(
         np.array_equal(a.records[c], b.records[c]) for c in a.records.columns)  # fmt: skip
     return {

@@ -56,19 +56,26 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return _execute_sweep(spec, args)
 
 
+def _sweep_then_read(spec, args, read, name: str | None = None):
+    """Run (or resume) ``spec`` into --db, then ``read(store)``; (exit code, result)."""
+    code = _execute_sweep(spec, args, name=name)
+    if code != 0:
+        return code, None
+    store = _open_store(args.db, must_exist=True)
+    try:
+        return 0, read(store)
+    finally:
+        store.close()
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from .figures import plot_paper_figures, sweep_points, write_tables
     from .sweep import load_spec
 
     spec = load_spec(config_path(args.experiment), quick=args.quick, runs=args.runs)
-    code = _execute_sweep(spec, args)
+    code, points = _sweep_then_read(spec, args, lambda store: sweep_points(store, spec))
     if code != 0:
         return code
-    store = _open_store(args.db, must_exist=True)
-    try:
-        points = sweep_points(store, spec)
-    finally:
-        store.close()
     out = Path(args.out or Path("results") / spec.name)
     world = spec.axes["world.name"][0]
     title = f"{spec.name} ({world}), {spec.runs} runs per point"
@@ -84,14 +91,10 @@ def cmd_study(args: argparse.Namespace) -> int:
     from .study import load_study, summarise, write_outputs
 
     study = load_study(config_path(args.file), runs=args.runs)
-    code = _execute_sweep(list(study.specs.values()), args, name=study.name)
+    specs = list(study.specs.values())
+    code, rows = _sweep_then_read(specs, args, lambda st: summarise(st, study), name=study.name)
     if code != 0:
         return code
-    store = _open_store(args.db, must_exist=True)
-    try:
-        rows = summarise(store, study)
-    finally:
-        store.close()
     out = Path(args.out or Path("results") / study.name)
     for f in write_outputs(rows, study, out):
         print(f"wrote {f}", file=sys.stderr)
