@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bodyexp import Settings
-from bodyexp.layout import N_LF, N_LI, N_RF, N_RI
+from bodyexp.layout import N_BUF, N_LF, N_LI, N_RF, N_RI
 from bodyexp.run import Model
 
 
@@ -28,8 +28,18 @@ class Sim:
         self.lf = np.zeros((2, N_LF))
         self.reward = np.zeros(2)
         self.event = np.zeros(2, dtype=np.int64)
+        self.buf = np.zeros(N_BUF)
         w = self.model.world
-        reset(self.rf, self.ri, w.segments, w.starts, w.goals, self.model.head0, self.model.p)
+        reset(
+            self.rf,
+            self.ri,
+            w.segments,
+            w.starts,
+            w.goals,
+            self.model.head0,
+            self.model.p,
+            self.buf,
+        )
 
     @property
     def p(self):
@@ -40,20 +50,20 @@ class Sim:
 
         self.rf[i, 0] = x
         self.rf[i, 1] = y
-        _sense_wall(i, self.rf, self.model.world.segments)
+        _sense_wall(i, self.rf, self.ri, self.model.world.segments, self.model.p, self.buf)
 
     def observe(self, i: int) -> int:
         from bodyexp.sensing import observe
 
         m = self.model
-        return observe(i, self.rf, self.ri, m.world.goals, m.p, m.cos_t, m.sin_t)
+        return observe(i, self.rf, self.ri, m.world.goals, m.p)
 
     def advance(self) -> int:
         from bodyexp.kernel import advance
 
         m = self.model
         return advance(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,
-                       m.sin_t, self.reward, self.event)  # fmt: skip
+                       m.sin_t, self.reward, self.event, self.buf)  # fmt: skip
 
 
 @pytest.fixture

@@ -13,6 +13,7 @@ from conftest import settings
 
 # distance in mm: a run that converges within 300 trials (the defaults need thousands)
 GOLDEN = settings(**{"run.trials": 300, "world.width": 1200, "learning.distance_unit": 1.0})
+SEED = 2
 
 
 def fingerprint(result) -> str:
@@ -23,17 +24,17 @@ def fingerprint(result) -> str:
 
 
 def test_golden_short_run():
-    r = run(GOLDEN, 0)
-    assert r.trials_to_convergence == 175
-    assert r.steps_at_convergence == 70.0
-    assert r.records["steps"][:10].tolist() == [26, 22, 20, 45, 19, 32, 20, 18, 18, 21]
+    r = run(GOLDEN, SEED)
+    assert r.trials_to_convergence == 190
+    assert r.steps_at_convergence == 70.01
+    assert r.records["steps"][:10].tolist() == [17, 17, 16, 31, 17, 20, 17, 29, 16, 37]
     assert r.records.outcome_counts() == {
-        "goal": 108, "robot_collision": 3, "wall_collision": 64, "timeout": 0}  # fmt: skip
-    assert hashlib.sha256(r.q.tobytes()).hexdigest().startswith("8764b55532400ab3")
+        "goal": 101, "robot_collision": 6, "wall_collision": 83, "timeout": 0}  # fmt: skip
+    assert hashlib.sha256(r.q.tobytes()).hexdigest().startswith("62e467ef5c49f3a9")
 
 
 def test_convergence_measures_follow_their_definition():
-    r = run(GOLDEN, 0)
+    r = run(GOLDEN, SEED)
     k = r.trials_to_convergence
     out = r.records["outcome"]
     assert (out[k - 100 : k] == GOAL).all()
@@ -44,21 +45,21 @@ def test_convergence_measures_follow_their_definition():
         assert run_len < 100
     assert r.steps_at_convergence == pytest.approx(r.records["steps"][k - 100 : k].mean())
     assert r.trials_run == k  # stops at convergence by default
-    longer = run(GOLDEN.replace(**{"run.stop_at_convergence": False}), 0)
+    longer = run(GOLDEN.replace(**{"run.stop_at_convergence": False}), SEED)
     assert longer.trials_run == 300 and longer.trials_to_convergence == k
 
 
 def test_same_seed_same_numbers_other_seed_other_numbers():
-    assert fingerprint(run(GOLDEN, 0)) == fingerprint(run(GOLDEN, 0))
-    assert fingerprint(run(GOLDEN, 1)) != fingerprint(run(GOLDEN, 0))
+    assert fingerprint(run(GOLDEN, SEED)) == fingerprint(run(GOLDEN, SEED))
+    assert fingerprint(run(GOLDEN, SEED + 1)) != fingerprint(run(GOLDEN, SEED))
 
 
 SCRIPT = """
 import hashlib, sys
 sys.path.insert(0, {tests!r})
-from test_run import GOLDEN, fingerprint
+from test_run import GOLDEN, SEED, fingerprint
 from bodyexp import run
-print(fingerprint(run(GOLDEN.replace(**{{"run.trials": {trials}}}), 0)))
+print(fingerprint(run(GOLDEN.replace(**{{"run.trials": {trials}}}), SEED)))
 """
 
 
@@ -73,13 +74,13 @@ def _in_new_process(trials: int, disable_jit: bool) -> str:
 
 
 def test_bit_identical_in_a_new_process():
-    assert _in_new_process(300, False) == fingerprint(run(GOLDEN, 0))
+    assert _in_new_process(300, False) == fingerprint(run(GOLDEN, SEED))
 
 
 def test_bit_identical_as_plain_python():
     """NUMBA_DISABLE_JIT=1 runs the very same functions as Python: same bits."""
     short = GOLDEN.replace(**{"run.trials": 40})
-    assert _in_new_process(40, True) == fingerprint(run(short, 0))
+    assert _in_new_process(40, True) == fingerprint(run(short, SEED))
 
 
 @pytest.mark.parametrize(
@@ -112,7 +113,7 @@ def test_goal_outcome_and_reached_flags():
 
 
 def test_records_have_every_column_and_counts_add_up():
-    r = run(GOLDEN, 0)
+    r = run(GOLDEN, SEED)
     n = r.trials_run
     for name in ("outcome", "steps", "decisions_0", "requests_sent_1", "requests_accepted_0",
                  "requests_refused_1", "reached_0", "return_0", "return_1"):  # fmt: skip
@@ -129,7 +130,7 @@ def test_records_have_every_column_and_counts_add_up():
 
 
 def test_request_types_add_up_to_the_records():
-    r = run(GOLDEN, 0)
+    r = run(GOLDEN, SEED)
     rt = r.summary()["request_types"]
     assert list(rt) == ["keep", "slower", "faster", "left", "right"]
     sent = sum(v["sent"] for v in rt.values())
@@ -158,7 +159,7 @@ def test_never_rule_refuses_every_differing_request():
 
 
 def test_trajectory_of_a_trial_matches_its_record():
-    r = run(GOLDEN, 0, trajectory_of=3)
+    r = run(GOLDEN, SEED, trajectory_of=3)
     tr = r.trajectory
     steps = int(r.records["steps"][2])
     assert len(tr["x_0"]) == steps + 1
@@ -166,11 +167,11 @@ def test_trajectory_of_a_trial_matches_its_record():
     assert tr["decided_0"].sum() == r.records["decisions_0"][2]
     assert tr["reward_1"].sum() == pytest.approx(r.records["return_1"][2])
     # recording changes nothing
-    assert fingerprint(r) == fingerprint(run(GOLDEN, 0))
+    assert fingerprint(r) == fingerprint(run(GOLDEN, SEED))
 
 
 def test_save_writes_readable_files(tmp_path):
-    r = run(GOLDEN, 0)
+    r = run(GOLDEN, SEED)
     r.save(tmp_path / "out")
     files = sorted(p.name for p in (tmp_path / "out").iterdir())
     assert files == ["qtables.npz", "settings.json", "summary.json", "trials.csv"]
@@ -179,4 +180,23 @@ def test_save_writes_readable_files(tmp_path):
     lines = (tmp_path / "out" / "trials.csv").read_text().splitlines()
     assert len(lines) == r.trials_run + 1 and lines[0].startswith("trial,outcome,steps")
     saved = json.loads((tmp_path / "out" / "settings.json").read_text())
-    assert saved["settings_hash"] == GOLDEN.hash and saved["seed"] == 0
+    assert saved["settings_hash"] == GOLDEN.hash and saved["seed"] == SEED
+
+
+#: Fingerprints of short runs of the paper's worlds: every case, both maps, default
+#: settings. A change of the kernel that keeps the model must keep these bits.
+MATRIX = {
+    ("straightway", 800.0, "A"): "9b443e9f77d44922",
+    ("straightway", 800.0, "B"): "da158b1deebc7ede",
+    ("straightway", 800.0, "C"): "08170e71a2a7f91a",
+    ("crossroad", 1000.0, "A"): "eecb7a2cec7cacd6",
+    ("crossroad", 1000.0, "B"): "c5c188fea17e8741",
+    ("crossroad", 1000.0, "C"): "13b26d2934922549",
+}
+
+
+@pytest.mark.parametrize(("world", "width", "case"), list(MATRIX))
+def test_golden_matrix(world, width, case):
+    s = settings(**{"world.name": world, "world.width": width, "case.name": case,
+                    "run.trials": 400, "run.stop_at_convergence": False})  # fmt: skip
+    assert fingerprint(run(s, 3))[:16] == MATRIX[(world, width, case)]

@@ -6,7 +6,7 @@ from hypothesis import given
 from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
-from bodyexp.layout import HEAD, SIGNAL, SPEED, sector_table, state_shape
+from bodyexp.layout import HEAD, SIGNAL, SPEED, boundary_table, state_shape
 from bodyexp.sensing import decode, encode, sector
 from conftest import settings
 
@@ -21,43 +21,61 @@ def reference_sector(dx, dy, heading_deg, n, centred=True):
     return int(rel // w) % n
 
 
+def sec(dx, dy, n, heading=0, centred=True):
+    """The kernel's sector of (dx, dy) from heading index ``heading`` (45 degrees each)."""
+    return sector(dx, 0.0, dy, 0.0, heading, boundary_table(n, centred, 8), 0, n)
+
+
 @hsettings(deadline=None)  # the first example compiles
 @given(
     ang=st.floats(0, 360, exclude_max=True),
     heading=st.integers(0, 7),
-    n=st.sampled_from([4, 6, 8]),
+    n=st.sampled_from([1, 2, 3, 4, 6, 8, 12]),
+    centred=st.booleans(),
 )
-def test_sector_matches_the_definition_away_from_boundaries(ang, heading, n):
+def test_sector_matches_the_definition_away_from_boundaries(ang, heading, n, centred):
     w = 360 / n
-    rel = (ang - 45 * heading + w / 2) % w
+    rel = (ang - 45 * heading + (w / 2 if centred else 0)) % w
     if min(rel, w - rel) < 1e-6:
-        return  # on a boundary rounding decides; see the boundary test
+        return  # on a boundary; see the boundary tests and the exact oracle
     dx, dy = math.cos(math.radians(ang)), math.sin(math.radians(ang))
-    h = math.radians(45 * heading)
-    got = sector(dx, dy, math.cos(h), math.sin(h), sector_table(n, True), 0, n)
-    assert got == reference_sector(dx, dy, 45 * heading, n)
+    assert sec(dx, dy, n, heading, centred) == reference_sector(dx, dy, 45 * heading, n, centred)
 
 
 def test_sector_boundaries_and_orientation():
-    c, s = 1.0, 0.0  # heading +x
-    t6, t4, u6 = sector_table(6, True), sector_table(4, True), sector_table(6, False)
-    assert sector(1, 0, c, s, t6, 0, 6) == 0  # straight ahead
-    assert sector(-0.01, 1, c, s, t6, 0, 6) == 2  # left (counter-clockwise) past +90
-    assert sector(0.01, 1, c, s, t6, 0, 6) == 1
-    # exactly on a boundary: the sector that starts there (half-open, exact)
-    assert sector(0, 1, c, s, t6, 0, 6) == 2 and sector(0, -1, c, s, t6, 0, 6) == 5
-    assert sector(1, 1, c, s, t4, 0, 4) == 1 and sector(0, 0, c, s, t6, 0, 6) == 0
-    assert sector(-1, 0, c, s, t6, 0, 6) == 3  # behind
-    assert sector(-0.01, -1, c, s, t6, 0, 6) == 4  # right, past -90
-    assert sector(1, math.tan(math.radians(29.9)), c, s, t6, 0, 6) == 0
-    assert sector(1, math.tan(math.radians(30.1)), c, s, t6, 0, 6) == 1
-    assert sector(1, -math.tan(math.radians(29.9)), c, s, t6, 0, 6) == 0
-    assert sector(1, -math.tan(math.radians(30.1)), c, s, t6, 0, 6) == 5
+    # heading +x
+    assert sec(1, 0, 6) == 0  # straight ahead
+    assert sec(-0.01, 1, 6) == 2  # left (counter-clockwise) past +90
+    assert sec(0.01, 1, 6) == 1
+    # exactly on a boundary: the sector that starts there (half-open)
+    assert sec(0, 1, 6) == 2 and sec(0, -1, 6) == 5
+    assert sec(1, 1, 4) == 1 and sec(0, 0, 6) == 0
+    assert sec(-1, 0, 6) == 3  # behind
+    assert sec(-0.01, -1, 6) == 4  # right, past -90
+    assert sec(1, math.tan(math.radians(29.9)), 6) == 0
+    assert sec(1, math.tan(math.radians(30.1)), 6) == 1
+    assert sec(1, -math.tan(math.radians(29.9)), 6) == 0
+    assert sec(1, -math.tan(math.radians(30.1)), 6) == 5
     # walls: front / left / back / right, 90 each, front centred
-    assert [sector(x, y, c, s, t4, 0, 4) for x, y in ((1, 0.9), (0.9, 1), (-1, 0), (0, -1))] == [
-        0, 1, 2, 3]  # fmt: skip
+    assert [sec(x, y, 4) for x, y in ((1, 0.9), (0.9, 1), (-1, 0), (0, -1))] == [0, 1, 2, 3]
     # uncentred: sector 0 starts at the heading
-    assert sector(1, -0.01, c, s, u6, 0, 6) == 5 and sector(1, 0.01, c, s, u6, 0, 6) == 0
+    assert sec(1, -0.01, 6, centred=False) == 5 and sec(1, 0.01, 6, centred=False) == 0
+    # two sectors: left half-plane 0, right 1; on the boundary line, ahead is 0, behind 1
+    assert sec(0, 1, 2, centred=False) == 0 and sec(0, -1, 2, centred=False) == 1
+    assert sec(1, 0, 2, centred=False) == 0 and sec(-1, 0, 2, centred=False) == 1
+
+
+def test_diagonal_headings_put_axis_aligned_directions_on_boundaries():
+    """Heading 45: straight up is at +45 relative, the start of 'left'; straight down is
+    at -135 = 225, the start of 'right'. Heading 135: straight down is at 135, 'back'."""
+    assert sec(0, 1, 4, heading=1) == 1 and sec(0, -1, 4, heading=1) == 3
+    assert sec(0, -1, 4, heading=3) == 2 and sec(1, 0, 4, heading=3) == 3
+    # a vector (1 - 0, 1 - 1e-17) is just below the diagonal, although both differences
+    # round to 1.0: eight sectors of 45 from the heading, it is in sector 0, not 1
+    table = boundary_table(8, False, 8)
+    assert sector(1.0, 0.0, 1.0, 1e-17, 0, table, 0, 8) == 0
+    assert sector(1.0, 1e-17, 1.0, 0.0, 0, table, 0, 8) == 1
+    assert sector(1.0, 0.0, 1.0, 0.0, 0, table, 0, 8) == 1  # exactly on it
 
 
 @pytest.mark.parametrize("case", ["A", "B", "C"])

@@ -18,9 +18,8 @@ world = "straightway"
 widths = [1200]
 cases = ["A", "C"]
 runs = 1
-trials = 300
-[settings.learning]
-distance_unit = 1.0
+trials = 3000
+seed = 1
 """
 
 

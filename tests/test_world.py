@@ -6,7 +6,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bodyexp import SettingsError, crossroad, straightway
-from bodyexp.geometry import nearest_wall
+from bodyexp.geometry import wall_distance
+from bodyexp.layout import N_BUF, pack
+from bodyexp.sensing import sense_wall
+from conftest import settings as model_settings
 
 
 def brute_force_wall_distance(world, x, y, n=4001):
@@ -59,9 +62,11 @@ def test_nearest_wall_matches_brute_force_in_crossroads(width, fx, fy):
     c = (3000 - width) / 2
     # a point on the horizontal road
     x, y = 3000 * fx, c + width * fy
-    d, px, py = nearest_wall(x, y, w.segments)
+    d = wall_distance(x, y, w.segments)
     assert d == pytest.approx(brute_force_wall_distance(w, x, y), abs=2.0)
-    assert math.hypot(px - x, py - y) == pytest.approx(d)
+    p = pack(model_settings(**{"world.name": "crossroad", "world.width": width}))
+    d2, wp, wq, wr, ws = sense_wall(x, y, 0, w.segments, p, np.zeros(N_BUF))
+    assert d2 == d and math.hypot(wp - wq, wr - ws) == pytest.approx(d)  # the offset itself
 
 
 @settings(max_examples=60, deadline=None)
@@ -69,8 +74,8 @@ def test_nearest_wall_matches_brute_force_in_crossroads(width, fx, fy):
 def test_nearest_wall_in_straightway_is_the_nearest_side(width, fx, fy):
     w = straightway(width)
     x, y = 3000 * fx, width * fy
-    d, _, _ = nearest_wall(x, y, w.segments)
-    assert d == pytest.approx(min(x, 3000 - x, y, width - y), abs=1e-9)
+    d = wall_distance(x, y, w.segments)
+    assert d == min(x, 3000 - x, y, width - y)  # exact: |difference| of an axis-aligned wall
 
 
 def test_a_map_of_ones_own_runs_without_kernel_changes():
@@ -100,7 +105,7 @@ def test_a_map_of_ones_own_runs_without_kernel_changes():
         tr = run(s, 0, world=world, trajectory_of=trial).trajectory
         for i in (0, 1):
             for x, y in zip(tr[f"x_{i}"], tr[f"y_{i}"], strict=True):
-                assert nearest_wall(float(x), float(y), pillar_only)[0] > 150 - 40 - 1e-9
+                assert wall_distance(float(x), float(y), pillar_only) > 150 - 40 - 1e-9
     blocked = World("blocked", base.size, pillar, world.segments, np.array([[1500.0, 750.0],
                     [2500.0, 750.0]]), base.goals, base.headings)  # fmt: skip
     with pytest.raises(SettingsError, match=r"inside a wall|from a wall"):

@@ -34,6 +34,7 @@ from .layout import (
     CASE_A,
     DSTATE,
     HEAD,
+    N_BUF,
     N_RF,
     N_RI,
     OUTCOMES,
@@ -77,6 +78,7 @@ class BodyExpEnv(ParallelEnv):
         self.rf = np.zeros((2, N_RF))
         self.ri = np.zeros((2, N_RI), dtype=np.int64)
         self._reward = np.zeros(2)
+        self._buf = np.zeros(N_BUF)
         self._event = np.zeros(2, dtype=np.int64)
         self._state = np.zeros(2, dtype=np.int64)
         self.t = 0
@@ -101,7 +103,7 @@ class BodyExpEnv(ParallelEnv):
                 self.observation_spaces[a].seed(seed + k)
         m = self.model
         w = m.world
-        reset(self.rf, self.ri, w.segments, w.starts, w.goals, m.head0, m.p)
+        reset(self.rf, self.ri, w.segments, w.starts, w.goals, m.head0, m.p, self._buf)
         self.t = 0
         self.agents = list(AGENTS)
         self._trails = [[(float(x), float(y))] for x, y in w.starts]
@@ -137,7 +139,7 @@ class BodyExpEnv(ParallelEnv):
                     accepted[i] = a == seen[i]
                     self._answers[1 - i] = (int(seen[i]), bool(accepted[i]))
         status = advance(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,
-                         m.sin_t, self._reward, self._event)  # fmt: skip
+                         m.sin_t, self._reward, self._event, self._buf)  # fmt: skip
         self.t += 1
         ends = status != RUNNING or self.t >= int(self.settings.run.max_steps)
         outcome = None
@@ -160,7 +162,7 @@ class BodyExpEnv(ParallelEnv):
     # --- helpers ---------------------------------------------------------------------
     def _observe(self, i: int) -> int:
         m = self.model
-        return int(observe(i, self.rf, self.ri, m.world.goals, m.p, m.cos_t, m.sin_t))
+        return int(observe(i, self.rf, self.ri, m.world.goals, m.p))
 
     def _obs(self, i: int):
         s = int(self._state[i])

@@ -16,7 +16,8 @@ import numba
 
 #: Modules whose functions are compiled; their text keys the cache folder.
 COMPILED_MODULES = (
-    "jit.py", "layout.py", "rng.py", "geometry.py", "sensing.py", "learning.py", "kernel.py",
+    "jit.py", "layout.py", "rng.py", "predicates.py", "geometry.py", "sensing.py",
+    "learning.py", "kernel.py",
 )  # fmt: skip
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import distance, nearest_wall
+from .geometry import distance
 from .jit import jit, jit_inline, unmanaged
 from .layout import (
     ACTION,
@@ -31,6 +31,7 @@ from .layout import (
     MAX_STEPS,
     MU_MM,
     N_ACTIONS,
+    N_BUF,
     N_HEAD,
     N_LF,
     N_LI,
@@ -73,28 +74,31 @@ from .layout import (
     VSTEP,
     WALL_COLLISION,
     WALL_D,
-    WALL_X,
-    WALL_Y,
+    WALL_P,
+    WALL_Q,
+    WALL_R,
+    WALL_S,
     X,
     Y,
 )
 from .learning import choose, credit, reset_learner
-from .sensing import observe
+from .sensing import observe, sense_wall
 
 #: Per-robot events of a step.
 NO_EVENT, COLLIDED, REACHED = 0, 1, 2
 
 
 @jit_inline
-def reset(rf, ri, segments, starts, goals, head0, p):
-    """Put both robots at their starts, heading ``head0``, at the initial speed."""
+def reset(rf, ri, segments, starts, goals, head0, p, buf):
+    """Put both robots at their starts, heading ``head0``, at the initial speed.
+    ``buf`` is scratch space of ``N_BUF`` floats."""
     for i in range(2):
         rf[i, X] = starts[i, 0]
         rf[i, Y] = starts[i, 1]
-        _sense_wall(i, rf, segments)
+        ri[i, HEAD] = head0[i]
+        _sense_wall(i, rf, ri, segments, p, buf)
         rf[i, SPEED] = p[V0]
         rf[i, DGOAL] = distance(starts[i, 0], starts[i, 1], goals[i, 0], goals[i, 1])
-        ri[i, HEAD] = head0[i]
         ri[i, ACTIVE] = 1
         ri[i, SIGNAL] = -1
         ri[i, SIG_AGE] = 0
@@ -103,11 +107,13 @@ def reset(rf, ri, segments, starts, goals, head0, p):
 
 
 @jit_inline
-def _sense_wall(i, rf, segments):
-    d, wx, wy = nearest_wall(rf[i, X], rf[i, Y], segments)
+def _sense_wall(i, rf, ri, segments, p, buf):
+    d, wp, wq, wr, ws = sense_wall(rf[i, X], rf[i, Y], ri[i, HEAD], segments, p, buf)
     rf[i, WALL_D] = d
-    rf[i, WALL_X] = wx
-    rf[i, WALL_Y] = wy
+    rf[i, WALL_P] = wp
+    rf[i, WALL_Q] = wq
+    rf[i, WALL_R] = wr
+    rf[i, WALL_S] = ws
     return d
 
 
@@ -142,8 +148,9 @@ def apply_action(i, a, rf, ri, p):
 
 
 @jit_inline
-def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event):
+def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event, buf):
     """Move both robots by one cycle dt; detect collisions and goals; reward (Eq. 4).
+    ``buf`` is scratch space of ``N_BUF`` floats.
 
     Writes each robot's ``reward`` and ``event`` (NO_EVENT, COLLIDED, REACHED; only
     for robots that were active) and returns the trial's status: RUNNING, GOAL (both
@@ -168,7 +175,7 @@ def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event):
     for i in range(2):
         if ri[i, ACTIVE] == 0:
             continue
-        dw = _sense_wall(i, rf, segments)
+        dw = _sense_wall(i, rf, ri, segments, p, buf)
         dg = distance(rf[i, X], rf[i, Y], goals[i, 0], goals[i, 1])
         if robot_hit or dw < p[RADIUS]:
             wall_hit = wall_hit or dw < p[RADIUS]
@@ -198,13 +205,13 @@ def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event):
 
 @jit
 def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, rec_f, traj,
-               req_types, rf, ri, li, lf, reward, event, tmp, w):  # fmt: skip
+               req_types, rf, ri, li, lf, reward, event, tmp, w, buf):  # fmt: skip
     """One trial with learning; per-trial counts into ``rec_i`` / ``rec_f`` (one row).
 
     ``req_types`` (5 x 3) accumulates, per requested move, how often it was sent, seen
     by the receiver at a decision, and accepted. ``traj`` (rows x 2*N_TRAJ) receives
     the trajectory when it has rows, else nothing. The robot, learner and step arrays
-    (``rf`` .. ``event``, ``tmp`` 3 x 2 ints, ``w``) are work space of the caller's.
+    (``rf`` .. ``event``, ``tmp`` 3 x 2 ints, ``w``, ``buf``) are work space of the caller's.
     Returns the number of steps.
     """
     # views that numba does not reference-count (see bodyexp.jit.unmanaged); the
@@ -214,11 +221,11 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
     q, rng, rec_i, rec_f = unmanaged(q), unmanaged(rng), unmanaged(rec_i), unmanaged(rec_f)
     traj, req_types, w = unmanaged(traj), unmanaged(req_types), unmanaged(w)
     rf, ri, li, lf = unmanaged(rf), unmanaged(ri), unmanaged(li), unmanaged(lf)
-    reward, event, tmp = unmanaged(reward), unmanaged(event), unmanaged(tmp)
+    reward, event, tmp, buf = unmanaged(reward), unmanaged(event), unmanaged(tmp), unmanaged(buf)
     obs = tmp[0]
     seen = tmp[1]
     was_active = tmp[2]
-    reset(rf, ri, segments, starts, goals, head0, p)
+    reset(rf, ri, segments, starts, goals, head0, p, buf)
     for i in range(2):
         reset_learner(i, li, lf)
     for c in range(rec_i.shape[0]):
@@ -234,7 +241,7 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
         # every robot perceives the world as it stands; then the robots whose state
         # changed decide, simultaneously
         for i in range(2):
-            obs[i] = observe(i, rf, ri, goals, p, cos_t, sin_t) if ri[i, ACTIVE] else -1
+            obs[i] = observe(i, rf, ri, goals, p) if ri[i, ACTIVE] else -1
             seen[i] = ri[1 - i, SIGNAL] if case_a else -1
         for i in range(2):
             decided = False
@@ -258,7 +265,7 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
             if record:
                 _record(traj, t, i, rf, ri, decided, selfish, seen[i])
             was_active[i] = ri[i, ACTIVE]
-        status = advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event)
+        status = advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event, buf)
         t += 1
         ends = status != RUNNING or t >= max_steps
         for i in range(2):
@@ -270,7 +277,7 @@ def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, r
             if record:
                 traj[t - 1, i * N_TRAJ + T_REWARD] = reward[i]
             truncated = ends and event[i] == NO_EVENT
-            s_next = observe(i, rf, ri, goals, p, cos_t, sin_t) if truncated else 0
+            s_next = observe(i, rf, ri, goals, p) if truncated else 0
             credit(q, i, reward[i], event[i] != NO_EVENT, truncated, s_next, li, lf, p)
     if record:
         for i in range(2):
@@ -316,12 +323,13 @@ def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, re
     event = np.zeros(2, dtype=np.int64)
     tmp = np.zeros((3, 2), dtype=np.int64)
     w = np.zeros(int(p[N_ACTIONS]))
+    buf = np.zeros(N_BUF)
     streak_len = int(p[STREAK])
     stop = p[STOP_AT_CONV] > 0.5
     for k in range(first, first + count):
         tr = traj if k == traj_trial else empty
         play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i[k], rec_f[k], tr,
-                   req_types, rf, ri, li, lf, reward, event, tmp, w)  # fmt: skip
+                   req_types, rf, ri, li, lf, reward, event, tmp, w, buf)  # fmt: skip
         if rec_i[k, R_OUTCOME] == GOAL:
             conv[0] += 1
         else:

@@ -8,6 +8,8 @@ array ``rf`` and an int array ``ri``. The names below index those arrays.
 from __future__ import annotations
 
 import math
+from decimal import Decimal, localcontext
+from fractions import Fraction
 
 import numpy as np
 
@@ -19,7 +21,7 @@ NEAR, WALL_RANGE, FAST, GOAL_TOL = 7, 8, 9, 10
 ALPHA, GAMMA, TEMP, MU_MM, R_COLL = 11, 12, 13, 14, 15
 N_OTHER, N_GOAL, N_WALL, CENTRED, N_COMM, N_ACTIONS = 16, 17, 18, 19, 20, 21
 CASE, RULE, LIFETIME, MAX_STEPS, STREAK, STOP_AT_CONV, N_HEAD = 22, 23, 24, 25, 26, 27, 28
-#: Where in p each family's sector boundary table starts (see ``sector_table``).
+#: Where in p each family's boundary directions start (see ``boundary_table``).
 B_OTHER, B_GOAL, B_WALL = 29, 30, 31
 N_PARAMS = 32
 
@@ -33,9 +35,12 @@ MOVE_NAMES = ("keep", "slower", "faster", "left", "right")
 
 # --- robot rows ---------------------------------------------------------------
 #: rf columns: position, speed (mm/s), distance to goal at the start of the step,
-#: distance to the nearest wall point and that point (kept by reset and advance).
-X, Y, SPEED, DGOAL, WALL_D, WALL_X, WALL_Y = 0, 1, 2, 3, 4, 5, 6
-N_RF = 7
+#: distance to the nearest wall point and the exact direction to it, (p - q, r - s)
+#: (kept by reset and advance; see bodyexp.geometry).
+X, Y, SPEED, DGOAL, WALL_D, WALL_P, WALL_Q, WALL_R, WALL_S = 0, 1, 2, 3, 4, 5, 6, 7, 8
+N_RF = 9
+#: Floats of scratch space the step functions need (exact distance comparisons).
+N_BUF = 64
 #: ri columns: heading index, active (not at goal), outgoing signal (request in A,
 #: latest move in B, -1 none), its age in steps, the state at the robot's last
 #: decision (-1 none: a robot decides whenever its state differs from it), the action
@@ -86,7 +91,8 @@ def pack(settings: Settings) -> np.ndarray:
     """The parameter vector ``p`` for ``settings``."""
     s = settings
     sn = s.sensing
-    tables = [sector_table(n, sn.sectors_centred)
+    n_head = n_headings(s)
+    tables = [boundary_table(n, sn.sectors_centred, n_head)
               for n in (sn.other_sectors, sn.goal_sectors, sn.wall_sectors)]  # fmt: skip
     p = np.zeros(N_PARAMS + sum(len(t) for t in tables), dtype=np.float64)
     p[DT] = s.robot.dt
@@ -123,27 +129,79 @@ def pack(settings: Settings) -> np.ndarray:
     return p
 
 
-def sector_table(n: int, centred: bool) -> np.ndarray:
-    """Unit vectors (cos, sin, interleaved) of the n sector boundaries, in the robot's
-    frame: boundary k is at angle k * 360/n degrees, less half a sector if centred."""
-    off = math.pi / n if centred else 0.0
-    ang = [2 * math.pi * k / n - off for k in range(n)]
-    out = np.empty(2 * n)
-    out[0::2] = np.cos(ang)
-    out[1::2] = np.sin(ang)
-    out[np.abs(out) < 1e-12] = 0.0
+_PI = Decimal("3.14159265358979323846264338327950288419716939937510582097494")
+
+
+def _cos_sin(degrees: Fraction) -> tuple[Decimal, Decimal]:
+    """cos and sin of an exact angle in degrees, to about 45 significant digits (exact
+    at multiples of 90)."""
+    if (degrees / 90).denominator == 1:
+        c, s = _OCTANTS[int(degrees / 45) % 8]
+        return Decimal(c), Decimal(s)
+    with localcontext() as ctx:
+        ctx.prec = 50
+        deg = degrees % 360
+        if deg > 180:
+            deg -= 360
+        x = Decimal(deg.numerator) / Decimal(deg.denominator) * _PI / 180
+        c, s, term, k = Decimal(0), Decimal(0), Decimal(1), 0
+        while True:  # Taylor series of exp(ix): term k is (ix)^k / k!
+            part = term if k % 4 < 2 else -term
+            if k % 2 == 0:
+                c += part
+            else:
+                s += part
+            k += 1
+            term = term * x / k
+            if abs(term) < Decimal("1e-48"):
+                return c, s
+
+
+#: The eight directions at multiples of 45 degrees, with components in {-1, 0, 1}.
+_OCTANTS = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1))
+#: Floats per boundary in the direction tables: bx, by, low parts of bx, by, exact flag.
+DIR_STRIDE = 5
+
+
+def direction(degrees: Fraction) -> tuple[float, float, float, float, float]:
+    """A boundary direction for :func:`bodyexp.predicates.side`: at a multiple of 45
+    degrees the exact octant vector (components -1, 0, 1; flag 1), else the unit vector
+    in double-double (high parts, low parts; flag 0)."""
+    if (degrees / 45).denominator == 1:
+        bx, by = _OCTANTS[int(degrees / 45) % 8]
+        return float(bx), float(by), 0.0, 0.0, 1.0
+    c, s = _cos_sin(degrees)
+    ch, sh = float(c), float(s)
+    return ch, sh, float(c - Decimal(ch)), float(s - Decimal(sh)), 0.0
+
+
+def heading_angle(k: int, n_head: int) -> Fraction:
+    """The exact angle of heading index ``k``, degrees."""
+    return Fraction(360 * k, n_head)
+
+
+def boundary_table(n: int, centred: bool, n_head: int) -> np.ndarray:
+    """Directions of the n sector boundaries in the world frame, for every heading:
+    entry ``(h * n + k) * DIR_STRIDE`` is boundary k seen from heading h, at
+    ``heading + k * 360/n`` degrees (less half a sector when centred)."""
+    off = Fraction(180, n) if centred else Fraction(0)
+    out = np.empty(n_head * n * DIR_STRIDE)
+    for h in range(n_head):
+        for k in range(n):
+            e = (h * n + k) * DIR_STRIDE
+            out[e : e + DIR_STRIDE] = direction(
+                heading_angle(h, n_head) + Fraction(360 * k, n) - off
+            )
     return out
 
 
 def heading_tables(settings: Settings) -> tuple[np.ndarray, np.ndarray]:
-    """cos and sin of every heading index (multiples of the turn step)."""
+    """cos and sin of every heading index (multiples of the turn step), correctly
+    rounded: exactly 0 and 1 at multiples of 90 degrees, and cos = sin at 45, so that
+    mirror-image headings move mirror-image."""
     n = n_headings(settings)
-    ang = np.array([2 * math.pi * k / n for k in range(n)])
-    c, s = np.cos(ang), np.sin(ang)
-    # exact zeros and ones where the angle is a multiple of 90 degrees
-    c[np.abs(c) < 1e-12] = 0.0
-    s[np.abs(s) < 1e-12] = 0.0
-    return c, s
+    c, s = zip(*(_cos_sin(heading_angle(k, n)) for k in range(n)), strict=True)
+    return np.array([float(v) for v in c]), np.array([float(v) for v in s])
 
 
 def heading_index(degrees: float, settings: Settings) -> int:

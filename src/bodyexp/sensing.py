@@ -9,11 +9,15 @@ other robot's message (5 + none in cases A and B; absent in case C), own speed
 
 from __future__ import annotations
 
+import math
+
+from .geometry import nearer, segment_distance, segment_point
 from .jit import jit, jit_inline
 from .layout import (
     B_GOAL,
     B_OTHER,
     B_WALL,
+    DIR_STRIDE,
     FAST,
     HEAD,
     N_COMM,
@@ -24,29 +28,151 @@ from .layout import (
     SIGNAL,
     SPEED,
     WALL_D,
+    WALL_P,
+    WALL_Q,
+    WALL_R,
     WALL_RANGE,
-    WALL_X,
-    WALL_Y,
+    WALL_S,
     X,
     Y,
 )
+from .predicates import FILTER, side
 
 
 @jit_inline
-def sector(dx, dy, c, s, table, start, n):
-    """Sector (0..n-1, counter-clockwise) of vector (dx, dy) seen from a heading with
-    cosine ``c`` and sine ``s``. ``table[start:start + 2n]`` holds the unit vectors of
-    the sector boundaries in the robot's frame (``layout.sector_table``); sector k lies
-    between boundary k (included) and boundary k + 1 (excluded). Only products and
-    comparisons: no transcendental function per step."""
-    u = dx * c + dy * s
-    v = dy * c - dx * s
+def sector(p, q, r, s, h, table, base, n):
+    """Sector (0..n-1, counter-clockwise) of the vector ``(p - q, r - s)`` seen from
+    heading index ``h``, decided exactly (see :mod:`bodyexp.predicates`).
+
+    ``table[base:]`` holds the world-frame directions of the n boundaries for every
+    heading (``layout.boundary_table``); sector k lies between boundary k (included)
+    and boundary k + 1 (excluded). The zero vector is in sector 0.
+
+    The boundaries are tested in floating point; a test that its error bound cannot
+    decide (a vector on or within rounding of a boundary) hands the whole decision to
+    :func:`sector_exact`.
+    """
+    if n <= 2:
+        return sector_exact(p, q, r, s, h, table, base, n)
+    wx = p - q
+    wy = r - s
+    bound = FILTER * (abs(wx) + abs(wy))
+    e = base + h * n * DIR_STRIDE
+    v = table[e] * wy - table[e + 1] * wx
+    if abs(v) <= bound:
+        return sector_exact(p, q, r, s, h, table, base, n)
+    first = v > 0.0
+    prev = first
     for k in range(n):
-        j = start + 2 * k
-        nxt = start + 2 * (k + 1) if k + 1 < n else start
-        if table[j] * v - table[j + 1] * u >= 0.0 and table[nxt] * v - table[nxt + 1] * u < 0.0:
+        if k + 1 < n:
+            j = e + (k + 1) * DIR_STRIDE
+            v = table[j] * wy - table[j + 1] * wx
+            if abs(v) <= bound:
+                return sector_exact(p, q, r, s, h, table, base, n)
+            nxt = v > 0.0
+        else:
+            nxt = first
+        if prev and not nxt:
             return k
+        prev = nxt
     return 0
+
+
+@jit
+def sector_exact(p, q, r, s, h, table, base, n):
+    """:func:`sector` with every boundary decided by the exact test."""
+    if n == 1:
+        return 0
+    wx = p - q
+    wy = r - s
+    bound = FILTER * (abs(wx) + abs(wy))
+    e = base + h * n * DIR_STRIDE
+    first = _side(table, e, p, q, r, s, wx, wy, bound)
+    if n == 2:
+        if first != 0:
+            return 0 if first > 0 else 1
+        # on the boundary line: along boundary 0 (or the zero vector) is sector 0; the
+        # dot product with boundary 0 is the cross product with it turned by -90 degrees
+        d = side(table[e + 1], -table[e], table[e + 3], -table[e + 2], table[e + 4] > 0.5,
+                 p, q, r, s, wx, wy, bound)  # fmt: skip
+        return 0 if d >= 0 else 1
+    prev = first >= 0
+    for k in range(n):
+        nxt = (_side(table, e + (k + 1) * DIR_STRIDE, p, q, r, s, wx, wy, bound) >= 0
+               if k + 1 < n else first >= 0)  # fmt: skip
+        if prev and not nxt:
+            return k
+        prev = nxt
+    return 0
+
+
+@jit_inline
+def _side(table, j, p, q, r, s, wx, wy, bound):
+    return side(table[j], table[j + 1], table[j + 2], table[j + 3], table[j + 4] > 0.5,
+                p, q, r, s, wx, wy, bound)  # fmt: skip
+
+
+@jit_inline
+def sense_wall(x, y, h, segments, p, buf):
+    """The nearest wall point of a robot at (x, y) with heading index ``h``.
+
+    Among equally near points within the sensing range the one in the lowest wall
+    sector (front, left, back, right) is taken, so that situations that are rotations
+    of each other see the same wall. Returns (distance, p, q, r, s): the exact
+    direction ``(p - q, r - s)`` to the point (see :mod:`bodyexp.geometry`); distance
+    ``inf`` without walls. ``buf``: scratch space of ``N_BUF`` floats.
+    """
+    best = math.inf
+    second = math.inf
+    b_off = True
+    bp = x
+    bq = x
+    br = y
+    bs = y
+    for k in range(segments.shape[0]):
+        d2, off, cp, cq, cr, cs = segment_point(
+            x, y, segments[k, 0], segments[k, 1], segments[k, 2], segments[k, 3]
+        )
+        if d2 < best:
+            second = best
+            best, b_off, bp, bq, br, bs = d2, off, cp, cq, cr, cs
+        elif d2 < second:
+            second = d2
+    if best == math.inf:
+        return math.inf, bp, bq, br, bs
+    d = segment_distance(best, b_off, bp, bq, br, bs)
+    if second <= best * (1.0 + FILTER) and d <= p[WALL_RANGE] * (1.0 + FILTER):
+        # another wall point is about as near, and the choice is seen: decide exactly
+        return sense_wall_exact(x, y, h, segments, p, buf)
+    return d, bp, bq, br, bs
+
+
+@jit
+def sense_wall_exact(x, y, h, segments, p, buf):
+    """:func:`sense_wall` with nearness decided exactly and ties broken by sector."""
+    best = math.inf
+    b_off = True
+    bp = x
+    bq = x
+    br = y
+    bs = y
+    n_w = int(p[N_WALL])
+    base = int(p[B_WALL])
+    for k in range(segments.shape[0]):
+        d2, off, cp, cq, cr, cs = segment_point(
+            x, y, segments[k, 0], segments[k, 1], segments[k, 2], segments[k, 3]
+        )
+        if best == math.inf:
+            c = -1
+        else:
+            c = nearer(d2, off, cp, cq, cr, cs, best, b_off, bp, bq, br, bs, buf)
+            if c == 0 and sector(cp, cq, cr, cs, h, p, base, n_w) < sector(
+                bp, bq, br, bs, h, p, base, n_w
+            ):
+                c = -1
+        if c < 0:
+            best, b_off, bp, bq, br, bs = d2, off, cp, cq, cr, cs
+    return segment_distance(best, b_off, bp, bq, br, bs), bp, bq, br, bs
 
 
 @jit_inline
@@ -79,23 +205,23 @@ def decode(state, p, out):
 
 
 @jit_inline
-def observe(i, rf, ri, goals, p, cos_t, sin_t):
+def observe(i, rf, ri, goals, p):
     """The discrete state of robot ``i`` (the other robot is ``1 - i``); the nearest
-    wall point is the one :func:`bodyexp.kernel.advance` stored in ``rf``."""
+    wall point is the one :func:`sense_wall` found at the last move."""
     j = 1 - i
     x = rf[i, X]
     y = rf[i, Y]
-    c = cos_t[ri[i, HEAD]]
-    s = sin_t[ri[i, HEAD]]
+    h = ri[i, HEAD]
     ox = rf[j, X] - x
     oy = rf[j, Y] - y
     size = 1 if ox * ox + oy * oy < p[NEAR] * p[NEAR] else 0
-    other = sector(ox, oy, c, s, p, int(p[B_OTHER]), int(p[N_OTHER]))
-    goal = sector(goals[i, 0] - x, goals[i, 1] - y, c, s, p, int(p[B_GOAL]), int(p[N_GOAL]))
+    other = sector(rf[j, X], x, rf[j, Y], y, h, p, int(p[B_OTHER]), int(p[N_OTHER]))
+    goal = sector(goals[i, 0], x, goals[i, 1], y, h, p, int(p[B_GOAL]), int(p[N_GOAL]))
     n_w = int(p[N_WALL])
     wall = n_w
     if rf[i, WALL_D] <= p[WALL_RANGE]:
-        wall = sector(rf[i, WALL_X] - x, rf[i, WALL_Y] - y, c, s, p, int(p[B_WALL]), n_w)
+        wall = sector(rf[i, WALL_P], rf[i, WALL_Q], rf[i, WALL_R], rf[i, WALL_S], h, p,
+                      int(p[B_WALL]), n_w)  # fmt: skip
     comm = 0
     n_c = int(p[N_COMM])
     if n_c > 1:

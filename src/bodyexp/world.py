@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import SettingsError, WorldSettings
-from .geometry import nearest_wall
+from .geometry import wall_distance
 
 
 @dataclass(frozen=True)
@@ -42,7 +42,7 @@ class World:
         for i, (x, y) in enumerate(self.starts):
             if not (0 <= x <= self.size[0] and 0 <= y <= self.size[1]):
                 raise SettingsError(f"world {self.name}: start of robot {i} is outside the map")
-            d, _, _ = nearest_wall(float(x), float(y), self.segments)
+            d = wall_distance(float(x), float(y), self.segments)
             if d < radius:
                 raise SettingsError(
                     f"world {self.name}: robot {i} starts {d:g} mm from a wall, "
