@@ -74,9 +74,14 @@ def test_rng_is_uniform_and_seeded():
 def test_seed_must_be_a_non_negative_integer():
     from bodyexp import SettingsError
 
-    for bad in (-1, 1.5, "3", True):
-        with pytest.raises(SettingsError, match="seed"):
+    for bad in (-1, 2**63, 2**64):
+        with pytest.raises(SettingsError, match=r"seed.*\[0, 2\*\*63\)"):
             seed_state(bad)
+    for wrong in (1.5, "3", True, None):
+        with pytest.raises(TypeError, match="seed must be an integer"):
+            seed_state(wrong)
+    assert seed_state(np.int64(5)).tolist() == seed_state(5).tolist()
+    assert seed_state(2**63 - 1).shape == (6,)
 
 
 def q_row(selfish_q, request_q):

@@ -5,7 +5,7 @@ Behavior in Multi-Robot System Using Communication": SMDP Q-learning robots whos
 actions include requests to the other robot, with an action adjustment function.
 """
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 from .config import Settings, SettingsError, from_dict, load_toml
 from .run import RunResult, run

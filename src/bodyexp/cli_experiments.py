@@ -10,27 +10,33 @@ from .cli import CLIError
 from .sweep import config_path
 
 
-def _open_store(path: str, must_exist: bool = False):
+def _open_store(path: str, readonly: bool = False):
+    """The results database at ``path``: for reading only (it must exist; nothing is
+    written), or for a sweep (created if missing)."""
     from .store import Store, StoreError
 
-    if must_exist and not Path(path).exists():
-        raise CLIError(f"database {path!r} does not exist")
     try:
-        return Store(path)
+        return Store(path, readonly=readonly)
     except StoreError as e:
         raise CLIError(str(e)) from None
 
 
 def _execute_sweep(spec, args, name: str | None = None) -> int:
-    from .sweep import run_sweep
+    from .store import StoreError
+    from .sweep import Executors, run_sweep
 
     name = name or spec.name
-    store = _open_store(args.db)
+    executors = Executors(args.workers, args.scheduler)  # refused options write nothing
     try:
-        report = run_sweep(spec, store, workers=args.workers, scheduler=args.scheduler,
-                           progress=not args.no_progress)  # fmt: skip
+        store = _open_store(args.db)
+        try:
+            report = run_sweep(spec, store, executors=executors, progress=not args.no_progress)
+        except StoreError as e:
+            raise CLIError(str(e)) from None
+        finally:
+            store.close()
     finally:
-        store.close()
+        executors.close()
     stored = report.already + report.ran
     print(
         f"{name}: {stored} of {report.total} runs stored in {args.db} "
@@ -61,7 +67,7 @@ def _sweep_then_read(spec, args, read, name: str | None = None):
     code = _execute_sweep(spec, args, name=name)
     if code != 0:
         return code, None
-    store = _open_store(args.db, must_exist=True)
+    store = _open_store(args.db, readonly=True)
     try:
         return 0, read(store)
     finally:
@@ -124,7 +130,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     from .export import export
 
-    store = _open_store(args.db, must_exist=True)
+    store = _open_store(args.db, readonly=True)
     try:
         files = export(store, args.out, args.format)
     except ValueError as e:

@@ -33,7 +33,7 @@ def _replay_of(stored, trial: str):
 def cmd_animate(args: argparse.Namespace) -> int:
     from .animate import animate
 
-    store = _open_store(args.db, must_exist=True)
+    store = _open_store(args.db, readonly=True)
     try:
         stored = _stored_run(store, args.run)
     finally:
@@ -52,7 +52,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
     if (args.run is None) == (args.width is None):
         raise CLIError("give --run ID (one run's learning) or --width MM (a sweep point)")
-    store = _open_store(args.db, must_exist=True)
+    store = _open_store(args.db, readonly=True)
     try:
         if args.run is not None:
             stored = _stored_run(store, args.run)

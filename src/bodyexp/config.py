@@ -10,6 +10,7 @@ import dataclasses
 import hashlib
 import itertools
 import json
+import math
 import tomllib
 import typing
 from dataclasses import dataclass, field, fields
@@ -21,6 +22,16 @@ CASES = ("A", "B", "C")
 ADJUSTMENT_RULES = ("boltzmann", "greedy", "always", "never")
 
 
+#: Largest length of a map, mm (10 km), and largest speed or body size: beyond them
+#: squared distances could overflow.
+MAX_LENGTH = 1e7
+#: Largest magnitude of a reward-like setting (keeps every Q value finite).
+MAX_REWARD = 1e6
+#: Largest step limit of a trial, and largest integer setting otherwise.
+MAX_STEPS = 10_000_000
+MAX_INT = 10**9
+
+
 class SettingsError(ValueError):
     """A setting is unknown or has a bad value; the message names it."""
 
@@ -28,6 +39,18 @@ class SettingsError(ValueError):
 def _check(cond: bool, key: str, allowed: str, value: Any) -> None:
     if not cond:
         raise SettingsError(f"{key} = {value!r} is not allowed: {allowed}")
+
+
+def _num(v: float) -> str:
+    return str(int(v)) if float(v).is_integer() and abs(v) < 1e15 else f"{v:g}"
+
+
+def _within(key: str, value: Any, lo: float, hi: float, *, lo_open: bool = False,
+            hi_open: bool = False, unit: str = "") -> None:  # fmt: skip
+    """value in the interval (lo, hi], [lo, hi), ... as the flags say."""
+    ok = (lo < value if lo_open else lo <= value) and (value < hi if hi_open else value <= hi)
+    interval = f"{'(' if lo_open else '['}{_num(lo)}, {_num(hi)}{')' if hi_open else ']'}"
+    _check(ok, key, f"a number in {interval}{' ' + unit if unit else ''}", value)
 
 
 @dataclass(frozen=True)
@@ -46,8 +69,8 @@ class WorldSettings:
 
     def validate(self) -> None:
         _check(self.name in WORLDS, "world.name", f"one of {', '.join(WORLDS)}", self.name)
-        _check(self.length > 0, "world.length", "> 0 mm", self.length)
-        _check(self.width > 0, "world.width", "> 0 mm", self.width)
+        _within("world.length", self.length, 0, MAX_LENGTH, lo_open=True, unit="mm")
+        _within("world.width", self.width, 0, MAX_LENGTH, lo_open=True, unit="mm")
         _check(
             0 < self.start_offset < self.length / 2,
             "world.start_offset",
@@ -83,18 +106,15 @@ class RobotSettings:
     """Decision cycle, s (P)."""
 
     def validate(self) -> None:
-        _check(self.diameter > 0, "robot.diameter", "> 0 mm", self.diameter)
-        _check(self.speed_min > 0, "robot.speed_min", "> 0 mm/s", self.speed_min)
+        _within("robot.diameter", self.diameter, 0, MAX_LENGTH, lo_open=True, unit="mm")
+        _within("robot.speed_min", self.speed_min, 0, MAX_LENGTH, lo_open=True, unit="mm/s")
+        _within("robot.speed_max", self.speed_max, self.speed_min, MAX_LENGTH,
+                unit="mm/s (>= robot.speed_min)")  # fmt: skip
+        _within("robot.speed_step", self.speed_step, 0, MAX_LENGTH, lo_open=True, unit="mm/s")
+        _within("robot.turn_step", self.turn_step, 1, 360, unit="degrees")
+        n = 360.0 / self.turn_step
         _check(
-            self.speed_max >= self.speed_min,
-            "robot.speed_max",
-            f">= robot.speed_min ({self.speed_min:g})",
-            self.speed_max,
-        )
-        _check(self.speed_step > 0, "robot.speed_step", "> 0 mm/s", self.speed_step)
-        n = 360.0 / self.turn_step if self.turn_step > 0 else 0.0
-        _check(
-            self.turn_step > 0 and abs(n - round(n)) < 1e-9,
+            abs(n - round(n)) < 1e-9,
             "robot.turn_step",
             "a divisor of 360 degrees (e.g. 45, 30, 90)",
             self.turn_step,
@@ -105,7 +125,13 @@ class RobotSettings:
             f"within [{self.speed_min:g}, {self.speed_max:g}] mm/s",
             self.initial_speed,
         )
-        _check(self.dt > 0, "robot.dt", "> 0 s", self.dt)
+        _within("robot.dt", self.dt, 0, 3600, lo_open=True, unit="s")
+        _check(
+            self.speed_max * self.dt <= MAX_LENGTH,
+            "robot.dt",
+            f"a cycle in which a robot moves at most {MAX_LENGTH:g} mm",
+            self.dt,
+        )
 
 
 @dataclass(frozen=True)
@@ -133,10 +159,12 @@ class SensingSettings:
         for key in ("other_sectors", "goal_sectors", "wall_sectors"):
             v = getattr(self, key)
             _check(isinstance(v, int) and 1 <= v <= 360, f"sensing.{key}", "an integer 1..360", v)
-        _check(self.near_distance > 0, "sensing.near_distance", "> 0 mm", self.near_distance)
-        _check(self.wall_range >= 0, "sensing.wall_range", ">= 0 mm", self.wall_range)
-        _check(self.fast_speed >= 0, "sensing.fast_speed", ">= 0 mm/s", self.fast_speed)
-        _check(self.goal_tolerance > 0, "sensing.goal_tolerance", "> 0 mm", self.goal_tolerance)
+        _within("sensing.near_distance", self.near_distance, 0, MAX_LENGTH, lo_open=True,
+                unit="mm")  # fmt: skip
+        _within("sensing.wall_range", self.wall_range, 0, MAX_LENGTH, unit="mm")
+        _within("sensing.fast_speed", self.fast_speed, 0, MAX_LENGTH, unit="mm/s")
+        _within("sensing.goal_tolerance", self.goal_tolerance, 0, MAX_LENGTH, lo_open=True,
+                unit="mm")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -160,10 +188,13 @@ class LearningSettings:
     """Initial value of every Q-table entry (D)."""
 
     def validate(self) -> None:
-        _check(0 < self.alpha <= 1, "learning.alpha", "in (0, 1]", self.alpha)
-        _check(0 <= self.gamma <= 1, "learning.gamma", "in [0, 1]", self.gamma)
-        _check(self.temperature > 0, "learning.temperature", "> 0", self.temperature)
-        _check(self.distance_unit > 0, "learning.distance_unit", "> 0 mm", self.distance_unit)
+        _within("learning.alpha", self.alpha, 0, 1, lo_open=True)
+        _within("learning.gamma", self.gamma, 0, 1)
+        _within("learning.temperature", self.temperature, 0, MAX_REWARD, lo_open=True)
+        _within("learning.mu", self.mu, -MAX_REWARD, MAX_REWARD)
+        _within("learning.distance_unit", self.distance_unit, 1e-6, MAX_LENGTH, unit="mm")
+        _within("learning.collision_reward", self.collision_reward, -MAX_REWARD, MAX_REWARD)
+        _within("learning.q_init", self.q_init, -MAX_REWARD, MAX_REWARD)
 
 
 @dataclass(frozen=True)
@@ -198,9 +229,9 @@ class CaseSettings:
     def validate(self) -> None:
         _check(self.name in CASES, "case.name", f"one of {', '.join(CASES)}", self.name)
         _check(
-            isinstance(self.request_lifetime, int) and self.request_lifetime >= 0,
+            0 <= self.request_lifetime <= MAX_STEPS,
             "case.request_lifetime",
-            "an integer >= 0 (0 = until the sender's next decision)",
+            f"an integer in [0, {MAX_STEPS}] steps (0 = until the sender's next decision)",
             self.request_lifetime,
         )
 
@@ -219,12 +250,14 @@ class RunSettings:
     """Stop the run at convergence (D); False runs the whole budget."""
 
     def validate(self) -> None:
-        _check(self.trials >= 1, "run.trials", "an integer >= 1", self.trials)
-        _check(self.max_steps >= 1, "run.max_steps", "an integer >= 1", self.max_steps)
+        _check(1 <= self.trials <= MAX_INT, "run.trials", f"an integer in [1, {MAX_INT}]",
+               self.trials)  # fmt: skip
+        _check(1 <= self.max_steps <= MAX_STEPS, "run.max_steps",
+               f"an integer in [1, {MAX_STEPS}]", self.max_steps)  # fmt: skip
         _check(
-            self.convergence_streak >= 1,
+            1 <= self.convergence_streak <= MAX_INT,
             "run.convergence_streak",
-            "an integer >= 1",
+            f"an integer in [1, {MAX_INT}]",
             self.convergence_streak,
         )
 
@@ -244,7 +277,15 @@ class Settings:
     def validate(self) -> Settings:
         """Check every section and the geometry; return self, or raise SettingsError."""
         for f in fields(self):
-            getattr(self, f.name).validate()
+            section = getattr(self, f.name)
+            if not isinstance(section, SECTIONS[f.name]):
+                raise TypeError(
+                    f"Settings.{f.name} must be a {SECTIONS[f.name].__name__}, not "
+                    f"{type(section).__name__}"
+                )
+            for name, typ in _field_types(type(section)).items():
+                _coerce(f"{f.name}.{name}", typ, getattr(section, name))
+            section.validate()
         r = self.robot.diameter / 2
         _check(
             self.world.width >= self.robot.diameter,
@@ -257,6 +298,22 @@ class Settings:
             "world.start_offset",
             f">= the robot radius ({r:g} mm)",
             self.world.start_offset,
+        )
+        _check(
+            self.world.length - 2 * self.world.start_offset >= self.robot.diameter,
+            "world.start_offset",
+            f"<= (world.length - robot.diameter) / 2 = "
+            f"{(self.world.length - self.robot.diameter) / 2:g} mm: the robots must start at "
+            "least a diameter apart",
+            self.world.start_offset,
+        )
+        n = 180.0 / self.robot.turn_step
+        _check(
+            abs(n - round(n)) < 1e-9,
+            "robot.turn_step",
+            "a divisor of 180 degrees in the paper's worlds (the robots start facing each "
+            "other, at 0 and 180 degrees)",
+            self.robot.turn_step,
         )
         return self
 
@@ -285,7 +342,18 @@ def _field_types(cls: type) -> dict[str, type]:
 
 
 def _coerce(key: str, typ: type, value: Any) -> Any:
-    """Coerce a TOML/CLI value to the field's type, or raise SettingsError."""
+    """Coerce a TOML/CLI/Python value to the field's type, or raise SettingsError.
+
+    Numbers must be finite; integers fit in 64 bits; numpy scalars count as numbers.
+    """
+    if isinstance(value, (dict, list, tuple, set)):
+        kind = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
+        raise SettingsError(
+            f"{key} = {value!r} is not allowed: {kind.get(typ, typ.__name__)}, not a "
+            f"{'table' if isinstance(value, dict) else 'list'}"
+        )
+    if hasattr(value, "dtype") and hasattr(value, "item") and getattr(value, "ndim", 1) == 0:
+        value = value.item()  # a numpy scalar: its Python value
     if isinstance(value, str) and typ is not str:
         text = value.strip()
         if typ is bool:
@@ -306,14 +374,23 @@ def _coerce(key: str, typ: type, value: Any) -> Any:
         return value
     if typ is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            if isinstance(value, float) and value.is_integer():
-                return int(value)
-            raise SettingsError(f"{key} = {value!r} is not allowed: an integer")
+            if isinstance(value, float) and math.isfinite(value) and value.is_integer():
+                value = int(value)
+            else:
+                raise SettingsError(f"{key} = {value!r} is not allowed: an integer")
+        if not -(2**63) <= value < 2**63:
+            raise SettingsError(f"{key} = {value!r} is not allowed: an integer of 64 bits")
         return value
     if typ is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise SettingsError(f"{key} = {value!r} is not allowed: a number")
-        return float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            value = math.inf
+        if not math.isfinite(value):
+            raise SettingsError(f"{key} = {value!r} is not allowed: a finite number")
+        return value
     if typ is str:
         if not isinstance(value, str):
             raise SettingsError(f"{key} = {value!r} is not allowed: a string")
@@ -322,11 +399,19 @@ def _coerce(key: str, typ: type, value: Any) -> Any:
 
 
 def flatten(data: dict[str, Any]) -> dict[str, Any]:
-    """Accept nested sections ({'world': {'width': 9}}) and dotted keys alike."""
+    """Accept nested sections ({'world': {'width': 9}}) and dotted keys alike.
+
+    Only a section is a table; a table given for a setting stays a value (and is then
+    refused as the wrong shape, not silently dropped).
+    """
+    if not isinstance(data, dict):
+        raise SettingsError(f"settings must be a table of sections, not {data!r}")
     flat: dict[str, Any] = {}
     for key, value in data.items():
-        if isinstance(value, dict):
-            for sub, v in flatten(value).items():
+        if not isinstance(key, str):
+            raise SettingsError(f"setting names are strings, not {key!r}")
+        if isinstance(value, dict) and "." not in key and key in SECTIONS:
+            for sub, v in value.items():
                 flat[f"{key}.{sub}"] = v
         else:
             flat[key] = value

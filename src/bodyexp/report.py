@@ -80,7 +80,7 @@ def build_report(db: str | Path, out: str | Path, notes: str | Path | None = Non
     t_start = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    store = Store(db)
+    store = Store(db, readonly=True)
     sections, claims_in = [], {}
     images: list[tuple[str, Path]] = []
     gifs: list[tuple[str, Path]] = []

@@ -22,10 +22,21 @@ A23N = 1370589
 NORM = 1.0 / (M1 + 1)
 
 
+#: Seeds are integers in [0, MAX_SEED): they are stored as signed 64-bit integers.
+MAX_SEED = 2**63
+
+
 def seed_state(seed: int) -> np.ndarray:
-    """A fresh generator state for ``seed`` (any integer >= 0)."""
-    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
-        raise SettingsError(f"seed = {seed!r} is not allowed: an integer >= 0")
+    """A fresh generator state for ``seed``, an integer in [0, 2**63).
+
+    Raises:
+        TypeError: ``seed`` is not an integer.
+        SettingsError: ``seed`` is out of range.
+    """
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, (bool, np.bool_)):
+        raise TypeError(f"seed must be an integer in [0, 2**63), not {seed!r}")
+    if not 0 <= int(seed) < MAX_SEED:
+        raise SettingsError(f"seed = {seed!r} is not allowed: an integer in [0, 2**63)")
     mask = (1 << 64) - 1
     x = int(seed) & mask
     out = []

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -12,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .config import Settings
+from .config import Settings, SettingsError
 from .kernel import run_trials
 from .layout import (
     GOAL,
@@ -186,6 +187,13 @@ class Model:
     def build(cls, settings: Settings, world: World | None = None) -> Model:
         """The model for ``settings``; ``world`` replaces the named map (world.name,
         world.width) with any map of straight walls."""
+        if not isinstance(settings, Settings):
+            raise TypeError(
+                f"settings must be a bodyexp.Settings (e.g. Settings().replace(**changes) or "
+                f"bodyexp.from_dict({{...}})), not {type(settings).__name__}"
+            )
+        if world is not None and not isinstance(world, World):
+            raise TypeError(f"world must be a bodyexp.World, not {type(world).__name__}")
         settings = settings.validate()
         r = settings.robot.diameter / 2
         if world is None:
@@ -227,6 +235,14 @@ def run(
     model = Model.build(settings, world)
     s = model.settings
     rng = seed_state(seed)
+    if trajectory_of is not None:
+        if isinstance(trajectory_of, bool) or not isinstance(trajectory_of, (int, np.integer)):
+            raise TypeError(f"trajectory_of must be a trial number, not {trajectory_of!r}")
+        if not 1 <= trajectory_of <= s.run.trials:
+            raise SettingsError(
+                f"trajectory_of = {trajectory_of} is not allowed: a trial in 1..{s.run.trials}"
+            )
+    check_memory(s, trajectory=trajectory_of is not None)
     q = model.new_q()
     budget = s.run.trials
     rec_i = np.zeros((budget, len(REC_INT)), dtype=np.int64)
@@ -264,6 +280,50 @@ def run(
         n = int(rec_i[traj_trial, R_STEPS]) + 1 if traj_trial < done else 0
         result.trajectory = trajectory_table(traj[:n])  # type: ignore[attr-defined]
     return result
+
+
+def memory_needed(settings: Settings, trajectory: bool = False) -> dict[str, int]:
+    """Bytes a run of ``settings`` allocates, by the setting that decides them."""
+    s = settings
+    need = {
+        "run.trials": s.run.trials * (len(REC_INT) + len(REC_FLOAT)) * 8,
+        "sensing.*_sectors": 2 * n_states(s) * n_actions(s) * 8,
+    }
+    if trajectory:
+        need["run.max_steps"] = (s.run.max_steps + 1) * 2 * N_TRAJ * 8
+    return need
+
+
+def available_memory() -> int:
+    """Bytes of memory available on this machine (MemAvailable), or the physical size."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover
+        return 1 << 62
+
+
+def check_memory(settings: Settings, trajectory: bool = False) -> None:
+    """Refuse, before allocating, a run whose arrays cannot fit in this machine's memory."""
+    need = memory_needed(settings, trajectory)
+    have = available_memory()
+    if sum(need.values()) > have:
+        key, most = max(need.items(), key=lambda kv: kv[1])
+        what = {
+            "run.trials": f"run.trials = {settings.run.trials}: the per-trial records",
+            "sensing.*_sectors": f"the state space ({n_states(settings)} states): the Q-tables",
+            "run.max_steps": f"run.max_steps = {settings.run.max_steps}: the trajectory",
+        }[key]
+        raise SettingsError(
+            f"{what} need {most / 2**30:.3g} GiB, more than the {have / 2**30:.3g} GiB of memory "
+            "available; use a smaller value"
+        )
 
 
 def trajectory_table(traj: np.ndarray) -> dict[str, np.ndarray]:

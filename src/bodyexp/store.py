@@ -11,9 +11,13 @@ from __future__ import annotations
 
 import io
 import json
+import os
+import socket
 import sqlite3
+import time
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +25,7 @@ import numpy as np
 from .layout import OUTCOMES, REC_FLOAT, REC_INT
 
 APP = "bodyexp"
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 SQLITE_HEADER = b"SQLite format 3\x00"
 
 SCHEMA = """
@@ -54,6 +58,20 @@ CREATE TABLE runs (
 );
 CREATE TABLE trials (run_id INTEGER PRIMARY KEY REFERENCES runs(id), records BLOB NOT NULL);
 CREATE TABLE sweeps (name TEXT PRIMARY KEY, spec TEXT NOT NULL, created TEXT NOT NULL);
+CREATE TABLE sweep_runs (
+    sweep TEXT NOT NULL REFERENCES sweeps(name),
+    settings_hash TEXT NOT NULL,
+    seed INTEGER NOT NULL,
+    PRIMARY KEY (sweep, settings_hash, seed)
+);
+CREATE INDEX sweep_runs_run ON sweep_runs (settings_hash, seed);
+CREATE TABLE lock (
+    id INTEGER PRIMARY KEY CHECK (id = 1),
+    pid INTEGER NOT NULL,
+    host TEXT NOT NULL,
+    command TEXT NOT NULL,
+    since TEXT NOT NULL
+);
 """
 
 #: Summary columns of the runs table, in the order of ``Store.runs()`` rows.
@@ -63,10 +81,17 @@ RUN_COLUMNS = (
     "steps_at_convergence", "trials_run", "env_steps", "decisions", "requests_sent",
     "requests_accepted", "outcomes", "request_types", "seconds",
 )  # fmt: skip
+#: Seconds a writer waits for another one to finish its transaction.
+BUSY_TIMEOUT = 30.0
 
 
 class StoreError(Exception):
-    """The database file is not a bodyexp results database, or is damaged."""
+    """The database file is not a bodyexp results database, is damaged, or cannot be
+    opened as asked; the message says which."""
+
+
+class StoreBusy(StoreError):
+    """Another live process is running a sweep into the same database."""
 
 
 def pack_records(columns: dict[str, np.ndarray]) -> bytes:
@@ -107,51 +132,80 @@ class StoredRun:
 
 
 class Store:
-    """A bodyexp results database (created if missing; refused if foreign or damaged)."""
+    """A bodyexp results database.
 
-    def __init__(self, path: str | Path):
+    Args:
+        path: the SQLite file. Opened for writing (the default) it is created if missing;
+            a foreign, damaged or unreadable file is refused untouched.
+        readonly: open for reading only: the file must exist, and nothing is ever
+            written to it or beside it.
+    """
+
+    def __init__(self, path: str | Path, *, readonly: bool = False):
         self.path = Path(path)
-        existed = self.path.exists() and self.path.stat().st_size > 0
-        if existed:
-            with open(self.path, "rb") as f:
-                if f.read(16) != SQLITE_HEADER:
-                    raise StoreError(
-                        f"{self.path} is not an SQLite database; refusing to touch it "
-                        "(give a new --db path)"
-                    )
-        else:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-        if existed:
-            # look before touching: read-only, so a foreign file stays byte-identical
-            self.db = sqlite3.connect(f"file:{self.path}?mode=ro", uri=True, timeout=30)
-            try:
-                self._check()
-            except sqlite3.DatabaseError as e:
-                raise StoreError(f"{self.path} is damaged or not a database: {e}") from None
-            finally:
-                self.db.close()
-        self.db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
+        self.readonly = readonly
+        existed = _check_path(self.path, readonly)
+        beside = {p for p in _siblings(self.path) if p.exists()}
+        self.db: sqlite3.Connection | None = None
         try:
-            self.db.execute("PRAGMA journal_mode=WAL")
+            if existed:
+                # look before touching: read-only, so a foreign file stays byte-identical
+                self.db = _connect_ro(self.path)
+                try:
+                    self._check()
+                except sqlite3.DatabaseError as e:
+                    raise StoreError(f"{self.path} is damaged or not a database: {e}") from None
+                if readonly:
+                    return
+                self.db.close()
+                self.db = None
+            self.db = sqlite3.connect(self.path, timeout=BUSY_TIMEOUT, isolation_level=None)
+            _retry_locked(lambda: self.db.execute("PRAGMA journal_mode=WAL"))
             self.db.execute("PRAGMA synchronous=NORMAL")
-            if not existed:
-                self._create()
-        except sqlite3.DatabaseError as e:
+            with self.transaction():
+                # created inside one immediate transaction: two processes that start at
+                # once never both create the schema
+                exists = self.db.execute(
+                    "SELECT count(*) FROM sqlite_master WHERE name = 'meta'"
+                ).fetchone()[0]
+                if not exists:
+                    self._create()
+            if exists and not existed:  # made by another process a moment ago
+                self._check()
+        except (sqlite3.DatabaseError, StoreError) as e:
+            self._abandon(beside)
+            if isinstance(e, StoreError):
+                raise
+            raise StoreError(_explain(self.path, e)) from None
+        except BaseException:
+            self._abandon(beside)
+            raise
+
+    def _abandon(self, beside: set[Path]) -> None:
+        """Close, and remove the -wal and -shm files this object created."""
+        if self.db is not None:
             self.db.close()
-            raise StoreError(f"{self.path} is damaged or not a database: {e}") from None
+            self.db = None
+        for p in _siblings(self.path):
+            if p not in beside and p.exists():
+                try:
+                    p.unlink()
+                except OSError:  # pragma: no cover
+                    pass
 
     def _create(self) -> None:
-        with self.transaction():
-            for stmt in SCHEMA.split(";"):
-                if stmt.strip():
-                    self.db.execute(stmt)
-            self.db.execute("INSERT INTO meta VALUES ('app', ?), ('schema', ?)",
-                            (APP, str(SCHEMA_VERSION)))  # fmt: skip
+        for stmt in SCHEMA.split(";"):
+            if stmt.strip():
+                self.db.execute(stmt)
+        self.db.execute("INSERT INTO meta VALUES ('app', ?), ('schema', ?)",
+                        (APP, str(SCHEMA_VERSION)))  # fmt: skip
 
     def _check(self) -> None:
         try:
             meta = dict(self.db.execute("SELECT key, value FROM meta").fetchall())
-        except sqlite3.OperationalError:
+        except sqlite3.OperationalError as e:
+            if "no such table" not in str(e):
+                raise StoreError(_explain(self.path, e)) from None
             meta = {}
         if meta.get("app") != APP:
             raise StoreError(
@@ -160,7 +214,8 @@ class Store:
             )
         if meta.get("schema") != str(SCHEMA_VERSION):
             raise StoreError(
-                f"{self.path} has schema {meta.get('schema')}, this bodyexp reads {SCHEMA_VERSION}"
+                f"{self.path} has schema {meta.get('schema')} (an older bodyexp, whose runs "
+                f"differ); this bodyexp reads schema {SCHEMA_VERSION}: give a new --db"
             )
         ok = self.db.execute("PRAGMA quick_check").fetchone()[0]
         if ok != "ok":
@@ -170,7 +225,9 @@ class Store:
         return _Transaction(self.db)
 
     def close(self) -> None:
-        self.db.close()
+        if self.db is not None:
+            self.db.close()
+            self.db = None
 
     def __enter__(self) -> Store:
         return self
@@ -208,10 +265,44 @@ class Store:
                             (cur.lastrowid, payload["records"]))  # fmt: skip
         return True
 
-    def add_sweep(self, name: str, spec: dict, created: str) -> None:
+    def add_sweep(self, name: str, spec: dict, created: str,
+                  keys: Iterable[tuple[str, int]]) -> None:  # fmt: skip
+        """Record a sweep and the (settings hash, seed) of every run it holds."""
         with self.transaction():
             self.db.execute("INSERT OR REPLACE INTO sweeps VALUES (?, ?, ?)",
                             (name, json.dumps(spec, sort_keys=True), created))  # fmt: skip
+            self.db.execute("DELETE FROM sweep_runs WHERE sweep = ?", (name,))
+            self.db.executemany("INSERT OR IGNORE INTO sweep_runs VALUES (?, ?, ?)",
+                                [(name, h, seed) for h, seed in keys])  # fmt: skip
+
+    def claim(self, command: str) -> None:
+        """Mark the database as written by this process (``command`` says by what).
+
+        Raises:
+            StoreBusy: another live process holds it; the message names that process.
+        """
+        host = socket.gethostname()
+        with self.transaction():
+            row = self.db.execute("SELECT pid, host, command, since FROM lock").fetchone()
+            if row is not None and not (row[0] == os.getpid() and row[1] == host):
+                pid, other_host, other, since = row
+                if other_host != host or _alive(pid):
+                    where = f"pid {pid}" + (f" on {other_host}" if other_host != host else "")
+                    raise StoreBusy(
+                        f"{self.path} is in use by `{other}` ({where}, since {since}); wait "
+                        "for it to finish or give another --db"
+                        + ("" if other_host == host else
+                           f"; if nothing runs on {other_host} any more: "
+                           f"sqlite3 {self.path} 'DELETE FROM lock'")
+                    )  # fmt: skip
+            self.db.execute("INSERT OR REPLACE INTO lock VALUES (1, ?, ?, ?, ?)",
+                            (os.getpid(), host, command, _now()))  # fmt: skip
+
+    def release(self) -> None:
+        """Undo :meth:`claim` (nothing if this process does not hold the database)."""
+        with self.transaction():
+            self.db.execute("DELETE FROM lock WHERE pid = ? AND host = ?",
+                            (os.getpid(), socket.gethostname()))  # fmt: skip
 
     # --- reading -------------------------------------------------------------------
     def done_keys(self) -> set[tuple[str, int]]:
@@ -251,6 +342,24 @@ class Store:
         rows = self.db.execute("SELECT name, spec FROM sweeps ORDER BY created").fetchall()
         return {name: json.loads(spec) for name, spec in rows}
 
+    def sweep_keys(self, name: str) -> set[tuple[str, int]]:
+        """(settings hash, seed) of every run of sweep ``name`` (stored or not)."""
+        rows = self.db.execute("SELECT settings_hash, seed FROM sweep_runs WHERE sweep = ?",
+                               (name,))  # fmt: skip
+        return {(h, int(seed)) for h, seed in rows}
+
+    def memberships(self) -> dict[int, list[str]]:
+        """Run id -> the sweeps it belongs to, in the order they were recorded."""
+        rows = self.db.execute(
+            "SELECT r.id, m.sweep FROM runs r JOIN sweep_runs m ON m.settings_hash = "
+            "r.settings_hash AND m.seed = r.seed JOIN sweeps s ON s.name = m.sweep "
+            "ORDER BY r.id, s.created"
+        )
+        out: dict[int, list[str]] = {}
+        for run_id, sweep in rows:
+            out.setdefault(run_id, []).append(sweep)
+        return out
+
     def iter_trials(self) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
         for run_id, blob in self.db.execute("SELECT run_id, records FROM trials ORDER BY run_id"):
             yield run_id, unpack_records(blob)
@@ -269,11 +378,111 @@ class _Transaction:
         self.db = db
 
     def __enter__(self):
-        self.db.execute("BEGIN IMMEDIATE")
+        _retry_locked(lambda: self.db.execute("BEGIN IMMEDIATE"))
         return self.db
 
     def __exit__(self, typ, value, tb):
         self.db.execute("COMMIT" if typ is None else "ROLLBACK")
+
+
+def _now() -> str:
+    return datetime.now(UTC).isoformat(timespec="seconds")
+
+
+def _retry_locked(fn, timeout: float = BUSY_TIMEOUT):
+    """``fn()``, retried while SQLite says the database is locked (its busy handler does
+    not cover every statement, e.g. switching the journal mode)."""
+    t0 = time.monotonic()
+    while True:
+        try:
+            return fn()
+        except sqlite3.OperationalError as e:
+            if "locked" not in str(e) or time.monotonic() - t0 > timeout:
+                raise
+            time.sleep(0.05)
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` of this host is running (and, where the system says,
+    is a Python process)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:
+        cmd = Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return True
+    return b"python" in cmd or b"bodyexp" in cmd
+
+
+def _siblings(path: Path) -> list[Path]:
+    return [path.with_name(path.name + suffix) for suffix in ("-wal", "-shm", "-journal")]
+
+
+def _check_path(path: Path, readonly: bool) -> bool:
+    """Refuse a path that cannot be a database file as asked; True if the file exists
+    and is not empty."""
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise StoreError(f"{path}: {parent} is a file, not a folder")
+            break
+    if path.is_dir():
+        raise StoreError(f"{path} is a folder, not a database file")
+    exists = path.exists()
+    if readonly:
+        if not exists:
+            raise StoreError(f"database {str(path)!r} does not exist")
+        if path.stat().st_size == 0:
+            raise StoreError(f"{path} is empty: not a bodyexp results database")
+    if exists and not os.access(path, os.R_OK):
+        raise StoreError(f"{path} cannot be read (permission denied)")
+    if exists and path.stat().st_size > 0:
+        with open(path, "rb") as f:
+            if f.read(16) != SQLITE_HEADER:
+                raise StoreError(
+                    f"{path} is not an SQLite database; refusing to touch it (give a new --db path)"
+                )
+    if not readonly:
+        if exists and not os.access(path, os.W_OK):
+            raise StoreError(f"{path} is read-only: runs cannot be stored in it")
+        folder = next(p for p in path.parents if p.exists())
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise StoreError(
+                f"cannot write in {folder} (read-only folder): the database and its "
+                "-wal and -shm files live there"
+            )
+        if not exists:
+            path.parent.mkdir(parents=True, exist_ok=True)
+    return exists and path.stat().st_size > 0
+
+
+def _connect_ro(path: Path) -> sqlite3.Connection:
+    """A read-only connection. A database in WAL mode whose folder cannot be written
+    (no shared-memory file can be made) is opened as immutable: nobody can be writing
+    it there."""
+    uri = path.resolve().as_uri()
+    db = sqlite3.connect(f"{uri}?mode=ro", uri=True, timeout=BUSY_TIMEOUT)
+    try:
+        db.execute("SELECT count(*) FROM sqlite_master").fetchone()
+        return db
+    except sqlite3.OperationalError:
+        db.close()
+        if os.access(path.parent, os.W_OK):
+            raise
+    return sqlite3.connect(f"{uri}?immutable=1", uri=True)
+
+
+def _explain(path: Path, e: sqlite3.Error) -> str:
+    text = str(e)
+    if "readonly" in text or "read-only" in text:
+        return f"{path} cannot be written: {text}"
+    if "unable to open" in text:
+        return f"{path} cannot be opened: {text}"
+    return f"{path} is damaged or not a database: {text}"
 
 
 def outcome_names(codes: np.ndarray) -> np.ndarray:

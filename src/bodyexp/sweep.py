@@ -35,6 +35,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import itertools
 import json
+import math
 import multiprocessing
 import os
 import time
@@ -45,6 +46,7 @@ from typing import Any
 
 from . import __version__
 from .config import Settings, SettingsError, flatten, from_dict, read_toml
+from .rng import MAX_SEED
 from .store import Store, pack_records
 
 SWEEP_KEYS = ("name", "world", "widths", "cases", "runs", "trials", "seed", "axes")
@@ -54,6 +56,11 @@ SCHEDULER_ENV = "BODYEXP_SCHEDULER"
 SCHEDULER_TIMEOUT = 20
 #: Times a broken local pool is replaced before the sweep gives up.
 MAX_RESTARTS = 5
+#: Seconds between a worker's checks that the sweep's process is still alive.
+WATCH_SECONDS = 0.5
+#: Most values of one axis, and most runs of one sweep.
+MAX_POINTS = 10_000
+MAX_RUNS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -101,23 +108,36 @@ def _widths(value: Any) -> list[float]:
                 f"sweep.widths = {value!r} is not allowed: a list of widths or "
                 "{ start = ..., stop = ..., step = ... } (stop included)"
             )
-        start, stop, step = (float(value[k]) for k in ("start", "stop", "step"))
+        nums = [value[k] for k in ("start", "stop", "step")]
+        if not all(_finite(v) for v in nums):
+            raise SettingsError(f"sweep.widths = {value!r} is not allowed: finite numbers")
+        start, stop, step = (float(v) for v in nums)
         if step <= 0 or stop < start:
             raise SettingsError(f"sweep.widths = {value!r}: needs step > 0 and stop >= start")
+        if (stop - start) / step >= MAX_POINTS:
+            raise SettingsError(
+                f"sweep.widths = {value!r} is not allowed: at most {MAX_POINTS} widths"
+            )
         n = int(round((stop - start) / step)) + 1
         return [start + k * step for k in range(n) if start + k * step <= stop + 1e-9]
-    if (
-        isinstance(value, list)
-        and value
-        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-    ):
+    if isinstance(value, list) and value and all(_finite(v) for v in value):
         return [float(v) for v in value]
     raise SettingsError(f"sweep.widths = {value!r} is not allowed: a non-empty list of numbers")
 
 
+def _table(value: Any, what: str, source: str) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise SettingsError(f"{source}: {what} = {value!r} is not allowed: a table")
+    return value
+
+
+def _finite(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
 def _int(key: str, value: Any, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise SettingsError(f"{key} = {value!r} is not allowed: an integer >= {low}")
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value < MAX_SEED:
+        raise SettingsError(f"{key} = {value!r} is not allowed: an integer in [{low}, 2**63)")
     return value
 
 
@@ -129,9 +149,9 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
             raise SettingsError(
                 f"{source}: unknown section [{key}]: allowed are {', '.join(TOP_KEYS)}"
             )
-    sw = dict(data.get("sweep", {}))
+    sw = dict(_table(data.get("sweep", {}), "[sweep]", source))
     if quick:
-        for key, value in data.get("quick", {}).items():
+        for key, value in _table(data.get("quick", {}), "[quick]", source).items():
             sw[key] = value
     for key in sw:
         if key not in SWEEP_KEYS:
@@ -146,28 +166,43 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
     if not isinstance(cases, list) or not cases:
         raise SettingsError(f"sweep.cases = {cases!r} is not allowed: a non-empty list of A, B, C")
     axes["case.name"] = cases
-    for key, values in sw.get("axes", {}).items():
+    for key, values in _table(sw.get("axes", {}), "sweep.axes", source).items():
         if not isinstance(values, list) or not values:
             raise SettingsError(f"sweep.axes.{key} = {values!r} is not allowed: a non-empty list")
         axes[key] = values
-    settings = flatten(data.get("settings", {}))
+    settings = flatten(_table(data.get("settings", {}), "[settings]", source))
     if "trials" in sw:
         settings["run.trials"] = _int("sweep.trials", sw["trials"], 1)
     overrides = {}
-    for sel, changes in data.get("overrides", {}).items():
+    for sel, changes in _table(data.get("overrides", {}), "[overrides]", source).items():
         key, sep, _ = sel.partition("=")
         if not sep or key not in axes:
             raise SettingsError(
                 f"{source}: overrides.{sel!r} must be AXIS=VALUE with AXIS one of {', '.join(axes)}"
             )
-        overrides[sel] = flatten(changes)
-    n_runs = _int("--runs" if runs is not None else "sweep.runs",
-                  runs if runs is not None else sw.get("runs", 4), 1)  # fmt: skip
-    spec = SweepSpec(
-        name=str(sw["name"]), axes=axes, runs=n_runs,
-        seed=_int("sweep.seed", sw.get("seed", 0), 0), settings=settings, overrides=overrides,
-    )  # fmt: skip
-    spec.points()  # validates every point's settings now, before anything runs
+        overrides[sel] = flatten(_table(changes, f"overrides.{sel!r}", source))
+    file_runs = _int("sweep.runs", sw.get("runs", 4), 1)
+    n_runs = file_runs if runs is None else _int("--runs", runs, 1)
+    name = sw["name"]
+    if not isinstance(name, str) or not name.strip():
+        raise SettingsError(f"sweep.name = {name!r} is not allowed: a non-empty string")
+    if n_runs != file_runs:  # more (or fewer) seeds: a sweep of its own name, own outputs
+        name = f"{name}-{n_runs}runs"
+    seed = _int("sweep.seed", sw.get("seed", 0), 0)
+    if seed + n_runs > MAX_SEED:
+        raise SettingsError(
+            f"sweep.seed = {seed} is not allowed: the runs use seeds sweep.seed .. sweep.seed "
+            f"+ runs - 1, which must stay below 2**63"
+        )
+    spec = SweepSpec(name=name, axes=axes, runs=n_runs, seed=seed, settings=settings,
+                     overrides=overrides)  # fmt: skip
+    size = math.prod(len(v) for v in axes.values()) * n_runs
+    if size > MAX_RUNS:
+        raise SettingsError(f"{source}: the sweep has {size} runs; at most {MAX_RUNS} are allowed")
+    from .run import check_memory
+
+    for point in spec.points():  # validates every point's settings now, before anything runs
+        check_memory(point)
     return spec
 
 
@@ -207,8 +242,21 @@ def execute(settings_json: str, seed: int) -> dict[str, Any]:
     }
 
 
-def _warm() -> None:
-    """Load the compiled kernel once per worker, before the first run."""
+def _worker_init() -> None:
+    """Set up a local worker: Ctrl-C is the driver's to handle; exit when the driver
+    dies (even by kill -9); load the compiled kernel once, before the first run."""
+    import signal
+    import threading
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(WATCH_SECONDS)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="bodyexp-watch-parent", daemon=True).start()
     from .run import run
 
     run(Settings().replace(**{"run.trials": 1}), 0)
@@ -226,73 +274,123 @@ class SweepReport:
     interrupted: bool = False
 
 
-class _Executors:
-    """A local process pool, or a Dask cluster when an address is given."""
+class Executors:
+    """Where the runs of a sweep run: a local process pool, or a Dask cluster.
 
-    def __init__(self, workers: int | None, scheduler: str | None):
-        if workers is not None and workers < 1:
-            raise SettingsError(f"--workers {workers} is not allowed: an integer >= 1")
+    Made before the database is opened, so that a bad option (``--workers 0``, a Dask
+    scheduler that does not answer, Dask not installed) is refused before anything is
+    written.
+    """
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None):
+        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                    or not 1 <= workers <= 1024):  # fmt: skip
+            raise SettingsError(f"--workers {workers} is not allowed: an integer in [1, 1024]")
         self.workers = workers or os.cpu_count() or 1
-        self.scheduler = scheduler
+        self.scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
         self.client = None
-
-    def make(self) -> cf.Executor:
         if self.scheduler:
             try:
                 from dask.distributed import Client
             except ImportError:
                 raise SettingsError("--scheduler needs Dask: pip install 'bodyexp[dask]'") from None
-            if self.client is None:
-                try:
-                    self.client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT)
-                except (OSError, TimeoutError, ValueError) as e:
-                    raise SettingsError(
-                        f"--scheduler {self.scheduler!r}: cannot connect ({e}); give the "
-                        "address a Dask scheduler prints, e.g. tcp://127.0.0.1:8786"
-                    ) from None
+            try:
+                self.client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT)
+            except (OSError, TimeoutError, ValueError) as e:
+                raise SettingsError(
+                    f"--scheduler {self.scheduler!r}: cannot connect ({e}); give the "
+                    "address a Dask scheduler prints, e.g. tcp://127.0.0.1:8786"
+                ) from None
+
+    def make(self) -> cf.Executor:
+        if self.client is not None:
             return self.client.get_executor(pure=False)
         ctx = multiprocessing.get_context("spawn")
-        return cf.ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_warm)
+        return cf.ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_worker_init)
+
+    @staticmethod
+    def stop(ex: cf.Executor, kill: bool) -> None:
+        """Shut ``ex`` down; with ``kill`` the runs in flight are abandoned at once."""
+        if isinstance(ex, cf.ProcessPoolExecutor):
+            if kill:
+                # no public way to stop a running task before Python 3.14's
+                # terminate_workers(): end the worker processes themselves
+                for proc in list((getattr(ex, "_processes", None) or {}).values()):
+                    proc.terminate()
+            ex.shutdown(wait=kill, cancel_futures=True)
+        else:  # Dask's executor cancels what is pending when shut down
+            ex.shutdown(wait=False)
 
     def close(self) -> None:
         if self.client is not None:
-            self.client.close()
+            self.client.close(timeout=2)
+            self.client = None
+
+
+class _FirstInterrupt:
+    """A SIGINT handler: the first Ctrl-C interrupts; later ones, which would arrive
+    while the sweep stops its workers, are ignored so that stopping always completes."""
+
+    def __init__(self) -> None:
+        self.hit = False
+
+    def __call__(self, signum, frame) -> None:
+        if not self.hit:
+            self.hit = True
+            raise KeyboardInterrupt
 
 
 def run_sweep(spec: SweepSpec | list[SweepSpec], store: Store, *, workers: int | None = None,
-              scheduler: str | None = None, progress: bool = True) -> SweepReport:  # fmt: skip
+              scheduler: str | None = None, executors: Executors | None = None,
+              progress: bool = True) -> SweepReport:  # fmt: skip
     """Run what of ``spec`` (one sweep or several) is not in ``store`` yet, storing each
     run as it finishes; a run shared by several sweeps runs once.
 
-    Ctrl-C stops at once and keeps every finished run; so does a crashed worker, whose
-    pool is restarted and the missing runs resubmitted.
+    Ctrl-C stops at once (the runs in flight are abandoned) and keeps every finished
+    run; so does a crashed worker, whose pool is restarted and the missing runs
+    resubmitted. While it runs the sweep holds the database: a second sweep into it is
+    refused (:class:`bodyexp.store.StoreBusy`), naming this one.
     """
+    import signal
+    import threading
+
     from tqdm.auto import tqdm
 
+    own = executors is None
+    executors = executors or Executors(workers, scheduler)
     specs = spec if isinstance(spec, list) else [spec]
-    scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
-    tasks = list({(s.hash, seed): (s, seed) for sp in specs for s, seed in sp.tasks()}.values())
-    done = store.done_keys()
-    todo = {(s.hash, seed): (s, seed) for s, seed in tasks if (s.hash, seed) not in done}
-    other = {r["version"] for r in store.runs(set(done) & {(s.hash, sd) for s, sd in tasks})}
-    other.discard(__version__)
-    if other:
-        raise SettingsError(
-            f"{store.path} holds runs of this sweep made by bodyexp {', '.join(sorted(other))}; "
-            f"this is {__version__}, whose runs may differ: give a new --db"
-        )
-    report = SweepReport(total=len(tasks), already=len(tasks) - len(todo))
-    for sp in specs:
-        store.add_sweep(sp.name, sp.to_dict(), _now())
-    converged_before = sum(r["converged"] for r in store.runs({(s.hash, sd) for s, sd in tasks}))
-    desc = specs[0].name if len(specs) == 1 else f"{len(specs)} sweeps"
-    bar = tqdm(total=len(tasks), initial=report.already, desc=desc, unit="run",
-               disable=None if progress else True, dynamic_ncols=True)  # fmt: skip
-    bar.set_postfix(converged=converged_before)
+    names = ", ".join(sp.name for sp in specs)
+    main_thread = threading.current_thread() is threading.main_thread()
+    handler = _FirstInterrupt()
+    previous = signal.signal(signal.SIGINT, handler) if main_thread else None
+    claimed = False
+    report = SweepReport(total=0, already=0)
     t0 = time.perf_counter()
-    executors = _Executors(workers, scheduler)
-    restarts = 0
+    bar = None
     try:
+        store.claim(f"bodyexp sweep {names}")
+        claimed = True
+        tasks = list({(s.hash, seed): (s, seed) for sp in specs for s, seed in sp.tasks()}.values())
+        done = store.done_keys()
+        todo = {(s.hash, seed): (s, seed) for s, seed in tasks if (s.hash, seed) not in done}
+        keys = {(s.hash, sd) for s, sd in tasks}
+        other = {r["version"] for r in store.runs(set(done) & keys)}
+        other.discard(__version__)
+        if other:
+            raise SettingsError(
+                f"{store.path} holds runs of this sweep made by bodyexp "
+                f"{', '.join(sorted(other))}; this is {__version__}, whose runs may differ: "
+                "give a new --db"
+            )
+        report = SweepReport(total=len(tasks), already=len(tasks) - len(todo))
+        for sp in specs:
+            store.add_sweep(sp.name, sp.to_dict(), _now(), [(s.hash, sd) for s, sd in sp.tasks()])
+        converged_before = sum(r["converged"] for r in store.runs(keys))
+        desc = specs[0].name if len(specs) == 1 else f"{len(specs)} sweeps"
+        bar = tqdm(total=len(tasks), initial=report.already, desc=desc, unit="run",
+                   disable=None if progress else True, dynamic_ncols=True)  # fmt: skip
+        bar.set_postfix(converged=converged_before)
+        restarts = 0
         while todo:
             ex = executors.make()
             try:
@@ -308,19 +406,26 @@ def run_sweep(spec: SweepSpec | list[SweepSpec], store: Store, *, workers: int |
                     bar.set_postfix(converged=converged_before + report.converged)
             except cf.process.BrokenProcessPool:
                 # a worker died: a new pool takes what is not stored yet
+                executors.stop(ex, kill=True)
                 restarts += 1
                 if restarts > MAX_RESTARTS:
                     raise
                 continue
-            finally:
-                if isinstance(ex, cf.ProcessPoolExecutor):
-                    ex.shutdown(wait=False, cancel_futures=True)
-                else:  # Dask's executor cancels what is pending when shut down
-                    ex.shutdown(wait=False)
+            except BaseException:
+                executors.stop(ex, kill=True)
+                raise
+            executors.stop(ex, kill=False)
     except KeyboardInterrupt:
         report.interrupted = True
     finally:
-        bar.close()
-        executors.close()
+        handler.hit = True  # from here on, Ctrl-C is ignored until the handler is restored
+        if bar is not None:
+            bar.close()
+        if own:
+            executors.close()
+        if claimed:
+            store.release()
+        if main_thread:
+            signal.signal(signal.SIGINT, previous)
         report.seconds = time.perf_counter() - t0
     return report
