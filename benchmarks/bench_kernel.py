@@ -6,7 +6,7 @@ Usage: python benchmarks/bench_kernel.py [bodyexp bench options]
 
 import sys
 
-from bodyexp.cli import main
+from bodyexp.interfaces.cli import main
 
 if __name__ == "__main__":
     sys.exit(main(["bench", "--json", *sys.argv[1:]]))

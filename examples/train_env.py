@@ -9,8 +9,8 @@ actions for the agents at decision points (``infos[agent]["decision"]``).
 import argparse
 
 from bodyexp import Settings
-from bodyexp.agents import SMDPQLearners
-from bodyexp.env import parallel_env
+from bodyexp.interfaces.agents import SMDPQLearners
+from bodyexp.interfaces.env import parallel_env
 
 
 def main() -> None:

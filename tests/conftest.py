@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from bodyexp import Settings
-from bodyexp.layout import N_BUF, N_LF, N_LI, N_RF, N_RI
-from bodyexp.run import Model
+from bodyexp.model.layout import N_BUF, N_LF, N_LI, N_RF, N_RI
+from bodyexp.model.run import Model
 
 
 def settings(**changes) -> Settings:
@@ -19,7 +19,7 @@ class Sim:
     """The arrays of one trial, reset, for driving the compiled step functions."""
 
     def __init__(self, s: Settings):
-        from bodyexp.kernel import reset
+        from bodyexp.model.kernel import reset
 
         self.model = Model.build(s)
         self.rf = np.zeros((2, N_RF))
@@ -46,20 +46,20 @@ class Sim:
         return self.model.p
 
     def place(self, i: int, x: float, y: float) -> None:
-        from bodyexp.kernel import _sense_wall
+        from bodyexp.model.kernel import _sense_wall
 
         self.rf[i, 0] = x
         self.rf[i, 1] = y
         _sense_wall(i, self.rf, self.ri, self.model.world.segments, self.model.p, self.buf)
 
     def observe(self, i: int) -> int:
-        from bodyexp.sensing import observe
+        from bodyexp.model.sensing import observe
 
         m = self.model
         return observe(i, self.rf, self.ri, m.world.goals, m.p)
 
     def advance(self) -> int:
-        from bodyexp.kernel import advance
+        from bodyexp.model.kernel import advance
 
         m = self.model
         return advance(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,

@@ -3,27 +3,23 @@ import json
 import numpy as np
 import pytest
 
-from bodyexp.cli import main
+from bodyexp.interfaces.cli import main
 
 
 def test_help_explains_every_command(capsys):
-    with pytest.raises(SystemExit) as e:
-        main(["--help"])
-    assert e.value.code == 0
+    assert main(["--help"]) == 0
     out = capsys.readouterr().out
-    for cmd in ("run", "settings", "bench"):
+    for cmd in ("run", "settings", "bench", "runs"):
         assert cmd in out
-    with pytest.raises(SystemExit):
-        main(["run", "--help"])
+    assert main(["run", "--help"]) == 0
     out = capsys.readouterr().out
     for opt in ("--world", "--width", "--case", "--seed", "--trials", "--json", "--out", "--set"):
         assert opt in out
     for cmd, words in (("sweep", "[sweep]"), ("study", "[vary]"), ("reproduce", "--runs"),
                        ("animate", "first-converged"), ("plot", "--width"),
-                       ("report", "--notes"), ("export", "parquet")):  # fmt: skip
-        with pytest.raises(SystemExit) as e:
-            main([cmd, "--help"])
-        assert e.value.code == 0
+                       ("report", "--notes"), ("export", "parquet"),
+                       ("runs", "--converged")):  # fmt: skip
+        assert main([cmd, "--help"]) == 0
         assert words in capsys.readouterr().out, cmd
 
 
@@ -81,10 +77,10 @@ def test_bad_settings_exit_2_with_the_key_named(capsys, argv, words):
     assert words in capsys.readouterr().err
 
 
-def test_bad_choice_exits_2(capsys):
-    with pytest.raises(SystemExit) as e:
-        main(["run", "--case", "D"])
-    assert e.value.code == 2
+def test_bad_choice_exits_2_with_one_line(capsys):
+    assert main(["run", "--case", "D"]) == 2
+    err = capsys.readouterr().err
+    assert "--case" in err and "'D'" in err and len(err.strip().splitlines()) == 1
 
 
 def test_out_must_not_be_a_file(capsys, tmp_path):
@@ -95,10 +91,11 @@ def test_out_must_not_be_a_file(capsys, tmp_path):
 
 
 def test_bench_json(capsys):
-    code = main(["bench", "--bench-trials", "300", "--python-trials", "5", "--json"])
+    code = main(["bench", "--trials", "300", "--python-trials", "5", "--json"])
     assert code == 0
     b = json.loads(capsys.readouterr().out)
     for key in ("steps_per_s", "decisions_per_s", "python_steps_per_s", "speedup"):
         assert b[key] > 0
     assert b["speedup"] == pytest.approx(b["steps_per_s"] / b["python_steps_per_s"], rel=0.01)
     assert b["python_identical"] is True
+    assert b["trials"] == 300  # --trials sets the compiled run's length

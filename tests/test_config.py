@@ -3,8 +3,8 @@ import dataclasses
 import pytest
 
 from bodyexp import Settings, SettingsError, from_dict, load_toml
-from bodyexp.config import describe, parse_assignment
-from bodyexp.layout import n_actions, n_states
+from bodyexp.model.config import describe, parse_assignment
+from bodyexp.model.layout import n_actions, n_states
 
 
 def test_defaults_are_the_model_contract():

@@ -6,9 +6,9 @@ pytest.importorskip("pettingzoo")
 from pettingzoo.test import parallel_api_test, parallel_seed_test
 
 from bodyexp import run
-from bodyexp.agents import SMDPQLearners
-from bodyexp.env import parallel_env
-from bodyexp.layout import OUTCOMES, REC_FLOAT, REC_INT
+from bodyexp.interfaces.agents import SMDPQLearners
+from bodyexp.interfaces.env import parallel_env
+from bodyexp.model.layout import OUTCOMES, REC_FLOAT, REC_INT
 from conftest import settings
 
 

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import perception_oracle as oracle
-from bodyexp.kernel import _sense_wall
-from bodyexp.layout import HEAD, N_BUF, N_RF, N_RI, SIGNAL, SPEED, X, Y
-from bodyexp.run import Model
-from bodyexp.sensing import decode, observe
+from bodyexp.model.kernel import _sense_wall
+from bodyexp.model.layout import HEAD, N_BUF, N_RF, N_RI, SIGNAL, SPEED, X, Y
+from bodyexp.model.run import Model
+from bodyexp.model.sensing import decode, observe
 from conftest import settings
 
 COMPONENTS = ("size", "other", "goal", "wall", "comm", "fast")

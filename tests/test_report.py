@@ -4,9 +4,9 @@ from html.parser import HTMLParser
 
 import pytest
 
-from bodyexp.claims import HOLDS, NOT, PARTLY, check_claims
-from bodyexp.cli import main
-from bodyexp.figures import Point
+from bodyexp.experiments.claims import HOLDS, NOT, PARTLY, check_claims
+from bodyexp.experiments.points import Point
+from bodyexp.interfaces.cli import main
 
 pytest.importorskip("matplotlib")
 
@@ -60,8 +60,13 @@ def test_report_markdown_and_self_contained_html(tmp_path):
     notes = tmp_path / "notes.md"
     notes.write_text("## Discussion\n\nA hand-written note.\n")
     out = tmp_path / "report"
-    assert main(["report", str(db), "--out", str(out), "--notes", str(notes)]) == 0
+    # without Simulation 2 the report refuses, naming what is missing, writing nothing
+    assert main(["report", str(db), "--out", str(out), "--notes", str(notes)]) == 2
+    assert not out.exists()
+    argv = ["report", str(db), "--out", str(out), "--notes", str(notes), "--sim2", "none"]
+    assert main(argv) == 0
     md = (out / "reproduction.md").read_text()
+    assert "Sweeps used:" in md and "`sim1`: widths 800..3000 mm" in md and "budget 400" in md
     assert "## The paper's claims, 4 runs per point" in md and "A hand-written note." in md
     for k in range(1, 6):
         assert f"| {k} | " in md

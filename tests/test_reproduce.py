@@ -3,7 +3,7 @@ import json
 
 import pytest
 
-from bodyexp.cli import main
+from bodyexp.interfaces.cli import main
 
 TINY = """
 [sweep]

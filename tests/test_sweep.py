@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from bodyexp import SettingsError
-from bodyexp.store import Store, StoreError
-from bodyexp.sweep import load_spec, parse_spec, run_sweep
+from bodyexp.experiments.store import Store, StoreError
+from bodyexp.experiments.sweep import load_spec, parse_spec, run_sweep
 
 SWEEP = """
 [sweep]
@@ -72,7 +72,7 @@ def test_spec_grid_seeds_and_overrides(tmp_path):
 
 
 def test_shipped_experiments_match_the_paper():
-    from bodyexp.sweep import config_path
+    from bodyexp.experiments.sweep import config_path
 
     s1 = load_spec(config_path("sim1"))
     assert s1.axes["world.width"] == [800.0 + 100 * k for k in range(23)]
@@ -106,24 +106,24 @@ def test_bad_sweep_files_fail_with_the_key_named(tmp_path, text, words):
 
 
 def test_bad_execution_options_exit_2(tmp_path, capsys, monkeypatch):
-    from bodyexp import sweep
-    from bodyexp.cli import main
+    from bodyexp.experiments import sweep
+    from bodyexp.interfaces.cli import main
 
     monkeypatch.setattr(sweep, "SCHEDULER_TIMEOUT", 2)
     f = write(tmp_path, SWEEP)
     db = tmp_path / "x.db"
     assert main(["sweep", str(f), "--db", str(db), "--workers", "0", "--no-progress"]) == 2
     assert "--workers 0" in capsys.readouterr().err
+    assert not db.exists()  # refused before the database is made
     pytest.importorskip("dask.distributed")
     argv = ["sweep", str(f), "--db", str(db), "--scheduler", "tcp://127.0.0.1:9", "--no-progress"]
     assert main(argv) == 2
     assert "cannot connect" in capsys.readouterr().err
-    with Store(db) as st:
-        assert st.runs() == []
+    assert not db.exists()
 
 
 def test_bad_sweep_file_exits_2_on_the_cli(tmp_path, capsys):
-    from bodyexp.cli import main
+    from bodyexp.interfaces.cli import main
 
     f = write(tmp_path, SWEEP.replace("runs = 2", "runs = 0"))
     assert main(["sweep", str(f), "--db", str(tmp_path / "x.db")]) == 2
@@ -145,7 +145,7 @@ def test_one_and_two_workers_give_identical_databases_and_resume_runs_nothing(tm
 
 
 def test_runs_of_another_version_are_not_mixed_in(tmp_path, capsys):
-    from bodyexp.cli import main
+    from bodyexp.interfaces.cli import main
 
     f = write(tmp_path, SWEEP)
     db = tmp_path / "old.db"
@@ -188,7 +188,7 @@ def test_dask_cluster_gives_identical_records(tmp_path):
 
 def _start_sweep(f, db) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "bodyexp.cli", "sweep", str(f), "--db", str(db),
+        [sys.executable, "-m", "bodyexp", "sweep", str(f), "--db", str(db),
          "--workers", "1", "--no-progress"],
         start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
     )  # fmt: skip
@@ -255,7 +255,7 @@ def test_ctrl_c_stops_and_keeps_finished_runs(tmp_path):
 
 
 def test_corrupt_or_foreign_databases_are_refused_untouched(tmp_path, capsys):
-    from bodyexp.cli import main
+    from bodyexp.interfaces.cli import main
 
     junk = tmp_path / "junk.db"
     junk.write_bytes(b"not a database at all" * 10)

@@ -1,13 +1,14 @@
 """Replay, animation and plots, driven as a user would: through the CLI, in-process."""
 
 import json
+import re
 
 import numpy as np
 import pytest
 
-from bodyexp.cli import main
-from bodyexp.replay import replay, resolve_trial
-from bodyexp.store import Store
+from bodyexp.experiments.store import Store
+from bodyexp.interfaces.cli import main
+from bodyexp.model.replay import replay, resolve_trial
 
 pytest.importorskip("matplotlib")
 
@@ -65,7 +66,9 @@ def test_animate_writes_a_gif_with_a_frame_per_step(db, tmp_path, capsys):
     assert main(["animate", "--db", str(db), "--run", "1", "--trial", "first-converged",
                  "--out", str(out)]) == 0  # fmt: skip
     msg = capsys.readouterr().out
-    steps = int(msg.split(", ")[1].split(" ")[0])
+    # which run it drew, from which sweep, with which settings
+    assert "run 1 (sweep views, seed 1; settings changed: run.trials=3000)" in msg
+    steps = int(re.search(r"\((\d+) steps\)", msg).group(1))
     with Image.open(out) as im:
         assert im.n_frames == steps + 1
         first = np.asarray(im.convert("RGB"))
@@ -86,7 +89,7 @@ def test_animate_refuses_bad_input_and_leaves_nothing(db, tmp_path, capsys):
 
 
 def test_requests_drawn_with_their_answers():
-    from bodyexp.animate import requests_at
+    from bodyexp.views.animate import requests_at
 
     # robot 0 asks "faster" (2) at step 1; robot 1 sees it at step 2 and obeys
     traj = {

@@ -6,9 +6,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bodyexp import SettingsError, crossroad, straightway
-from bodyexp.geometry import wall_distance
-from bodyexp.layout import N_BUF, pack
-from bodyexp.sensing import sense_wall
+from bodyexp.model.geometry import wall_distance
+from bodyexp.model.layout import N_BUF, pack
+from bodyexp.model.sensing import sense_wall
 from conftest import settings as model_settings
 
 

@@ -5,11 +5,10 @@ Behavior in Multi-Robot System Using Communication": SMDP Q-learning robots whos
 actions include requests to the other robot, with an action adjustment function.
 """
 
-__version__ = "0.3.0"
-
-from .config import Settings, SettingsError, from_dict, load_toml
-from .run import RunResult, run
-from .world import World, crossroad, straightway
+from .model.config import Settings, SettingsError, from_dict, load_toml
+from .model.run import RunResult, run
+from .model.world import World, crossroad, straightway
+from .version import __version__
 
 __all__ = [
     "RunResult",

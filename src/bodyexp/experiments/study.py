@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from .config import SettingsError, flatten, read_toml
+from ..model.config import SettingsError, flatten, read_toml
 from .store import Store
 from .sweep import SweepSpec, parse_spec
 
@@ -123,8 +123,8 @@ def summarise(store: Store, study: Study) -> list[dict[str, Any]]:
     return rows
 
 
-def write_outputs(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path]:
-    """sensitivity.csv, sensitivity.md and a figure (PNG, SVG) of convergence rates."""
+def write_tables(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path]:
+    """<name>.csv and <name>.md: a row per (setting, value, world, case)."""
     out.mkdir(parents=True, exist_ok=True)
     name = study.name
     csv_path = out / f"{name}.csv"
@@ -141,44 +141,4 @@ def write_outputs(rows: list[dict[str, Any]], study: Study, out: Path) -> list[P
                   f"{r['converged']} / {r['runs']} | {t} | {s} |")  # fmt: skip
     md_path = out / f"{name}.md"
     md_path.write_text("\n".join(md) + "\n")
-    return [csv_path, md_path, *plot_study(rows, study, out)]
-
-
-def plot_study(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from .draw import save_figure
-    from .figures import CASE_STYLE
-
-    keys = study.keys
-    ncol = min(3, len(keys))
-    nrow = -(-len(keys) // ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 3.4 * nrow), squeeze=False)
-    for ax, key in zip(axes.flat, keys, strict=False):
-        sub = [r for r in rows if r["setting"] == key]
-        values = list(dict.fromkeys(r["value"] for r in sub))
-        for world, ls in (("straightway", "-"), ("crossroad", "--")):
-            for case in ("A", "B", "C"):
-                pts = [r for r in sub if r["world"] == world and r["case"] == case]
-                if not pts:
-                    continue
-                color, marker = CASE_STYLE[case]
-                xs = [values.index(r["value"]) for r in pts]
-                ax.plot(xs, [r["rate"] for r in pts], ls=ls, marker=marker, color=color,
-                        label=f"{case}, {world}")  # fmt: skip
-        ax.set_xticks(range(len(values)), [str(v) for v in values], fontsize=8)
-        ax.set_title(key, fontsize=9)
-        ax.set_ylim(-0.05, 1.05)
-        ax.set_ylabel("share of runs converged")
-        ax.grid(alpha=0.3)
-    for ax in list(axes.flat)[len(keys) :]:
-        ax.axis("off")
-    axes.flat[0].legend(fontsize=7)
-    fig.suptitle(f"{study.name}: convergence rate per setting value (over widths)", fontsize=10)
-    fig.tight_layout()
-    paths = save_figure(fig, out, study.name)
-    plt.close(fig)
-    return paths
+    return [csv_path, md_path]

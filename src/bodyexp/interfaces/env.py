@@ -26,9 +26,9 @@ try:
 except ImportError as e:  # pragma: no cover
     raise ImportError("bodyexp.env needs PettingZoo: pip install 'bodyexp[env]'") from e
 
-from .config import Settings
-from .kernel import NO_EVENT, REACHED, advance, apply_action, reset
-from .layout import (
+from ..model.config import Settings
+from ..model.kernel import NO_EVENT, REACHED, advance, apply_action, reset
+from ..model.layout import (
     ACTIVE,
     CASE,
     CASE_A,
@@ -47,8 +47,8 @@ from .layout import (
     n_actions,
     state_shape,
 )
-from .run import Model
-from .sensing import observe
+from ..model.run import Model
+from ..model.sensing import observe
 
 AGENTS = ("robot_0", "robot_1")
 
@@ -196,7 +196,7 @@ class BodyExpEnv(ParallelEnv):
         """An RGB frame (``render_mode="rgb_array"``) drawn by :class:`bodyexp.draw.Scene`."""
         if self.render_mode is None:
             return None
-        from .draw import RequestView, RobotView, Scene, figure_rgb
+        from ..views.draw import RequestView, RobotView, Scene, figure_rgb
 
         if self._fig is None:
             from matplotlib.backends.backend_agg import FigureCanvasAgg

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .layout import OUTCOMES, REC_FLOAT, REC_INT
+from ..model.layout import OUTCOMES, REC_FLOAT, REC_INT
 
 APP = "bodyexp"
 SCHEMA_VERSION = 3

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.layout import MOVE_NAMES, n_headings
+from ..model.replay import Replay
+from ..model.world import build
 from .draw import RequestView, RobotView, Scene
-from .layout import MOVE_NAMES, n_headings
-from .replay import Replay
-from .world import build
 
 FORMATS = (".gif", ".mp4")
 
@@ -61,13 +61,8 @@ def frame_text(traj: dict[str, np.ndarray], t: int, steps: int) -> str:
     return "\n".join(lines)
 
 
-def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = None,
-            max_frames: int = 400, dpi: int = 100) -> Path:  # fmt: skip
-    """Write the trial as a GIF (Pillow) or MP4 (ffmpeg); returns the path."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def check_writer(out: str | Path) -> None:
+    """Refuse an output file no writer here can make (before any replay is computed)."""
     from matplotlib import animation
 
     out = Path(out)
@@ -75,6 +70,22 @@ def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = 
         raise ValueError(f"--out {str(out)!r}: the file must end in {' or '.join(FORMATS)}")
     if out.suffix == ".mp4" and not animation.writers.is_available("ffmpeg"):
         raise ValueError("--out *.mp4 needs ffmpeg on the PATH; write a .gif instead")
+
+
+def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = None,
+            max_frames: int = 400, dpi: int = 100, note: str = "") -> Path:  # fmt: skip
+    """Write the trial as a GIF (Pillow) or MP4 (ffmpeg); returns the path. ``note`` (e.g.
+    which stored run this is) is printed under the title."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+
+    out = Path(out)
+    check_writer(out)
+    if fps < 1 or (every is not None and every < 1):
+        raise ValueError(f"fps = {fps}, every = {every}: both must be >= 1")
     s = rep.settings
     world = build(s.world, s.robot.diameter / 2)
     traj = rep.trajectory
@@ -88,7 +99,7 @@ def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = 
     fig, ax = plt.subplots(figsize=(7, max(3.0, 7 * h / w + 0.9)))
     outcome = ("goal", "robot collision", "wall collision", "timeout")[int(rep.record["outcome"])]
     title = (f"{s.world.name}, width {s.world.width:g} mm, case {s.case.name}, seed {rep.seed}, "
-             f"trial {rep.trial} ({outcome})")  # fmt: skip
+             f"trial {rep.trial} ({outcome})") + (f"\n{note}" if note else "")  # fmt: skip
     scene = Scene(ax, world, s, title=title)
     fig.tight_layout()
     n_head = n_headings(s)

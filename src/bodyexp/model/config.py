@@ -439,14 +439,23 @@ def from_dict(data: dict[str, Any], base: Settings | None = None) -> Settings:
 
 
 def read_toml(path: str | Path, what: str = "settings file") -> dict[str, Any]:
-    """The contents of a TOML file; a missing or malformed file is a SettingsError."""
+    """The contents of a TOML file; a file that is missing, a folder, unreadable, not
+    text or not TOML is a SettingsError naming it."""
     p = Path(path)
     try:
-        return tomllib.loads(p.read_text())
+        return tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise SettingsError(f"{what} {str(p)!r} does not exist") from None
+    except IsADirectoryError:
+        raise SettingsError(f"{what} {str(p)!r} is a folder, not a file") from None
+    except PermissionError:
+        raise SettingsError(f"{what} {str(p)!r} cannot be read (permission denied)") from None
+    except UnicodeDecodeError:
+        raise SettingsError(f"{what} {str(p)!r} is not a text file (TOML expected)") from None
     except tomllib.TOMLDecodeError as e:
         raise SettingsError(f"{what} {str(p)!r} is not valid TOML: {e}") from None
+    except OSError as e:
+        raise SettingsError(f"{what} {str(p)!r} cannot be read: {e.strerror}") from None
 
 
 def load_toml(path: str | Path, base: Settings | None = None) -> Settings:
@@ -460,6 +469,20 @@ def parse_assignment(text: str) -> tuple[str, str]:
     if not sep or "." not in key:
         raise SettingsError(f"--set {text!r}: expected SECTION.KEY=VALUE, e.g. learning.alpha=0.05")
     return key.strip(), value.strip()
+
+
+def flat_dict(settings: Settings | dict[str, Any]) -> dict[str, Any]:
+    """Every setting as a dotted key (``world.width``) and its value."""
+    d = settings.to_dict() if isinstance(settings, Settings) else settings
+    return {f"{sec}.{k}": v for sec, values in d.items() for k, v in values.items()}
+
+
+def non_defaults(settings: Settings | dict[str, Any], skip: tuple[str, ...] = ()
+                 ) -> dict[str, Any]:  # fmt: skip
+    """The settings that differ from the defaults (dotted keys), but those in ``skip``."""
+    default = flat_dict(Settings())
+    return {k: v for k, v in flat_dict(settings).items()
+            if k not in skip and default.get(k) != v}  # fmt: skip
 
 
 def describe() -> list[tuple[str, str, Any, str]]:

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.layout import MOVE_NAMES, OUTCOMES, n_headings
 from .draw import save_figure
-from .layout import MOVE_NAMES, OUTCOMES, n_headings
 
 OUTCOME_COLORS = {"goal": "tab:green", "robot_collision": "tab:red",
                   "wall_collision": "tab:gray", "timeout": "tab:orange"}  # fmt: skip
@@ -98,11 +98,14 @@ def request_types(types: dict[str, dict[str, int]], title: str, out: Path) -> li
     return paths
 
 
-def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str) -> list[Path]:
-    """One panel per case: the world and both robots' paths in a replayed trial."""
+def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str,
+                              notes: dict[str, str] | None = None) -> list[Path]:  # fmt: skip
+    """One panel per case: the world and both robots' paths in a replayed trial;
+    ``notes[case]`` (which stored run it is) is printed under the panel's title."""
+    notes = notes or {}
+    from ..model.world import build
     from .animate import requests_at, robot_views
     from .draw import Scene
-    from .world import build
 
     plt = _pyplot()
     cases = list(replays)
@@ -121,8 +124,10 @@ def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str) 
             continue
         s = rep.settings
         world = build(s.world, s.robot.diameter / 2)
-        scene = Scene(ax, world, s, title=f"case {case}, seed {rep.seed}, trial {rep.trial}: "
-                      f"{rep.steps} steps")  # fmt: skip
+        title = f"case {case}, seed {rep.seed}, trial {rep.trial}: {rep.steps} steps"
+        if case in notes:
+            title += "\n" + notes[case].replace("; ", ";\n")
+        scene = Scene(ax, world, s, title=title)
         t = rep.steps
         scene.update(robot_views(rep.trajectory, t, n_headings(s)), requests_at(rep.trajectory, t),
                      "")  # fmt: skip

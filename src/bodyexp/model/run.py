@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from ..version import __version__
 from .config import Settings, SettingsError
 from .kernel import run_trials
 from .layout import (

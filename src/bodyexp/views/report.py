@@ -11,10 +11,11 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from .claims import Claim, check_claims
-from .figures import Point, plot_paper_figures, sweep_points, write_tables
-from .store import Store
-from .sweep import SweepSpec, config_path, load_spec
+from ..experiments.claims import Claim, check_claims
+from ..experiments.points import CI_MIN_RUNS, Point, sweep_points, write_tables
+from ..experiments.store import Store
+from ..experiments.sweep import SweepSpec
+from .figures import plot_paper_figures
 
 SIMS = {
     "sim1": ("Simulation 1", "straightway", "configs/sim1.toml"),
@@ -31,12 +32,44 @@ PAPER_FIGURES = {
 }  # fmt: skip
 
 
-def _spec(store: Store, sim: str) -> SweepSpec:
+class ReportError(Exception):
+    """The database does not hold the sweeps the report needs; the message says which."""
+
+
+def paper_sweeps(store: Store, sim: str, chosen: str | None = None
+                 ) -> tuple[SweepSpec | None, SweepSpec | None]:  # fmt: skip
+    """The sweeps to report for ``sim``: (4 runs per point, 16 or more runs per point).
+
+    By default the sweep named ``sim`` (4 runs) and the largest ``sim-<N>runs`` with N >=
+    16; the 4-run section falls back to the first 4 seeds of the larger one. ``chosen``
+    names another sweep (its first 4 seeds, and all of them if it has 16 or more);
+    "none" leaves the simulation out.
+    """
     stored = store.sweeps()
-    for name in (sim, f"{sim}-quick"):
-        if name in stored:
-            return SweepSpec.from_dict(stored[name])
-    return load_spec(config_path(sim))
+    names = ", ".join(stored) or "none"
+    if chosen == "none":
+        return None, None
+    if chosen is not None:
+        if chosen not in stored:
+            raise ReportError(
+                f"--{sim} {chosen!r}: no such sweep in {store.path} (sweeps: {names})"
+            )
+        spec = SweepSpec.from_dict(stored[chosen])
+        four = dataclasses.replace(spec, runs=min(4, spec.runs))
+        return four, spec if spec.runs >= CI_MIN_RUNS else None
+    many = [SweepSpec.from_dict(v) for k, v in stored.items()
+            if k.startswith(f"{sim}-") and k.endswith("runs")]  # fmt: skip
+    many = max((m for m in many if m.runs >= CI_MIN_RUNS), key=lambda m: m.runs, default=None)
+    four = SweepSpec.from_dict(stored[sim]) if sim in stored else None
+    if four is None and many is not None:
+        four = dataclasses.replace(many, runs=4)
+    if four is None:
+        raise ReportError(
+            f"{store.path} holds no sweep of {SIMS[sim][0]} (named {sim}; sweeps in it: "
+            f"{names}): run `bodyexp reproduce {sim} --db {store.path}`, or name the sweep "
+            f"to use with --{sim} NAME (--{sim} none leaves it out)"
+        )
+    return four, many
 
 
 def _span(store: Store, spec: SweepSpec) -> tuple[float, float]:
@@ -59,8 +92,8 @@ def _claims_md(claims: list[Claim]) -> list[str]:
 
 def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) -> Path | None:
     """A GIF of case A's converged solution at the narrowest width where A converged."""
+    from ..model.replay import replay
     from .animate import animate
-    from .replay import replay
 
     drawn = sorted((p for p in points if p.case == "A" and p.converged), key=lambda p: p.width)
     for p in drawn:
@@ -74,55 +107,69 @@ def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) ->
     return None
 
 
+def _sweep_line(store: Store, spec: SweepSpec) -> str:
+    wall, cpu = _span(store, spec)
+    w = spec.axes["world.width"]
+    return (f"`{spec.name}`: widths {w[0]:g}..{w[-1]:g} mm, cases "
+            f"{', '.join(spec.axes['case.name'])}, budget {spec.points()[0].run.trials} trials, "
+            f"seeds {spec.seed}..{spec.seed + spec.runs - 1} ({spec.runs} runs per point; wall "
+            f"{wall:.0f} s from first start to last end, {cpu:.0f} s of compute)")  # fmt: skip
+
+
 def build_report(db: str | Path, out: str | Path, notes: str | Path | None = None,
-                 animations: bool = True) -> list[Path]:  # fmt: skip
-    """Write reproduction.md, reproduction.html and their figures into ``out``."""
+                 animations: bool = True,
+                 sweeps: dict[str, str | None] | None = None) -> list[Path]:  # fmt: skip
+    """Write reproduction.md, reproduction.html and their figures into ``out``.
+
+    ``sweeps`` names the sweep to use per simulation (see :func:`paper_sweeps`).
+
+    Raises:
+        ReportError: a simulation's sweeps are not in the database, or none is reported.
+    """
     t_start = time.perf_counter()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    sweeps = sweeps or {}
     store = Store(db, readonly=True)
-    sections, claims_in = [], {}
-    images: list[tuple[str, Path]] = []
-    gifs: list[tuple[str, Path]] = []
+    sections, claims_in, used = [], {}, []
     try:
+        chosen = {sim: paper_sweeps(store, sim, sweeps.get(sim)) for sim in SIMS}
+        if not any(four for four, _ in chosen.values()):
+            raise ReportError("--sim1 none --sim2 none: nothing to report")
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
         points_by = {}
         for sim, (label, world, _) in SIMS.items():
-            spec = _spec(store, sim)
-            p4 = sweep_points(store, dataclasses.replace(spec, runs=min(4, spec.runs)))
-            if not any(p.runs for p in p4):
+            spec, many = chosen[sim]
+            if spec is None:
                 continue
+            p4 = sweep_points(store, spec)
+            if not any(p.runs for p in p4):
+                raise ReportError(f"sweep {spec.name!r} of {label} has no stored runs in {db}")
             points_by[sim] = {"4": p4}
-            title = f"{label} ({world}), 4 runs per point"
-            files = plot_paper_figures(p4, out / sim, title)
+            used.append(f"- {label}: {_sweep_line(store, spec)}")
+            title = f"{label} ({world}), {spec.runs} runs per point"
+            plot_paper_figures(p4, out / sim, title)
             write_tables(p4, out / sim)
-            images += [(f"{title}: Fig. {f.stem[3:]}", f) for f in files if f.suffix == ".png"]
-            wall, cpu = _span(store, spec)
             sec = [f"## {label}: {world}", "",
-                   f"Sweep `{spec.name}`: widths {spec.axes['world.width'][0]:g}.."
-                   f"{spec.axes['world.width'][-1]:g} mm, cases "
-                   f"{', '.join(spec.axes['case.name'])}, "
-                   f"budget {spec.points()[0].run.trials} trials; {spec.runs} runs per point "
-                   f"stored (wall {wall:.0f} s from first start to last end, "
-                   f"{cpu:.0f} s of compute).", "",
+                   f"Sweep {_sweep_line(store, spec)}.", "",
                    f"![Fig. 7]({sim}/fig7.png)", "", f"*Paper:* {PAPER_FIGURES[7]}", "",
                    f"![Fig. 8]({sim}/fig8.png)", "", f"*Paper:* {PAPER_FIGURES[8]}", "",
-                   f"Points (4 runs; values in parentheses are not drawn): see "
+                   f"Points ({spec.runs} runs; values in parentheses are not drawn): see "
                    f"[{sim}/points.md]({sim}/points.md).", ""]  # fmt: skip
-            if spec.runs >= 16:
-                p16 = sweep_points(store, spec)
+            if many is not None:
+                p16 = sweep_points(store, many)
                 points_by[sim]["16"] = p16
-                t16 = f"{label} ({world}), {spec.runs} runs per point"
-                files = plot_paper_figures(p16, out / f"{sim}-{spec.runs}", t16)
-                write_tables(p16, out / f"{sim}-{spec.runs}")
-                images += [(f"{t16}: Fig. {f.stem[3:]}", f) for f in files if f.suffix == ".png"]
-                sec += [f"With {spec.runs} runs per point (95% bootstrap intervals shaded, "
-                        "convergence rate below):", "",
-                        f"![Fig. 7, {spec.runs} runs]({sim}-{spec.runs}/fig7.png)", "",
-                        f"![Fig. 8, {spec.runs} runs]({sim}-{spec.runs}/fig8.png)", ""]  # fmt: skip
+                used.append(f"- {label}, more seeds: {_sweep_line(store, many)}")
+                t16 = f"{label} ({world}), {many.runs} runs per point"
+                sub = f"{sim}-{many.runs}"
+                plot_paper_figures(p16, out / sub, t16)
+                write_tables(p16, out / sub)
+                sec += [f"With {many.runs} runs per point (sweep `{many.name}`; 95% bootstrap "
+                        "intervals shaded, convergence rate below):", "",
+                        f"![Fig. 7, {many.runs} runs]({sub}/fig7.png)", "",
+                        f"![Fig. 8, {many.runs} runs]({sub}/fig8.png)", ""]  # fmt: skip
             if animations:
                 gif = _animation(store, spec, p4, out)
                 if gif is not None:
-                    gifs.append((f"{label}: case A, converged solution", gif))
                     sec += [f"![case A animation]({gif.name})", ""]
             sections.append("\n".join(sec))
         for n in ("4", "16"):
@@ -136,6 +183,7 @@ def build_report(db: str | Path, out: str | Path, notes: str | Path | None = Non
           "Generated by `bodyexp report` from the results database "
           f"`{Path(db).name}`; regenerating this page took "
           f"{time.perf_counter() - t_start:.0f} s (the sweeps' own times are given below).", "",
+          "Sweeps used:", "", *used, "",
           "Verdicts: **holds** (the claim is seen in at least 75% of the comparisons it "
           "makes), **partly** (40-75%, or in one simulation only), **does not hold**.",
           ""]  # fmt: skip

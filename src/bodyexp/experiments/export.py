@@ -1,4 +1,5 @@
-"""Export a results database as two tables, runs and trials, in Parquet or CSV."""
+"""Export a results database as two tables, runs (with the sweeps each run belongs to,
+comma-separated) and trials, in Parquet or CSV."""
 
 from __future__ import annotations
 
@@ -8,18 +9,20 @@ from pathlib import Path
 
 import numpy as np
 
-from .layout import OUTCOMES, REC_FLOAT, REC_INT
+from ..model.layout import OUTCOMES, REC_FLOAT, REC_INT
 from .store import RUN_COLUMNS, Store
 
 FORMATS = ("parquet", "csv")
 
 
 def _tables(store: Store) -> tuple[dict[str, list], dict[str, np.ndarray]]:
-    runs: dict[str, list] = {c: [] for c in (*RUN_COLUMNS, "settings")}
+    runs: dict[str, list] = {c: [] for c in (*RUN_COLUMNS, "sweeps", "settings")}
+    member = store.memberships()
     for r in store.runs():
         for c in RUN_COLUMNS:
             v = r[c]
             runs[c].append(json.dumps(v) if c in ("outcomes", "request_types") else v)
+        runs["sweeps"].append(",".join(member.get(r["id"], [])))
         runs["settings"].append(json.dumps(r.settings, sort_keys=True))
     parts: dict[str, list[np.ndarray]] = {c: [] for c in ("run_id", "trial", *REC_INT, *REC_FLOAT)}
     for run_id, cols in store.iter_trials():

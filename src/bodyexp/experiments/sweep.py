@@ -44,9 +44,9 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from . import __version__
-from .config import Settings, SettingsError, flatten, from_dict, read_toml
-from .rng import MAX_SEED
+from ..model.config import Settings, SettingsError, flatten, from_dict, read_toml
+from ..model.rng import MAX_SEED
+from ..version import __version__
 from .store import Store, pack_records
 
 SWEEP_KEYS = ("name", "world", "widths", "cases", "runs", "trials", "seed", "axes")
@@ -199,7 +199,7 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
     size = math.prod(len(v) for v in axes.values()) * n_runs
     if size > MAX_RUNS:
         raise SettingsError(f"{source}: the sweep has {size} runs; at most {MAX_RUNS} are allowed")
-    from .run import check_memory
+    from ..model.run import check_memory
 
     for point in spec.points():  # validates every point's settings now, before anything runs
         check_memory(point)
@@ -228,7 +228,7 @@ def _now() -> str:
 
 def execute(settings_json: str, seed: int) -> dict[str, Any]:
     """One run of a sweep, in a worker: everything the database stores about it."""
-    from .run import run
+    from ..model.run import run
 
     settings = from_dict(json.loads(settings_json))
     started = _now()
@@ -257,7 +257,7 @@ def _worker_init() -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="bodyexp-watch-parent", daemon=True).start()
-    from .run import run
+    from ..model.run import run
 
     run(Settings().replace(**{"run.trials": 1}), 0)
 

@@ -1,10 +1,9 @@
-"""The paper's figures from a results database: Fig. 7 (trials to convergence vs road
-width) and Fig. 8 (steps vs road width), one line per case, plus their tables.
+"""The points of the paper's figures: each grid point of a sweep summarised over its
+runs (trials to convergence, steps), and their tables (CSV and Markdown).
 
 As in the paper, a point is drawn only where at least 3 of 4 runs converged (a share
 of 0.75 in general), as the mean over the converged runs. With 16 or more runs per
-point, the figures add 95% bootstrap confidence intervals and a panel with the
-convergence rate per width.
+point, 95% bootstrap confidence intervals are added.
 """
 
 from __future__ import annotations
@@ -16,14 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .draw import save_figure
 from .store import Store
 from .sweep import SweepSpec
 
 MIN_CONVERGED_SHARE = 0.75
 CI_MIN_RUNS = 16
 BOOTSTRAP = 2000
-CASE_STYLE = {"A": ("tab:red", "o"), "B": ("tab:blue", "s"), "C": ("tab:green", "^")}
 
 
 @dataclass
@@ -121,55 +118,3 @@ def _fmt_ci(v: float | None, ci: tuple[float, float] | None, drawn: bool) -> str
         return "–"
     text = f"{v:.1f}" if ci is None else f"{v:.1f} [{ci[0]:.1f}, {ci[1]:.1f}]"
     return text if drawn else f"({text})"
-
-
-def plot_paper_figures(points: list[Point], out: Path, title: str) -> list[Path]:
-    """Fig. 7 and Fig. 8 as PNG and SVG into ``out``; returns the files written."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    out.mkdir(parents=True, exist_ok=True)
-    series: dict[str, list[Point]] = {}
-    for p in points:
-        series.setdefault(p.label, []).append(p)
-    with_ci = any(p.trials_ci is not None for p in points)
-    written = []
-    for fig_no, attr, ylabel in ((7, "trials", "trials to convergence"),
-                                 (8, "steps", "steps per trial at convergence")):  # fmt: skip
-        rows = 2 if with_ci else 1
-        fig, axes = plt.subplots(rows, 1, figsize=(7, 4.2 * rows), squeeze=False,
-                                 sharex=True, height_ratios=[3, 1.3][:rows])  # fmt: skip
-        ax = axes[0, 0]
-        for label, pts in series.items():
-            pts = sorted(pts, key=lambda p: p.width)
-            color, marker = CASE_STYLE.get(pts[0].case, ("black", "x"))
-            if len(series) > 3:
-                color = None
-            x = np.array([p.width for p in pts])
-            y = np.array([getattr(p, attr) if p.drawn else np.nan for p in pts], dtype=float)
-            ax.plot(x, y, marker=marker, color=color, label=f"case {label}")
-            ci = [getattr(p, f"{attr}_ci") if p.drawn else None for p in pts]
-            if any(c is not None for c in ci):
-                lo = np.array([c[0] if c else np.nan for c in ci])
-                hi = np.array([c[1] if c else np.nan for c in ci])
-                ax.fill_between(x, lo, hi, alpha=0.2, color=ax.lines[-1].get_color())
-            if rows == 2:
-                axes[1, 0].plot(x, [p.rate for p in pts], marker=marker,
-                                color=ax.lines[-1].get_color())  # fmt: skip
-        ax.set_ylabel(ylabel)
-        note = "95% bootstrap CI shaded; " if with_ci else ""
-        ax.set_title(f"Fig. {fig_no}: {title}\n({note}points where >= "
-                     f"{MIN_CONVERGED_SHARE:.0%} of runs converged)", fontsize=10)  # fmt: skip
-        ax.grid(alpha=0.3)
-        ax.legend()
-        if rows == 2:
-            axes[1, 0].set_ylabel("share converged")
-            axes[1, 0].set_ylim(-0.05, 1.05)
-            axes[1, 0].grid(alpha=0.3)
-        axes[-1, 0].set_xlabel("road width x [mm]")
-        fig.tight_layout()
-        written += save_figure(fig, out, f"fig{fig_no}", dpi=120)
-        plt.close(fig)
-    return written

@@ -1,4 +1,4 @@
-"""Command-line commands that run experiments: sweep, reproduce, study, report, export."""
+"""Command-line commands that run experiments: sweep, reproduce, study, report."""
 
 from __future__ import annotations
 
@@ -6,33 +6,20 @@ import argparse
 import sys
 from pathlib import Path
 
-from .cli import CLIError
-from .sweep import config_path
-
-
-def _open_store(path: str, readonly: bool = False):
-    """The results database at ``path``: for reading only (it must exist; nothing is
-    written), or for a sweep (created if missing)."""
-    from .store import Store, StoreError
-
-    try:
-        return Store(path, readonly=readonly)
-    except StoreError as e:
-        raise CLIError(str(e)) from None
+from ...experiments.sweep import config_path
+from ...model.config import SettingsError
+from .common import CLIError, input_file, open_store, output_dir, positive, require
 
 
 def _execute_sweep(spec, args, name: str | None = None) -> int:
-    from .store import StoreError
-    from .sweep import Executors, run_sweep
+    from ...experiments.sweep import Executors, run_sweep
 
     name = name or spec.name
     executors = Executors(args.workers, args.scheduler)  # refused options write nothing
     try:
-        store = _open_store(args.db)
+        store = open_store(args.db)
         try:
             report = run_sweep(spec, store, executors=executors, progress=not args.no_progress)
-        except StoreError as e:
-            raise CLIError(str(e)) from None
         finally:
             store.close()
     finally:
@@ -50,10 +37,21 @@ def _execute_sweep(spec, args, name: str | None = None) -> int:
     return 0
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
-    from .sweep import load_spec
+def _check_execution(args) -> None:
+    """Options checked before anything is computed or written."""
+    if args.workers is not None:
+        positive("--workers", args.workers, 1, 1024)
+    if args.runs is not None:
+        positive("--runs", args.runs, 1, 100_000)
+    if args.scheduler:
+        require("dask")
 
-    spec = load_spec(args.file, quick=args.quick, runs=args.runs)
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from ...experiments.sweep import load_spec
+
+    _check_execution(args)
+    spec = load_spec(input_file("FILE", args.file), quick=args.quick, runs=args.runs)
     if args.dry_run:
         for s, seed in spec.tasks():
             print(f"{s.hash} seed {seed}: {s.world.name} width {s.world.width:g} "
@@ -67,22 +65,34 @@ def _sweep_then_read(spec, args, read, name: str | None = None):
     code = _execute_sweep(spec, args, name=name)
     if code != 0:
         return code, None
-    store = _open_store(args.db, readonly=True)
+    store = open_store(args.db, readonly=True)
     try:
         return 0, read(store)
     finally:
         store.close()
 
 
-def cmd_reproduce(args: argparse.Namespace) -> int:
-    from .figures import plot_paper_figures, sweep_points, write_tables
-    from .sweep import load_spec
+def _experiment(name: str) -> Path:
+    try:
+        path = config_path(name)
+    except SettingsError as e:
+        raise CLIError(str(e)) from None
+    return input_file("FILE", path)
 
-    spec = load_spec(config_path(args.experiment), quick=args.quick, runs=args.runs)
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from ...experiments.points import sweep_points, write_tables
+    from ...experiments.sweep import load_spec
+
+    _check_execution(args)
+    require("figures")
+    spec = load_spec(_experiment(args.experiment), quick=args.quick, runs=args.runs)
+    out = output_dir("--out", args.out or Path("results") / spec.name)
+    from ...views.figures import plot_paper_figures
+
     code, points = _sweep_then_read(spec, args, lambda store: sweep_points(store, spec))
     if code != 0:
         return code
-    out = Path(args.out or Path("results") / spec.name)
     world = spec.axes["world.name"][0]
     title = f"{spec.name} ({world}), {spec.runs} runs per point"
     files = plot_paper_figures(points, out, title)
@@ -94,49 +104,37 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
-    from .study import load_study, summarise, write_outputs
+    from ...experiments.study import load_study, summarise, write_tables
 
-    study = load_study(config_path(args.file), runs=args.runs)
+    _check_execution(args)
+    require("figures")
+    study = load_study(_experiment(args.file), runs=args.runs)
+    out = output_dir("--out", args.out or Path("results") / study.name)
+    from ...views.figures import plot_study
+
     specs = list(study.specs.values())
     code, rows = _sweep_then_read(specs, args, lambda st: summarise(st, study), name=study.name)
     if code != 0:
         return code
-    out = Path(args.out or Path("results") / study.name)
-    for f in write_outputs(rows, study, out):
+    for f in [*write_tables(rows, study, out), *plot_study(rows, study, out)]:
         print(f"wrote {f}", file=sys.stderr)
     print((out / f"{study.name}.md").read_text())
     return 0
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from .report import build_report
+    from ...views.report import ReportError, build_report
 
-    if not Path(args.db).exists():
-        raise CLIError(f"database {args.db!r} does not exist")
-    if args.notes and not Path(args.notes).exists():
-        raise CLIError(f"--notes {args.notes!r} does not exist")
-    from .store import StoreError
-
+    require("figures")
+    notes = input_file("--notes", args.notes) if args.notes else None
+    out = output_dir("--out", args.out)
+    store = open_store(args.db, readonly=True)  # refused here, before anything is drawn
+    store.close()
     try:
-        files = build_report(args.db, args.out, notes=args.notes,
-                             animations=not args.no_animations)  # fmt: skip
-    except StoreError as e:
+        files = build_report(args.db, out, notes=notes, animations=not args.no_animations,
+                             sweeps={"sim1": args.sim1, "sim2": args.sim2})  # fmt: skip
+    except ReportError as e:
         raise CLIError(str(e)) from None
-    for f in files:
-        print(f"wrote {f}")
-    return 0
-
-
-def cmd_export(args: argparse.Namespace) -> int:
-    from .export import export
-
-    store = _open_store(args.db, readonly=True)
-    try:
-        files = export(store, args.out, args.format)
-    except ValueError as e:
-        raise CLIError(str(e)) from None
-    finally:
-        store.close()
     for f in files:
         print(f"wrote {f}")
     return 0
@@ -181,8 +179,8 @@ def _file_format(module) -> str:
 
 
 def register(sub) -> None:
-    from . import study as study_module
-    from . import sweep as sweep_module
+    from ...experiments import study as study_module
+    from ...experiments import sweep as sweep_module
 
     p = sub.add_parser(
         "sweep",
@@ -244,22 +242,19 @@ def register(sub) -> None:
         description=(
             "Reads the sim1 and sim2 sweeps from DB (run them with `bodyexp reproduce`; "
             "with --runs 16 the report adds the 16-run figures and claims) and writes "
-            "reproduction.md, reproduction.html, the figures and animations into --out."
+            "reproduction.md, reproduction.html, the figures and animations into --out. "
+            "The report names the sweeps it used; without them it refuses (name others "
+            "with --sim1, --sim2)."
         ),
     )
-    p.add_argument("db", metavar="DB", help="results database")
+    p.add_argument("db", metavar="DB", help="results database (read only)")
     p.add_argument("--out", default="report", metavar="DIR", help="output folder (default report)")
+    for sim in ("sim1", "sim2"):
+        p.add_argument(f"--{sim}", metavar="SWEEP", default=None,
+                       help=f"the sweep to report as {'Simulation ' + sim[-1]} (default: the "
+                            f"one named {sim}, and {sim}-<N>runs for N >= 16; 'none' leaves "
+                            "it out)")  # fmt: skip
     p.add_argument("--notes", default=None, metavar="FILE.md",
                    help="Markdown appended to the report (a discussion)")  # fmt: skip
     p.add_argument("--no-animations", action="store_true", help="skip the animations")
     p.set_defaults(func=cmd_report)
-
-    p = sub.add_parser(
-        "export",
-        help="write the database's runs and trials tables as Parquet or CSV",
-        description="Writes runs.<fmt> (one row per run) and trials.<fmt> (one row per trial).",
-    )
-    p.add_argument("db", metavar="DB", help="results database")
-    p.add_argument("--format", choices=("parquet", "csv"), default="parquet")
-    p.add_argument("--out", metavar="DIR", default="export", help="output folder (default export)")
-    p.set_defaults(func=cmd_export)

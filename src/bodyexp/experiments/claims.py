@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .figures import Point
+from .points import Point
 
 HOLDS, PARTLY, NOT = "holds", "partly", "does not hold"
 #: Widths counted as "wide" for claim 1, as a share of the widest road of the sweep.

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import Settings
-from .layout import MOVE_NAMES
-from .world import World
+from ..model.config import Settings
+from ..model.layout import MOVE_NAMES
+from ..model.world import World
 
 ROBOT_COLORS = ("tab:red", "tab:blue")
 

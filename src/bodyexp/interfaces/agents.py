@@ -12,11 +12,11 @@ from typing import Any
 
 import numpy as np
 
-from .config import Settings
-from .layout import N_LF, N_LI, N_MOVES, state_shape
-from .learning import choose, credit, reset_learner
-from .rng import seed_state
-from .run import Model
+from ..model.config import Settings
+from ..model.layout import N_LF, N_LI, N_MOVES, state_shape
+from ..model.learning import choose, credit, reset_learner
+from ..model.rng import seed_state
+from ..model.run import Model
 
 AGENTS = ("robot_0", "robot_1")
 

@@ -1,0 +1,154 @@
+"""What every command shares: the error a bad input raises, the model-settings options,
+checks of paths and options made before any work starts, the progress bar."""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import os
+from pathlib import Path
+
+from ...model.config import (
+    ADJUSTMENT_RULES,
+    CASES,
+    WORLDS,
+    Settings,
+    SettingsError,
+    from_dict,
+    load_toml,
+    parse_assignment,
+)
+
+EXIT_USAGE = 2
+
+#: Optional extras: the module each needs, and what it is for.
+EXTRAS = {
+    "figures": ("matplotlib", "figures and animations"),
+    "parquet": ("pyarrow", "Parquet files"),
+    "dask": ("distributed", "a Dask cluster"),
+    "env": ("pettingzoo", "the PettingZoo environment"),
+}
+
+
+class CLIError(Exception):
+    """A bad command line or input; printed on one line without a traceback, exit 2."""
+
+
+def require(extra: str) -> None:
+    """Refuse, before any work, a command whose optional extra is not installed."""
+    module, what = EXTRAS[extra]
+    if importlib.util.find_spec(module) is None:
+        raise CLIError(f"{what} need the '{extra}' extra: pip install 'bodyexp[{extra}]'")
+
+
+def positive(option: str, value: int | float, low: float = 1, high: float | None = None) -> None:
+    """Refuse an option value outside [low, high]."""
+    if not (low <= value and (high is None or value <= high)):
+        rng = f">= {low:g}" if high is None else f"in [{low:g}, {high:g}]"
+        raise CLIError(f"{option} {value!r} is not allowed: {rng}")
+
+
+def input_file(option: str, path: str | os.PathLike) -> Path:
+    """A file the command reads: it must exist, be a file and be readable."""
+    p = Path(path)
+    if not p.exists():
+        raise CLIError(f"{option} {str(p)!r} does not exist")
+    if p.is_dir():
+        raise CLIError(f"{option} {str(p)!r} is a folder, not a file")
+    if not os.access(p, os.R_OK):
+        raise CLIError(f"{option} {str(p)!r} cannot be read (permission denied)")
+    return p
+
+
+def _writable_ancestor(option: str, p: Path) -> None:
+    for parent in p.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise CLIError(f"{option} {str(p)!r}: {parent} is a file, not a folder")
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise CLIError(f"{option} {str(p)!r}: cannot write in {parent} (read-only)")
+            return
+
+
+def output_dir(option: str, path: str | os.PathLike) -> Path:
+    """A folder the command writes into (made when needed, with its parents): it must
+    be a folder, or not exist yet under a folder that can be written."""
+    p = Path(path)
+    if p.exists():
+        if not p.is_dir():
+            raise CLIError(f"{option} {str(p)!r} exists and is not a folder")
+        if not os.access(p, os.W_OK | os.X_OK):
+            raise CLIError(f"{option} {str(p)!r} cannot be written (read-only folder)")
+        return p
+    _writable_ancestor(option, p)
+    return p
+
+
+def output_file(option: str, path: str | os.PathLike, suffixes: tuple[str, ...]) -> Path:
+    """A file the command writes: with one of ``suffixes``, not a folder, replaceable."""
+    p = Path(path)
+    if p.suffix not in suffixes:
+        raise CLIError(f"{option} {str(p)!r}: the file must end in {' or '.join(suffixes)}")
+    if p.is_dir():
+        raise CLIError(f"{option} {str(p)!r} is a folder, not a file")
+    if p.exists() and not os.access(p, os.W_OK):
+        raise CLIError(f"{option} {str(p)!r} cannot be written (read-only file)")
+    _writable_ancestor(option, p)
+    return p
+
+
+def open_store(path: str, readonly: bool = False):
+    """The results database at ``path``: for reading only (it must exist; nothing is
+    written), or for a sweep (created if missing)."""
+    from ...experiments.store import Store, StoreError
+
+    try:
+        return Store(path, readonly=readonly)
+    except StoreError as e:
+        raise CLIError(str(e)) from None
+
+
+def settings_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("model settings (see `bodyexp settings` for every key)")
+    g.add_argument("--config", metavar="FILE.toml", help="settings file with [world], [robot], ...")
+    g.add_argument("--world", choices=WORLDS, help="map (world.name)")
+    g.add_argument("--width", type=float, metavar="MM", help="road width x in mm (world.width)")
+    g.add_argument("--case", choices=CASES, help="A requests, B broadcast moves, C none")
+    g.add_argument("--rule", choices=ADJUSTMENT_RULES, help="action adjustment (adjustment.rule)")
+    g.add_argument("--trials", type=int, metavar="N", help="trial budget (run.trials)")
+    g.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="any setting, repeatable, e.g. --set learning.alpha=0.05",
+    )
+
+
+def settings_from_args(args: argparse.Namespace) -> Settings:
+    """Settings: defaults, then --config, then the shortcuts, then every --set."""
+    base = load_toml(input_file("--config", args.config)) if args.config else Settings()
+    changes: dict[str, object] = {}
+    for key, value in (
+        ("world.name", args.world),
+        ("world.width", args.width),
+        ("case.name", args.case),
+        ("adjustment.rule", args.rule),
+        ("run.trials", args.trials),
+    ):
+        if value is not None:
+            changes[key] = value
+    for text in args.set:
+        key, value = parse_assignment(text)
+        changes[key] = value
+    try:
+        return from_dict(changes, base)
+    except SettingsError as e:
+        raise CLIError(str(e)) from None
+
+
+def progress_bar(total: int, desc: str, enabled: bool, unit: str = "trial"):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit=unit, disable=None if enabled else True,
+                dynamic_ncols=True, leave=False)  # fmt: skip

@@ -1,0 +1,141 @@
+"""Commands about the model itself: one run, the settings, the speed benchmark."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from ...model.config import describe
+from .common import output_dir, positive, progress_bar, settings_args, settings_from_args
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from ...model.run import run
+
+    settings = settings_from_args(args)
+    out = output_dir("--out", args.out) if args.out else None
+    bar = progress_bar(settings.run.trials, "trials", not args.no_progress)
+
+    def progress(done: int, total: int, streak: int) -> None:
+        bar.update(done - bar.n)
+        bar.set_postfix(streak=streak, refresh=False)
+
+    try:
+        result = run(settings, args.seed, progress=progress)
+    finally:
+        bar.close()
+    summary = result.summary()
+    if out is not None:
+        result.save(out)
+        summary["out"] = str(out)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(readable(summary))
+    return 0
+
+
+def readable(s: dict) -> str:
+    """A run's summary as a few lines of text."""
+    lines = [
+        f"bodyexp run: {s['world']} width {s['width']:g} mm, case {s['case']}, seed {s['seed']}",
+    ]
+    if s["converged"]:
+        lines.append(
+            f"  converged at trial {s['trials_to_convergence']}, "
+            f"{s['steps_at_convergence']:.1f} steps per trial over the final streak"
+        )
+    else:
+        lines.append(f"  did not converge in {s['trials_run']} trials")
+    oc = ", ".join(f"{k} {v}" for k, v in s["outcomes"].items())
+    lines.append(f"  trials run {s['trials_run']} ({oc})")
+    lines.append(f"  env steps {s['env_steps']}, decisions {s['decisions']}")
+    if s["case"] == "A":
+        seen = s["requests_accepted"] + s["requests_refused"]
+        lines.append(
+            f"  requests sent {s['requests_sent']} (speech decisions); decisions taken while "
+            f"a request stood {seen}: obeyed {s['requests_accepted']}, refused "
+            f"{s['requests_refused']} (a standing request can be answered at several decisions)"
+        )
+    rate = s["env_steps"] / s["seconds"] / 1e6 if s["seconds"] > 0 else float("nan")
+    lines.append(f"  {s['seconds']:.2f} s ({rate:.2f} M steps/s), settings {s['settings_hash']}")
+    if "out" in s:
+        lines.append(f"  written to {s['out']}")
+    return "\n".join(lines)
+
+
+def cmd_settings(args: argparse.Namespace) -> int:
+    settings = settings_from_args(args)
+    if args.json:
+        print(json.dumps({"settings": settings.to_dict(), "settings_hash": settings.hash},
+                         indent=2, sort_keys=True))  # fmt: skip
+        return 0
+    flat = {f"{sec}.{k}": v for sec, d in settings.to_dict().items() for k, v in d.items()}
+    for key, typ, default, doc in describe():
+        value = flat[key]
+        mark = "" if value == default else f"   (default {default!r})"
+        print(f"{key} = {value!r}  [{typ}]{mark}\n    {doc}")
+    print(f"settings hash: {settings.hash}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from ...model.bench import benchmark
+
+    positive("--python-trials", args.python_trials, 1, 100_000)
+    settings = settings_from_args(args)
+    figures = benchmark(settings, trials=settings.run.trials, python_trials=args.python_trials,
+                        seed=args.seed)  # fmt: skip
+    if args.json:
+        print(json.dumps(figures))
+    else:
+        for k, v in figures.items():
+            print(f"{k}: {v}")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "run",
+        help="one learning run: trials until convergence or the budget",
+        description=(
+            "One learning run. Prints a summary: whether and when the robots converged "
+            "(100 goal trials in a row), outcomes, requests. --out writes settings.json, "
+            "summary.json, trials.csv (one row per trial) and qtables.npz."
+        ),
+    )
+    settings_args(p)
+    p.add_argument("--seed", type=int, default=0,
+                   help="random seed, an integer in [0, 2**63) (default 0)")  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--out", metavar="DIR", help="write settings, records and Q-tables here")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser(
+        "settings",
+        help="list every setting with its value, unit and source",
+        description="Every setting with its value and documentation (P = paper, D = ours).",
+    )
+    settings_args(p)
+    p.add_argument("--json", action="store_true", help="print the settings as JSON")
+    p.set_defaults(func=cmd_settings)
+
+    p = sub.add_parser(
+        "bench",
+        help="measure steps and decisions per second, compiled and plain Python",
+        description=(
+            "Measures environment steps per second (one step = both robots advanced by dt) "
+            "and decisions per second of the compiled loop in one learning run of --trials "
+            "trials (default 30000) that ignores convergence, then the same code as plain "
+            "Python (a second copy imported with numba's JIT disabled, in this process) on "
+            "a shorter run, their ratio, and whether both paths give identical records on "
+            "the shorter run."
+        ),
+    )
+    settings_args(p)
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--python-trials", type=int, default=200, metavar="N",
+                   help="trials of the plain-Python run, 1..100000 (default 200)")  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print the figures as one JSON object")
+    p.set_defaults(func=cmd_bench)

@@ -1,0 +1,162 @@
+"""Command-line commands that show what the robots learned: animate, plot."""
+
+from __future__ import annotations
+
+import argparse
+
+from ...model.config import WORLDS, non_defaults
+from .common import CLIError, open_store, output_dir, output_file, positive, require
+
+#: Settings a run's description leaves out: they are in its title already.
+SHOWN = ("world.name", "world.width", "case.name")
+
+
+def _stored_run(store, run_id: int):
+    from ...experiments.store import StoreError
+
+    try:
+        return store.run(run_id)
+    except StoreError as e:
+        raise CLIError(str(e)) from None
+
+
+def describe_run(stored, sweeps: list[str]) -> str:
+    """'run 12 (sweep sim1, seed 0; settings changed: run.trials=100000)'."""
+    changed = non_defaults(stored.settings, SHOWN)
+    text = ", ".join(f"{k}={v}" for k, v in changed.items()) or "none"
+    where = f"sweep {', '.join(sweeps)}, " if sweeps else ""
+    return f"run {stored['id']} ({where}seed {stored['seed']}; settings changed: {text})"
+
+
+def _replay_of(stored, trial: str):
+    from ...model.replay import replay, resolve_trial
+
+    try:
+        n = resolve_trial(trial, stored["trials_run"], stored["trials_to_convergence"],
+                          stored.settings["run"]["convergence_streak"])  # fmt: skip
+    except ValueError as e:
+        raise CLIError(str(e)) from None
+    return replay(stored.settings, stored["seed"], n)
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    require("figures")
+    out = output_file("--out", args.out, (".gif", ".mp4"))
+    positive("--fps", args.fps, 1, 100)
+    if args.every is not None:
+        positive("--every", args.every, 1)
+    from ...views.animate import animate, check_writer
+
+    try:
+        check_writer(out)
+    except ValueError as e:
+        raise CLIError(str(e)) from None
+    store = open_store(args.db, readonly=True)
+    try:
+        stored = _stored_run(store, args.run)
+        sweeps = store.memberships().get(args.run, [])
+    finally:
+        store.close()
+    rep = _replay_of(stored, args.trial)
+    about = describe_run(stored, sweeps)
+    path = animate(rep, out, fps=args.fps, every=args.every, note=about)
+    print(f"wrote {path}: {about}, trial {rep.trial} ({rep.steps} steps)")
+    return 0
+
+
+def _pick(candidates, case: str, member: dict[int, list[str]]):
+    """The converged run of ``case`` to draw: the one with the fewest settings changed
+    from the defaults, then the lowest seed."""
+    mine = [r for r in candidates if r["case_name"] == case]
+    key = lambda r: (len(non_defaults(r.settings, (*SHOWN, "run.trials"))), r["seed"], r["id"])  # noqa: E731
+    return min(mine, key=key) if mine else None
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    require("figures")
+    if (args.run is None) == (args.width is None):
+        raise CLIError("give --run ID (one run's learning) or --width MM (a sweep point)")
+    out = output_dir("--out", args.out)
+    from ...views.plots import learning_curves, request_types, run_title, trajectories_side_by_side
+
+    store = open_store(args.db, readonly=True)
+    try:
+        member = store.memberships()
+        if args.run is not None:
+            stored = _stored_run(store, args.run)
+            records = store.records(args.run)
+        else:
+            keys = None
+            if args.sweep is not None:
+                if args.sweep not in store.sweeps():
+                    raise CLIError(f"--sweep {args.sweep!r}: no such sweep in {args.db}")
+                keys = store.sweep_keys(args.sweep)
+            candidates = [r for r in store.runs(keys) if r["width"] == args.width
+                          and r["world"] == args.world and r["converged"]]  # fmt: skip
+    finally:
+        store.close()
+    if args.run is not None:
+        about = describe_run(stored, member.get(args.run, []))
+        title = f"{run_title(stored.row, stored['seed'])}\n{about}"
+        files = learning_curves(records, title, out / f"run{args.run}")
+        files += request_types(stored["request_types"], title, out / f"run{args.run}")
+        print(f"drew {about}")
+    else:
+        replays, notes = {}, {}
+        for case in ("A", "B", "C"):
+            r = _pick(candidates, case, member)
+            replays[case] = _replay_of(r, "last") if r is not None else None
+            if r is not None:
+                notes[case] = describe_run(r, member.get(r["id"], []))
+                print(f"case {case}: drew {notes[case]}")
+        if not any(replays.values()):
+            raise CLIError(f"no converged run at {args.world} width {args.width:g} in {args.db}")
+        files = trajectories_side_by_side(replays, out, f"trajectories_{args.world}_{args.width:g}",
+                                          notes=notes)  # fmt: skip
+    for f in files:
+        print(f"wrote {f}")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "animate",
+        help="animate one trial of a stored run (GIF, or MP4 with ffmpeg)",
+        description=(
+            "Replays a trial of a stored run exactly (from its settings and seed) and "
+            "animates it: walls to scale, both robots with heading, speed and sensing "
+            "range, goals, trails, every request from sender to receiver with its answer."
+        ),
+    )
+    p.add_argument("--db", required=True, help="results database")
+    p.add_argument("--run", type=int, required=True, metavar="ID",
+                   help="run id (see `bodyexp runs DB`)")  # fmt: skip
+    p.add_argument("--trial", default="last", metavar="N|first-converged|last",
+                   help="trial number, the first trial of the converging streak, or the last "
+                        "(default last)")  # fmt: skip
+    p.add_argument("--out", required=True, metavar="FILE.gif", help="FILE.gif or FILE.mp4")
+    p.add_argument("--fps", type=int, default=10, help="frames per second, 1..100 (default 10)")
+    p.add_argument("--every", type=int, default=None, metavar="K",
+                   help="draw every K-th step (default: at most 400 frames)")  # fmt: skip
+    p.set_defaults(func=cmd_animate)
+
+    p = sub.add_parser(
+        "plot",
+        help="learning curves and requests of a run, or the three cases' trajectories",
+        description=(
+            "--run ID: learning curves (outcome shares, trial length, requests sent, "
+            "accepted and refused per block of trials) and requests by type. --width MM: "
+            "the last trial of a converged run of each case at that width, side by side. "
+            "Prints which run it drew and the settings in which it differs from the "
+            "defaults; the figure says it too."
+        ),
+    )
+    p.add_argument("--db", required=True, help="results database")
+    p.add_argument("--run", type=int, default=None, metavar="ID", help="one run's learning")
+    p.add_argument("--width", type=float, default=None, metavar="MM", help="a sweep point")
+    p.add_argument("--world", choices=WORLDS, default="straightway", help="with --width")
+    p.add_argument("--sweep", metavar="NAME", default=None,
+                   help="with --width: draw runs of this sweep only (default: any; the run "
+                        "with the fewest settings changed from the defaults is drawn)")  # fmt: skip
+    p.add_argument("--out", default="plots", metavar="DIR", help="output folder (default plots)")
+    p.set_defaults(func=cmd_plot)

@@ -1,0 +1,113 @@
+"""The paper's figures from a sweep's points: Fig. 7 (trials to convergence vs road
+width) and Fig. 8 (steps vs road width), one line per case; and the figure of a
+sensitivity study.
+
+As in the paper, a point is drawn only where at least 3 of 4 runs converged; a width
+where too few runs converged is marked on the axis instead (an open symbol), so that a
+missing point never reads as a missing experiment. With 16 or more runs per point the
+figures add 95% bootstrap intervals and a panel with the convergence rate per width.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..experiments.points import MIN_CONVERGED_SHARE, Point
+from ..experiments.study import Study
+from .draw import save_figure
+
+CASE_STYLE = {"A": ("tab:red", "o"), "B": ("tab:blue", "s"), "C": ("tab:green", "^")}
+
+
+def plot_paper_figures(points: list[Point], out: Path, title: str) -> list[Path]:
+    """Fig. 7 and Fig. 8 as PNG and SVG into ``out``; returns the files written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    series: dict[str, list[Point]] = {}
+    for p in points:
+        series.setdefault(p.label, []).append(p)
+    with_ci = any(p.trials_ci is not None for p in points)
+    written = []
+    for fig_no, attr, ylabel in ((7, "trials", "trials to convergence"),
+                                 (8, "steps", "steps per trial at convergence")):  # fmt: skip
+        rows = 2 if with_ci else 1
+        fig, axes = plt.subplots(rows, 1, figsize=(7, 4.2 * rows), squeeze=False,
+                                 sharex=True, height_ratios=[3, 1.3][:rows])  # fmt: skip
+        ax = axes[0, 0]
+        for label, pts in series.items():
+            pts = sorted(pts, key=lambda p: p.width)
+            color, marker = CASE_STYLE.get(pts[0].case, ("black", "x"))
+            if len(series) > 3:
+                color = None
+            x = np.array([p.width for p in pts])
+            y = np.array([getattr(p, attr) if p.drawn else np.nan for p in pts], dtype=float)
+            ax.plot(x, y, marker=marker, color=color, label=f"case {label}")
+            ci = [getattr(p, f"{attr}_ci") if p.drawn else None for p in pts]
+            if any(c is not None for c in ci):
+                lo = np.array([c[0] if c else np.nan for c in ci])
+                hi = np.array([c[1] if c else np.nan for c in ci])
+                ax.fill_between(x, lo, hi, alpha=0.2, color=ax.lines[-1].get_color())
+            if rows == 2:
+                axes[1, 0].plot(x, [p.rate for p in pts], marker=marker,
+                                color=ax.lines[-1].get_color())  # fmt: skip
+        ax.set_ylabel(ylabel)
+        note = "95% bootstrap CI shaded; " if with_ci else ""
+        ax.set_title(f"Fig. {fig_no}: {title}\n({note}points where >= "
+                     f"{MIN_CONVERGED_SHARE:.0%} of runs converged)", fontsize=10)  # fmt: skip
+        ax.grid(alpha=0.3)
+        ax.legend()
+        if rows == 2:
+            axes[1, 0].set_ylabel("share converged")
+            axes[1, 0].set_ylim(-0.05, 1.05)
+            axes[1, 0].grid(alpha=0.3)
+        axes[-1, 0].set_xlabel("road width x [mm]")
+        fig.tight_layout()
+        written += save_figure(fig, out, f"fig{fig_no}", dpi=120)
+        plt.close(fig)
+    return written
+
+
+def plot_study(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path]:
+    """A panel per varied setting: the share of converged runs per value, per world and
+    case (over the widths); PNG and SVG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = study.keys
+    ncol = min(3, len(keys))
+    nrow = -(-len(keys) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 3.4 * nrow), squeeze=False)
+    for ax, key in zip(axes.flat, keys, strict=False):
+        sub = [r for r in rows if r["setting"] == key]
+        values = list(dict.fromkeys(r["value"] for r in sub))
+        for world, ls in (("straightway", "-"), ("crossroad", "--")):
+            for case in ("A", "B", "C"):
+                pts = [r for r in sub if r["world"] == world and r["case"] == case]
+                if not pts:
+                    continue
+                color, marker = CASE_STYLE[case]
+                xs = [values.index(r["value"]) for r in pts]
+                ax.plot(xs, [r["rate"] for r in pts], ls=ls, marker=marker, color=color,
+                        label=f"{case}, {world}")  # fmt: skip
+        ax.set_xticks(range(len(values)), [str(v) for v in values], fontsize=8)
+        ax.set_title(key, fontsize=9)
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_ylabel("share of runs converged")
+        ax.grid(alpha=0.3)
+    for ax in list(axes.flat)[len(keys) :]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7)
+    fig.suptitle(f"{study.name}: convergence rate per setting value (over widths)", fontsize=10)
+    fig.tight_layout()
+    paths = save_figure(fig, out, study.name)
+    plt.close(fig)
+    return paths
