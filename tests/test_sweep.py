@@ -186,12 +186,28 @@ def test_dask_cluster_gives_identical_records(tmp_path):
     assert content(tmp_path / "local.db") == content(tmp_path / "dask.db")
 
 
-def _start_sweep(f, db) -> subprocess.Popen:
+def _start_sweep(f, db, workers: int = 1) -> subprocess.Popen:
+    """A sweep in a process group of its own, with Ctrl-C delivered as from a terminal
+    (a background job of a shell would start with SIGINT ignored)."""
     return subprocess.Popen(
         [sys.executable, "-m", "bodyexp", "sweep", str(f), "--db", str(db),
-         "--workers", "1", "--no-progress"],
+         "--workers", str(workers), "--no-progress"],
         start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )  # fmt: skip
+
+
+def _children(pid: int) -> list[int]:
+    out = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout
+    return [int(x) for x in out.split()]
+
+
+def _running(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
 
 
 def _stored(db) -> int:
@@ -238,20 +254,85 @@ def test_kill_9_mid_sweep_then_resume_equals_an_uninterrupted_sweep(tmp_path):
     assert content(db) == content(tmp_path / "whole.db")
 
 
-def test_ctrl_c_stops_and_keeps_finished_runs(tmp_path):
+def test_ctrl_c_stops_within_two_seconds_and_keeps_finished_runs(tmp_path):
     f = write(tmp_path, SLOW.format(runs=12))
     db = tmp_path / "int.db"
-    proc = _start_sweep(f, db)
+    proc = _start_sweep(f, db, workers=2)
     _wait_for_runs(proc, db, 2)
+    workers = _children(proc.pid)
+    t0 = time.monotonic()
     os.killpg(proc.pid, signal.SIGINT)
+    time.sleep(0.2)
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)  # a second Ctrl-C while it stops: no hang
     _, err = proc.communicate(timeout=60)
+    assert time.monotonic() - t0 < 2.0, "the sweep must stop within 2 s of Ctrl-C"
     assert proc.returncode == 130, err.decode()
-    assert b"interrupted" in err
+    assert b"interrupted" in err and b"Traceback" not in err
+    time.sleep(0.5)
+    assert not [w for w in workers if _running(w)]  # runs in flight were abandoned
     n = _stored(db)
     assert 2 <= n < 12
     with Store(db) as st:
         assert len(st.runs()) == n
         assert all(len(st.records(r["id"])["outcome"]) == 100000 for r in st.runs())
+
+
+def test_workers_stop_when_the_sweep_process_dies(tmp_path):
+    f = write(tmp_path, SLOW.format(runs=12))
+    db = tmp_path / "dead.db"
+    proc = _start_sweep(f, db, workers=2)
+    _wait_for_runs(proc, db, 1)
+    workers = _children(proc.pid)
+    assert workers
+    os.kill(proc.pid, signal.SIGKILL)  # the driver only, not its group
+    proc.communicate()
+    t0 = time.monotonic()
+    while any(_running(w) for w in workers) and time.monotonic() - t0 < 10:
+        time.sleep(0.1)
+    assert not [w for w in workers if _running(w)], "workers outlived their sweep"
+    assert time.monotonic() - t0 < 5
+
+
+def test_a_second_sweep_into_a_busy_database_is_refused_naming_the_first(tmp_path, capsys):
+    from bodyexp.interfaces.cli import main
+
+    f = write(tmp_path, SLOW.format(runs=12))
+    db = tmp_path / "busy.db"
+    proc = _start_sweep(f, db)
+    try:
+        _wait_for_runs(proc, db, 1)
+        before = _stored(db)
+        assert main(["sweep", str(f), "--db", str(db), "--no-progress"]) == 2
+        err = capsys.readouterr().err
+        assert f"pid {proc.pid}" in err and "in use by `bodyexp sweep slow`" in err
+        assert _stored(db) >= before  # nothing computed twice, nothing lost
+    finally:
+        os.killpg(proc.pid, signal.SIGINT)
+        proc.communicate(timeout=60)
+    # the lock went with the first sweep: the second now resumes
+    with Store(db) as st:
+        n = len(st.runs())
+        rep = run_sweep(load_spec(write(tmp_path, SWEEP)), st, workers=1, progress=False)
+        assert rep.ran == 8 and len(st.runs()) == n + 8
+
+
+def test_two_sweeps_started_together_never_see_a_false_error(tmp_path):
+    f = write(tmp_path, SWEEP.replace("trials = 400", "trials = 50"))
+    for k in range(3):
+        db = tmp_path / f"race{k}.db"
+        procs = [_start_sweep(f, db) for _ in range(2)]
+        errs = [p.communicate(timeout=120)[1].decode() for p in procs]
+        codes = [p.returncode for p in procs]
+        for code, err in zip(codes, errs, strict=True):
+            assert code in (0, 2), err
+            assert "damaged" not in err and "locked" not in err and "Traceback" not in err, err
+            if code == 2:
+                assert "in use by" in err
+        assert 0 in codes
+        with Store(db) as st:
+            keys = [(r["settings_hash"], r["seed"]) for r in st.runs()]
+            assert len(keys) == len(set(keys)) == 8
 
 
 def test_corrupt_or_foreign_databases_are_refused_untouched(tmp_path, capsys):
@@ -276,6 +357,7 @@ def test_corrupt_or_foreign_databases_are_refused_untouched(tmp_path, capsys):
     assert main(["sweep", str(f), "--db", str(foreign), "--no-progress"]) == 2
     assert "refusing" in capsys.readouterr().err
     assert junk.read_bytes() == before and foreign.read_bytes() == fbefore
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["foreign.db", "junk.db", "s.toml"]
     # a damaged bodyexp database: header intact, pages overwritten
     good = tmp_path / "good.db"
     Store(good).close()

@@ -134,3 +134,34 @@ def test_mp4_with_ffmpeg_or_a_clear_error(db, tmp_path, capsys):
     else:
         assert code == 2 and "needs ffmpeg" in capsys.readouterr().err
         assert not out.exists()
+
+
+def test_reading_commands_never_write_the_database(db, tmp_path, capsys):
+    before = db.read_bytes()
+    argv = [
+        ["runs", str(db)], ["runs", str(db), "--json", "--case", "A"],
+        ["export", str(db), "--format", "csv", "--out", str(tmp_path / "e")],
+        ["plot", "--db", str(db), "--run", "1", "--out", str(tmp_path / "p")],
+        ["animate", "--db", str(db), "--run", "2", "--out", str(tmp_path / "a.gif")],
+    ]  # fmt: skip
+    for a in argv:
+        assert main(a) == 0, a
+    assert db.read_bytes() == before
+
+
+def test_runs_lists_sweeps_and_runs_with_their_changed_settings(db, capsys):
+    assert main(["runs", str(db), "--json"]) == 0
+    listing = json.loads(capsys.readouterr().out)
+    assert listing["sweeps"] == [
+        {"sweep": "views", "runs_per_point": 1, "points": 2, "stored": 2, "total": 2}]  # fmt: skip
+    ids = {r["id"]: r for r in listing["runs"]}
+    assert {r["case"] for r in ids.values()} == {"A", "C"}
+    for r in ids.values():
+        assert r["sweeps"] == ["views"] and r["changed"] == {"run.trials": 3000}
+        assert r["world"] == "straightway" and r["width"] == 1200.0 and r["seed"] == 1
+    assert main(["runs", str(db), "--case", "C"]) == 0
+    out = capsys.readouterr().out
+    assert "1 runs match" in out and "views" in out and "run.trials=3000" in out
+    assert main(["export", str(db), "--format", "csv", "--out", str(db.parent / "x")]) == 0
+    header = (db.parent / "x" / "runs.csv").read_text().splitlines()[0].split(",")
+    assert "sweeps" in header

@@ -425,6 +425,13 @@ def _siblings(path: Path) -> list[Path]:
 def _check_path(path: Path, readonly: bool) -> bool:
     """Refuse a path that cannot be a database file as asked; True if the file exists
     and is not empty."""
+    try:
+        return _check_path_unguarded(path, readonly)
+    except OSError as e:
+        raise StoreError(f"{path} cannot be used: {e.strerror or e}") from None
+
+
+def _check_path_unguarded(path: Path, readonly: bool) -> bool:
     for parent in path.parents:
         if parent.exists():
             if not parent.is_dir():

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import tempfile
 from pathlib import Path
 
 import numba
@@ -22,14 +23,26 @@ COMPILED_MODULES = (
 
 
 def _cache_dir() -> str:
+    """``$BODYEXP_CACHE_DIR`` or ``~/.cache/bodyexp`` (``$XDG_CACHE_HOME`` respected),
+    then a folder per numba version and code hash; a temporary folder when that cannot
+    be written (a user without a home, a read-only home)."""
     here = Path(__file__).parent
     h = hashlib.sha256()
     for name in COMPILED_MODULES:
         h.update((here / name).read_bytes())
-    base = os.environ.get("BODYEXP_CACHE_DIR") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(Path.home(), ".cache"), "bodyexp"
-    )
-    return os.path.join(base, f"numba-{numba.__version__}-{h.hexdigest()[:12]}")
+    leaf = f"numba-{numba.__version__}-{h.hexdigest()[:12]}"
+    home = os.environ.get("XDG_CACHE_HOME") or os.path.join(Path.home(), ".cache")
+    bases = [os.environ.get("BODYEXP_CACHE_DIR") or os.path.join(home, "bodyexp"),
+             os.path.join(tempfile.gettempdir(), f"bodyexp-{os.getuid()}")]  # fmt: skip
+    for base in bases:
+        path = os.path.join(base, leaf)
+        try:
+            os.makedirs(path, exist_ok=True)
+        except OSError:
+            continue
+        if os.access(path, os.W_OK | os.X_OK):
+            return path
+    return os.path.join(bases[-1], leaf)
 
 
 if not os.environ.get("NUMBA_CACHE_DIR"):

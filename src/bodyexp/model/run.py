@@ -115,6 +115,9 @@ class RunResult:
                 self.records["requests_accepted_0"].sum()
                 + self.records["requests_accepted_1"].sum()
             ),
+            "requests_refused": int(
+                self.records["requests_refused_0"].sum() + self.records["requests_refused_1"].sum()
+            ),
             "request_types": {
                 name: dict(zip(("sent", "seen", "accepted"), map(int, row), strict=True))
                 for name, row in zip(MOVE_NAMES, self.request_types, strict=True)

@@ -116,12 +116,13 @@ def _sweep_line(store: Store, spec: SweepSpec) -> str:
             f"{wall:.0f} s from first start to last end, {cpu:.0f} s of compute)")  # fmt: skip
 
 
-def build_report(db: str | Path, out: str | Path, notes: str | Path | None = None,
+def build_report(db: str | Path, out: str | Path, notes: str | None = None,
                  animations: bool = True,
                  sweeps: dict[str, str | None] | None = None) -> list[Path]:  # fmt: skip
     """Write reproduction.md, reproduction.html and their figures into ``out``.
 
-    ``sweeps`` names the sweep to use per simulation (see :func:`paper_sweeps`).
+    ``notes`` (Markdown text) is appended; ``sweeps`` names the sweep to use per
+    simulation (see :func:`paper_sweeps`).
 
     Raises:
         ReportError: a simulation's sweeps are not in the database, or none is reported.
@@ -195,7 +196,7 @@ def build_report(db: str | Path, out: str | Path, notes: str | Path | None = Non
                *_claims_md(claims_in["16"]), ""]  # fmt: skip
     md += sections
     if notes:
-        md += ["", Path(notes).read_text()]
+        md += ["", notes]
     md_path = out / "reproduction.md"
     md_path.write_text("\n".join(md) + "\n")
     html_path = out / "reproduction.html"

@@ -48,6 +48,21 @@ def positive(option: str, value: int | float, low: float = 1, high: float | None
         raise CLIError(f"{option} {value!r} is not allowed: {rng}")
 
 
+def _guarded(check):
+    """A path check whose own system errors (a folder on the way that cannot be
+    entered) are bad inputs too."""
+
+    def guarded(option: str, path, *args):
+        try:
+            return check(option, path, *args)
+        except OSError as e:
+            raise CLIError(f"{option} {str(path)!r} cannot be used: {e.strerror or e}") from None
+
+    guarded.__doc__ = check.__doc__
+    return guarded
+
+
+@_guarded
 def input_file(option: str, path: str | os.PathLike) -> Path:
     """A file the command reads: it must exist, be a file and be readable."""
     p = Path(path)
@@ -60,6 +75,17 @@ def input_file(option: str, path: str | os.PathLike) -> Path:
     return p
 
 
+def input_text(option: str, path: str | os.PathLike) -> str:
+    """The text of a file the command reads (UTF-8), read before any work starts."""
+    p = input_file(option, path)
+    try:
+        return p.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise CLIError(f"{option} {str(p)!r} is not a text file (UTF-8 expected)") from None
+    except OSError as e:
+        raise CLIError(f"{option} {str(p)!r} cannot be read: {e.strerror or e}") from None
+
+
 def _writable_ancestor(option: str, p: Path) -> None:
     for parent in p.parents:
         if parent.exists():
@@ -70,6 +96,7 @@ def _writable_ancestor(option: str, p: Path) -> None:
             return
 
 
+@_guarded
 def output_dir(option: str, path: str | os.PathLike) -> Path:
     """A folder the command writes into (made when needed, with its parents): it must
     be a folder, or not exist yet under a folder that can be written."""
@@ -84,6 +111,7 @@ def output_dir(option: str, path: str | os.PathLike) -> Path:
     return p
 
 
+@_guarded
 def output_file(option: str, path: str | os.PathLike, suffixes: tuple[str, ...]) -> Path:
     """A file the command writes: with one of ``suffixes``, not a folder, replaceable."""
     p = Path(path)

@@ -8,7 +8,15 @@ from pathlib import Path
 
 from ...experiments.sweep import config_path
 from ...model.config import SettingsError
-from .common import CLIError, input_file, open_store, output_dir, positive, require
+from .common import (
+    CLIError,
+    input_file,
+    input_text,
+    open_store,
+    output_dir,
+    positive,
+    require,
+)
 
 
 def _execute_sweep(spec, args, name: str | None = None) -> int:
@@ -126,7 +134,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     from ...views.report import ReportError, build_report
 
     require("figures")
-    notes = input_file("--notes", args.notes) if args.notes else None
+    notes = input_text("--notes", args.notes) if args.notes else None
     out = output_dir("--out", args.out)
     store = open_store(args.db, readonly=True)  # refused here, before anything is drawn
     store.close()
