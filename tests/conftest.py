@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bodyexp import Settings
-from bodyexp.model.layout import N_BUF, N_LF, N_LI, N_RF, N_RI
+from bodyexp.model.layout import N_LF, N_LI, N_RF, N_RI
 from bodyexp.model.run import Model
 
 
@@ -22,13 +22,13 @@ class Sim:
         from bodyexp.model.kernel import reset
 
         self.model = Model.build(s)
-        self.rf = np.zeros((2, N_RF))
-        self.ri = np.zeros((2, N_RI), dtype=np.int64)
-        self.li = np.zeros((2, N_LI), dtype=np.int64)
-        self.lf = np.zeros((2, N_LF))
-        self.reward = np.zeros(2)
-        self.event = np.zeros(2, dtype=np.int64)
-        self.buf = np.zeros(N_BUF)
+        n = self.model.robots
+        self.rf = np.zeros((n, N_RF))
+        self.ri = np.zeros((n, N_RI), dtype=np.int64)
+        self.li = np.zeros((n, N_LI), dtype=np.int64)
+        self.lf = np.zeros((n, N_LF))
+        self.reward = np.zeros(n)
+        self.event = np.zeros(n, dtype=np.int64)
         w = self.model.world
         reset(
             self.rf,
@@ -38,7 +38,6 @@ class Sim:
             w.goals,
             self.model.head0,
             self.model.p,
-            self.buf,
         )
 
     @property
@@ -50,7 +49,7 @@ class Sim:
 
         self.rf[i, 0] = x
         self.rf[i, 1] = y
-        _sense_wall(i, self.rf, self.ri, self.model.world.segments, self.model.p, self.buf)
+        _sense_wall(i, self.rf, self.ri, self.model.world.segments, self.model.p)
 
     def observe(self, i: int) -> int:
         from bodyexp.model.sensing import observe
@@ -63,7 +62,7 @@ class Sim:
 
         m = self.model
         return advance(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,
-                       m.sin_t, self.reward, self.event, self.buf)  # fmt: skip
+                       m.sin_t, self.reward, self.event, self.model.robots)  # fmt: skip
 
 
 @pytest.fixture

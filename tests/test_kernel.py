@@ -143,11 +143,11 @@ def test_credit_on_collision_and_goal_does_not_bootstrap(sim_factory):
     qq = sim.model.new_q()
     q = qq[0]
     _pending(sim, 0, 10, 3, 2.0, 0.9)
-    credit(qq, 0, -5.0, True, False, 7, sim.li, sim.lf, sim.p)
+    credit(qq, 0, 0, -5.0, True, False, 7, sim.li, sim.lf, sim.p)
     # R = 2 + 0.9 * -5; target R (no gamma^N max Q)
     assert q[10, 3] == pytest.approx(0.96 * 1.0 + 0.04 * (2.0 + 0.9 * -5.0))
     assert sim.li[0, L_PENDING] == 0
-    credit(qq, 0, 1.0, True, False, 7, sim.li, sim.lf, sim.p)  # nothing pending: no change
+    credit(qq, 0, 0, 1.0, True, False, 7, sim.li, sim.lf, sim.p)  # nothing pending: no change
     assert q[10, 3] == pytest.approx(0.96 * 1.0 + 0.04 * (2.0 + 0.9 * -5.0))
 
 
@@ -157,7 +157,7 @@ def test_credit_on_truncation_bootstraps(sim_factory):
     q = qq[0]
     q[7] = 3.0
     _pending(sim, 0, 10, 3, 0.0, 1.0)
-    credit(qq, 0, 4.0, False, True, 7, sim.li, sim.lf, sim.p)
+    credit(qq, 0, 0, 4.0, False, True, 7, sim.li, sim.lf, sim.p)
     assert q[10, 3] == pytest.approx(0.96 + 0.04 * (4.0 + 0.9 * 3.0))
 
 
@@ -167,7 +167,7 @@ def test_credit_mid_trial_accumulates_eq1(sim_factory):
     q = qq[0]
     _pending(sim, 0, 10, 3, 0.0, 1.0)
     for r in (1.0, 2.0, 3.0):
-        credit(qq, 0, r, False, False, 0, sim.li, sim.lf, sim.p)
+        credit(qq, 0, 0, r, False, False, 0, sim.li, sim.lf, sim.p)
     assert sim.lf[0, RSUM] == pytest.approx(1 + 0.9 * 2 + 0.81 * 3)
     assert sim.lf[0, GPOW] == pytest.approx(0.729)
     assert not q.any()
@@ -181,7 +181,7 @@ def test_choose_closes_the_transition_and_credits_the_executed_action(sim_factor
     q[s_new] = 0.5
     _pending(sim, 1, 99, 4, 1.0, 0.81)
     w = np.zeros(10)
-    a, selfish = choose(qq, 1, s_new, 2, sim.li, sim.lf, sim.p, seed_state(0), w)
+    a, selfish = choose(qq, 1, 1, s_new, 2, sim.li, sim.lf, sim.p, seed_state(0), w)
     assert q[99, 4] == pytest.approx(0.04 * (1.0 + 0.81 * 0.5))
     assert a == 2 and 0 <= selfish < 10  # the request obeyed
     assert sim.li[1].tolist() == [s_new, 2, 1]  # the new transition: the executed action

@@ -8,7 +8,7 @@ import pytest
 
 import perception_oracle as oracle
 from bodyexp.model.kernel import _sense_wall
-from bodyexp.model.layout import HEAD, N_BUF, N_RF, N_RI, SIGNAL, SPEED, X, Y
+from bodyexp.model.layout import HEAD, N_RF, N_RI, SIGNAL, SPEED, X, Y
 from bodyexp.model.run import Model
 from bodyexp.model.sensing import decode, observe
 from conftest import settings
@@ -23,7 +23,6 @@ class Kernel:
         self.model = Model.build(s)
         self.rf = np.zeros((2, N_RF))
         self.ri = np.zeros((2, N_RI), dtype=np.int64)
-        self.buf = np.zeros(N_BUF)
         self.out = np.zeros(6, dtype=np.int64)
 
     def components(self, pos, heads, speeds, signals=(-1, -1)):
@@ -34,7 +33,7 @@ class Kernel:
             self.ri[k, HEAD] = heads[k]
             self.ri[k, SIGNAL] = signals[k]
         for k in range(2):
-            _sense_wall(k, self.rf, self.ri, m.world.segments, m.p, self.buf)
+            _sense_wall(k, self.rf, self.ri, m.world.segments, m.p)
         res = []
         for k in range(2):
             decode(observe(k, self.rf, self.ri, m.world.goals, m.p), m.p, self.out)

@@ -6,7 +6,7 @@ from hypothesis import given
 from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
-from bodyexp.model.layout import HEAD, SIGNAL, SPEED, boundary_table, state_shape
+from bodyexp.model.layout import HEAD, SIGNAL, SPEED, TARGET, boundary_table, state_shape
 from bodyexp.model.sensing import decode, encode, sector
 from conftest import settings
 
@@ -136,4 +136,5 @@ def test_message_component_per_case(sim_factory):
         assert components(sim, 1)["comm"] == expect_none
         if case != "C":
             sim.ri[0, SIGNAL] = 3
+            sim.ri[0, TARGET] = 1  # a request is addressed; a move is broadcast
             assert components(sim, 1)["comm"] == 3

@@ -91,18 +91,25 @@ def test_animate_refuses_bad_input_and_leaves_nothing(db, tmp_path, capsys):
 def test_requests_drawn_with_their_answers():
     from bodyexp.views.animate import requests_at
 
-    # robot 0 asks "faster" (2) at step 1; robot 1 sees it at step 2 and obeys
-    traj = {
-        "signal_0": np.array([-1, 2, 2, 2]), "signal_1": np.array([-1, -1, -1, -1]),
-        "decided_1": np.array([1, 0, 1, 0]), "request_seen_1": np.array([-1, -1, 2, 2]),
-        "action_1": np.array([0, -1, 2, -1]),
-        "decided_0": np.zeros(4), "request_seen_0": -np.ones(4), "action_0": -np.ones(4),
-    }  # fmt: skip
+    def robot(signal, target, decided, seen, sender, action):
+        return {"x": np.zeros(4), "signal": np.array(signal), "target": np.array(target),
+                "decided": np.array(decided), "request_seen": np.array(seen),
+                "sender": np.array(sender), "action": np.array(action)}  # fmt: skip
+
+    # three robots: robot 0 asks robot 2 "faster" (2) at step 1; robot 1, who sees a
+    # request from nobody, decides "faster" too, which is no answer; robot 2 sees it at
+    # step 2 and obeys
+    rows = [
+        robot([-1, 2, 2, 2], [-1, 2, 2, 2], [0] * 4, [-1] * 4, [-1] * 4, [-1] * 4),
+        robot([-1] * 4, [-1] * 4, [1, 0, 1, 0], [-1] * 4, [-1] * 4, [0, -1, 2, -1]),
+        robot([-1] * 4, [-1] * 4, [1, 0, 1, 0], [-1, -1, 2, 2], [-1, -1, 0, 0], [0, -1, 2, -1]),
+    ]
+    traj = {f"{k}_{i}": v for i, r in enumerate(rows) for k, v in r.items()}
     assert requests_at(traj, 0) == []
     (r,) = requests_at(traj, 1)
-    assert (r.sender, r.move, r.accepted) == (0, 2, None)
+    assert (r.sender, r.receiver, r.move, r.accepted) == (0, 2, 2, None)
     (r,) = requests_at(traj, 3)
-    assert r.accepted is True
+    assert r.accepted is True and r.receiver == 2
 
 
 def test_plot_run_and_sweep_point(db, tmp_path):

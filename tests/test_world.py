@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from bodyexp import SettingsError, crossroad, straightway
 from bodyexp.model.geometry import wall_distance
-from bodyexp.model.layout import N_BUF, pack
+from bodyexp.model.layout import pack
 from bodyexp.model.sensing import sense_wall
 from conftest import settings as model_settings
 
@@ -39,16 +39,20 @@ def test_crossroad_layout():
     # open square at full width: the same walls as a 3000-wide straightway
     open_sq = crossroad(3000)
     assert len(open_sq.blocks) == 0
-    assert sorted(map(tuple, open_sq.segments)) == sorted(map(tuple, straightway(3000).segments))
+
+    def edges(w):  # segments as undirected edges
+        return sorted(tuple(sorted([(a, b), (c, d)])) for a, b, c, d in w.segments.tolist())
+
+    assert edges(open_sq) == edges(straightway(3000))
 
 
 def test_narrow_roads_are_refused():
-    with pytest.raises(SettingsError, match="radius"):
-        straightway(250).check(150)
+    with pytest.raises(SettingsError, match=r"world\.width = 250 .*robot\.diameter"):
+        straightway(250)
     with pytest.raises(SettingsError, match=r"world\.width"):
         crossroad(3200)
-    with pytest.raises(SettingsError, match="closer than a diameter"):
-        straightway(1000, start_offset=1400).check(150)
+    with pytest.raises(SettingsError, match=r"world\.start_offset = 1400"):
+        straightway(1000, start_offset=1400)
 
 
 @settings(max_examples=60, deadline=None)
@@ -65,7 +69,7 @@ def test_nearest_wall_matches_brute_force_in_crossroads(width, fx, fy):
     d = wall_distance(x, y, w.segments)
     assert d == pytest.approx(brute_force_wall_distance(w, x, y), abs=2.0)
     p = pack(model_settings(**{"world.name": "crossroad", "world.width": width}))
-    d2, wp, wq, wr, ws = sense_wall(x, y, 0, w.segments, p, np.zeros(N_BUF))
+    d2, wp, wq, wr, ws = sense_wall(x, y, 0, w.segments, p)
     assert d2 == d and math.hypot(wp - wq, wr - ws) == pytest.approx(d)  # the offset itself
 
 

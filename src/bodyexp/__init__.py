@@ -7,7 +7,8 @@ actions include requests to the other robot, with an action adjustment function.
 
 from .model.config import Settings, SettingsError, from_dict, load_toml
 from .model.run import RunResult, run
-from .model.world import World, crossroad, straightway
+from .model.scenario import crossroad, straightway
+from .model.world import World
 from .version import __version__
 
 __all__ = [

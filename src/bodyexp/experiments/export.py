@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.layout import OUTCOMES, REC_FLOAT, REC_INT
+from ..model.layout import OUTCOMES, rec_float, rec_int
 from .store import RUN_COLUMNS, Store
 
 FORMATS = ("parquet", "csv")
@@ -24,15 +24,21 @@ def _tables(store: Store) -> tuple[dict[str, list], dict[str, np.ndarray]]:
             runs[c].append(json.dumps(v) if c in ("outcomes", "request_types") else v)
         runs["sweeps"].append(",".join(member.get(r["id"], [])))
         runs["settings"].append(json.dumps(r.settings, sort_keys=True))
-    parts: dict[str, list[np.ndarray]] = {c: [] for c in ("run_id", "trial", *REC_INT, *REC_FLOAT)}
+    # runs of different numbers of robots: the columns of the most robots, padded with -1
+    # (integers) and NaN (floats) where a run has fewer
+    most = max(runs["robots"], default=2)
+    ints, floats = rec_int(most), rec_float(most)
+    parts: dict[str, list[np.ndarray]] = {c: [] for c in ("run_id", "trial", *ints, *floats)}
     for run_id, cols in store.iter_trials():
         n = len(cols["outcome"])
         parts["run_id"].append(np.full(n, run_id, dtype=np.int64))
         parts["trial"].append(np.arange(1, n + 1, dtype=np.int64))
-        for c in (*REC_INT, *REC_FLOAT):
-            parts[c].append(cols[c])
+        for c in ints:
+            parts[c].append(cols[c] if c in cols else np.full(n, -1, dtype=np.int64))
+        for c in floats:
+            parts[c].append(cols[c] if c in cols else np.full(n, np.nan))
     trials = {
-        c: np.concatenate(v) if v else np.zeros(0, dtype=np.float64 if c in REC_FLOAT else np.int64)
+        c: np.concatenate(v) if v else np.zeros(0, dtype=np.float64 if c in floats else np.int64)
         for c, v in parts.items()
     }
     return runs, trials

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.layout import OUTCOMES, REC_FLOAT, REC_INT
+from ..model.layout import OUTCOMES
 
 APP = "bodyexp"
 SCHEMA_VERSION = 3
@@ -54,6 +54,8 @@ CREATE TABLE runs (
     outcomes TEXT NOT NULL,
     request_types TEXT NOT NULL,
     seconds REAL NOT NULL,
+    robots INTEGER NOT NULL,
+    scenario TEXT NOT NULL,
     UNIQUE (settings_hash, seed)
 );
 CREATE TABLE trials (run_id INTEGER PRIMARY KEY REFERENCES runs(id), records BLOB NOT NULL);
@@ -79,7 +81,7 @@ RUN_COLUMNS = (
     "id", "settings_hash", "seed", "version", "started", "finished", "status", "world",
     "width", "case_name", "rule", "converged", "trials_to_convergence",
     "steps_at_convergence", "trials_run", "env_steps", "decisions", "requests_sent",
-    "requests_accepted", "outcomes", "request_types", "seconds",
+    "requests_accepted", "outcomes", "request_types", "seconds", "robots",
 )  # fmt: skip
 #: Seconds a writer waits for another one to finish its transaction.
 BUSY_TIMEOUT = 30.0
@@ -95,29 +97,30 @@ class StoreBusy(StoreError):
 
 
 def pack_records(columns: dict[str, np.ndarray]) -> bytes:
-    """Per-trial records as a compressed ``.npz`` blob, integers in their smallest type."""
+    """Per-trial records (any number of robots) as a compressed ``.npz`` blob, integers
+    in their smallest type, columns in their order."""
     buf = io.BytesIO()
     small = {}
-    for name in REC_INT:
-        a = columns[name]
-        hi = int(a.max()) if len(a) else 0
-        lo = int(a.min()) if len(a) else 0
-        for dt in (np.uint8, np.uint16, np.uint32, np.int64):
-            info = np.iinfo(dt)
-            if info.min <= lo and hi <= info.max:
-                small[name] = a.astype(dt)
-                break
-    for name in REC_FLOAT:
-        small[name] = columns[name]
+    for name, a in columns.items():
+        if a.dtype.kind in "iu":
+            hi = int(a.max()) if len(a) else 0
+            lo = int(a.min()) if len(a) else 0
+            for dt in (np.uint8, np.uint16, np.uint32, np.int64):
+                info = np.iinfo(dt)
+                if info.min <= lo and hi <= info.max:
+                    small[name] = a.astype(dt)
+                    break
+        else:
+            small[name] = a
     np.savez_compressed(buf, **small)
     return buf.getvalue()
 
 
 def unpack_records(blob: bytes) -> dict[str, np.ndarray]:
+    """The columns of :func:`pack_records`: integers as int64, the rest as float64."""
     with np.load(io.BytesIO(blob), allow_pickle=False) as z:
-        cols = {name: z[name].astype(np.int64) for name in REC_INT}
-        cols.update({name: z[name].astype(np.float64) for name in REC_FLOAT})
-    return cols
+        return {name: z[name].astype(np.int64 if z[name].dtype.kind in "iu" else np.float64)
+                for name in z.files}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -246,8 +249,9 @@ class Store:
                 "INSERT OR IGNORE INTO runs (settings_hash, seed, settings, version, started,"
                 " finished, status, world, width, case_name, rule, converged,"
                 " trials_to_convergence, steps_at_convergence, trials_run, env_steps,"
-                " decisions, requests_sent, requests_accepted, outcomes, request_types, seconds)"
-                " VALUES (?,?,?,?,?,?,'done',?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                " decisions, requests_sent, requests_accepted, outcomes, request_types, seconds,"
+                " robots, scenario)"
+                " VALUES (?,?,?,?,?,?,'done',?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
                 (
                     s["settings_hash"], s["seed"], json.dumps(st, sort_keys=True),
                     s["version"], payload["started"], payload["finished"],
@@ -256,7 +260,8 @@ class Store:
                     s["trials_to_convergence"], s["steps_at_convergence"], s["trials_run"],
                     s["env_steps"], s["decisions"], s["requests_sent"],
                     s["requests_accepted"], json.dumps(s["outcomes"]),
-                    json.dumps(s["request_types"]), s["seconds"],
+                    json.dumps(s["request_types"]), s["seconds"], s["robots"],
+                    payload["scenario"],
                 ),
             )  # fmt: skip
             if cur.rowcount == 0:
@@ -331,6 +336,13 @@ class Store:
         if r is None:
             raise StoreError(f"no run with id {run_id} in {self.path}")
         return _stored(r)
+
+    def scenario(self, run_id: int) -> str:
+        """The text of the scenario file the run was made in."""
+        row = self.db.execute("SELECT scenario FROM runs WHERE id = ?", (run_id,)).fetchone()
+        if row is None:
+            raise StoreError(f"no run with id {run_id} in {self.path}")
+        return row[0]
 
     def records(self, run_id: int) -> dict[str, np.ndarray]:
         row = self.db.execute("SELECT records FROM trials WHERE run_id = ?", (run_id,)).fetchone()

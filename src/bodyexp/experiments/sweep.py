@@ -226,17 +226,28 @@ def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="milliseconds")
 
 
-def execute(settings_json: str, seed: int) -> dict[str, Any]:
-    """One run of a sweep, in a worker: everything the database stores about it."""
+def execute(settings_json: str, seed: int, settings_hash: str | None = None) -> dict[str, Any]:
+    """One run of a sweep, in a worker: everything the database stores about it.
+
+    A scenario file must be the same on the worker as where the sweep was made (on a
+    cluster: at the same path on every machine); ``settings_hash`` checks it.
+    """
     from ..model.run import run
+    from ..model.scenario import resolve
 
     settings = from_dict(json.loads(settings_json))
+    if settings_hash is not None and settings.hash != settings_hash:
+        raise SettingsError(
+            f"scenario {settings.world.name!r} differs on this worker from the sweep's "
+            "(give every worker the same file at the same path)"
+        )
     started = _now()
     result = run(settings, seed)
     return {
         "summary": result.summary(),
         "settings": settings.to_dict(),
         "records": pack_records(result.records.columns),
+        "scenario": resolve(settings.world.name).read_text(encoding="utf-8"),
         "started": started,
         "finished": _now(),
     }
@@ -394,7 +405,7 @@ def run_sweep(spec: SweepSpec | list[SweepSpec], store: Store, *, workers: int |
         while todo:
             ex = executors.make()
             try:
-                futures = {ex.submit(execute, s.to_json(), seed): key
+                futures = {ex.submit(execute, s.to_json(), seed, key[0]): key
                            for key, (s, seed) in todo.items()}  # fmt: skip
                 for fut in cf.as_completed(futures):
                     payload = fut.result()

@@ -18,26 +18,35 @@ from ..model.learning import choose, credit, reset_learner
 from ..model.rng import seed_state
 from ..model.run import Model
 
-AGENTS = ("robot_0", "robot_1")
+
+def agent_names(n: int) -> tuple[str, ...]:
+    """The agents of a world of ``n`` robots (the names the environment uses)."""
+    return tuple(f"robot_{i}" for i in range(n))
 
 
 class SMDPQLearners:
-    """Two independent SMDP Q-learners with Boltzmann selection and action adjustment."""
+    """One SMDP Q-learner per robot (each with its own Q-table, or all with one shared
+    table: ``learning.shared_table``), Boltzmann selection and action adjustment."""
 
     def __init__(self, settings: Settings, seed: int):
         self.model = Model.build(settings)
+        self.names = agent_names(self.model.robots)
+        self.shared = self.model.settings.learning.shared_table
         self.q = self.model.new_q()
         self.rng = seed_state(seed)
-        self.li = np.zeros((2, N_LI), dtype=np.int64)
-        self.lf = np.zeros((2, N_LF))
+        self.li = np.zeros((self.model.robots, N_LI), dtype=np.int64)
+        self.lf = np.zeros((self.model.robots, N_LF))
         self.w = np.zeros(self.q.shape[2])
         self.shape = state_shape(self.model.settings)
         self.case_a = self.model.settings.case.name == "A"
         self.start_trial()
 
     def start_trial(self) -> None:
-        for i in range(2):
+        for i in range(self.model.robots):
             reset_learner(i, self.li, self.lf)
+
+    def table(self, i: int) -> int:
+        return 0 if self.shared else i
 
     def state(self, observation: Any) -> int:
         """Flat state index of an observation (MultiDiscrete vector or Discrete index)."""
@@ -58,7 +67,7 @@ class SMDPQLearners:
         Returns (actions, choices) where choices[agent] = (executed, selfish, request).
         """
         actions, choices = {}, {}
-        for i, agent in enumerate(AGENTS):
+        for i, agent in enumerate(self.names):
             if agent not in observations:
                 continue
             if not infos[agent]["decision"]:
@@ -66,8 +75,8 @@ class SMDPQLearners:
                 continue
             s = self.state(observations[agent])
             seen = self.request(observations[agent])
-            a, selfish = choose(self.q, i, s, seen, self.li, self.lf, self.model.p,
-                                self.rng, self.w)  # fmt: skip
+            a, selfish = choose(self.q, self.table(i), i, s, seen, self.li, self.lf,
+                                self.model.p, self.rng, self.w)  # fmt: skip
             actions[agent] = int(a)
             choices[agent] = (int(a), int(selfish), seen)
         return actions, choices
@@ -75,9 +84,9 @@ class SMDPQLearners:
     def learn(self, observations: dict, rewards: dict, terminations: dict,
               truncations: dict) -> None:  # fmt: skip
         """Credit each agent's reward (Eq. 1); close transitions that end (Eq. 2)."""
-        for i, agent in enumerate(AGENTS):
+        for i, agent in enumerate(self.names):
             if agent not in rewards:
                 continue
-            credit(self.q, i, float(rewards[agent]), bool(terminations[agent]),
+            credit(self.q, self.table(i), i, float(rewards[agent]), bool(terminations[agent]),
                    bool(truncations[agent]), self.state(observations[agent]), self.li,
                    self.lf, self.model.p)  # fmt: skip

@@ -3,7 +3,8 @@
 The environment calls the very functions the compiled trial loop calls
 (:func:`bodyexp.kernel.reset`, :func:`bodyexp.kernel.apply_action`,
 :func:`bodyexp.kernel.advance`, :func:`bodyexp.sensing.observe`); only the choice of
-actions comes from outside. One ``step`` is one decision cycle dt for both robots.
+actions comes from outside. One ``step`` is one decision cycle dt for every robot; the
+agents are ``robot_0 .. robot_<n-1>``, as many as the scenario has robots.
 
 SMDP semantics: an agent's action takes effect only at a *decision point*, a step where
 its discrete state differs from its state at its previous decision (``infos[agent]
@@ -34,13 +35,16 @@ from ..model.layout import (
     CASE_A,
     DSTATE,
     HEAD,
-    N_BUF,
     N_RF,
     N_RI,
     OUTCOMES,
+    PERCEIVED,
     RUNNING,
+    SEEN,
+    SENDER,
     SIGNAL,
     SPEED,
+    TARGET,
     TIMEOUT,
     X,
     Y,
@@ -49,12 +53,12 @@ from ..model.layout import (
 )
 from ..model.run import Model
 from ..model.sensing import observe
-
-AGENTS = ("robot_0", "robot_1")
+from .agents import agent_names
 
 
 class BodyExpEnv(ParallelEnv):
-    """Two robots, a straightway or a crossroad; observations are Table 2's state."""
+    """The robots of a scenario (the paper's straightway or crossroad, or any other);
+    observations are Table 2's state."""
 
     metadata: ClassVar[dict] = {
         "name": "bodyexp_v0", "render_modes": ["rgb_array"], "is_parallelizable": True}  # fmt: skip
@@ -65,24 +69,25 @@ class BodyExpEnv(ParallelEnv):
             raise ValueError(f"render_mode = {render_mode!r} is not allowed: None or 'rgb_array'")
         self.settings = (settings or Settings()).validate()
         self.model = Model.build(self.settings)
+        n = self.model.robots
+        self.names = agent_names(n)
         self.render_mode = render_mode
         self.flat_observation = flat_observation
-        self.possible_agents = list(AGENTS)
+        self.possible_agents = list(self.names)
         self.agents: list[str] = []
         self._shape = state_shape(self.settings)
         n_states = math.prod(self._shape)
         obs_space = spaces.Discrete(n_states) if flat_observation else spaces.MultiDiscrete(
             np.array(self._shape, dtype=np.int64))  # fmt: skip
-        self.observation_spaces = {a: obs_space for a in AGENTS}
-        self.action_spaces = {a: spaces.Discrete(n_actions(self.settings)) for a in AGENTS}
-        self.rf = np.zeros((2, N_RF))
-        self.ri = np.zeros((2, N_RI), dtype=np.int64)
-        self._reward = np.zeros(2)
-        self._buf = np.zeros(N_BUF)
-        self._event = np.zeros(2, dtype=np.int64)
-        self._state = np.zeros(2, dtype=np.int64)
+        self.observation_spaces = {a: obs_space for a in self.names}
+        self.action_spaces = {a: spaces.Discrete(n_actions(self.settings)) for a in self.names}
+        self.rf = np.zeros((n, N_RF))
+        self.ri = np.zeros((n, N_RI), dtype=np.int64)
+        self._reward = np.zeros(n)
+        self._event = np.zeros(n, dtype=np.int64)
+        self._state = np.zeros(n, dtype=np.int64)
         self.t = 0
-        self._trails: list[list[tuple[float, float]]] = [[], []]
+        self._trails: list[list[tuple[float, float]]] = [[] for _ in range(n)]
         self._answers: dict[int, tuple[int, bool]] = {}  # sender -> (move, accepted)
         self._fig = None
         self._scene = None
@@ -95,34 +100,34 @@ class BodyExpEnv(ParallelEnv):
 
     # --- the API ---------------------------------------------------------------------
     def reset(self, seed: int | None = None, options: dict | None = None):
-        """Both robots at their starts. The dynamics use no random numbers; ``seed``
-        seeds the action spaces (for ``sample()``)."""
+        """Every robot at its start. The dynamics use no random numbers; ``seed`` seeds
+        the action spaces (for ``sample()``)."""
         if seed is not None:
-            for k, a in enumerate(AGENTS):
+            for k, a in enumerate(self.names):
                 self.action_spaces[a].seed(seed + k)
                 self.observation_spaces[a].seed(seed + k)
         m = self.model
         w = m.world
-        reset(self.rf, self.ri, w.segments, w.starts, w.goals, m.head0, m.p, self._buf)
+        reset(self.rf, self.ri, w.segments, w.starts, w.goals, m.head0, m.p)
         self.t = 0
-        self.agents = list(AGENTS)
+        self.agents = list(self.names)
         self._trails = [[(float(x), float(y))] for x, y in w.starts]
         self._answers = {}
-        for i in range(2):
+        for i in range(len(self.names)):
             self._state[i] = self._observe(i)
-        obs = {a: self._obs(i) for i, a in enumerate(AGENTS)}
-        infos = {a: self._info(i, -1, None, NO_EVENT, None) for i, a in enumerate(AGENTS)}
+        obs = {a: self._obs(i) for i, a in enumerate(self.names)}
+        infos = {a: self._info(i, -1, None, NO_EVENT, None) for i, a in enumerate(self.names)}
         return obs, infos
 
     def step(self, actions: dict[str, Any]):
         m = self.model
-        alive = [AGENTS.index(a) for a in self.agents]
+        alive = [self.names.index(a) for a in self.agents]
         executed = {i: -1 for i in alive}
         accepted: dict[int, bool | None] = {i: None for i in alive}
         seen = {i: self._request_seen(i) for i in alive}
         decisions = {i: self._is_decision(i) for i in alive}
         for i in alive:
-            agent = AGENTS[i]
+            agent = self.names[i]
             if agent not in actions:
                 raise ValueError(f"step: no action for {agent}; agents are {self.agents}")
             a = actions[agent]
@@ -137,26 +142,27 @@ class BodyExpEnv(ParallelEnv):
                 self._answers.pop(i, None)  # a new decision: any earlier answer is stale
                 if seen[i] >= 0:
                     accepted[i] = a == seen[i]
-                    self._answers[1 - i] = (int(seen[i]), bool(accepted[i]))
+                    self._answers[int(self.ri[i, SENDER])] = (int(seen[i]), bool(accepted[i]))
         status = advance(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,
-                         m.sin_t, self._reward, self._event, self._buf)  # fmt: skip
+                         m.sin_t, self._reward, self._event, self.model.robots)  # fmt: skip
         self.t += 1
         ends = status != RUNNING or self.t >= int(self.settings.run.max_steps)
         outcome = None
         if ends:
             outcome = OUTCOMES[TIMEOUT if status == RUNNING else status]
-        for i in range(2):
+        for i in range(len(self.names)):
             self._trails[i].append((float(self.rf[i, X]), float(self.rf[i, Y])))
             self._state[i] = self._observe(i)
         obs, rewards, terms, truncs, infos = {}, {}, {}, {}, {}
         for i in alive:
-            a = AGENTS[i]
+            a = self.names[i]
             obs[a] = self._obs(i)
             rewards[a] = float(self._reward[i])
             terms[a] = bool(self._event[i] != NO_EVENT)
             truncs[a] = bool(ends and not terms[a])
             infos[a] = self._info(i, executed[i], accepted[i], int(self._event[i]), outcome)
-        self.agents = [AGENTS[i] for i in alive if not (terms[AGENTS[i]] or truncs[AGENTS[i]])]
+        self.agents = [self.names[i] for i in alive
+                       if not (terms[self.names[i]] or truncs[self.names[i]])]  # fmt: skip
         return obs, rewards, terms, truncs, infos
 
     # --- helpers ---------------------------------------------------------------------
@@ -174,9 +180,10 @@ class BodyExpEnv(ParallelEnv):
         return bool(self.ri[i, ACTIVE] == 1 and self._state[i] != self.ri[i, DSTATE])
 
     def _request_seen(self, i: int) -> int:
+        """The request robot ``i`` saw at its last observation (case A), -1 none."""
         if int(self.model.p[CASE]) != CASE_A:
             return -1
-        return int(self.ri[1 - i, SIGNAL])
+        return int(self.ri[i, SEEN])
 
     def _info(self, i: int, executed: int, accepted: bool | None, event: int,
               outcome: str | None) -> dict[str, Any]:  # fmt: skip
@@ -184,7 +191,9 @@ class BodyExpEnv(ParallelEnv):
             "decision": self._is_decision(i),
             "state": int(self._state[i]),
             "request": self._request_seen(i),
-            "message": int(self.ri[1 - i, SIGNAL]),
+            "message": int(self.ri[i, SEEN]),
+            "perceived": int(self.ri[i, PERCEIVED]),
+            "sender": int(self.ri[i, SENDER]),
             "executed": executed,
             "accepted": accepted,
             "event": {NO_EVENT: None, REACHED: "goal"}.get(event, "collision"),
@@ -196,35 +205,41 @@ class BodyExpEnv(ParallelEnv):
         """An RGB frame (``render_mode="rgb_array"``) drawn by :class:`bodyexp.draw.Scene`."""
         if self.render_mode is None:
             return None
-        from ..views.draw import RequestView, RobotView, Scene, figure_rgb
+        from ..views.draw import (
+            RequestView,
+            RobotView,
+            Scene,
+            figure_rgb,
+            figure_size,
+            leave_room,
+        )
 
         if self._fig is None:
             from matplotlib.backends.backend_agg import FigureCanvasAgg
             from matplotlib.figure import Figure
 
-            w, h = self.model.world.size
-            self._fig = Figure(figsize=(6, 6 * h / w + 0.8))
+            self._fig = Figure(figsize=figure_size(self.model.world))
             FigureCanvasAgg(self._fig)
             ax = self._fig.add_subplot()
             s = self.settings
             self._scene = Scene(ax, self.model.world, s, title=f"{s.world.name}, width "
                                 f"{s.world.width:g} mm, case {s.case.name}")  # fmt: skip
-            self._fig.tight_layout()
+            leave_room(self._fig)
         n_head = len(self.model.cos_t)
         robots = [
             RobotView(float(self.rf[i, X]), float(self.rf[i, Y]),
                       360.0 * float(self.ri[i, HEAD]) / n_head, float(self.rf[i, SPEED]),
                       np.array(self._trails[i]), bool(self.ri[i, ACTIVE]))
-            for i in range(2)
+            for i in range(len(self.names))
         ]  # fmt: skip
         reqs = []
-        for k in range(2):
-            move = int(self.ri[k, SIGNAL])
-            if self._request_seen(1 - k) >= 0:
-                answer = self._answers.get(k)
-                reqs.append(
-                    RequestView(k, move, answer[1] if answer and answer[0] == move else None)
-                )
+        if int(self.model.p[CASE]) == CASE_A:
+            for k in range(len(self.names)):
+                move, to = int(self.ri[k, SIGNAL]), int(self.ri[k, TARGET])
+                if move >= 0 and to >= 0:
+                    answer = self._answers.get(k)
+                    accepted = answer[1] if answer and answer[0] == move else None
+                    reqs.append(RequestView(k, move, accepted, to))
         self._scene.update(robots, reqs, f"step {self.t}")
         return figure_rgb(self._fig)
 

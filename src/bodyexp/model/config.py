@@ -17,9 +17,14 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from .errors import SettingsError
+
+#: The paper's worlds (shipped scenarios); any other shipped scenario or a scenario file
+#: may be named too (see bodyexp.model.scenario).
 WORLDS = ("straightway", "crossroad")
 CASES = ("A", "B", "C")
 ADJUSTMENT_RULES = ("boltzmann", "greedy", "always", "never")
+PERCEPTIONS = ("nearest", "nearest-ahead")
 
 
 #: Largest length of a map, mm (10 km), and largest speed or body size: beyond them
@@ -30,10 +35,6 @@ MAX_REWARD = 1e6
 #: Largest step limit of a trial, and largest integer setting otherwise.
 MAX_STEPS = 10_000_000
 MAX_INT = 10**9
-
-
-class SettingsError(ValueError):
-    """A setting is unknown or has a bad value; the message names it."""
 
 
 def _check(cond: bool, key: str, allowed: str, value: Any) -> None:
@@ -55,20 +56,27 @@ def _within(key: str, value: Any, lo: float, hi: float, *, lo_open: bool = False
 
 @dataclass(frozen=True)
 class WorldSettings:
-    """The map the robots move in."""
+    """The map the robots move in: a scenario and the parameters it takes."""
 
     name: str = "straightway"
-    """Map: 'straightway' or 'crossroad' (P: Fig. 6)."""
+    """Scenario: 'straightway' or 'crossroad' (P: Fig. 6), another shipped scenario
+    (`bodyexp scenario list`), or a scenario file (.toml)."""
     width: float = 1500.0
-    """Road width x, mm (P: swept 800..3000 in Sim. 1, 600..3000 in Sim. 2)."""
+    """Road width x, mm (P: swept 800..3000 in Sim. 1, 600..3000 in Sim. 2); the
+    scenario's parameter `width`."""
     length: float = 3000.0
-    """Length of the straightway and side of the crossroad square, mm
-    (P for the crossroad; D for the straightway)."""
+    """Length of the straightway and side of the crossroad square, mm (P for the
+    crossroad; D for the straightway); the scenario's parameter `length`."""
     start_offset: float = 500.0
-    """Distance of each start from its end of the road, mm (P)."""
+    """Distance of each start from its end of the road, mm (P); the scenario's
+    parameter `offset`."""
+    robots: int = 0
+    """Number of robots, for a scenario that generates them (2..16); 0 = the scenario's
+    own (P: 2 in the paper's worlds)."""
 
     def validate(self) -> None:
-        _check(self.name in WORLDS, "world.name", f"one of {', '.join(WORLDS)}", self.name)
+        _check(isinstance(self.name, str) and self.name.strip() != "", "world.name",
+               "a scenario name or file", self.name)  # fmt: skip
         _within("world.length", self.length, 0, MAX_LENGTH, lo_open=True, unit="mm")
         _within("world.width", self.width, 0, MAX_LENGTH, lo_open=True, unit="mm")
         _check(
@@ -77,13 +85,8 @@ class WorldSettings:
             f"between 0 and half the length ({self.length / 2:g} mm)",
             self.start_offset,
         )
-        if self.name == "crossroad":
-            _check(
-                self.width <= self.length,
-                "world.width",
-                f"<= world.length ({self.length:g} mm) for a crossroad",
-                self.width,
-            )
+        _check(self.robots == 0 or 2 <= self.robots <= 16, "world.robots",
+               "0 (the scenario's own) or an integer in [2, 16]", self.robots)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -154,6 +157,10 @@ class SensingSettings:
     """Own speed counts as 'fast' at or above this, mm/s (D)."""
     goal_tolerance: float = 150.0
     """A goal is reached when the centre is within this distance of it, mm (D)."""
+    perceive: str = "nearest"
+    """With more than two robots, the "other robot" of Table 2: 'nearest' (D), or
+    'nearest-ahead' (the nearest one less than 90 degrees off the heading; the nearest
+    one when none is)."""
 
     def validate(self) -> None:
         for key in ("other_sectors", "goal_sectors", "wall_sectors"):
@@ -165,6 +172,8 @@ class SensingSettings:
         _within("sensing.fast_speed", self.fast_speed, 0, MAX_LENGTH, unit="mm/s")
         _within("sensing.goal_tolerance", self.goal_tolerance, 0, MAX_LENGTH, lo_open=True,
                 unit="mm")  # fmt: skip
+        _check(self.perceive in PERCEPTIONS, "sensing.perceive",
+               f"one of {', '.join(PERCEPTIONS)}", self.perceive)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -186,6 +195,9 @@ class LearningSettings:
     """Reward of a robot that collides with the other robot or a wall (P)."""
     q_init: float = 0.0
     """Initial value of every Q-table entry (D)."""
+    shared_table: bool = False
+    """One Q-table shared by all robots instead of one each (D: one each, P for two
+    robots)."""
 
     def validate(self) -> None:
         _within("learning.alpha", self.alpha, 0, 1, lo_open=True)
@@ -286,36 +298,17 @@ class Settings:
             for name, typ in _field_types(type(section)).items():
                 _coerce(f"{f.name}.{name}", typ, getattr(section, name))
             section.validate()
-        r = self.robot.diameter / 2
-        _check(
-            self.world.width >= self.robot.diameter,
-            "world.width",
-            f">= robot.diameter ({self.robot.diameter:g} mm): the road must fit a robot",
-            self.world.width,
-        )
-        _check(
-            self.world.start_offset >= r,
-            "world.start_offset",
-            f">= the robot radius ({r:g} mm)",
-            self.world.start_offset,
-        )
-        _check(
-            self.world.length - 2 * self.world.start_offset >= self.robot.diameter,
-            "world.start_offset",
-            f"<= (world.length - robot.diameter) / 2 = "
-            f"{(self.world.length - self.robot.diameter) / 2:g} mm: the robots must start at "
-            "least a diameter apart",
-            self.world.start_offset,
-        )
-        n = 180.0 / self.robot.turn_step
-        _check(
-            abs(n - round(n)) < 1e-9,
-            "robot.turn_step",
-            "a divisor of 180 degrees in the paper's worlds (the robots start facing each "
-            "other, at 0 and 180 degrees)",
-            self.robot.turn_step,
-        )
+        self.build_world()  # the scenario with these parameters: refused here if unusable
         return self
+
+    def build_world(self):
+        """The world of ``world.name`` with these settings' parameters (checked)."""
+        from .scenario import build
+
+        ws = self.world
+        return build(ws.name, {"width": ws.width, "length": ws.length,
+                               "offset": ws.start_offset, "robots": ws.robots or None},
+                     self.robot.diameter, self.robot.turn_step)  # fmt: skip
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
         return dataclasses.asdict(self)
@@ -325,8 +318,11 @@ class Settings:
 
     @property
     def hash(self) -> str:
-        """A stable 16-hex-digit hash of every setting."""
-        return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
+        """A stable 16-hex-digit hash of every setting and of the scenario's text."""
+        from .scenario import digest
+
+        text = self.to_json() + digest(self.world.name)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def replace(self, **changes: Any) -> Settings:
         """A copy with dotted keys changed, e.g. ``replace(**{"world.width": 900})``."""

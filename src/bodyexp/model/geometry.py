@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .jit import jit, jit_inline
-from .predicates import FILTER, sign_sum4, two_prod, two_sum
+from .predicates import EPS, FILTER, sign_sum4, two_prod, two_sum
 
 
 @jit_inline
@@ -68,14 +70,14 @@ def _point(x, y, px, py):
     return dx * dx + dy * dy, True, px, x, py, y
 
 
-@jit
-def nearer(d2a, offa, pa, qa, ra, sa, d2b, offb, pb, qb, rb, sb, buf):
+@jit_inline
+def nearer(d2a, offa, pa, qa, ra, sa, d2b, offb, pb, qb, rb, sb):
     """Compare two candidates of :func:`segment_point`: -1 when a is nearer, 1 when b
     is, 0 when they are equally near.
 
-    Squared distances that differ by more than their rounding decide at once. Closer
-    than that, offsets are compared exactly (``buf``: scratch of at least 64 floats); an
-    oblique wall's foot is compared in floating point.
+    Squared distances that differ by more than their rounding decide at once; closer
+    than that, :func:`nearer_exact` decides. An oblique wall's foot is compared in
+    floating point.
     """
     if d2a < d2b * (1.0 - FILTER):
         return -1
@@ -83,15 +85,59 @@ def nearer(d2a, offa, pa, qa, ra, sa, d2b, offb, pb, qb, rb, sb, buf):
         return 1
     if not (offa and offb):
         return -1 if d2a < d2b else (1 if d2b < d2a else 0)
+    return nearer_exact(pa, qa, ra, sa, pb, qb, rb, sb)
+
+
+@jit
+def nearer_exact(pa, qa, ra, sa, pb, qb, rb, sb):
+    """sign(|(pa - qa, ra - sa)|^2 - |(pb - qb, rb - sb)|^2), exactly.
+
+    A call of its own, of numbers only (cheap, and rarely made): axis-aligned offsets
+    and mirror images decide by comparing differences; otherwise double-double lengths
+    decide unless the two agree to 1e-31; then an exact sum of 24 floats does.
+    """
     if pa == qa and pb == qb:  # both straight up or down: compare |r - s| exactly
         return _compare_abs(ra, sa, rb, sb)
     if ra == sa and rb == sb:
         return _compare_abs(pa, qa, pb, qb)
+    # the four differences exactly, as (high, low) pairs
+    xa, xal = _abs_pair(pa, qa)
+    ya, yal = _abs_pair(ra, sa)
+    xb, xbl = _abs_pair(pb, qb)
+    yb, ybl = _abs_pair(rb, sb)
+    if (xa == xb and xal == xbl and ya == yb and yal == ybl) or (
+        xa == yb and xal == ybl and ya == xb and yal == xbl
+    ):
+        return 0  # the same lengths (mirror images): equally near
+    ah, al = _norm2_dd(xa, xal, ya, yal)
+    bh, bl = _norm2_dd(xb, xbl, yb, ybl)
+    dh, dl = two_sum(ah, -bh)
+    d = dh + (dl + (al - bl))
+    if abs(d) > 16.0 * EPS * EPS * (ah + bh):
+        return -1 if d < 0.0 else 1
+    buf = np.empty(48)
     n = _squares(pa, qa, 1.0, buf, 0)
     n = _squares(ra, sa, 1.0, buf, n)
     n = _squares(pb, qb, -1.0, buf, n)
     n = _squares(rb, sb, -1.0, buf, n)
     return sign_of_sum(buf, n)
+
+
+@jit_inline
+def _norm2_dd(x, xl, y, yl):
+    """(x + xl)**2 + (y + yl)**2 in double-double (the squares of the low parts,
+    below 1e-32 of the whole, left out)."""
+    p1, e1 = two_prod(x, x)
+    p2, e2 = two_prod(y, y)
+    h, lo = two_sum(p1, p2)
+    return two_sum(h, lo + e1 + e2 + 2.0 * (x * xl + y * yl))
+
+
+@jit_inline
+def _abs_pair(a, b):
+    """|a - b| exactly, as (high, low) with high = fl(|a - b|)."""
+    h, lo = two_sum(a, -b)
+    return (h, lo) if h >= 0.0 else (-h, -lo)
 
 
 @jit_inline
@@ -129,6 +175,8 @@ def sign_of_sum(buf, n):
     m = 0
     for i in range(n):
         x = buf[i]
+        if x == 0.0:
+            continue
         j = 0
         for k in range(m):
             y = buf[n + k]

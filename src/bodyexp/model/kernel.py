@@ -15,6 +15,11 @@ from .jit import jit, jit_inline, unmanaged
 from .layout import (
     ACTION,
     ACTIVE,
+    B_ACC,
+    B_DEC,
+    B_REACHED,
+    B_REF,
+    B_SENT,
     CASE,
     CASE_A,
     CASE_B,
@@ -31,26 +36,25 @@ from .layout import (
     MAX_STEPS,
     MU_MM,
     N_ACTIONS,
-    N_BUF,
     N_HEAD,
     N_LF,
     N_LI,
     N_MOVES,
     N_RF,
     N_RI,
+    N_ROBOTS,
     N_TRAJ,
-    R_ACC,
+    PERCEIVED,
     R_COLL,
-    R_DEC,
     R_OUTCOME,
-    R_REACHED,
-    R_REF,
-    R_SENT,
     R_STEPS,
     RADIUS,
     RIGHT,
     ROBOT_COLLISION,
     RUNNING,
+    SEEN,
+    SENDER,
+    SHARED,
     SIG_AGE,
     SIGNAL,
     SLOWER,
@@ -60,13 +64,17 @@ from .layout import (
     T_ACTION,
     T_DECIDED,
     T_HEAD,
+    T_PERCEIVED,
     T_REWARD,
     T_SEEN,
     T_SELFISH,
+    T_SENDER,
     T_SIGNAL,
     T_SPEED,
+    T_TARGET,
     T_X,
     T_Y,
+    TARGET,
     TIMEOUT,
     V0,
     VMAX,
@@ -81,22 +89,21 @@ from .layout import (
     X,
     Y,
 )
-from .learning import choose, credit, reset_learner
-from .sensing import observe, sense_wall
+from .learning import choose, close, credit, reset_learner
+from .sensing import observe, perceive, sense_wall
 
 #: Per-robot events of a step.
 NO_EVENT, COLLIDED, REACHED = 0, 1, 2
 
 
-@jit_inline
-def reset(rf, ri, segments, starts, goals, head0, p, buf):
-    """Put both robots at their starts, heading ``head0``, at the initial speed.
-    ``buf`` is scratch space of ``N_BUF`` floats."""
-    for i in range(2):
+@jit
+def reset(rf, ri, segments, starts, goals, head0, p):
+    """Put every robot at its start, heading ``head0``, at the initial speed."""
+    for i in range(int(p[N_ROBOTS])):
         rf[i, X] = starts[i, 0]
         rf[i, Y] = starts[i, 1]
         ri[i, HEAD] = head0[i]
-        _sense_wall(i, rf, ri, segments, p, buf)
+        _sense_wall(i, rf, ri, segments, p)
         rf[i, SPEED] = p[V0]
         rf[i, DGOAL] = distance(starts[i, 0], starts[i, 1], goals[i, 0], goals[i, 1])
         ri[i, ACTIVE] = 1
@@ -104,11 +111,14 @@ def reset(rf, ri, segments, starts, goals, head0, p, buf):
         ri[i, SIG_AGE] = 0
         ri[i, DSTATE] = -1
         ri[i, ACTION] = -1
+        ri[i, TARGET] = -1
+    for i in range(int(p[N_ROBOTS])):  # with every robot in place: whom each perceives
+        perceive(i, rf, ri, p)
 
 
 @jit_inline
-def _sense_wall(i, rf, ri, segments, p, buf):
-    d, wp, wq, wr, ws = sense_wall(rf[i, X], rf[i, Y], ri[i, HEAD], segments, p, buf)
+def _sense_wall(i, rf, ri, segments, p):
+    d, wp, wq, wr, ws = sense_wall(rf[i, X], rf[i, Y], ri[i, HEAD], segments, p)
     rf[i, WALL_D] = d
     rf[i, WALL_P] = wp
     rf[i, WALL_Q] = wq
@@ -124,7 +134,8 @@ def apply_action(i, a, rf, ri, p):
     A move (0..4) changes the robot's own speed or heading once. In case A it also
     withdraws the robot's request; in case B it is broadcast as the robot's latest
     move. Speech (5..9, case A) leaves the robot's motion unchanged and makes the
-    request "please do move a - 5" visible to the other robot.
+    request "please do move a - 5" visible to the robot it perceives (as of its last
+    observation), its addressee.
     """
     case = int(p[CASE])
     if a < N_MOVES:
@@ -144,55 +155,62 @@ def apply_action(i, a, rf, ri, p):
     else:
         ri[i, SIGNAL] = a - N_MOVES
         ri[i, SIG_AGE] = 0
+        ri[i, TARGET] = ri[i, PERCEIVED]
     ri[i, ACTION] = a
 
 
 @jit_inline
-def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event, buf):
-    """Move both robots by one cycle dt; detect collisions and goals; reward (Eq. 4).
-    ``buf`` is scratch space of ``N_BUF`` floats.
+def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event, n):
+    """Move every robot by one cycle dt; detect collisions and goals; reward (Eq. 4).
 
-    Writes each robot's ``reward`` and ``event`` (NO_EVENT, COLLIDED, REACHED; only
-    for robots that were active) and returns the trial's status: RUNNING, GOAL (both
-    at their goals), ROBOT_COLLISION or WALL_COLLISION.
+    ``n`` is the number of robots (``p[N_ROBOTS]``; a constant where the trial loop is
+    compiled for one number). Writes each robot's ``reward`` and ``event`` (NO_EVENT,
+    COLLIDED, REACHED; only
+    for robots that were active) and returns the trial's status: RUNNING, GOAL (every
+    robot at its goal), ROBOT_COLLISION (any two robots closer than a diameter; both
+    collide) or WALL_COLLISION.
     """
     dt = p[DT]
-    for i in range(2):
+    life = int(p[LIFETIME])
+    for i in range(n):
         reward[i] = 0.0
         event[i] = NO_EVENT
         if ri[i, ACTIVE] == 1:
             h = ri[i, HEAD]
             rf[i, X] += rf[i, SPEED] * dt * cos_t[h]
             rf[i, Y] += rf[i, SPEED] * dt * sin_t[h]
-    life = int(p[LIFETIME])
-    for i in range(2):
         if ri[i, SIGNAL] >= 0:
             ri[i, SIG_AGE] += 1
             if life > 0 and ri[i, SIG_AGE] > life:
                 ri[i, SIGNAL] = -1
-    robot_hit = distance(rf[0, X], rf[0, Y], rf[1, X], rf[1, Y]) < p[DIAMETER]
+    robot_hit = False
+    for a in range(n - 1):
+        for b in range(a + 1, n):
+            if distance(rf[a, X], rf[a, Y], rf[b, X], rf[b, Y]) < p[DIAMETER]:
+                event[a] = COLLIDED
+                event[b] = COLLIDED
+                robot_hit = True
     wall_hit = False
-    for i in range(2):
+    n_active = 0
+    for i in range(n):
         if ri[i, ACTIVE] == 0:
+            event[i] = NO_EVENT  # a robot at its goal is an obstacle, no learner
             continue
-        dw = _sense_wall(i, rf, ri, segments, p, buf)
+        dw = _sense_wall(i, rf, ri, segments, p)
         dg = distance(rf[i, X], rf[i, Y], goals[i, 0], goals[i, 1])
-        if robot_hit or dw < p[RADIUS]:
+        if event[i] == COLLIDED or dw < p[RADIUS]:
             wall_hit = wall_hit or dw < p[RADIUS]
             reward[i] = p[R_COLL]
             event[i] = COLLIDED
         else:
             reward[i] = p[MU_MM] * (rf[i, DGOAL] - dg)
             if dg <= p[GOAL_TOL]:
+                # an arrived robot stops, stays an obstacle, and stops talking
                 event[i] = REACHED
+                ri[i, ACTIVE] = 0
+                rf[i, SPEED] = 0.0
+                ri[i, SIGNAL] = -1
         rf[i, DGOAL] = dg
-    n_active = 0
-    for i in range(2):
-        if event[i] == REACHED:
-            # an arrived robot stops, stays an obstacle, and stops talking
-            ri[i, ACTIVE] = 0
-            rf[i, SPEED] = 0.0
-            ri[i, SIGNAL] = -1
         n_active += ri[i, ACTIVE]
     if robot_hit:
         return ROBOT_COLLISION
@@ -201,90 +219,6 @@ def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event, buf):
     if n_active == 0:
         return GOAL
     return RUNNING
-
-
-@jit
-def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, rec_f, traj,
-               req_types, rf, ri, li, lf, reward, event, tmp, w, buf):  # fmt: skip
-    """One trial with learning; per-trial counts into ``rec_i`` / ``rec_f`` (one row).
-
-    ``req_types`` (5 x 3) accumulates, per requested move, how often it was sent, seen
-    by the receiver at a decision, and accepted. ``traj`` (rows x 2*N_TRAJ) receives
-    the trajectory when it has rows, else nothing. The robot, learner and step arrays
-    (``rf`` .. ``event``, ``tmp`` 3 x 2 ints, ``w``, ``buf``) are work space of the caller's.
-    Returns the number of steps.
-    """
-    # views that numba does not reference-count (see bodyexp.jit.unmanaged); the
-    # caller holds every array for the duration of the call
-    segments, starts, goals = unmanaged(segments), unmanaged(starts), unmanaged(goals)
-    head0, cos_t, sin_t, p = unmanaged(head0), unmanaged(cos_t), unmanaged(sin_t), unmanaged(p)
-    q, rng, rec_i, rec_f = unmanaged(q), unmanaged(rng), unmanaged(rec_i), unmanaged(rec_f)
-    traj, req_types, w = unmanaged(traj), unmanaged(req_types), unmanaged(w)
-    rf, ri, li, lf = unmanaged(rf), unmanaged(ri), unmanaged(li), unmanaged(lf)
-    reward, event, tmp, buf = unmanaged(reward), unmanaged(event), unmanaged(tmp), unmanaged(buf)
-    obs = tmp[0]
-    seen = tmp[1]
-    was_active = tmp[2]
-    reset(rf, ri, segments, starts, goals, head0, p, buf)
-    for i in range(2):
-        reset_learner(i, li, lf)
-    for c in range(rec_i.shape[0]):
-        rec_i[c] = 0
-    rec_f[0] = 0.0
-    rec_f[1] = 0.0
-    case_a = int(p[CASE]) == CASE_A
-    max_steps = int(p[MAX_STEPS])
-    record = traj.shape[0] > 0
-    status = RUNNING
-    t = 0
-    while status == RUNNING and t < max_steps:
-        # every robot perceives the world as it stands; then the robots whose state
-        # changed decide, simultaneously
-        for i in range(2):
-            obs[i] = observe(i, rf, ri, goals, p) if ri[i, ACTIVE] else -1
-            seen[i] = ri[1 - i, SIGNAL] if case_a else -1
-        for i in range(2):
-            decided = False
-            selfish = -1
-            if ri[i, ACTIVE] == 1 and obs[i] != ri[i, DSTATE]:
-                a, selfish = choose(q, i, obs[i], seen[i], li, lf, p, rng, w)
-                apply_action(i, a, rf, ri, p)
-                ri[i, DSTATE] = obs[i]
-                rec_i[R_DEC + i] += 1
-                if a >= N_MOVES:
-                    rec_i[R_SENT + i] += 1
-                    req_types[a - N_MOVES, 0] += 1
-                if seen[i] >= 0:
-                    req_types[seen[i], 1] += 1
-                    if a == seen[i]:
-                        rec_i[R_ACC + i] += 1
-                        req_types[seen[i], 2] += 1
-                    else:
-                        rec_i[R_REF + i] += 1
-                decided = True
-            if record:
-                _record(traj, t, i, rf, ri, decided, selfish, seen[i])
-            was_active[i] = ri[i, ACTIVE]
-        status = advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event, buf)
-        t += 1
-        ends = status != RUNNING or t >= max_steps
-        for i in range(2):
-            if was_active[i] == 0:
-                continue
-            rec_f[i] += reward[i]
-            if event[i] == REACHED:
-                rec_i[R_REACHED + i] = 1
-            if record:
-                traj[t - 1, i * N_TRAJ + T_REWARD] = reward[i]
-            truncated = ends and event[i] == NO_EVENT
-            s_next = observe(i, rf, ri, goals, p) if truncated else 0
-            credit(q, i, reward[i], event[i] != NO_EVENT, truncated, s_next, li, lf, p)
-    if record:
-        for i in range(2):
-            _record(traj, t, i, rf, ri, False, -1, -1)
-    rec_i[R_OUTCOME] = TIMEOUT if status == RUNNING else status
-    rec_i[R_STEPS] = t
-    return t
 
 
 @jit_inline
@@ -302,40 +236,164 @@ def _record(traj, t, i, rf, ri, decided, selfish, seen):
     traj[t, o + T_SEEN] = seen
     traj[t, o + T_SIGNAL] = ri[i, SIGNAL]
     traj[t, o + T_REWARD] = 0.0
+    traj[t, o + T_TARGET] = ri[i, TARGET] if ri[i, SIGNAL] >= 0 else -1
+    traj[t, o + T_SENDER] = ri[i, SENDER]
+    traj[t, o + T_PERCEIVED] = ri[i, PERCEIVED]
 
 
-@jit
+def _trial_loop(robots: int):
+    """The trial loop compiled for ``robots`` robots, or for any number (0: read from
+    ``p``). One source; with the number a constant (the paper's two) the compiler unrolls
+    the loops over robots."""
+
+    @jit
+    def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, rec_f, traj,
+                   req_types, rf, ri, li, lf, reward, event, tmp, w):  # fmt: skip
+        """One trial with learning; per-trial counts into ``rec_i`` / ``rec_f`` (one row).
+
+        ``req_types`` (5 x 3) accumulates, per requested move, how often it was sent, seen
+        by the receiver at a decision, and accepted. ``traj`` (rows x n*N_TRAJ) receives
+        the trajectory when it has rows, else nothing. The robot, learner and step arrays
+        (``rf`` .. ``event``, ``tmp`` 4 x n ints, ``w``) are work space of the
+        caller's. Returns the number of steps.
+        """
+        # views that numba does not reference-count (see bodyexp.jit.unmanaged); the
+        # caller holds every array for the duration of the call
+        segments, starts, goals = unmanaged(segments), unmanaged(starts), unmanaged(goals)
+        head0, cos_t, sin_t, p = unmanaged(head0), unmanaged(cos_t), unmanaged(sin_t), unmanaged(p)
+        q, rng, rec_i, rec_f = unmanaged(q), unmanaged(rng), unmanaged(rec_i), unmanaged(rec_f)
+        traj, req_types, w = unmanaged(traj), unmanaged(req_types), unmanaged(w)
+        rf, ri, li, lf = unmanaged(rf), unmanaged(ri), unmanaged(li), unmanaged(lf)
+        reward, event, tmp = unmanaged(reward), unmanaged(event), unmanaged(tmp)
+        n = robots if robots else int(p[N_ROBOTS])
+        shared = p[SHARED] > 0.5
+        r_dec, r_sent, r_acc = 2 + B_DEC * n, 2 + B_SENT * n, 2 + B_ACC * n
+        r_ref, r_reached = 2 + B_REF * n, 2 + B_REACHED * n
+        obs = tmp[0]
+        seen = tmp[1]
+        was_active = tmp[2]
+        truncated = tmp[3]
+        reset(rf, ri, segments, starts, goals, head0, p)
+        for i in range(n):
+            reset_learner(i, li, lf)
+        for c in range(rec_i.shape[0]):
+            rec_i[c] = 0
+        for i in range(n):
+            rec_f[i] = 0.0
+        case_a = int(p[CASE]) == CASE_A
+        max_steps = int(p[MAX_STEPS])
+        record = traj.shape[0] > 0
+        status = RUNNING
+        t = 0
+        ended = False
+        while True:
+            # every robot perceives the world as it stands; then the robots whose state
+            # changed decide, simultaneously, in the order of their numbers
+            for i in range(n):
+                if ri[i, ACTIVE]:
+                    obs[i] = observe(i, rf, ri, goals, p)
+                    seen[i] = ri[i, SEEN] if case_a else -1
+                else:  # at its goal: it perceives nothing any more
+                    obs[i] = -1
+                    seen[i] = -1
+            if ended:
+                # the trial ended for another reason than their own goal or collision: these
+                # robots' transitions bootstrap from the state they have now
+                for i in range(n):
+                    if truncated[i]:
+                        close(q, 0 if shared else i, i, obs[i], False, li, lf, p)
+                break
+            for i in range(n):
+                decided = False
+                selfish = -1
+                if ri[i, ACTIVE] == 1 and obs[i] != ri[i, DSTATE]:
+                    table = 0 if shared else i
+                    a, selfish = choose(q, table, i, obs[i], seen[i], li, lf, p, rng, w)
+                    apply_action(i, a, rf, ri, p)
+                    ri[i, DSTATE] = obs[i]
+                    rec_i[r_dec + i] += 1
+                    if a >= N_MOVES:
+                        rec_i[r_sent + i] += 1
+                        req_types[a - N_MOVES, 0] += 1
+                    if seen[i] >= 0:
+                        req_types[seen[i], 1] += 1
+                        if a == seen[i]:
+                            rec_i[r_acc + i] += 1
+                            req_types[seen[i], 2] += 1
+                        else:
+                            rec_i[r_ref + i] += 1
+                    decided = True
+                if record:
+                    _record(traj, t, i, rf, ri, decided, selfish, seen[i])
+                was_active[i] = ri[i, ACTIVE]
+            status = advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event, n)
+            t += 1
+            ended = status != RUNNING or t >= max_steps
+            for i in range(n):
+                truncated[i] = 0
+                if was_active[i] == 0:
+                    continue
+                rec_f[i] += reward[i]
+                if event[i] == REACHED:
+                    rec_i[r_reached + i] = 1
+                if record:
+                    traj[t - 1, i * N_TRAJ + T_REWARD] = reward[i]
+                credit(q, 0 if shared else i, i, reward[i], event[i] != NO_EVENT, False, 0, li, lf,
+                       p)  # fmt: skip
+                truncated[i] = ended and event[i] == NO_EVENT
+        if record:
+            for i in range(n):
+                _record(traj, t, i, rf, ri, False, -1, -1)
+        rec_i[R_OUTCOME] = TIMEOUT if status == RUNNING else status
+        rec_i[R_STEPS] = t
+        return t
+
+    @jit
+    def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, req_types,
+                   rec_i, rec_f, first, count, traj_trial, traj):  # fmt: skip
+        """See :func:`run_trials` (module level)."""
+        n = robots if robots else int(p[N_ROBOTS])
+        empty = np.zeros((0, traj.shape[1]))
+        rf = np.zeros((n, N_RF))
+        ri = np.zeros((n, N_RI), dtype=np.int64)
+        li = np.zeros((n, N_LI), dtype=np.int64)
+        lf = np.zeros((n, N_LF))
+        reward = np.zeros(n)
+        event = np.zeros(n, dtype=np.int64)
+        tmp = np.zeros((4, n), dtype=np.int64)
+        w = np.zeros(int(p[N_ACTIONS]))
+        streak_len = int(p[STREAK])
+        stop = p[STOP_AT_CONV] > 0.5
+        for k in range(first, first + count):
+            tr = traj if k == traj_trial else empty
+            play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i[k],
+                       rec_f[k], tr, req_types, rf, ri, li, lf, reward, event, tmp, w)  # fmt: skip
+            if rec_i[k, R_OUTCOME] == GOAL:
+                conv[0] += 1
+            else:
+                conv[0] = 0
+            if conv[0] >= streak_len and conv[1] == 0:
+                conv[1] = k + 1
+                if stop:
+                    return k + 1 - first
+        return count
+
+    return run_trials
+
+
+_LOOPS = {2: _trial_loop(2), 0: _trial_loop(0)}
+
+
 def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, req_types, rec_i,
                rec_f, first, count, traj_trial, traj):  # fmt: skip
-    """Trials ``first`` .. ``first + count - 1`` of a learning run.
+    """Trials ``first`` .. ``first + count - 1`` of a learning run, by the loop compiled
+    for two robots or the one for any number (each compiled when first needed).
 
     ``conv`` holds [current streak of goal trials, trials to convergence (0 = not
-    yet)] and carries over between calls, as do ``q``, ``rng`` and ``req_types``. The trajectory of
-    trial ``traj_trial`` goes into ``traj``. Returns the number of trials played (fewer
-    than ``count`` when the run stops at convergence).
+    yet)] and carries over between calls, as do ``q``, ``rng`` and ``req_types``. The
+    trajectory of trial ``traj_trial`` goes into ``traj``. Returns the number of trials
+    played (fewer than ``count`` when the run stops at convergence).
     """
-    empty = np.zeros((0, traj.shape[1]))
-    rf = np.zeros((2, N_RF))
-    ri = np.zeros((2, N_RI), dtype=np.int64)
-    li = np.zeros((2, N_LI), dtype=np.int64)
-    lf = np.zeros((2, N_LF))
-    reward = np.zeros(2)
-    event = np.zeros(2, dtype=np.int64)
-    tmp = np.zeros((3, 2), dtype=np.int64)
-    w = np.zeros(int(p[N_ACTIONS]))
-    buf = np.zeros(N_BUF)
-    streak_len = int(p[STREAK])
-    stop = p[STOP_AT_CONV] > 0.5
-    for k in range(first, first + count):
-        tr = traj if k == traj_trial else empty
-        play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i[k], rec_f[k], tr,
-                   req_types, rf, ri, li, lf, reward, event, tmp, w, buf)  # fmt: skip
-        if rec_i[k, R_OUTCOME] == GOAL:
-            conv[0] += 1
-        else:
-            conv[0] = 0
-        if conv[0] >= streak_len and conv[1] == 0:
-            conv[1] = k + 1
-            if stop:
-                return k + 1 - first
-    return count
+    loop = _LOOPS[2 if int(p[N_ROBOTS]) == 2 else 0]
+    return loop(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, req_types, rec_i,
+                rec_f, first, count, traj_trial, traj)  # fmt: skip

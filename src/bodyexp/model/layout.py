@@ -8,12 +8,13 @@ array ``rf`` and an int array ``ri``. The names below index those arrays.
 from __future__ import annotations
 
 import math
-from decimal import Decimal, localcontext
+from decimal import Decimal
 from fractions import Fraction
 
 import numpy as np
 
-from .config import ADJUSTMENT_RULES, CASES, Settings
+from .angles import OCTANTS, cos_sin
+from .config import ADJUSTMENT_RULES, CASES, PERCEPTIONS, Settings
 
 # --- parameter vector p -------------------------------------------------------
 DT, RADIUS, DIAMETER, VMIN, VMAX, VSTEP, V0 = 0, 1, 2, 3, 4, 5, 6
@@ -23,7 +24,13 @@ N_OTHER, N_GOAL, N_WALL, CENTRED, N_COMM, N_ACTIONS = 16, 17, 18, 19, 20, 21
 CASE, RULE, LIFETIME, MAX_STEPS, STREAK, STOP_AT_CONV, N_HEAD = 22, 23, 24, 25, 26, 27, 28
 #: Where in p each family's boundary directions start (see ``boundary_table``).
 B_OTHER, B_GOAL, B_WALL = 29, 30, 31
-N_PARAMS = 32
+#: Number of robots, one Q-table shared by all (1) or one each (0), which other robot
+#: a robot perceives (PERCEIVE_NEAREST, PERCEIVE_AHEAD).
+N_ROBOTS, SHARED, PERCEIVE = 32, 33, 34
+#: Where in p the directions of the headings start (``heading_table``).
+B_HEAD = 35
+N_PARAMS = 36
+PERCEIVE_NEAREST, PERCEIVE_AHEAD = 0, 1
 
 CASE_A, CASE_B, CASE_C = 0, 1, 2
 RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER = 0, 1, 2, 3
@@ -39,14 +46,14 @@ MOVE_NAMES = ("keep", "slower", "faster", "left", "right")
 #: (kept by reset and advance; see bodyexp.geometry).
 X, Y, SPEED, DGOAL, WALL_D, WALL_P, WALL_Q, WALL_R, WALL_S = 0, 1, 2, 3, 4, 5, 6, 7, 8
 N_RF = 9
-#: Floats of scratch space the step functions need (exact distance comparisons).
-N_BUF = 64
 #: ri columns: heading index, active (not at goal), outgoing signal (request in A,
 #: latest move in B, -1 none), its age in steps, the state at the robot's last
 #: decision (-1 none: a robot decides whenever its state differs from it), the action
-#: executed at that decision (-1 none).
-HEAD, ACTIVE, SIGNAL, SIG_AGE, DSTATE, ACTION = 0, 1, 2, 3, 4, 5
-N_RI = 6
+#: executed at that decision (-1 none), the robot a request is addressed to, and, as
+#: of the robot's last observation, the robot it perceives, the message it sees and
+#: the robot that sent it (-1 none).
+HEAD, ACTIVE, SIGNAL, SIG_AGE, DSTATE, ACTION, TARGET, PERCEIVED, SEEN, SENDER = range(10)
+N_RI = 10
 
 # --- learner rows (one per robot; the SMDP transition in progress) ---------------
 #: li columns: state and executed action of the transition, whether one is pending.
@@ -61,25 +68,39 @@ OUTCOMES = ("goal", "robot_collision", "wall_collision", "timeout")
 GOAL, ROBOT_COLLISION, WALL_COLLISION, TIMEOUT = 0, 1, 2, 3
 RUNNING = -1
 
-#: Integer per-trial record columns (per robot columns end in _0 / _1).
-REC_INT = (
-    "outcome", "steps",
-    "decisions_0", "decisions_1",
-    "requests_sent_0", "requests_sent_1",
-    "requests_accepted_0", "requests_accepted_1",
-    "requests_refused_0", "requests_refused_1",
-    "reached_0", "reached_1",
-)  # fmt: skip
-R_OUTCOME, R_STEPS, R_DEC, R_SENT, R_ACC, R_REF, R_REACHED = 0, 1, 2, 4, 6, 8, 10
+#: Integer per-trial record columns: the trial's, then blocks of one column per robot
+#: (``decisions_0 .. decisions_<n-1>``, then the next block).
+TRIAL_COLUMNS = ("outcome", "steps")
+ROBOT_COLUMNS = ("decisions", "requests_sent", "requests_accepted", "requests_refused",
+                 "reached")  # fmt: skip
+R_OUTCOME, R_STEPS = 0, 1
+#: Block of each per-robot column: robot i's is at 2 + block * n + i.
+B_DEC, B_SENT, B_ACC, B_REF, B_REACHED = range(5)
 #: Float per-trial record columns: each robot's undiscounted return.
-REC_FLOAT = ("return_0", "return_1")
+FLOAT_COLUMNS = ("return",)
+
+
+def rec_int(n: int) -> tuple[str, ...]:
+    """Integer record columns of a run of ``n`` robots."""
+    return TRIAL_COLUMNS + tuple(f"{c}_{i}" for c in ROBOT_COLUMNS for i in range(n))
+
+
+def rec_float(n: int) -> tuple[str, ...]:
+    """Float record columns of a run of ``n`` robots."""
+    return tuple(f"{c}_{i}" for c in FLOAT_COLUMNS for i in range(n))
+
+
+#: The columns of the paper's two robots.
+REC_INT = rec_int(2)
+REC_FLOAT = rec_float(2)
 
 #: Trajectory columns per robot (a row per step, the state before the move).
 TRAJ_ROBOT = (
     "x", "y", "heading", "speed", "decided", "action", "selfish",
-    "request_seen", "signal", "reward",
+    "request_seen", "signal", "reward", "target", "sender", "perceived",
 )  # fmt: skip
-T_X, T_Y, T_HEAD, T_SPEED, T_DECIDED, T_ACTION, T_SELFISH, T_SEEN, T_SIGNAL, T_REWARD = range(10)
+(T_X, T_Y, T_HEAD, T_SPEED, T_DECIDED, T_ACTION, T_SELFISH, T_SEEN, T_SIGNAL, T_REWARD,
+ T_TARGET, T_SENDER, T_PERCEIVED) = range(13)  # fmt: skip
 N_TRAJ = len(TRAJ_ROBOT)
 
 
@@ -87,13 +108,14 @@ def n_headings(settings: Settings) -> int:
     return round(360.0 / settings.robot.turn_step)
 
 
-def pack(settings: Settings) -> np.ndarray:
-    """The parameter vector ``p`` for ``settings``."""
+def pack(settings: Settings, n_robots: int = 2) -> np.ndarray:
+    """The parameter vector ``p`` for ``settings`` and ``n_robots`` robots."""
     s = settings
     sn = s.sensing
     n_head = n_headings(s)
     tables = [boundary_table(n, sn.sectors_centred, n_head)
               for n in (sn.other_sectors, sn.goal_sectors, sn.wall_sectors)]  # fmt: skip
+    tables.append(boundary_table(1, False, n_head))  # boundary 0 of one sector: the heading
     p = np.zeros(N_PARAMS + sum(len(t) for t in tables), dtype=np.float64)
     p[DT] = s.robot.dt
     p[RADIUS] = s.robot.diameter / 2
@@ -121,44 +143,17 @@ def pack(settings: Settings) -> np.ndarray:
     p[STREAK] = s.run.convergence_streak
     p[STOP_AT_CONV] = float(s.run.stop_at_convergence)
     p[N_HEAD] = n_headings(s)
+    p[N_ROBOTS] = n_robots
+    p[SHARED] = float(s.learning.shared_table)
+    p[PERCEIVE] = PERCEPTIONS.index(s.sensing.perceive)
     start = N_PARAMS
-    for key, table in zip((B_OTHER, B_GOAL, B_WALL), tables, strict=True):
+    for key, table in zip((B_OTHER, B_GOAL, B_WALL, B_HEAD), tables, strict=True):
         p[key] = start
         p[start : start + len(table)] = table
         start += len(table)
     return p
 
 
-_PI = Decimal("3.14159265358979323846264338327950288419716939937510582097494")
-
-
-def _cos_sin(degrees: Fraction) -> tuple[Decimal, Decimal]:
-    """cos and sin of an exact angle in degrees, to about 45 significant digits (exact
-    at multiples of 90)."""
-    if (degrees / 90).denominator == 1:
-        c, s = _OCTANTS[int(degrees / 45) % 8]
-        return Decimal(c), Decimal(s)
-    with localcontext() as ctx:
-        ctx.prec = 50
-        deg = degrees % 360
-        if deg > 180:
-            deg -= 360
-        x = Decimal(deg.numerator) / Decimal(deg.denominator) * _PI / 180
-        c, s, term, k = Decimal(0), Decimal(0), Decimal(1), 0
-        while True:  # Taylor series of exp(ix): term k is (ix)^k / k!
-            part = term if k % 4 < 2 else -term
-            if k % 2 == 0:
-                c += part
-            else:
-                s += part
-            k += 1
-            term = term * x / k
-            if abs(term) < Decimal("1e-48"):
-                return c, s
-
-
-#: The eight directions at multiples of 45 degrees, with components in {-1, 0, 1}.
-_OCTANTS = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1))
 #: Floats per boundary in the direction tables: bx, by, low parts of bx, by, exact flag.
 DIR_STRIDE = 5
 
@@ -168,9 +163,9 @@ def direction(degrees: Fraction) -> tuple[float, float, float, float, float]:
     degrees the exact octant vector (components -1, 0, 1; flag 1), else the unit vector
     in double-double (high parts, low parts; flag 0)."""
     if (degrees / 45).denominator == 1:
-        bx, by = _OCTANTS[int(degrees / 45) % 8]
+        bx, by = OCTANTS[int(degrees / 45) % 8]
         return float(bx), float(by), 0.0, 0.0, 1.0
-    c, s = _cos_sin(degrees)
+    c, s = cos_sin(degrees)
     ch, sh = float(c), float(s)
     return ch, sh, float(c - Decimal(ch)), float(s - Decimal(sh)), 0.0
 
@@ -200,7 +195,7 @@ def heading_tables(settings: Settings) -> tuple[np.ndarray, np.ndarray]:
     rounded: exactly 0 and 1 at multiples of 90 degrees, and cos = sin at 45, so that
     mirror-image headings move mirror-image."""
     n = n_headings(settings)
-    c, s = zip(*(_cos_sin(heading_angle(k, n)) for k in range(n)), strict=True)
+    c, s = zip(*(cos_sin(heading_angle(k, n)) for k in range(n)), strict=True)
     return np.array([float(v) for v in c]), np.array([float(v) for v in s])
 
 
@@ -215,6 +210,11 @@ def heading_index(degrees: float, settings: Settings) -> int:
             f"({settings.robot.turn_step:g})"
         )
     return round(k) % n_headings(settings)
+
+
+def n_tables(settings: Settings, n_robots: int) -> int:
+    """Q-tables of a run: one per robot, or one shared by all."""
+    return 1 if settings.learning.shared_table else n_robots
 
 
 def n_actions(settings: Settings) -> int:

@@ -1,9 +1,10 @@
 """SMDP Q-learning (Eq. 1-2), Boltzmann selection (Eq. 3), the action adjustment.
 
-Each function works on robot ``i``'s Q-table ``q[i]`` (``q`` is robots x states x
-actions; indexing it in place, rather than passing the view ``q[i]``, keeps the compiled
-loop free of reference counting) and draws its random numbers from a generator state
-``rng`` (see :mod:`bodyexp.rng`).
+Each function works on Q-table ``q[t]`` (``q`` is tables x states x actions: one table
+per robot, or one shared by all; indexing it in place, rather than passing the view
+``q[t]``, keeps the compiled loop free of reference counting) and draws its random
+numbers from a generator state ``rng`` (see :mod:`bodyexp.model.rng`). Robot ``i``'s
+transition in progress is row ``i`` of ``li`` / ``lf``.
 """
 
 from __future__ import annotations
@@ -30,34 +31,34 @@ from .rng import uniform
 
 
 @jit_inline
-def boltzmann_weights(q, i, s, n, temperature, w):
+def boltzmann_weights(q, t, s, n, temperature, w):
     """exp((Q(s,a) - max Q(s,.)) / T) for the first ``n`` actions, into ``w``; returns
     their sum. Subtracting the maximum keeps every value finite (Eq. 3)."""
-    m = q[i, s, 0]
+    m = q[t, s, 0]
     for a in range(1, n):
-        if q[i, s, a] > m:
-            m = q[i, s, a]
+        if q[t, s, a] > m:
+            m = q[t, s, a]
     total = 0.0
     for a in range(n):
-        e = math.exp((q[i, s, a] - m) / temperature)
+        e = math.exp((q[t, s, a] - m) / temperature)
         w[a] = e
         total += e
     return total
 
 
 @jit
-def boltzmann_probabilities(q, i, s, n, temperature, out):
+def boltzmann_probabilities(q, t, s, n, temperature, out):
     """p(a|s) of Eq. 3 for the first ``n`` actions, into ``out``."""
-    total = boltzmann_weights(q, i, s, n, temperature, out)
+    total = boltzmann_weights(q, t, s, n, temperature, out)
     for a in range(n):
         out[a] /= total
 
 
 @jit_inline
-def boltzmann(q, i, s, n, temperature, rng, w):
+def boltzmann(q, t, s, n, temperature, rng, w):
     """An action drawn from Eq. 3 over the first ``n`` actions of state ``s``;
     ``w`` is scratch space of length >= n."""
-    total = boltzmann_weights(q, i, s, n, temperature, w)
+    total = boltzmann_weights(q, t, s, n, temperature, w)
     target = uniform(rng) * total
     acc = 0.0
     for a in range(n - 1):
@@ -68,7 +69,7 @@ def boltzmann(q, i, s, n, temperature, rng, w):
 
 
 @jit_inline
-def adjust(q, i, s, selfish, request, rule, temperature, rng):
+def adjust(q, t, s, selfish, request, rule, temperature, rng):
     """The action adjustment function: the selfish action or the request ``request``.
 
     Rules: boltzmann (Eq. 3 over the two actions' Q-values), greedy (accept iff
@@ -78,8 +79,8 @@ def adjust(q, i, s, selfish, request, rule, temperature, rng):
         return selfish
     if rule == RULE_ALWAYS:
         return request
-    qs = q[i, s, selfish]
-    qr = q[i, s, request]
+    qs = q[t, s, selfish]
+    qr = q[t, s, request]
     if rule == RULE_GREEDY:
         return request if qr >= qs else selfish
     if rule == RULE_BOLTZMANN:
@@ -91,7 +92,7 @@ def adjust(q, i, s, selfish, request, rule, temperature, rng):
 
 
 @jit_inline
-def smdp_update(q, i, s, a, rsum, gpow, s_next, n, alpha, terminal):
+def smdp_update(q, t, s, a, rsum, gpow, s_next, n, alpha, terminal):
     """Eq. 2: Q(s,a) <- (1-alpha) Q(s,a) + alpha (R + gamma^N max_a' Q(s',a')).
 
     ``rsum`` is Eq. 1's discounted sum, ``gpow`` is gamma^N; on a terminal
@@ -99,12 +100,12 @@ def smdp_update(q, i, s, a, rsum, gpow, s_next, n, alpha, terminal):
     """
     target = rsum
     if not terminal:
-        m = q[i, s_next, 0]
+        m = q[t, s_next, 0]
         for b in range(1, n):
-            if q[i, s_next, b] > m:
-                m = q[i, s_next, b]
+            if q[t, s_next, b] > m:
+                m = q[t, s_next, b]
         target += gpow * m
-    q[i, s, a] = (1.0 - alpha) * q[i, s, a] + alpha * target
+    q[t, s, a] = (1.0 - alpha) * q[t, s, a] + alpha * target
 
 
 @jit_inline
@@ -118,8 +119,9 @@ def reset_learner(i, li, lf):
 
 
 @jit_inline
-def choose(q, i, s, seen, li, lf, p, rng, w):
-    """Robot ``i``'s decision in its new state ``s``, having seen request ``seen``.
+def choose(q, t, i, s, seen, li, lf, p, rng, w):
+    """Robot ``i``'s decision with Q-table ``t`` in its new state ``s``, having seen
+    request ``seen``.
 
     Closes the pending SMDP transition with ``s`` as s' (Eq. 2), draws the selfish
     action (Eq. 3), and lets the action adjustment answer the request (-1: none). The
@@ -128,10 +130,10 @@ def choose(q, i, s, seen, li, lf, p, rng, w):
     """
     n_act = int(p[N_ACTIONS])
     if li[i, L_PENDING] == 1:
-        smdp_update(q, i, li[i, L_STATE], li[i, L_ACTION], lf[i, RSUM], lf[i, GPOW], s, n_act,
+        smdp_update(q, t, li[i, L_STATE], li[i, L_ACTION], lf[i, RSUM], lf[i, GPOW], s, n_act,
                     p[ALPHA], False)  # fmt: skip
-    selfish = boltzmann(q, i, s, n_act, p[TEMP], rng, w)
-    a = adjust(q, i, s, selfish, seen, int(p[RULE]), p[TEMP], rng)
+    selfish = boltzmann(q, t, s, n_act, p[TEMP], rng, w)
+    a = adjust(q, t, s, selfish, seen, int(p[RULE]), p[TEMP], rng)
     li[i, L_STATE] = s
     li[i, L_ACTION] = a
     li[i, L_PENDING] = 1
@@ -141,18 +143,29 @@ def choose(q, i, s, seen, li, lf, p, rng, w):
 
 
 @jit_inline
-def credit(q, i, r, terminal, truncated, s_next, li, lf, p):
-    """Robot ``i`` receives reward ``r`` for a step: Eq. 1's sum grows by gamma^N r.
+def credit(q, t, i, r, terminal, truncated, s_next, li, lf, p):
+    """Robot ``i`` (Q-table ``t``) receives reward ``r`` for a step: Eq. 1's sum grows
+    by gamma^N r.
 
     ``terminal`` (its own goal or collision) closes the transition with no bootstrap
-    term; ``truncated`` (the trial ends for another reason: the other robot's wall
-    collision, the step limit) closes it bootstrapping from ``s_next``, its state now.
+    term; ``truncated`` (the trial ends for another reason: another robot's collision,
+    the step limit) closes it bootstrapping from ``s_next``, its state now (or call
+    :func:`close` once that state is known).
     """
     if li[i, L_PENDING] == 0:
         return
     lf[i, RSUM] += lf[i, GPOW] * r
     lf[i, GPOW] *= p[GAMMA]
     if terminal or truncated:
-        smdp_update(q, i, li[i, L_STATE], li[i, L_ACTION], lf[i, RSUM], lf[i, GPOW], s_next,
-                    int(p[N_ACTIONS]), p[ALPHA], terminal)  # fmt: skip
-        li[i, L_PENDING] = 0
+        close(q, t, i, s_next, terminal, li, lf, p)
+
+
+@jit_inline
+def close(q, t, i, s_next, terminal, li, lf, p):
+    """Close robot ``i``'s pending transition (Eq. 2), bootstrapping from ``s_next``
+    unless ``terminal``."""
+    if li[i, L_PENDING] == 0:
+        return
+    smdp_update(q, t, li[i, L_STATE], li[i, L_ACTION], lf[i, RSUM], lf[i, GPOW], s_next,
+                int(p[N_ACTIONS]), p[ALPHA], terminal)  # fmt: skip
+    li[i, L_PENDING] = 0

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import Settings, from_dict
-from .layout import REC_FLOAT, REC_INT
 from .run import run
 
 TRIAL_CHOICES = ("first-converged", "last")
@@ -60,5 +59,5 @@ def replay(settings: Settings | dict, seed: int, trial: int) -> Replay:
     if result.trials_run < trial:
         raise ValueError(f"the run stopped at trial {result.trials_run}, before trial {trial}")
     k = trial - 1
-    record = {name: result.records[name][k].item() for name in (*REC_INT, *REC_FLOAT)}
+    record = {name: col[k].item() for name, col in result.records.columns.items()}
     return Replay(s, seed, trial, record, result.trajectory)  # type: ignore[attr-defined]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .config import SettingsError
+from .errors import SettingsError
 from .jit import jit_inline
 
 M1 = 4294967087

@@ -23,17 +23,18 @@ from .layout import (
     OUTCOMES,
     R_OUTCOME,
     R_STEPS,
-    REC_FLOAT,
-    REC_INT,
     TRAJ_ROBOT,
     heading_index,
     heading_tables,
     n_actions,
     n_states,
+    n_tables,
     pack,
+    rec_float,
+    rec_int,
 )
 from .rng import seed_state
-from .world import World, build
+from .world import World
 
 #: Trials per call of the compiled loop between progress updates.
 CHUNK = 1000
@@ -41,7 +42,8 @@ CHUNK = 1000
 
 @dataclass
 class Records:
-    """Per-trial records, one array per column (``REC_INT`` + ``REC_FLOAT``)."""
+    """Per-trial records, one array per column (``layout.rec_int`` and ``rec_float`` of
+    the number of robots)."""
 
     columns: dict[str, np.ndarray]
 
@@ -58,6 +60,15 @@ class Records:
     def outcome_names(self) -> np.ndarray:
         return np.array(OUTCOMES)[self.columns["outcome"]]
 
+    @property
+    def robots(self) -> int:
+        """Number of robots (one ``decisions_<i>`` column each)."""
+        return sum(1 for c in self.columns if c.startswith("decisions_"))
+
+    def total(self, column: str) -> int:
+        """A per-robot count summed over robots and trials (e.g. "decisions")."""
+        return int(sum(self.columns[f"{column}_{i}"].sum() for i in range(self.robots)))
+
 
 @dataclass
 class RunResult:
@@ -70,7 +81,8 @@ class RunResult:
         trials_to_convergence: number of the trial that completes the first streak of
             ``run.convergence_streak`` goal trials, or None.
         steps_at_convergence: mean trial length over that streak, or None.
-        q: final Q-tables, shape (2, states, actions).
+        q: final Q-tables, shape (tables, states, actions): one table per robot, or one
+            shared by all (``learning.shared_table``).
         seconds: wall time of the learning loop.
         request_types: per requested move (keep, slower, faster, left, right), how often
             it was sent, seen by the receiver at a decision, and accepted; shape (5, 3).
@@ -106,18 +118,12 @@ class RunResult:
             "steps_at_convergence": self.steps_at_convergence,
             "trials_run": self.trials_run,
             "env_steps": self.env_steps,
-            "decisions": int(self.records["decisions_0"].sum() + self.records["decisions_1"].sum()),
+            "decisions": self.records.total("decisions"),
             "outcomes": self.records.outcome_counts(),
-            "requests_sent": int(
-                self.records["requests_sent_0"].sum() + self.records["requests_sent_1"].sum()
-            ),
-            "requests_accepted": int(
-                self.records["requests_accepted_0"].sum()
-                + self.records["requests_accepted_1"].sum()
-            ),
-            "requests_refused": int(
-                self.records["requests_refused_0"].sum() + self.records["requests_refused_1"].sum()
-            ),
+            "requests_sent": self.records.total("requests_sent"),
+            "requests_accepted": self.records.total("requests_accepted"),
+            "requests_refused": self.records.total("requests_refused"),
+            "robots": self.records.robots,
             "request_types": {
                 name: dict(zip(("sent", "seen", "accepted"), map(int, row), strict=True))
                 for name, row in zip(MOVE_NAMES, self.request_types, strict=True)
@@ -160,15 +166,16 @@ def _write_atomic(path: Path, text: str) -> None:
 
 def write_records_csv(records: Records, path: str | Path) -> None:
     """Per-trial records as CSV: trial, outcome name, then every column."""
-    cols = ["trial", *REC_INT, *REC_FLOAT]
+    ints, floats = rec_int(records.robots), rec_float(records.robots)
+    cols = ["trial", *ints, *floats]
     n = len(records)
     table = np.empty((n, len(cols)), dtype=object)
     table[:, 0] = np.arange(1, n + 1)
-    for k, name in enumerate(REC_INT):
+    for k, name in enumerate(ints):
         table[:, k + 1] = records[name]
     table[:, 1] = records.outcome_names()
-    for k, name in enumerate(REC_FLOAT):
-        table[:, len(REC_INT) + 1 + k] = [repr(float(v)) for v in records[name]]
+    for k, name in enumerate(floats):
+        table[:, len(ints) + 1 + k] = [repr(float(v)) for v in records[name]]
     with open(path, "w") as f:
         f.write(",".join(cols) + "\n")
         for row in table:
@@ -200,7 +207,7 @@ class Model:
         settings = settings.validate()
         r = settings.robot.diameter / 2
         if world is None:
-            world = build(settings.world, r)
+            world = settings.build_world()
         else:
             # the compiled loop reads plain C-contiguous float arrays
             world = dataclasses.replace(world, **{
@@ -209,11 +216,16 @@ class Model:
             }).check(r)  # fmt: skip
         cos_t, sin_t = heading_tables(settings)
         head0 = np.array([heading_index(h, settings) for h in world.headings], dtype=np.int64)
-        return cls(settings, world, pack(settings), cos_t, sin_t, head0)
+        return cls(settings, world, pack(settings, world.robots), cos_t, sin_t, head0)
+
+    @property
+    def robots(self) -> int:
+        return self.world.robots
 
     def new_q(self) -> np.ndarray:
         s = self.settings
-        return np.full((2, n_states(s), n_actions(s)), s.learning.q_init, dtype=np.float64)
+        shape = (n_tables(s, self.robots), n_states(s), n_actions(s))
+        return np.full(shape, s.learning.q_init, dtype=np.float64)
 
 
 def run(
@@ -245,15 +257,17 @@ def run(
             raise SettingsError(
                 f"trajectory_of = {trajectory_of} is not allowed: a trial in 1..{s.run.trials}"
             )
-    check_memory(s, trajectory=trajectory_of is not None)
+    n = model.robots
+    check_memory(s, trajectory=trajectory_of is not None, robots=n)
     q = model.new_q()
     budget = s.run.trials
-    rec_i = np.zeros((budget, len(REC_INT)), dtype=np.int64)
-    rec_f = np.zeros((budget, len(REC_FLOAT)), dtype=np.float64)
+    ints, floats = rec_int(n), rec_float(n)
+    rec_i = np.zeros((budget, len(ints)), dtype=np.int64)
+    rec_f = np.zeros((budget, len(floats)), dtype=np.float64)
     conv = np.zeros(2, dtype=np.int64)
     req_types = np.zeros((N_MOVES, 3), dtype=np.int64)
     traj_trial = -1 if trajectory_of is None else trajectory_of - 1
-    traj = np.zeros((s.run.max_steps + 1 if trajectory_of else 0, 2 * N_TRAJ))
+    traj = np.zeros((s.run.max_steps + 1 if trajectory_of else 0, n * N_TRAJ))
     w = model.world
     done = 0
     args = (w.segments, w.starts, w.goals, model.head0, model.cos_t, model.sin_t, model.p, q, rng,
@@ -269,8 +283,8 @@ def run(
         if played < count:
             break
     seconds = time.perf_counter() - t0
-    cols = {name: rec_i[:done, k].copy() for k, name in enumerate(REC_INT)}
-    cols.update({name: rec_f[:done, k].copy() for k, name in enumerate(REC_FLOAT)})
+    cols = {name: rec_i[:done, k].copy() for k, name in enumerate(ints)}
+    cols.update({name: rec_f[:done, k].copy() for k, name in enumerate(floats)})
     records = Records(cols)
     ttc = int(conv[1]) or None
     sac = None
@@ -280,20 +294,22 @@ def run(
         assert (rec_i[ttc - streak : ttc, R_OUTCOME] == GOAL).all()
     result = RunResult(s, int(seed), records, ttc, sac, q, seconds, req_types)
     if trajectory_of is not None:
-        n = int(rec_i[traj_trial, R_STEPS]) + 1 if traj_trial < done else 0
-        result.trajectory = trajectory_table(traj[:n])  # type: ignore[attr-defined]
+        rows = int(rec_i[traj_trial, R_STEPS]) + 1 if traj_trial < done else 0
+        result.trajectory = trajectory_table(traj[:rows], n)  # type: ignore[attr-defined]
     return result
 
 
-def memory_needed(settings: Settings, trajectory: bool = False) -> dict[str, int]:
-    """Bytes a run of ``settings`` allocates, by the setting that decides them."""
+def memory_needed(settings: Settings, trajectory: bool = False,
+                  robots: int = 2) -> dict[str, int]:  # fmt: skip
+    """Bytes a run of ``settings`` with ``robots`` robots allocates, by the setting that
+    decides them."""
     s = settings
     need = {
-        "run.trials": s.run.trials * (len(REC_INT) + len(REC_FLOAT)) * 8,
-        "sensing.*_sectors": 2 * n_states(s) * n_actions(s) * 8,
+        "run.trials": s.run.trials * (len(rec_int(robots)) + len(rec_float(robots))) * 8,
+        "sensing.*_sectors": n_tables(s, robots) * n_states(s) * n_actions(s) * 8,
     }
     if trajectory:
-        need["run.max_steps"] = (s.run.max_steps + 1) * 2 * N_TRAJ * 8
+        need["run.max_steps"] = (s.run.max_steps + 1) * robots * N_TRAJ * 8
     return need
 
 
@@ -312,9 +328,9 @@ def available_memory() -> int:
         return 1 << 62
 
 
-def check_memory(settings: Settings, trajectory: bool = False) -> None:
+def check_memory(settings: Settings, trajectory: bool = False, robots: int = 2) -> None:
     """Refuse, before allocating, a run whose arrays cannot fit in this machine's memory."""
-    need = memory_needed(settings, trajectory)
+    need = memory_needed(settings, trajectory, robots)
     have = available_memory()
     if sum(need.values()) > have:
         key, most = max(need.items(), key=lambda kv: kv[1])
@@ -329,10 +345,10 @@ def check_memory(settings: Settings, trajectory: bool = False) -> None:
         )
 
 
-def trajectory_table(traj: np.ndarray) -> dict[str, np.ndarray]:
+def trajectory_table(traj: np.ndarray, robots: int) -> dict[str, np.ndarray]:
     """Trajectory columns by name: ``x_0``, ``y_0``, ... (see :data:`TRAJ_ROBOT`)."""
     return {
         f"{name}_{i}": traj[:, i * N_TRAJ + k]
-        for i in range(2)
+        for i in range(robots)
         for k, name in enumerate(TRAJ_ROBOT)
     }

@@ -4,7 +4,8 @@ Components, in the order of the flat index: size of the other robot (2: far, nea
 direction of the other robot (``other_sectors``), direction of the goal
 (``goal_sectors``), direction of the nearest wall (``wall_sectors`` + none), the
 other robot's message (5 + none in cases A and B; absent in case C), own speed
-(2: slow, fast). "None" is always the last value of a component.
+(2: slow, fast). "None" is always the last value of a component. With more than two
+robots, "the other robot" is the one :func:`perceive` picks.
 """
 
 from __future__ import annotations
@@ -15,18 +16,29 @@ from .geometry import nearer, segment_distance, segment_point
 from .jit import jit, jit_inline
 from .layout import (
     B_GOAL,
+    B_HEAD,
     B_OTHER,
     B_WALL,
+    CASE,
+    CASE_A,
+    CASE_B,
     DIR_STRIDE,
     FAST,
     HEAD,
     N_COMM,
     N_GOAL,
     N_OTHER,
+    N_ROBOTS,
     N_WALL,
     NEAR,
+    PERCEIVE,
+    PERCEIVE_AHEAD,
+    PERCEIVED,
+    SEEN,
+    SENDER,
     SIGNAL,
     SPEED,
+    TARGET,
     WALL_D,
     WALL_P,
     WALL_Q,
@@ -113,14 +125,14 @@ def _side(table, j, p, q, r, s, wx, wy, bound):
 
 
 @jit_inline
-def sense_wall(x, y, h, segments, p, buf):
+def sense_wall(x, y, h, segments, p):
     """The nearest wall point of a robot at (x, y) with heading index ``h``.
 
     Among equally near points within the sensing range the one in the lowest wall
     sector (front, left, back, right) is taken, so that situations that are rotations
     of each other see the same wall. Returns (distance, p, q, r, s): the exact
     direction ``(p - q, r - s)`` to the point (see :mod:`bodyexp.geometry`); distance
-    ``inf`` without walls. ``buf``: scratch space of ``N_BUF`` floats.
+    ``inf`` without walls.
     """
     best = math.inf
     second = math.inf
@@ -143,12 +155,12 @@ def sense_wall(x, y, h, segments, p, buf):
     d = segment_distance(best, b_off, bp, bq, br, bs)
     if second <= best * (1.0 + FILTER) and d <= p[WALL_RANGE] * (1.0 + FILTER):
         # another wall point is about as near, and the choice is seen: decide exactly
-        return sense_wall_exact(x, y, h, segments, p, buf)
+        return sense_wall_exact(x, y, h, segments, p)
     return d, bp, bq, br, bs
 
 
 @jit
-def sense_wall_exact(x, y, h, segments, p, buf):
+def sense_wall_exact(x, y, h, segments, p):
     """:func:`sense_wall` with nearness decided exactly and ties broken by sector."""
     best = math.inf
     b_off = True
@@ -165,7 +177,7 @@ def sense_wall_exact(x, y, h, segments, p, buf):
         if best == math.inf:
             c = -1
         else:
-            c = nearer(d2, off, cp, cq, cr, cs, best, b_off, bp, bq, br, bs, buf)
+            c = nearer(d2, off, cp, cq, cr, cs, best, b_off, bp, bq, br, bs)
             if c == 0 and sector(cp, cq, cr, cs, h, p, base, n_w) < sector(
                 bp, bq, br, bs, h, p, base, n_w
             ):
@@ -205,10 +217,115 @@ def decode(state, p, out):
 
 
 @jit_inline
-def observe(i, rf, ri, goals, p):
-    """The discrete state of robot ``i`` (the other robot is ``1 - i``); the nearest
-    wall point is the one :func:`sense_wall` found at the last move."""
+def perceive(i, rf, ri, p):
+    """Which robot robot ``i`` perceives, and the message it sees; into ``ri[i]``.
+
+    The other robot of Table 2 is the nearest other one (``sensing.perceive =
+    nearest``; equally near: the lower number), or the nearest one less than 90 degrees
+    off the heading (``nearest-ahead``; the nearest one when none is). The message:
+    in case A the request addressed to robot ``i`` by the robot it perceives, else the
+    one from the nearest robot that addresses it; in case B the latest move of the
+    robot it perceives; -1 for none. With two robots this is simply the other one.
+    """
+    if int(p[N_ROBOTS]) > 2:
+        perceive_among(i, rf, ri, p)
+        return
     j = 1 - i
+    ri[i, PERCEIVED] = j
+    msg = -1
+    case = int(p[CASE])
+    if case == CASE_B or (case == CASE_A and ri[j, TARGET] == i):
+        msg = ri[j, SIGNAL]
+    ri[i, SEEN] = msg
+    ri[i, SENDER] = j if msg >= 0 else -1
+
+
+@jit_inline
+def perceive_among(i, rf, ri, p):
+    """:func:`perceive` with more than two robots (a call of its own: the two-robot
+    case, the paper's, stays small)."""
+    n = int(p[N_ROBOTS])
+    x = rf[i, X]
+    y = rf[i, Y]
+    ahead = int(p[PERCEIVE]) == PERCEIVE_AHEAD
+    e = int(p[B_HEAD]) + ri[i, HEAD] * DIR_STRIDE
+    best = math.inf
+    best_ahead = math.inf
+    j = -1
+    ja = -1
+    for k in range(n):
+        if k == i:
+            continue
+        d2 = (rf[k, X] - x) * (rf[k, X] - x) + (rf[k, Y] - y) * (rf[k, Y] - y)
+        if j < 0 or _closer(d2, k, best, j, rf, x, y):
+            best = d2
+            j = k
+        if (
+            ahead
+            and _is_ahead(rf[k, X], x, rf[k, Y], y, p, e)
+            and (ja < 0 or _closer(d2, k, best_ahead, ja, rf, x, y))
+        ):
+            best_ahead = d2
+            ja = k
+    if ja >= 0:
+        j = ja
+    ri[i, PERCEIVED] = j
+    msg = -1
+    sender = -1
+    case = int(p[CASE])
+    if case == CASE_B:
+        msg = ri[j, SIGNAL]
+        sender = j
+    elif case == CASE_A:
+        if ri[j, SIGNAL] >= 0 and ri[j, TARGET] == i:
+            msg = ri[j, SIGNAL]
+            sender = j
+        else:
+            best = math.inf
+            for k in range(n):
+                if k == i or ri[k, SIGNAL] < 0 or ri[k, TARGET] != i:
+                    continue
+                d2 = (rf[k, X] - x) * (rf[k, X] - x) + (rf[k, Y] - y) * (rf[k, Y] - y)
+                if sender < 0 or _closer(d2, k, best, sender, rf, x, y):
+                    best = d2
+                    sender = k
+            if sender >= 0:
+                msg = ri[sender, SIGNAL]
+    ri[i, SEEN] = msg
+    ri[i, SENDER] = sender if msg >= 0 else -1
+
+
+@jit_inline
+def _closer(d2, k, best, b, rf, x, y):
+    """Whether robot k (squared distance d2) is nearer to (x, y) than robot b (best),
+    exactly; equally near, the lower number wins."""
+    if d2 < best * (1.0 - FILTER):
+        return True
+    if d2 > best * (1.0 + FILTER):
+        return False
+    c = nearer(d2, True, rf[k, X], x, rf[k, Y], y, best, True, rf[b, X], x, rf[b, Y], y)
+    return c < 0 or (c == 0 and k < b)
+
+
+@jit_inline
+def _is_ahead(p1, q1, r1, s1, p, e):
+    """Whether (p1 - q1, r1 - s1) is less than 90 degrees off the heading whose
+    direction is at ``p[e:]``: its dot product with it is positive, exactly."""
+    wx = p1 - q1
+    wy = r1 - s1
+    bound = FILTER * (abs(wx) + abs(wy))
+    # the dot product with (hx, hy) is the cross product with (hy, -hx)
+    return side(p[e + 1], -p[e], p[e + 3], -p[e + 2], p[e + 4] > 0.5, p1, q1, r1, s1,
+                wx, wy, bound) > 0  # fmt: skip
+
+
+@jit_inline
+def observe(i, rf, ri, goals, p):
+    """The discrete state of robot ``i``: :func:`perceive` decides the other robot and
+    the message; the nearest wall point is the one :func:`sense_wall` found at the
+    last move."""
+    perceive(i, rf, ri, p)
+    j = ri[i, PERCEIVED]
     x = rf[i, X]
     y = rf[i, Y]
     h = ri[i, HEAD]
@@ -225,7 +342,7 @@ def observe(i, rf, ri, goals, p):
     comm = 0
     n_c = int(p[N_COMM])
     if n_c > 1:
-        sig = ri[j, SIGNAL]
+        sig = ri[i, SEEN]
         comm = sig if sig >= 0 else n_c - 1
     fast = 1 if rf[i, SPEED] >= p[FAST] else 0
     return encode(size, other, goal, wall, comm, fast, p)

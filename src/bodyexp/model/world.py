@@ -1,17 +1,23 @@
-"""Maps as data: walls, outer boundary, starts, goals and initial headings.
+"""Maps as data: walls, outer boundary, solid blocks, and each robot's start, goal and
+initial heading.
 
-A :class:`World` is what the kernel reads. ``straightway`` and ``crossroad`` build
-the paper's two maps (Fig. 6); any other map of straight walls is a ``World`` too.
+A :class:`World` is what the kernel reads; :mod:`bodyexp.model.scenario` makes one from a
+scenario file (the paper's straightway and crossroad are shipped ones). Any map of
+straight walls and any number of robots (2 to ``MAX_ROBOTS``) runs without kernel changes.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import SettingsError, WorldSettings
+from .errors import SettingsError
 from .geometry import wall_distance
+
+#: Most robots a world may hold.
+MAX_ROBOTS = 16
 
 
 @dataclass(frozen=True)
@@ -20,13 +26,13 @@ class World:
 
     Attributes:
         name: map name.
-        size: (width along x, height along y) of the outer boundary; the boundary
-            is the rectangle [0, size[0]] x [0, size[1]].
-        blocks: solid wall rectangles (x0, y0, x1, y1), shape (k, 4), for drawing.
-        segments: every wall edge and boundary edge, shape (n, 4), for the kernel.
-        starts: start point of each robot, shape (2, 2).
-        goals: goal point of each robot, shape (2, 2).
-        headings: initial heading of each robot, degrees, shape (2,).
+        size: (width along x, height along y) of the bounds [0, size[0]] x [0, size[1]].
+        blocks: solid wall rectangles (x0, y0, x1, y1), shape (k, 4).
+        segments: every wall edge the robots can meet, shape (m, 4), for the kernel.
+        starts: start point of each robot, shape (n, 2).
+        goals: goal point of each robot, shape (n, 2).
+        headings: initial heading of each robot, degrees, shape (n,).
+        polygons: solid wall polygons, each an (v, 2) array of vertices.
     """
 
     name: str
@@ -36,99 +42,96 @@ class World:
     starts: np.ndarray
     goals: np.ndarray
     headings: np.ndarray
+    polygons: tuple[np.ndarray, ...] = field(default=())
+
+    @property
+    def robots(self) -> int:
+        return len(self.starts)
+
+    def inside_wall(self, x: float, y: float) -> bool:
+        """Whether (x, y) lies inside a solid block or polygon."""
+        for bx0, by0, bx1, by1 in self.blocks:
+            if min(bx0, bx1) < x < max(bx0, bx1) and min(by0, by1) < y < max(by0, by1):
+                return True
+        return any(_in_polygon(x, y, poly) for poly in self.polygons)
 
     def check(self, radius: float) -> World:
-        """Refuse a map where a robot of ``radius`` collides at its start."""
-        for i, (x, y) in enumerate(self.starts):
-            if not (0 <= x <= self.size[0] and 0 <= y <= self.size[1]):
-                raise SettingsError(f"world {self.name}: start of robot {i} is outside the map")
-            d = wall_distance(float(x), float(y), self.segments)
-            if d < radius:
-                raise SettingsError(
-                    f"world {self.name}: robot {i} starts {d:g} mm from a wall, "
-                    f"less than its radius {radius:g} mm"
-                )
-            for bx0, by0, bx1, by1 in self.blocks:
-                if bx0 < x < bx1 and by0 < y < by1:
-                    raise SettingsError(f"world {self.name}: robot {i} starts inside a wall")
-        gap = float(np.hypot(*(self.starts[0] - self.starts[1])))
-        if gap < 2 * radius:
+        """Refuse a map its robots cannot use, naming the problem: a robot count out of
+        range; a start or goal outside the bounds, inside a wall or closer to a wall
+        than the radius; robots that overlap at the start; a goal closer than a diameter
+        to another robot's start (unless exactly at it, as when robots swap places) or
+        to another robot's goal (an arrived robot stays an obstacle)."""
+        n = self.robots
+        if not 2 <= n <= MAX_ROBOTS:
             raise SettingsError(
-                f"world {self.name}: the robots start {gap:g} mm apart, closer than a "
-                f"diameter ({2 * radius:g} mm); use a smaller world.start_offset"
+                f"world {self.name}: {n} robots is not allowed: 2 to {MAX_ROBOTS} robots"
             )
-        for i, (x, y) in enumerate(self.goals):
-            if not (0 <= x <= self.size[0] and 0 <= y <= self.size[1]):
-                raise SettingsError(f"world {self.name}: goal of robot {i} is outside the map")
+        if self.goals.shape != (n, 2) or self.headings.shape != (n,):
+            raise SettingsError(f"world {self.name}: every robot needs a start, a goal, a heading")
+        for what, points in (("start", self.starts), ("goal", self.goals)):
+            for i, (x, y) in enumerate(points):
+                x, y = float(x), float(y)
+                if not (math.isfinite(x) and math.isfinite(y)):
+                    raise SettingsError(f"world {self.name}: the {what} of robot {i} is not finite")
+                if not (0 <= x <= self.size[0] and 0 <= y <= self.size[1]):
+                    raise SettingsError(
+                        f"world {self.name}: the {what} of robot {i} ({x:g}, {y:g}) is outside "
+                        f"the bounds [0, {self.size[0]:g}] x [0, {self.size[1]:g}]"
+                    )
+                if self.inside_wall(x, y):
+                    raise SettingsError(
+                        f"world {self.name}: the {what} of robot {i} ({x:g}, {y:g}) is inside "
+                        "a wall"
+                    )
+                d = wall_distance(x, y, self.segments)
+                if d < radius:
+                    raise SettingsError(
+                        f"world {self.name}: the {what} of robot {i} ({x:g}, {y:g}) is {d:g} mm "
+                        f"from a wall, less than the robot radius {radius:g} mm"
+                    )
+        diameter = 2 * radius
+        for i in range(n):
+            for j in range(n):
+                if j == i:
+                    continue
+                if j > i:
+                    gap = _dist(self.starts[i], self.starts[j])
+                    if gap < diameter:
+                        raise SettingsError(
+                            f"world {self.name}: robots {i} and {j} overlap at the start "
+                            f"({gap:g} mm apart, less than a diameter, {diameter:g} mm)"
+                        )
+                    gap = _dist(self.goals[i], self.goals[j])
+                    if gap < diameter:
+                        raise SettingsError(
+                            f"world {self.name}: the goals of robots {i} and {j} are {gap:g} mm "
+                            f"apart, less than a diameter ({diameter:g} mm): an arrived robot "
+                            "stays an obstacle, the other could never reach its goal"
+                        )
+                gap = _dist(self.goals[i], self.starts[j])
+                if 0 < gap < diameter:
+                    raise SettingsError(
+                        f"world {self.name}: the goal of robot {i} is {gap:g} mm from the start "
+                        f"of robot {j}, less than a diameter ({diameter:g} mm); a goal is "
+                        "another robot's start exactly, or a diameter away from it"
+                    )
         return self
 
 
-def _rect_edges(x0: float, y0: float, x1: float, y1: float) -> list[tuple[float, ...]]:
-    return [(x0, y0, x1, y0), (x1, y0, x1, y1), (x1, y1, x0, y1), (x0, y1, x0, y0)]
+def _dist(a, b) -> float:
+    return math.hypot(float(a[0]) - float(b[0]), float(a[1]) - float(b[1]))
 
 
-def _face_to_face(length: float, offset: float, y: float) -> tuple[np.ndarray, ...]:
-    starts = np.array([[offset, y], [length - offset, y]], dtype=np.float64)
-    return starts, starts[::-1].copy(), np.array([0.0, 180.0])
-
-
-def straightway(width: float, length: float = 3000.0, start_offset: float = 500.0) -> World:
-    """A straight road of ``width`` (y) and ``length`` (x); robots on the centre line."""
-    starts, goals, headings = _face_to_face(length, start_offset, width / 2)
-    return World(
-        name="straightway",
-        size=(float(length), float(width)),
-        blocks=np.zeros((0, 4)),
-        segments=np.array(_rect_edges(0.0, 0.0, length, width), dtype=np.float64),
-        starts=starts,
-        goals=goals,
-        headings=headings,
-    )
-
-
-def crossroad(width: float, length: float = 3000.0, start_offset: float = 500.0) -> World:
-    """Two roads of ``width`` crossing at the centre of a ``length`` square.
-
-    The four corner blocks ((length - width) / 2 square) are walls. Both robots start
-    on the horizontal road, facing each other. At ``width == length`` the map is the
-    open square, the same as ``straightway(length, length)``.
-    """
-    if width > length:
-        raise SettingsError(f"world.width = {width!r} is not allowed: <= world.length ({length:g})")
-    c = (length - width) / 2
-    blocks = []
-    if c > 0:
-        for x0, y0 in ((0.0, 0.0), (length - c, 0.0), (0.0, length - c), (length - c, length - c)):
-            blocks.append((x0, y0, x0 + c, y0 + c))
-    if c > 0:
-        # only the surfaces a robot on the roads can reach: each block's two inner
-        # edges and the four open road ends on the outer boundary
-        lo, hi = c, length - c
-        segs = [
-            (0.0, lo, lo, lo), (lo, lo, lo, 0.0),
-            (hi, 0.0, hi, lo), (hi, lo, length, lo),
-            (0.0, hi, lo, hi), (lo, hi, lo, length),
-            (hi, length, hi, hi), (hi, hi, length, hi),
-            (0.0, lo, 0.0, hi), (length, lo, length, hi),
-            (lo, 0.0, hi, 0.0), (lo, length, hi, length),
-        ]  # fmt: skip
-    else:
-        segs = _rect_edges(0.0, 0.0, length, length)
-    starts, goals, headings = _face_to_face(length, start_offset, length / 2)
-    return World(
-        name="crossroad",
-        size=(float(length), float(length)),
-        blocks=np.array(blocks, dtype=np.float64).reshape(-1, 4),
-        segments=np.array(segs, dtype=np.float64),
-        starts=starts,
-        goals=goals,
-        headings=headings,
-    )
-
-
-MAPS = {"straightway": straightway, "crossroad": crossroad}
-
-
-def build(ws: WorldSettings, radius: float) -> World:
-    """The world described by ``ws``, checked for a robot of ``radius``."""
-    return MAPS[ws.name](ws.width, ws.length, ws.start_offset).check(radius)
+def _in_polygon(x: float, y: float, poly: np.ndarray) -> bool:
+    """Whether (x, y) is strictly inside ``poly`` (even-odd rule; the edge is not inside)."""
+    inside = False
+    m = len(poly)
+    for k in range(m):
+        (ax, ay), (bx, by) = poly[k], poly[(k + 1) % m]
+        if (ay > y) != (by > y):
+            xc = ax + (y - ay) * (bx - ax) / (by - ay)
+            if x == xc:
+                return False
+            if x < xc:
+                inside = not inside
+    return inside

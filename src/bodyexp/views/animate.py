@@ -1,6 +1,7 @@
-"""Animations of a replayed trial: the world to scale, both robots with heading, speed
+"""Animations of a replayed trial: the world to scale, every robot with heading, speed
 and sensing range, goals, trails, and each request drawn from sender to receiver with
-what it asked and whether it was accepted or refused."""
+what it asked and whether it was accepted or refused; the legend and the running text
+beside the map."""
 
 from __future__ import annotations
 
@@ -11,38 +12,48 @@ import numpy as np
 
 from ..model.layout import MOVE_NAMES, n_headings
 from ..model.replay import Replay
-from ..model.world import build
-from .draw import RequestView, RobotView, Scene
+from .draw import RequestView, RobotView, Scene, figure_size, leave_room
 
 FORMATS = (".gif", ".mp4")
 
 
-def requests_at(traj: dict[str, np.ndarray], t: int) -> list[RequestView]:
-    """The requests standing at step ``t`` and the receiver's answer so far.
+def robots_in(traj: dict[str, np.ndarray]) -> int:
+    """Number of robots of a trajectory table."""
+    return sum(1 for c in traj if c.startswith("x_"))
 
-    A request of robot k stands while its signal holds a move; the answer is the
-    receiver's latest decision since the request was made, if any.
+
+def requests_at(traj: dict[str, np.ndarray], t: int) -> list[RequestView]:
+    """The requests standing at step ``t`` and each one's answer so far.
+
+    A request of robot k stands while its signal holds a move (addressed to its
+    ``target``); the answer is the receiver's latest decision, since the request was
+    made, taken while it saw that request from k.
     """
     out = []
-    for k in range(2):
+    for k in range(robots_in(traj)):
         move = int(traj[f"signal_{k}"][t])
-        if move < 0:
+        to = int(traj[f"target_{k}"][t]) if f"target_{k}" in traj else -1
+        if move < 0 or to < 0:
             continue
         start = t
-        while start > 0 and int(traj[f"signal_{k}"][start - 1]) == move:
+        while (
+            start > 0
+            and int(traj[f"signal_{k}"][start - 1]) == move
+            and int(traj[f"target_{k}"][start - 1]) == to
+        ):
             start -= 1
-        j = 1 - k
         answer = None
         for u in range(start + 1, t + 1):
-            if traj[f"decided_{j}"][u] and int(traj[f"request_seen_{j}"][u]) == move:
-                answer = int(traj[f"action_{j}"][u]) == move
-        out.append(RequestView(k, move, answer))
+            if (traj[f"decided_{to}"][u] and int(traj[f"request_seen_{to}"][u]) == move
+                    and int(traj[f"sender_{to}"][u]) == k):  # fmt: skip
+                answer = int(traj[f"action_{to}"][u]) == move
+        out.append(RequestView(k, move, answer, to))
     return out
 
 
 def robot_views(traj: dict[str, np.ndarray], t: int, n_head: int) -> list[RobotView]:
     views = []
-    for i in range(2):
+    for i in range(robots_in(traj)):
         x, y = traj[f"x_{i}"], traj[f"y_{i}"]
         views.append(RobotView(
             float(x[t]), float(y[t]), 360.0 * float(traj[f"heading_{i}"][t]) / n_head,
@@ -53,11 +64,11 @@ def robot_views(traj: dict[str, np.ndarray], t: int, n_head: int) -> list[RobotV
 
 
 def frame_text(traj: dict[str, np.ndarray], t: int, steps: int) -> str:
-    lines = [f"step {t} / {steps}"]
-    for i in range(2):
+    lines = [f"step {t} / {steps}", "robot  mm/s  decision"]
+    for i in range(robots_in(traj)):
         a = int(traj[f"action_{i}"][t])
         act = "" if a < 0 else (f"do {MOVE_NAMES[a]}" if a < 5 else f"ask {MOVE_NAMES[a - 5]}")
-        lines.append(f"robot {i}: {traj[f'speed_{i}'][t]:4.0f} mm/s {act}")
+        lines.append(f"{i:>5}  {traj[f'speed_{i}'][t]:4.0f}  {act}")
     return "\n".join(lines)
 
 
@@ -87,7 +98,7 @@ def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = 
     if fps < 1 or (every is not None and every < 1):
         raise ValueError(f"fps = {fps}, every = {every}: both must be >= 1")
     s = rep.settings
-    world = build(s.world, s.robot.diameter / 2)
+    world = s.build_world()
     traj = rep.trajectory
     steps = rep.steps
     n = steps + 1
@@ -95,13 +106,12 @@ def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = 
     frames = list(range(0, n, every))
     if frames[-1] != n - 1:
         frames.append(n - 1)
-    w, h = world.size
-    fig, ax = plt.subplots(figsize=(7, max(3.0, 7 * h / w + 0.9)))
+    fig, ax = plt.subplots(figsize=figure_size(world))
     outcome = ("goal", "robot collision", "wall collision", "timeout")[int(rep.record["outcome"])]
     title = (f"{s.world.name}, width {s.world.width:g} mm, case {s.case.name}, seed {rep.seed}, "
              f"trial {rep.trial} ({outcome})") + (f"\n{note}" if note else "")  # fmt: skip
     scene = Scene(ax, world, s, title=title)
-    fig.tight_layout()
+    leave_room(fig)
     n_head = n_headings(s)
 
     def draw(t: int):

@@ -1,7 +1,8 @@
 """Drawing the world and the robots with matplotlib: one scene for every picture.
 
 The environment's ``render``, the animations and the trajectory plots all draw with
-:class:`Scene`, to scale, in mm.
+:class:`Scene`, to scale, in mm. The legend and the running text stand beside the map,
+never over its walls.
 """
 
 from __future__ import annotations
@@ -15,7 +16,15 @@ from ..model.config import Settings
 from ..model.layout import MOVE_NAMES
 from ..model.world import World
 
-ROBOT_COLORS = ("tab:red", "tab:blue")
+#: One colour per robot (matplotlib's tab10 cycle; more robots repeat it).
+ROBOT_COLORS = ("tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown",
+                "tab:pink", "tab:olive", "tab:cyan", "tab:gray")  # fmt: skip
+#: Width, in inches, of the space right of the map for the legend and the text.
+SIDE = 2.6
+
+
+def robot_color(i: int) -> str:
+    return ROBOT_COLORS[i % len(ROBOT_COLORS)]
 
 
 @dataclass
@@ -37,25 +46,53 @@ class RequestView:
     sender: int
     move: int
     accepted: bool | None = None
+    receiver: int = -1  # -1: the other robot of two
+
+
+def figure_size(world: World, width: float = 6.0) -> tuple[float, float]:
+    """A figure size for one scene: the map ``width`` inches wide, room beside it."""
+    w, h = world.size
+    return width + SIDE, max(3.2, width * h / w + 1.0)
+
+
+def leave_room(fig) -> None:
+    """Make room right of the map for the legend and the text (see :data:`SIDE`)."""
+    width = fig.get_size_inches()[0]
+    fig.subplots_adjust(left=0.9 / width, right=1 - (SIDE + 0.1) / width, bottom=0.12,
+                        top=0.86)  # fmt: skip
 
 
 class Scene:
-    """Artists for a world and two robots, updated frame by frame."""
+    """Artists for a world and its robots, updated frame by frame.
 
-    def __init__(self, ax, world: World, settings: Settings, title: str = ""):
-        from matplotlib.patches import Circle, Rectangle
+    Args:
+        ax: the axes of the map.
+        world, settings: what to draw.
+        title: above the map.
+        legend: draw the legend beside the map (right of ``ax``).
+    """
+
+    def __init__(self, ax, world: World, settings: Settings, title: str = "",
+                 legend: bool = True):  # fmt: skip
+        from matplotlib.patches import Circle, Polygon, Rectangle
 
         self.ax = ax
         self.world = world
+        self.n = world.robots
         self.radius = settings.robot.diameter / 2
         w, h = world.size
-        ax.add_patch(Rectangle((0, 0), w, h, fill=False, lw=2, color="black"))
+        ax.add_patch(Rectangle((0, 0), w, h, fill=False, lw=1, ls=":", color="0.5"))
+        for ax0, ay0, ax1, ay1 in world.segments:
+            ax.plot([ax0, ax1], [ay0, ay1], color="black", lw=2, solid_capstyle="butt")
         for x0, y0, x1, y1 in world.blocks:
             ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.35"))
+        for poly in world.polygons:
+            ax.add_patch(Polygon(poly, closed=True, color="0.35"))
         for i, (gx, gy) in enumerate(world.goals):
-            ax.plot(gx, gy, marker="x", ms=10, mew=2, color=ROBOT_COLORS[i])
+            c = robot_color(i)
+            ax.plot(gx, gy, marker="x", ms=9, mew=2, color=c)
             ax.add_patch(Circle((gx, gy), settings.sensing.goal_tolerance, fill=False,
-                                ls=":", color=ROBOT_COLORS[i]))  # fmt: skip
+                                ls=":", color=c))  # fmt: skip
         pad = 0.04 * max(w, h)
         ax.set_xlim(-pad, w + pad)
         ax.set_ylim(-pad, h + pad)
@@ -63,10 +100,10 @@ class Scene:
         ax.set_xlabel("x [mm]")
         ax.set_ylabel("y [mm]")
         if title:
-            ax.set_title(title, fontsize=9)
+            ax.set_title(title, fontsize=8)
         self.bodies, self.sense, self.arrows, self.trails = [], [], [], []
-        for i in range(2):
-            c = ROBOT_COLORS[i]
+        for i in range(self.n):
+            c = robot_color(i)
             self.trails.append(ax.plot([], [], lw=1, color=c, alpha=0.6)[0])
             ring = Circle((0, 0), settings.sensing.wall_range, fill=False, ls="--", lw=0.6, color=c)
             self.sense.append(ax.add_patch(ring))
@@ -74,26 +111,22 @@ class Scene:
             self.arrows.append(ax.annotate("", xy=(0, 0), xytext=(0, 0),
                                            arrowprops={"arrowstyle": "->", "lw": 1.5}))  # fmt: skip
         self.request_arrows, self.request_texts = [], []
-        for i in range(2):
+        for i in range(self.n):
             self.request_arrows.append(
                 ax.annotate(
-                    "",
-                    xy=(0, 0),
-                    xytext=(0, 0),
-                    visible=False,
-                    arrowprops={
-                        "arrowstyle": "-|>",
-                        "lw": 2,
-                        "color": ROBOT_COLORS[i],
-                        "alpha": 0.7,
-                        "connectionstyle": f"arc3,rad={0.25 - 0.5 * i}",
-                    },
+                    "", xy=(0, 0), xytext=(0, 0), visible=False,
+                    arrowprops={"arrowstyle": "-|>", "lw": 2, "color": robot_color(i),
+                                "alpha": 0.7, "connectionstyle": "arc3,rad=0.25"},
                 )
-            )
-            self.request_texts.append(ax.text(0, 0, "", fontsize=8, ha="center",
-                                              color=ROBOT_COLORS[i]))  # fmt: skip
-        self.info = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", fontsize=8,
-                            family="monospace")  # fmt: skip
+            )  # fmt: skip
+            self.request_texts.append(ax.text(0, 0, "", fontsize=7, ha="center",
+                                              color=robot_color(i)))  # fmt: skip
+        # beside the map: the legend above, the running text below it
+        self.info = ax.text(1.03, 0.0, "", transform=ax.transAxes, va="bottom", ha="left",
+                            fontsize=7, family="monospace", clip_on=False)  # fmt: skip
+        if legend:
+            ax.legend(handles=legend_handles(self.n), loc="upper left", bbox_to_anchor=(1.02, 1),
+                      fontsize=7, borderaxespad=0, frameon=False)  # fmt: skip
 
     def update(self, robots: list[RobotView], requests: list[RequestView] = (),
                text: str = "") -> None:  # fmt: skip
@@ -109,22 +142,42 @@ class Scene:
             self.arrows[i].xy = (r.x + length * np.cos(h), r.y + length * np.sin(h))
             self.arrows[i].set_position((r.x, r.y))
             self.trails[i].set_data(r.trail[:, 0], r.trail[:, 1]) if len(r.trail) else None
-        for k in range(2):
+        for k in range(self.n):
             req = next((r for r in requests if r.sender == k), None)
             arrow, label = self.request_arrows[k], self.request_texts[k]
-            if req is None:
+            to = -1 if req is None else (req.receiver if req.receiver >= 0 else 1 - k)
+            if req is None or not 0 <= to < len(robots):
                 arrow.set_visible(False)
                 label.set_text("")
                 continue
-            s, t = robots[k], robots[1 - k]
+            s, t = robots[k], robots[to]
             arrow.set_position((s.x, s.y))
             arrow.xy = (t.x, t.y)
             arrow.set_visible(True)
             answer = {None: " ...", True: ": accepted", False: ": refused"}[req.accepted]
-            offset = (1.4 if k == 0 else -1.9) * self.radius
+            offset = (1.4 if k % 2 == 0 else -1.9) * self.radius
             label.set_position(((s.x + t.x) / 2, (s.y + t.y) / 2 + offset))
-            label.set_text(f"robot {k}: please {MOVE_NAMES[req.move]}{answer}")
+            label.set_text(f"{k}\u2192{to}: please {MOVE_NAMES[req.move]}{answer}")
         self.info.set_text(text)
+
+
+def legend_handles(n: int) -> list:
+    """Proxy artists for every symbol a scene draws."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import FancyArrow, Patch
+
+    handles = [Patch(color=robot_color(i), alpha=0.8, label=f"robot {i}") for i in range(n)]
+    handles += [
+        Line2D([], [], marker="x", ls="none", color="black", mew=2, label="its goal (same colour)"),
+        Line2D([], [], ls=":", color="black", label="goal tolerance"),
+        Line2D([], [], ls="--", lw=0.6, color="black", label="wall sensing range"),
+        Line2D([], [], lw=1, color="black", alpha=0.6, label="path so far"),
+        FancyArrow(0, 0, 1, 0, width=0.01, color="black", label="heading (length: speed)"),
+        Line2D([], [], lw=2, color="black", marker=">", label="request, sender \u2192 receiver"),
+        Line2D([], [], lw=2, color="black", label="wall"),
+        Patch(color="0.35", label="solid wall"),
+    ]  # fmt: skip
+    return handles
 
 
 def save_figure(fig, out: Path, stem: str, dpi: int = 110) -> list[Path]:
@@ -135,7 +188,7 @@ def save_figure(fig, out: Path, stem: str, dpi: int = 110) -> list[Path]:
     for ext in ("png", "svg"):
         path = out / f"{stem}.{ext}"
         tmp = out / f".{stem}.tmp.{ext}"
-        fig.savefig(tmp, dpi=dpi)
+        fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
         tmp.replace(path)
         paths.append(path)
     return paths

@@ -100,12 +100,12 @@ def request_types(types: dict[str, dict[str, int]], title: str, out: Path) -> li
 
 def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str,
                               notes: dict[str, str] | None = None) -> list[Path]:  # fmt: skip
-    """One panel per case: the world and both robots' paths in a replayed trial;
-    ``notes[case]`` (which stored run it is) is printed under the panel's title."""
+    """One panel per case: the world and every robot's path in a replayed trial, one
+    legend for all; ``notes[case]`` (which stored run it is) is printed under the
+    panel's title."""
     notes = notes or {}
-    from ..model.world import build
     from .animate import requests_at, robot_views
-    from .draw import Scene
+    from .draw import SIDE, Scene, legend_handles
 
     plt = _pyplot()
     cases = list(replays)
@@ -113,9 +113,9 @@ def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str,
     if not present:
         raise ValueError("no converged run to draw at this width")
     first = present[0]
-    w, h = build(first.settings.world, first.settings.robot.diameter / 2).size
-    fig, axes = plt.subplots(1, len(cases), figsize=(5 * len(cases), max(3.0, 5 * h / w + 1)),
-                             squeeze=False)  # fmt: skip
+    w, h = first.settings.build_world().size
+    size = (5 * len(cases) + SIDE, max(3.0, 5 * h / w + 1.6))
+    fig, axes = plt.subplots(1, len(cases), squeeze=False, figsize=size)
     for ax, case in zip(axes[0], cases, strict=True):
         rep = replays[case]
         if rep is None:
@@ -123,18 +123,20 @@ def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str,
             ax.axis("off")
             continue
         s = rep.settings
-        world = build(s.world, s.robot.diameter / 2)
+        world = s.build_world()
         title = f"case {case}, seed {rep.seed}, trial {rep.trial}: {rep.steps} steps"
         if case in notes:
             title += "\n" + notes[case].replace("; ", ";\n")
-        scene = Scene(ax, world, s, title=title)
+        scene = Scene(ax, world, s, title=title, legend=False)
         t = rep.steps
         scene.update(robot_views(rep.trajectory, t, n_headings(s)), requests_at(rep.trajectory, t),
                      "")  # fmt: skip
     s = first.settings
     fig.suptitle(f"Converged trajectories: {s.world.name}, width {s.world.width:g} mm",
                  fontsize=10)  # fmt: skip
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1 - SIDE / fig.get_size_inches()[0], 1))
+    fig.legend(handles=legend_handles(first.settings.build_world().robots), fontsize=7,
+               loc="upper right", frameon=False)  # fmt: skip
     paths = save_figure(fig, out, stem)
     plt.close(fig)
     return paths

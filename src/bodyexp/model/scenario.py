@@ -1,0 +1,398 @@
+"""Scenarios as files: a map and its robots, in TOML.
+
+A scenario names the bounds, the walls (segments, rectangles, polygons) and the robots
+(start, goal, initial heading). Any number in it may be an expression (a string) of the
+scenario's parameters, so that one file describes a family of maps::
+
+    [scenario]
+    name = "t-junction"
+    size = ["length", "length / 2 + width / 2"]  # the bounds [0, W] x [0, H]
+    boundary = true                    # the bounds' edges are walls (the default)
+    requires = ["width >= diameter"]   # checked for every parameter value
+
+    [parameters]                       # defaults; world.width, world.length,
+    width = 1000                       # world.start_offset and world.robots set
+    length = 3000                      # width, length, offset and robots
+    offset = 500
+
+    [[walls]]                          # a solid rectangle; by default its four edges are
+    rectangle = [0, 0, "length / 2 - width / 2", "length / 2 - width / 2"]
+    faces = ["top", "right"]           # walls, here only the two a robot can meet
+    [[walls]]
+    segment = [0, 0, 3000, 0]          # a wall of no thickness
+    [[walls]]
+    polygon = [[100, 100], [400, 100], [250, 300]]   # a solid polygon
+
+    [[robots]]                         # one table per robot (2 to 16), or [each_robot]
+    start = ["offset", "length / 2"]
+    goal = ["length / 2", "offset"]
+    heading = "goal"                   # degrees, or "goal": the multiple of the turn
+                                       # step nearest the direction of the goal
+
+    [each_robot]                       # instead of [[robots]]: robots k = 0 .. count - 1
+    count = "robots"
+    start = ["1500 + 1200 * cos(360 * k / count)", "1500 + 1200 * sin(360 * k / count)"]
+    goal = ["1500 - 1200 * cos(360 * k / count)", "1500 - 1200 * sin(360 * k / count)"]
+    heading = "goal"
+
+Expressions: numbers, the parameters, ``diameter`` and ``radius`` (of a robot), ``k``
+and ``count`` in ``[each_robot]``, ``pi``; + - * / // % ** and parentheses; the functions
+cos, sin, tan (of degrees, correctly rounded: cos 90 is exactly 0), sqrt, abs, min, max,
+floor, ceil, round.
+
+Shipped scenarios (``bodyexp scenario list``): the paper's ``straightway`` and
+``crossroad``, and ``t-junction``, ``doorway``, ``crossroad-4``, ``corridor-3``,
+``circle-6``.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import hashlib
+import math
+import operator
+import tomllib
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .angles import cos_sin_float
+from .errors import SettingsError
+from .world import MAX_ROBOTS, World
+
+SHIPPED = Path(__file__).parent / "scenarios"
+#: The settings that set a scenario parameter, by parameter.
+PARAMETER_SETTINGS = {"width": "world.width", "length": "world.length",
+                      "offset": "world.start_offset", "robots": "world.robots"}  # fmt: skip
+TOP_KEYS = ("scenario", "parameters", "walls", "robots", "each_robot")
+SCENARIO_KEYS = ("name", "size", "boundary", "requires", "description")
+WALL_KINDS = ("segment", "rectangle", "polygon")
+FACES = ("bottom", "right", "top", "left")
+
+
+def shipped() -> list[str]:
+    """Names of the shipped scenarios."""
+    return sorted(p.stem for p in SHIPPED.glob("*.toml"))
+
+
+def resolve(name: str) -> Path:
+    """The file of a scenario given by shipped name or by path."""
+    here = SHIPPED / f"{name}.toml"
+    if "/" not in name and not name.endswith(".toml") and here.exists():
+        return here
+    p = Path(name)
+    if p.suffix == ".toml" and p.is_file():
+        return p
+    raise SettingsError(
+        f"world.name = {name!r} is not allowed: a shipped scenario ({', '.join(shipped())}) "
+        "or a scenario file (.toml) that exists"
+    )
+
+
+def digest(name: str) -> str:
+    """A hash of the scenario's text: part of the identity of every run in it."""
+    return hashlib.sha256(resolve(name).read_bytes()).hexdigest()[:16]
+
+
+# --- expressions ---------------------------------------------------------------------
+_BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+           ast.Div: operator.truediv, ast.FloorDiv: operator.floordiv, ast.Mod: operator.mod,
+           ast.Pow: operator.pow}  # fmt: skip
+_COMPARE = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt,
+            ast.GtE: operator.ge, ast.Eq: operator.eq, ast.NotEq: operator.ne}  # fmt: skip
+_FUNCTIONS = {
+    "cos": lambda d: cos_sin_float(d)[0], "sin": lambda d: cos_sin_float(d)[1],
+    "tan": lambda d: operator.truediv(*reversed(cos_sin_float(d))), "sqrt": math.sqrt,
+    "abs": abs, "min": min, "max": max, "floor": math.floor, "ceil": math.ceil, "round": round,
+}  # fmt: skip
+
+
+def evaluate(expr: Any, names: dict[str, float], where: str) -> float:
+    """The value of a number or an expression string; a SettingsError naming ``where``."""
+    if isinstance(expr, bool) or not isinstance(expr, (int, float, str)):
+        raise SettingsError(f"{where} = {expr!r} is not allowed: a number or an expression")
+    if not isinstance(expr, str):
+        value = float(expr)
+    else:
+        try:
+            value = _eval(ast.parse(expr.strip(), mode="eval").body, names)
+        except SettingsError as e:
+            raise SettingsError(f"{where} = {expr!r}: {e}") from None
+        except SyntaxError:
+            raise SettingsError(f"{where} = {expr!r} is not a valid expression") from None
+        except (ArithmeticError, ValueError, TypeError) as e:
+            raise SettingsError(f"{where} = {expr!r} cannot be computed: {e}") from None
+    if not math.isfinite(value):
+        raise SettingsError(f"{where} = {expr!r} is not a finite number")
+    return float(value)
+
+
+def _eval(node: ast.AST, names: dict[str, float]) -> float:
+    if (
+        isinstance(node, ast.Constant)
+        and isinstance(node.value, (int, float))
+        and not isinstance(node.value, bool)
+    ):
+        return node.value
+    if isinstance(node, ast.Name):
+        if node.id not in names:
+            raise SettingsError(f"unknown name {node.id!r}: known are {', '.join(sorted(names))}")
+        return names[node.id]
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+        v = _eval(node.operand, names)
+        return -v if isinstance(node.op, ast.USub) else v
+    if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+        left, right = _eval(node.left, names), _eval(node.right, names)
+        if isinstance(node.op, ast.Pow) and abs(right) > 64:
+            raise SettingsError("exponent too large")
+        return _BINARY[type(node.op)](left, right)
+    if isinstance(node, ast.Compare) and len(node.ops) == 1 and type(node.ops[0]) in _COMPARE:
+        return float(_COMPARE[type(node.ops[0])](_eval(node.left, names),
+                                                 _eval(node.comparators[0], names)))  # fmt: skip
+    if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+            and node.func.id in _FUNCTIONS and not node.keywords):  # fmt: skip
+        return float(_FUNCTIONS[node.func.id](*(_eval(a, names) for a in node.args)))
+    raise SettingsError(
+        "only numbers, names, + - * / // % **, comparisons and the functions "
+        f"{', '.join(_FUNCTIONS)} are allowed"
+    )
+
+
+# --- files -----------------------------------------------------------------------------
+@lru_cache(maxsize=64)
+def _read(path: Path, mtime: float) -> dict[str, Any]:
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise SettingsError(f"scenario {str(path)!r} is not a text file (TOML expected)") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SettingsError(f"scenario {str(path)!r} is not valid TOML: {e}") from None
+    except OSError as e:
+        raise SettingsError(f"scenario {str(path)!r} cannot be read: {e.strerror}") from None
+
+
+def read(name: str) -> dict[str, Any]:
+    """The contents of a scenario file (shipped name or path)."""
+    path = resolve(name)
+    return _read(path, path.stat().st_mtime)
+
+
+def _table(value: Any, where: str) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise SettingsError(f"{where} = {value!r} is not allowed: a table")
+    return value
+
+
+def _point(value: Any, names: dict[str, float], where: str) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise SettingsError(f"{where} = {value!r} is not allowed: [x, y]")
+    return evaluate(value[0], names, f"{where}[0]"), evaluate(value[1], names, f"{where}[1]")
+
+
+def parameters(data: dict[str, Any], overrides: dict[str, float], where: str) -> dict[str, float]:
+    """The scenario's parameters: its defaults, then ``overrides`` (from the settings)."""
+    params = {}
+    for key, value in _table(data.get("parameters", {}), f"{where}: [parameters]").items():
+        params[key] = evaluate(value, {}, f"{where}: parameters.{key}")
+    for key, value in overrides.items():
+        if value is not None:
+            params[key] = float(value)
+    return params
+
+
+@lru_cache(maxsize=256)
+def _build(name: str, mtime: float, overrides: tuple[tuple[str, float], ...],
+           diameter: float) -> tuple[World, tuple[tuple[str, float], ...]]:  # fmt: skip
+    """The world (headings not yet set) and each robot's heading: ("fixed", degrees) or
+    ("goal", the direction of its goal)."""
+    data = read(name)
+    where = f"scenario {name}"
+    for key in data:
+        if key not in TOP_KEYS:
+            raise SettingsError(
+                f"{where}: unknown section [{key}]: allowed are {', '.join(TOP_KEYS)}"
+            )
+    sc = _table(data.get("scenario", {}), f"{where}: [scenario]")
+    for key in sc:
+        if key not in SCENARIO_KEYS:
+            raise SettingsError(
+                f"{where}: unknown key scenario.{key}: allowed are {', '.join(SCENARIO_KEYS)}"
+            )
+    params = parameters(data, dict(overrides), where)
+    names = {**params, "diameter": diameter, "radius": diameter / 2, "pi": math.pi}
+    for rule in sc.get("requires", []):
+        if not evaluate(rule, names, f"{where}: requires"):
+            raise SettingsError(_refusal(rule, params, diameter, sc.get("name", name)))
+    if "size" not in sc:
+        raise SettingsError(f"{where}: scenario.size is missing: [width, height] of the bounds")
+    w, h = _point(sc["size"], names, f"{where}: scenario.size")
+    if not (w > 0 and h > 0):
+        raise SettingsError(f"{where}: scenario.size = [{w:g}, {h:g}]: both must be > 0")
+    segments: list[tuple[float, ...]] = []
+    blocks: list[tuple[float, ...]] = []
+    polygons: list[np.ndarray] = []
+    walls = data.get("walls", [])
+    if not isinstance(walls, list):
+        raise SettingsError(f"{where}: walls must be a list of [[walls]] tables")
+    for k, wall in enumerate(walls):
+        _wall(_table(wall, f"{where}: walls[{k}]"), names, f"{where}: walls[{k}]", segments,
+              blocks, polygons)  # fmt: skip
+    if sc.get("boundary", True):
+        segments += _rect_edges(0.0, 0.0, w, h)
+    starts, goals, headings = _robots(data, names, where)
+    world = World(
+        name=str(sc.get("name", name)),
+        size=(w, h),
+        blocks=np.array(blocks, dtype=np.float64).reshape(-1, 4),
+        segments=np.array(segments, dtype=np.float64).reshape(-1, 4),
+        starts=np.array(starts, dtype=np.float64).reshape(-1, 2),
+        goals=np.array(goals, dtype=np.float64).reshape(-1, 2),
+        headings=np.zeros(len(starts)),
+        polygons=tuple(polygons),
+    )
+    return world, tuple(headings)
+
+
+def _refusal(rule: str, params: dict[str, float], diameter: float, name: str) -> str:
+    """'world.width = 299 is not allowed: scenario straightway requires ...'."""
+    used = list(dict.fromkeys(n.id for n in ast.walk(ast.parse(str(rule), mode="eval"))
+                              if isinstance(n, ast.Name)))  # fmt: skip
+    mine = [f"{PARAMETER_SETTINGS.get(k, 'parameter ' + k)} = {params[k]:g}"
+            for k in used if k in params]  # fmt: skip
+    robot = [f"robot.diameter = {diameter:g}"] if {"diameter", "radius"} & set(used) else []
+    what = ", ".join(mine) or f"scenario {name}"
+    verb = "is not allowed" if len(mine) <= 1 else "are not allowed together"
+    given = f" ({', '.join(robot)})" if robot else ""
+    return f"{what} {verb}: scenario {name} requires {rule}{given}"
+
+
+def _rect_edges(x0: float, y0: float, x1: float, y1: float) -> list[tuple[float, ...]]:
+    """Bottom, right, top, left."""
+    return [(x0, y0, x1, y0), (x1, y0, x1, y1), (x1, y1, x0, y1), (x0, y1, x0, y0)]
+
+
+def _wall(wall: dict[str, Any], names: dict[str, float], where: str, segments: list,
+          blocks: list, polygons: list) -> None:  # fmt: skip
+    kinds = [k for k in WALL_KINDS if k in wall]
+    unknown = set(wall) - {*WALL_KINDS, "faces"}
+    if len(kinds) != 1 or unknown:
+        raise SettingsError(
+            f"{where} = {wall!r}: a wall is one of segment = [ax, ay, bx, by], rectangle = "
+            "[x0, y0, x1, y1] (with faces = [...] optional) or polygon = [[x, y], ...]"
+        )
+    kind = kinds[0]
+    value = wall[kind]
+    if kind in ("segment", "rectangle"):
+        if not isinstance(value, list) or len(value) != 4:
+            raise SettingsError(f"{where}.{kind} = {value!r} is not allowed: four numbers")
+        v = [evaluate(x, names, f"{where}.{kind}[{i}]") for i, x in enumerate(value)]
+        if kind == "segment":
+            segments.append(tuple(v))
+            return
+        x0, y0, x1, y1 = min(v[0], v[2]), min(v[1], v[3]), max(v[0], v[2]), max(v[1], v[3])
+        if x1 <= x0 or y1 <= y0:
+            return  # a rectangle of no area is no wall
+        faces = wall.get("faces", list(FACES))
+        if not isinstance(faces, list) or not set(faces) <= set(FACES):
+            raise SettingsError(f"{where}.faces = {faces!r} is not allowed: a list of {FACES}")
+        edges = dict(zip(FACES, _rect_edges(x0, y0, x1, y1), strict=True))
+        segments += [edges[f] for f in faces]
+        blocks.append((x0, y0, x1, y1))
+        return
+    if not isinstance(value, list) or len(value) < 3:
+        raise SettingsError(f"{where}.polygon = {value!r} is not allowed: three or more [x, y]")
+    pts = [_point(pt, names, f"{where}.polygon[{i}]") for i, pt in enumerate(value)]
+    for a, b in zip(pts, pts[1:] + pts[:1], strict=True):
+        segments.append((*a, *b))
+    polygons.append(np.array(pts, dtype=np.float64))
+
+
+def _robots(data: dict[str, Any], names: dict[str, float], where: str):
+    listed, each = data.get("robots"), data.get("each_robot")
+    if (listed is None) == (each is None):
+        raise SettingsError(f"{where}: give the robots as [[robots]] tables or as [each_robot]")
+    if listed is not None:
+        if not isinstance(listed, list):
+            raise SettingsError(f"{where}: robots must be a list of [[robots]] tables")
+        if "robots" in names and int(names["robots"]) not in (0, len(listed)):
+            raise SettingsError(
+                f"world.robots = {int(names['robots'])} is not allowed here: {where} has "
+                f"{len(listed)} robots (0 = the scenario's own number)"
+            )
+        rows = [(_table(r, f"{where}: robots[{k}]"), names, f"{where}: robots[{k}]")
+                for k, r in enumerate(listed)]  # fmt: skip
+    else:
+        each = _table(each, f"{where}: [each_robot]")
+        count = int(round(evaluate(each.get("count", 2), names, f"{where}: each_robot.count")))
+        if "robots" in names and int(names["robots"]) > 0:
+            count = int(names["robots"])
+        if not 2 <= count <= MAX_ROBOTS:
+            raise SettingsError(f"world.robots = {count} is not allowed: 2 to {MAX_ROBOTS} robots")
+        rows = [(each, {**names, "k": float(k), "count": float(count)},
+                 f"{where}: each_robot (k = {k})") for k in range(count)]  # fmt: skip
+    starts, goals, headings = [], [], []
+    for row, env, here in rows:
+        unknown = set(row) - {"start", "goal", "heading", "count"}
+        if unknown or "start" not in row or "goal" not in row:
+            raise SettingsError(f"{here}: a robot has start = [x, y], goal = [x, y], heading")
+        start = _point(row["start"], env, f"{here}.start")
+        goal = _point(row["goal"], env, f"{here}.goal")
+        heading = row.get("heading", "goal")
+        if heading == "goal":
+            heading = math.degrees(math.atan2(goal[1] - start[1], goal[0] - start[0]))
+            headings.append(("goal", heading))
+        else:
+            headings.append(("fixed", evaluate(heading, env, f"{here}.heading")))
+        starts.append(start)
+        goals.append(goal)
+    return starts, goals, headings
+
+
+def build(name: str, overrides: dict[str, float], diameter: float, turn_step: float) -> World:
+    """The world of scenario ``name`` (shipped name or path) with ``overrides`` of its
+    parameters, checked for robots of ``diameter`` turning in steps of ``turn_step``.
+
+    Headings given as "goal" become the multiple of the turn step nearest the direction
+    of the goal (the smaller one when two are as near).
+    """
+    path = resolve(name)
+    items = tuple(sorted((k, float(v)) for k, v in overrides.items() if v is not None))
+    return _checked(name, path.stat().st_mtime, items, float(diameter), float(turn_step))
+
+
+@lru_cache(maxsize=256)
+def _checked(name: str, mtime: float, items: tuple[tuple[str, float], ...], diameter: float,
+             turn_step: float) -> World:  # fmt: skip
+    world, specs = _build(name, mtime, items, diameter)
+    headings = []
+    for k, (kind, value) in enumerate(specs):
+        if kind == "goal":
+            value = turn_step * math.floor(value / turn_step + 0.5 - 1e-9)
+        else:
+            steps = value / turn_step
+            if abs(steps - round(steps)) > 1e-9:
+                raise SettingsError(
+                    f"robot.turn_step = {turn_step:g} is not allowed here: robot {k} of scenario "
+                    f"{world.name} starts at heading {value:g}, which must be a multiple of it"
+                )
+        headings.append(value % 360.0)
+    return dataclasses.replace(world, headings=np.array(headings, dtype=np.float64)).check(
+        diameter / 2
+    )
+
+
+def straightway(width: float = 1500.0, length: float = 3000.0, start_offset: float = 500.0,
+                diameter: float = 300.0) -> World:  # fmt: skip
+    """The paper's straightway (the shipped scenario) for robots of ``diameter``."""
+    return build("straightway", {"width": width, "length": length, "offset": start_offset},
+                 diameter, 45.0)  # fmt: skip
+
+
+def crossroad(width: float = 1500.0, length: float = 3000.0, start_offset: float = 500.0,
+              diameter: float = 300.0) -> World:  # fmt: skip
+    """The paper's crossroad (the shipped scenario) for robots of ``diameter``."""
+    return build("crossroad", {"width": width, "length": length, "offset": start_offset},
+                 diameter, 45.0)  # fmt: skip
