@@ -8,7 +8,7 @@ from pettingzoo.test import parallel_api_test, parallel_seed_test
 from bodyexp import run
 from bodyexp.interfaces.agents import SMDPQLearners
 from bodyexp.interfaces.env import parallel_env
-from bodyexp.model.layout import OUTCOMES, REC_FLOAT, REC_INT
+from bodyexp.model.layout import OUTCOMES, rec_float, rec_int
 from conftest import settings
 
 
@@ -23,6 +23,16 @@ def test_pettingzoo_api(case, world, flat):
 
 def test_pettingzoo_seed():
     parallel_seed_test(lambda: parallel_env(settings(**{"world.width": 900})))
+
+
+@pytest.mark.parametrize("name", ["t-junction", "doorway", "crossroad-4", "corridor-3",
+                                  "circle-6"])  # fmt: skip
+def test_pettingzoo_api_with_more_robots_and_other_maps(name):
+    s = settings(**{"case.name": "A", "world.name": name, "world.width": 1000})
+    env = parallel_env(s)
+    assert len(env.possible_agents) == s.build_world().robots
+    parallel_api_test(env, num_cycles=300)
+    parallel_seed_test(lambda: parallel_env(s))
 
 
 def test_spaces_follow_the_case():
@@ -41,12 +51,13 @@ def drive(s, seed, trials):
     for _ in range(trials):
         obs, infos = env.reset()
         learners.start_trial()
-        rec = dict.fromkeys((*REC_INT, *REC_FLOAT), 0)
+        n = len(env.possible_agents)
+        rec = dict.fromkeys((*rec_int(n), *rec_float(n)), 0)
         outcome = None
         while env.agents:
             actions, choices = learners.act(obs, infos)
             for agent, (a, _selfish, seen) in choices.items():
-                i = int(agent[-1])
+                i = int(agent.split("_")[1])
                 rec[f"decisions_{i}"] += 1
                 rec[f"requests_sent_{i}"] += a >= 5
                 if seen >= 0:
@@ -55,7 +66,7 @@ def drive(s, seed, trials):
             learners.learn(obs, rewards, terms, truncs)
             rec["steps"] += 1
             for agent, r in rewards.items():
-                i = int(agent[-1])
+                i = int(agent.split("_")[1])
                 rec[f"return_{i}"] += r
                 if infos[agent]["event"] == "goal":
                     rec[f"reached_{i}"] = 1
@@ -65,16 +76,20 @@ def drive(s, seed, trials):
     return rows, learners.q
 
 
-@pytest.mark.parametrize(("case", "world"), [("A", "straightway"), ("B", "crossroad"),
-                                             ("C", "straightway")])  # fmt: skip
-def test_env_driven_learners_reproduce_run_exactly(case, world):
+@pytest.mark.parametrize(
+    ("case", "world", "shared"),
+    [("A", "straightway", False), ("B", "crossroad", False), ("C", "straightway", False),
+     ("A", "t-junction", False), ("A", "crossroad-4", True), ("B", "corridor-3", True)],
+)  # fmt: skip
+def test_env_driven_learners_reproduce_run_exactly(case, world, shared):
     s = settings(**{"case.name": case, "world.name": world, "world.width": 1200,
-                    "run.trials": 25})  # fmt: skip
+                    "run.trials": 25, "learning.shared_table": shared})  # fmt: skip
     rows, q = drive(s, 4, 25)
     ref = run(s, 4)
-    for name in REC_INT:
+    n = ref.records.robots
+    for name in rec_int(n):
         assert [r[name] for r in rows] == ref.records[name].tolist(), name
-    for name in REC_FLOAT:
+    for name in rec_float(n):
         np.testing.assert_allclose([r[name] for r in rows], ref.records[name], rtol=1e-12)
     np.testing.assert_array_equal(q, ref.q)
 

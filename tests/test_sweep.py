@@ -95,7 +95,10 @@ def test_shipped_experiments_match_the_paper():
         (SWEEP + '\n[overrides."learning.alpha=1"]\n', "AXIS=VALUE"),
         (SWEEP.replace("trials = 400", "trials = -4"), "sweep.trials"),
         (SWEEP.replace("[800, 1500]", '"wide"'), "sweep.widths"),
-        (SWEEP.replace('world = "straightway"', ""), "sweep.world is missing"),
+        (SWEEP.replace('name = "small"', ""), "sweep.name is missing"),
+        (SWEEP.replace('world = "straightway"', "world = 3"), "sweep.world"),
+        (SWEEP.replace('world = "straightway"', 'world = ["straightway", "maze"]'), "world.name"),
+        (SWEEP + "robots = [2, 1]\n", "sweep.robots"),
         ("[sweep\n", "not valid TOML"),
     ],
 )
@@ -366,3 +369,18 @@ def test_corrupt_or_foreign_databases_are_refused_untouched(tmp_path, capsys):
     good.write_bytes(bytes(data))
     with pytest.raises(StoreError):
         Store(good)
+
+
+def test_sweep_axes_over_scenarios_and_numbers_of_robots(tmp_path):
+    f = write(tmp_path, '[sweep]\nname = "beyond"\nworld = ["straightway", "circle-6"]\n'
+                        'robots = [2, 3]\ncases = ["A"]\nruns = 1\ntrials = 20\n')  # fmt: skip
+    spec = load_spec(f)
+    combos = {(s.world.name, s.world.robots) for s, _ in spec.tasks()}
+    assert combos == {("straightway", 2), ("straightway", 3), ("circle-6", 2), ("circle-6", 3)}
+    with Store(tmp_path / "b.db") as st:
+        rep = run_sweep(spec, st, workers=1, progress=False)
+        assert rep.ran == 4
+        assert sorted(r["robots"] for r in st.runs()) == [2, 2, 3, 3]
+        three = next(r for r in st.runs() if r["robots"] == 3)
+        assert "decisions_2" in st.records(three["id"])
+        assert "[each_robot]" in st.scenario(three["id"])  # the scenario's text is kept

@@ -5,8 +5,9 @@ budget and any other setting, for every run or per axis value::
 
     [sweep]
     name = "sim1"
-    world = "straightway"
-    widths = { start = 800, stop = 3000, step = 100 }   # or a list
+    world = "straightway"          # a scenario, or a list of them (an axis)
+    widths = { start = 800, stop = 3000, step = 100 }   # or a list; optional
+    robots = [2, 3, 4]             # optional: an axis over the number of robots
     cases = ["A", "B", "C"]
     runs = 4
     trials = 30000
@@ -49,7 +50,7 @@ from ..model.rng import MAX_SEED
 from ..version import __version__
 from .store import Store, pack_records
 
-SWEEP_KEYS = ("name", "world", "widths", "cases", "runs", "trials", "seed", "axes")
+SWEEP_KEYS = ("name", "world", "widths", "robots", "cases", "runs", "trials", "seed", "axes")
 TOP_KEYS = ("sweep", "settings", "overrides", "quick")
 SCHEDULER_ENV = "BODYEXP_SCHEDULER"
 #: Seconds to wait for a Dask scheduler to answer.
@@ -158,10 +159,21 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
             raise SettingsError(
                 f"{source}: unknown key sweep.{key}: allowed are {', '.join(SWEEP_KEYS)}"
             )
-    for key in ("name", "world", "widths"):
-        if key not in sw:
-            raise SettingsError(f"{source}: sweep.{key} is missing")
-    axes: dict[str, list[Any]] = {"world.name": [sw["world"]], "world.width": _widths(sw["widths"])}
+    if "name" not in sw:
+        raise SettingsError(f"{source}: sweep.name is missing")
+    worlds = sw.get("world", "straightway")
+    worlds = worlds if isinstance(worlds, list) else [worlds]
+    if not worlds or not all(isinstance(w, str) for w in worlds):
+        raise SettingsError(
+            f"sweep.world = {sw.get('world')!r} is not allowed: a scenario name or file, or a "
+            "non-empty list of them"
+        )
+    axes: dict[str, list[Any]] = {"world.name": worlds}
+    if "widths" in sw:
+        axes["world.width"] = _widths(sw["widths"])
+    if "robots" in sw:
+        robots = sw["robots"] if isinstance(sw["robots"], list) else [sw["robots"]]
+        axes["world.robots"] = [_int("sweep.robots", r, 2) for r in robots]
     cases = sw.get("cases", ["A", "B", "C"])
     if not isinstance(cases, list) or not cases:
         raise SettingsError(f"sweep.cases = {cases!r} is not allowed: a non-empty list of A, B, C")

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..model.config import Settings
 from ..model.layout import N_LF, N_LI, N_MOVES, state_shape
-from ..model.learning import choose, credit, reset_learner
+from ..model.learning import choose, close, credit, reset_learner
 from ..model.rng import seed_state
 from ..model.run import Model
 
@@ -83,10 +83,16 @@ class SMDPQLearners:
 
     def learn(self, observations: dict, rewards: dict, terminations: dict,
               truncations: dict) -> None:  # fmt: skip
-        """Credit each agent's reward (Eq. 1); close transitions that end (Eq. 2)."""
+        """Credit each agent's reward (Eq. 1) and close the transitions that end (Eq. 2):
+        first those ended by the robot's own goal or collision, then, bootstrapping from
+        the new observation, those the end of the trial cuts short (the order of the
+        compiled loop, which matters when the robots share one table)."""
         for i, agent in enumerate(self.names):
-            if agent not in rewards:
-                continue
-            credit(self.q, self.table(i), i, float(rewards[agent]), bool(terminations[agent]),
-                   bool(truncations[agent]), self.state(observations[agent]), self.li,
-                   self.lf, self.model.p)  # fmt: skip
+            if agent in rewards:
+                credit(self.q, self.table(i), i, float(rewards[agent]),
+                       bool(terminations[agent]), False, 0, self.li, self.lf,
+                       self.model.p)  # fmt: skip
+        for i, agent in enumerate(self.names):
+            if agent in rewards and truncations[agent] and not terminations[agent]:
+                close(self.q, self.table(i), i, self.state(observations[agent]), False,
+                      self.li, self.lf, self.model.p)  # fmt: skip

@@ -180,6 +180,40 @@ def legend_handles(n: int) -> list:
     return handles
 
 
+def draw_scenario(settings: Settings, out: Path) -> Path:
+    """A picture of the world of ``settings``: walls, every robot at its start with its
+    heading, its goal; written to ``out`` (.png or .svg)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    world = settings.build_world()
+    fig, ax = plt.subplots(figsize=figure_size(world))
+    s = settings
+    title = (f"scenario {world.name}: {world.robots} robots, bounds {world.size[0]:g} x "
+             f"{world.size[1]:g} mm, width {s.world.width:g} mm")  # fmt: skip
+    scene = Scene(ax, world, settings, title=title)
+    robots = [RobotView(float(x), float(y), float(h), settings.robot.initial_speed)
+              for (x, y), h in zip(world.starts, world.headings, strict=True)]  # fmt: skip
+    lines = ["robot  start -> goal (mm), heading"]
+    lines += [f"{i:>5}  ({x:g}, {y:g}) -> ({gx:g}, {gy:g}), {h:g}"
+              for i, ((x, y), (gx, gy), h) in
+              enumerate(zip(world.starts, world.goals, world.headings, strict=True))]  # fmt: skip
+    scene.update(robots, [], "\n".join(lines))
+    leave_room(fig)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.stem}.tmp{out.suffix}")
+    try:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight")
+        tmp.replace(out)
+    finally:
+        plt.close(fig)
+        if tmp.exists():
+            tmp.unlink()
+    return out
+
+
 def save_figure(fig, out: Path, stem: str, dpi: int = 110) -> list[Path]:
     """``out/stem.png`` and ``out/stem.svg``, each written whole under a temporary name
     first; returns the paths."""

@@ -109,7 +109,7 @@ def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) ->
 
 def _sweep_line(store: Store, spec: SweepSpec) -> str:
     wall, cpu = _span(store, spec)
-    w = spec.axes["world.width"]
+    w = spec.axes.get("world.width") or [spec.points()[0].world.width]
     return (f"`{spec.name}`: widths {w[0]:g}..{w[-1]:g} mm, cases "
             f"{', '.join(spec.axes['case.name'])}, budget {spec.points()[0].run.trials} trials, "
             f"seeds {spec.seed}..{spec.seed + spec.runs - 1} ({spec.runs} runs per point; wall "

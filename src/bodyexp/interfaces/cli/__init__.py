@@ -21,7 +21,13 @@ class Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     from ...version import __version__
-    from . import experiment_commands, model_commands, result_commands, view_commands
+    from . import (
+        experiment_commands,
+        model_commands,
+        result_commands,
+        scenario_commands,
+        view_commands,
+    )
 
     parser = Parser(
         prog="bodyexp",
@@ -39,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     experiment_commands.register(sub)
     result_commands.register(sub)
     view_commands.register(sub)
+    scenario_commands.register(sub)
     return parser
 
 

@@ -139,7 +139,16 @@ def open_store(path: str, readonly: bool = False):
 def settings_args(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("model settings (see `bodyexp settings` for every key)")
     g.add_argument("--config", metavar="FILE.toml", help="settings file with [world], [robot], ...")
-    g.add_argument("--world", choices=WORLDS, help="map (world.name)")
+    g.add_argument("--world", choices=WORLDS, help="the paper's map (world.name)")
+    g.add_argument("--scenario", metavar="NAME|FILE.toml",
+                   help="a shipped scenario (`bodyexp scenario list`) or a scenario file "
+                        "(world.name)")  # fmt: skip
+    g.add_argument(
+        "--robots",
+        type=int,
+        metavar="N",
+        help="robots, for a scenario that makes any number (world.robots)",
+    )
     g.add_argument("--width", type=float, metavar="MM", help="road width x in mm (world.width)")
     g.add_argument("--case", choices=CASES, help="A requests, B broadcast moves, C none")
     g.add_argument("--rule", choices=ADJUSTMENT_RULES, help="action adjustment (adjustment.rule)")
@@ -157,8 +166,11 @@ def settings_from_args(args: argparse.Namespace) -> Settings:
     """Settings: defaults, then --config, then the shortcuts, then every --set."""
     base = load_toml(input_file("--config", args.config)) if args.config else Settings()
     changes: dict[str, object] = {}
+    if args.world is not None and args.scenario is not None:
+        raise CLIError("give --world or --scenario, not both (both set world.name)")
     for key, value in (
-        ("world.name", args.world),
+        ("world.name", args.world or args.scenario),
+        ("world.robots", args.robots),
         ("world.width", args.width),
         ("case.name", args.case),
         ("adjustment.rule", args.rule),

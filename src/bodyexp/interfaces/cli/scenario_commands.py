@@ -1,0 +1,62 @@
+"""Command-line commands about scenarios: list the shipped ones, show one."""
+
+from __future__ import annotations
+
+import argparse
+
+from ...model import scenario
+from .common import output_file, require, settings_args, settings_from_args
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    import textwrap
+
+    for name in scenario.shipped():
+        head = []
+        for line in scenario.resolve(name).read_text(encoding="utf-8").splitlines():
+            if not line.startswith("#"):
+                break
+            head.append(line.lstrip("# ").strip())
+        text = textwrap.fill(" ".join(head), width=96, initial_indent=f"{name:<13}",
+                             subsequent_indent=" " * 13)  # fmt: skip
+        print(text)
+    print(f"\n(files in {scenario.SHIPPED}; give any other scenario file by its path)")
+    return 0
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    require("figures")
+    out = output_file("--out", args.out, (".png", ".svg"))
+    args.scenario = args.scenario or args.name
+    settings = settings_from_args(args)
+    from ...views.draw import draw_scenario
+
+    world = settings.build_world()
+    path = draw_scenario(settings, out)
+    print(f"wrote {path}: scenario {world.name}, {world.robots} robots, "
+          f"{len(world.segments)} wall segments")  # fmt: skip
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "scenario",
+        help="list the shipped scenarios, or draw one (a map and its robots)",
+        description=(
+            "A scenario is a TOML file: the bounds, the walls (segments, rectangles, "
+            "polygons) and the robots (start, goal, heading); numbers may be expressions "
+            "of its parameters (width, length, offset, robots, and its own). See "
+            "`bodyexp scenario list` and the format in the documentation of "
+            "bodyexp.model.scenario."
+        ),
+    )
+    verbs = p.add_subparsers(dest="verb", metavar="VERB", required=True)
+    q = verbs.add_parser("list", help="the shipped scenarios")
+    q.set_defaults(func=cmd_list)
+    q = verbs.add_parser("show", help="draw a scenario with its robots at their starts",
+                         description="Draws the scenario (walls, starts, headings, goals) "
+                         "with the given settings' parameters and checks it.")  # fmt: skip
+    q.add_argument("name", metavar="NAME|FILE.toml", help="a shipped scenario or a file")
+    q.add_argument("--out", required=True, metavar="FILE.png", help="FILE.png or FILE.svg")
+    settings_args(q)
+    q.set_defaults(func=cmd_show)
