@@ -172,3 +172,22 @@ def test_runs_lists_sweeps_and_runs_with_their_changed_settings(db, capsys):
     assert main(["export", str(db), "--format", "csv", "--out", str(db.parent / "x")]) == 0
     header = (db.parent / "x" / "runs.csv").read_text().splitlines()[0].split(",")
     assert "sweeps" in header
+
+
+def test_paper_figures_mark_points_that_did_not_converge(tmp_path):
+    from bodyexp.experiments.points import Point
+    from bodyexp.views.figures import plot_paper_figures
+
+    def point(case, width, converged, drawn):
+        value = 500.0 if drawn else None
+        return Point(case, case, width, 4, converged, value, value, None, None, drawn)
+
+    points = [point("A", 700, 4, True), point("A", 900, 1, False), point("A", 1300, 4, True),
+              point("C", 700, 4, True), point("C", 900, 4, True), point("C", 1300, 0, False)]  # fmt: skip
+    plot_paper_figures(points, tmp_path, "test")
+    svg = (tmp_path / "fig7.svg").read_text()
+    assert "fewer than" in svg and "converged (open, on the axis)" in svg
+    for width in ("700", "900", "1300"):
+        assert f"<!-- {width} -->" in svg
+    plot_paper_figures([p for p in points if p.drawn], tmp_path, "all drawn")
+    assert "fewer than" not in (tmp_path / "fig7.svg").read_text()

@@ -23,51 +23,74 @@ CASE_STYLE = {"A": ("tab:red", "o"), "B": ("tab:blue", "s"), "C": ("tab:green", 
 
 
 def plot_paper_figures(points: list[Point], out: Path, title: str) -> list[Path]:
-    """Fig. 7 and Fig. 8 as PNG and SVG into ``out``; returns the files written."""
+    """Fig. 7 and Fig. 8 as PNG and SVG into ``out``; returns the files written.
+
+    A width where a case has runs but too few of them converged gets an open symbol on
+    the bottom of the axes (not a point: there is no value to draw), so that it reads as
+    "did not converge" rather than "not run"; every swept width has a tick.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from matplotlib.transforms import blended_transform_factory
 
     out.mkdir(parents=True, exist_ok=True)
     series: dict[str, list[Point]] = {}
     for p in points:
         series.setdefault(p.label, []).append(p)
     with_ci = any(p.trials_ci is not None for p in points)
+    widths = sorted({p.width for p in points})
     written = []
     for fig_no, attr, ylabel in ((7, "trials", "trials to convergence"),
                                  (8, "steps", "steps per trial at convergence")):  # fmt: skip
         rows = 2 if with_ci else 1
-        fig, axes = plt.subplots(rows, 1, figsize=(7, 4.2 * rows), squeeze=False,
+        fig, axes = plt.subplots(rows, 1, figsize=(7.5, 4.4 * rows), squeeze=False,
                                  sharex=True, height_ratios=[3, 1.3][:rows])  # fmt: skip
         ax = axes[0, 0]
-        for label, pts in series.items():
+        bottom = blended_transform_factory(ax.transData, ax.transAxes)
+        any_missing = False
+        for k, (label, pts) in enumerate(series.items()):
             pts = sorted(pts, key=lambda p: p.width)
             color, marker = CASE_STYLE.get(pts[0].case, ("black", "x"))
             if len(series) > 3:
                 color = None
             x = np.array([p.width for p in pts])
             y = np.array([getattr(p, attr) if p.drawn else np.nan for p in pts], dtype=float)
-            ax.plot(x, y, marker=marker, color=color, label=f"case {label}")
+            line = ax.plot(x, y, marker=marker, color=color, label=f"case {label}")[0]
+            color = line.get_color()
+            missing = [p.width for p in pts if p.runs and not p.drawn]
+            if missing:
+                any_missing = True
+                level = [0.03 + 0.035 * k] * len(missing)
+                ax.plot(missing, level, transform=bottom, ls="none", marker=marker, mfc="none",
+                        color=color, clip_on=False)  # fmt: skip
             ci = [getattr(p, f"{attr}_ci") if p.drawn else None for p in pts]
             if any(c is not None for c in ci):
                 lo = np.array([c[0] if c else np.nan for c in ci])
                 hi = np.array([c[1] if c else np.nan for c in ci])
-                ax.fill_between(x, lo, hi, alpha=0.2, color=ax.lines[-1].get_color())
+                ax.fill_between(x, lo, hi, alpha=0.2, color=color)
             if rows == 2:
-                axes[1, 0].plot(x, [p.rate for p in pts], marker=marker,
-                                color=ax.lines[-1].get_color())  # fmt: skip
+                axes[1, 0].plot(x, [p.rate for p in pts], marker=marker, color=color)
         ax.set_ylabel(ylabel)
         note = "95% bootstrap CI shaded; " if with_ci else ""
         ax.set_title(f"Fig. {fig_no}: {title}\n({note}points where >= "
                      f"{MIN_CONVERGED_SHARE:.0%} of runs converged)", fontsize=10)  # fmt: skip
         ax.grid(alpha=0.3)
-        ax.legend()
+        handles, labels = ax.get_legend_handles_labels()
+        if any_missing:
+            handles.append(Line2D([], [], ls="none", marker="o", mfc="none", color="black"))
+            labels.append(f"fewer than {MIN_CONVERGED_SHARE:.0%} converged (open, on the axis)")
+        ax.legend(handles, labels, fontsize=8)
         if rows == 2:
             axes[1, 0].set_ylabel("share converged")
             axes[1, 0].set_ylim(-0.05, 1.05)
             axes[1, 0].grid(alpha=0.3)
-        axes[-1, 0].set_xlabel("road width x [mm]")
+        last = axes[-1, 0]
+        last.set_xticks(widths, [f"{w:g}" for w in widths], rotation=90 if len(widths) > 8 else 0,
+                        fontsize=8)  # fmt: skip
+        last.set_xlabel("road width x [mm]")
         fig.tight_layout()
         written += save_figure(fig, out, f"fig{fig_no}", dpi=120)
         plt.close(fig)
