@@ -182,8 +182,14 @@ def test_paper_figures_mark_points_that_did_not_converge(tmp_path):
         value = 500.0 if drawn else None
         return Point(case, case, width, 4, converged, value, value, None, None, drawn)
 
-    points = [point("A", 700, 4, True), point("A", 900, 1, False), point("A", 1300, 4, True),
-              point("C", 700, 4, True), point("C", 900, 4, True), point("C", 1300, 0, False)]  # fmt: skip
+    points = [
+        point("A", 700, 4, True),
+        point("A", 900, 1, False),
+        point("A", 1300, 4, True),
+        point("C", 700, 4, True),
+        point("C", 900, 4, True),
+        point("C", 1300, 0, False),
+    ]
     plot_paper_figures(points, tmp_path, "test")
     svg = (tmp_path / "fig7.svg").read_text()
     assert "fewer than" in svg and "converged (open, on the axis)" in svg
