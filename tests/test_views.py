@@ -116,6 +116,8 @@ def test_plot_run_and_sweep_point(db, tmp_path):
     assert main(["plot", "--db", str(db), "--run", "1", "--out", str(tmp_path)]) == 0
     for name in ("learning.png", "learning.svg", "requests.png", "requests.svg"):
         assert (tmp_path / "run1" / name).stat().st_size > 0
+    svg = (tmp_path / "run1" / "learning.svg").read_text()
+    assert "decisions that obeyed a standing request" in svg and "all 2 robots" in svg
     assert main(["plot", "--db", str(db), "--width", "1200", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "trajectories_straightway_1200.png").read_bytes()[:4] == b"\x89PNG"
     assert main(["plot", "--db", str(db), "--width", "999", "--out", str(tmp_path)]) == 2

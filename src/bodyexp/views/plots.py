@@ -53,14 +53,18 @@ def learning_curves(records: dict[str, np.ndarray], title: str, out: Path,
     x, y = block_means(records["steps"].astype(float), block)
     axes[1].plot(x, y, color="black")
     axes[1].set_ylabel("steps per trial")
-    sent = (records["requests_sent_0"] + records["requests_sent_1"]).astype(float)
-    acc = (records["requests_accepted_0"] + records["requests_accepted_1"]).astype(float)
-    ref = (records["requests_refused_0"] + records["requests_refused_1"]).astype(float)
-    for vals, label, color in ((sent, "sent", "tab:purple"), (acc, "accepted", "tab:green"),
-                               (ref, "refused", "tab:red")):  # fmt: skip
+    robots = sorted({k.rsplit("_", 1)[1] for k in records if k.startswith("requests_sent_")})
+
+    def total(kind: str) -> np.ndarray:
+        return sum(records[f"requests_{kind}_{i}"].astype(float) for i in robots)
+
+    counts = ((total("sent"), "requests sent (speech decisions)", "tab:purple"),
+              (total("accepted"), "decisions that obeyed a standing request", "tab:green"),
+              (total("refused"), "decisions that refused one", "tab:red"))  # fmt: skip
+    for vals, label, color in counts:
         x, y = block_means(vals, block)
         axes[2].plot(x, y, label=label, color=color)
-    axes[2].set_ylabel("requests per trial\n(both robots)")
+    axes[2].set_ylabel(f"per trial\n(all {len(robots)} robots)")
     axes[2].set_xlabel("trial")
     axes[2].legend(fontsize=8)
     for ax in axes:
