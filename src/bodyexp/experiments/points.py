@@ -50,8 +50,21 @@ def _bootstrap(values: np.ndarray, seed: int) -> tuple[float, float]:
     return float(lo), float(hi)
 
 
+def solution_steps(store: Store, run, measure: str) -> float:
+    """Fig. 8's "number of steps" of a converged stored run, as ``run.steps_measure``
+    reads it: 'streak-mean' the mean trial length over the converged streak, 'all-steps'
+    every environment step of the trials up to and including the one that completed it."""
+    if measure == "streak-mean":
+        return float(run["steps_at_convergence"])
+    if run["trials_run"] == run["trials_to_convergence"]:
+        return float(run["env_steps"])  # the run stopped at convergence
+    steps = store.records(run["id"])["steps"]
+    return float(steps[: run["trials_to_convergence"]].sum())
+
+
 def sweep_points(store: Store, spec: SweepSpec) -> list[Point]:
-    """Every point of ``spec`` with the runs ``store`` holds for it."""
+    """Every point of ``spec`` with the runs ``store`` holds for it; the steps as the
+    points' ``run.steps_measure`` reads them (:func:`solution_steps`)."""
     extra = [k for k in spec.axes if k not in ("world.name", "world.width", "case.name")]
     points = []
     for k, settings in enumerate(spec.points()):
@@ -61,7 +74,8 @@ def sweep_points(store: Store, spec: SweepSpec) -> list[Point]:
         flat = {f"{s}.{n}": v for s, d in settings.to_dict().items() for n, v in d.items()}
         label = ", ".join([settings.case.name] + [f"{e}={flat[e]}" for e in extra])
         trials = np.array([r["trials_to_convergence"] for r in conv], dtype=float)
-        steps = np.array([r["steps_at_convergence"] for r in conv], dtype=float)
+        measure = settings.run.steps_measure
+        steps = np.array([solution_steps(store, r, measure) for r in conv], dtype=float)
         need = math.ceil(MIN_CONVERGED_SHARE * spec.runs)
         ci = len(runs) >= CI_MIN_RUNS and len(conv) >= 2
         points.append(

@@ -22,9 +22,33 @@ from .errors import SettingsError
 #: The paper's worlds (shipped scenarios); any other shipped scenario or a scenario file
 #: may be named too (see bodyexp.model.scenario).
 WORLDS = ("straightway", "crossroad")
-CASES = ("A", "B", "C")
+CASES = ("A", "B", "C", "ORCA")
+#: The paper's cases (the learning ones); ORCA is the classical baseline.
+LEARNING_CASES = ("A", "B", "C")
 ADJUSTMENT_RULES = ("boltzmann", "greedy", "always", "never")
 PERCEPTIONS = ("nearest", "nearest-ahead")
+SPEED_CHANGES = ("once", "every-step")
+REQUEST_ANSWERS = ("each-decision", "once")
+SPEAKER_BODIES = ("keep-motion", "last-move")
+STEPS_MEASURES = ("streak-mean", "all-steps")
+
+#: Settings added after results databases of schema 3 were written: left out of the
+#: settings hash while they hold their default, so that a run stored before they
+#: existed keeps its identity (and is not computed again).
+ADDED_LATER = {
+    "robot.speed_change": "once",
+    "case.request_answer": "each-decision",
+    "case.speaker_body": "keep-motion",
+    "orca.neighbor_distance": 1500.0,
+    "orca.max_neighbors": 10,
+    "orca.time_horizon": 10.0,
+    "orca.time_horizon_obstacles": 5.0,
+    "orca.margin": 5.0,
+    "orca.perturbation": 0.5,
+}
+#: Settings that choose how a stored run is summarised, not what is computed: never
+#: part of the settings hash.
+ANALYSIS_ONLY = ("run.steps_measure",)
 
 
 #: Largest length of a map, mm (10 km), and largest speed or body size: beyond them
@@ -107,8 +131,14 @@ class RobotSettings:
     """Speed at the start of a trial, mm/s (D: the maximum)."""
     dt: float = 1.0
     """Decision cycle, s (P)."""
+    speed_change: str = "once"
+    """What 'slower' and 'faster' do (D; Table 1 gives -2 and +2 mm/s): 'once' changes
+    the speed by speed_step at the decision; 'every-step' accelerates by speed_step at
+    every step until the robot's next decision (within the speed limits)."""
 
     def validate(self) -> None:
+        _check(self.speed_change in SPEED_CHANGES, "robot.speed_change",
+               f"one of {', '.join(SPEED_CHANGES)}", self.speed_change)  # fmt: skip
         _within("robot.diameter", self.diameter, 0, MAX_LENGTH, lo_open=True, unit="mm")
         _within("robot.speed_min", self.speed_min, 0, MAX_LENGTH, lo_open=True, unit="mm/s")
         _within("robot.speed_max", self.speed_max, self.speed_min, MAX_LENGTH,
@@ -233,19 +263,62 @@ class CaseSettings:
 
     name: str = "A"
     """'A' requests (speech actions), 'B' own move broadcast as information, 'C' no
-    communication (P: Sec. 5.1)."""
+    communication (P: Sec. 5.1); 'ORCA' the classical baseline, no learning (see
+    orca.*; needs the extra bodyexp[orca])."""
     request_lifetime: int = 0
     """Steps a request (case A) or broadcast (case B) stays visible; 0 = until the
     sender's next decision (D)."""
+    request_answer: str = "each-decision"
+    """How a request is answered (case A, D): 'each-decision' offers a standing request
+    at every decision of its receiver (it can be obeyed several times); 'once' lets the
+    receiver answer it at one decision (obeyed or refused), after which that request is
+    gone for it (a new speech act of the sender is a new request)."""
+    speaker_body: str = "keep-motion"
+    """What the speaker's body does at a speech decision (case A, D): 'keep-motion' keeps
+    its speed and heading; 'last-move' executes its latest move (Table 1) again."""
 
     def validate(self) -> None:
         _check(self.name in CASES, "case.name", f"one of {', '.join(CASES)}", self.name)
+        _check(self.request_answer in REQUEST_ANSWERS, "case.request_answer",
+               f"one of {', '.join(REQUEST_ANSWERS)}", self.request_answer)  # fmt: skip
+        _check(self.speaker_body in SPEAKER_BODIES, "case.speaker_body",
+               f"one of {', '.join(SPEAKER_BODIES)}", self.speaker_body)  # fmt: skip
         _check(
             0 <= self.request_lifetime <= MAX_STEPS,
             "case.request_lifetime",
             f"an integer in [0, {MAX_STEPS}] steps (0 = until the sender's next decision)",
             self.request_lifetime,
         )
+
+
+@dataclass(frozen=True)
+class OrcaSettings:
+    """The ORCA baseline (case 'ORCA'; D throughout: the paper has no baseline)."""
+
+    neighbor_distance: float = 1500.0
+    """Other robots within this distance are taken into account, mm."""
+    max_neighbors: int = 10
+    """At most this many other robots are taken into account."""
+    time_horizon: float = 10.0
+    """Velocities are kept free of collisions with other robots for this long, s."""
+    time_horizon_obstacles: float = 5.0
+    """Velocities are kept free of collisions with walls for this long, s."""
+    margin: float = 5.0
+    """Added to the radius in ORCA's planning (not in bodyexp's collision test), mm."""
+    perturbation: float = 0.5
+    """Largest random change of a preferred velocity per step (from the run's seed),
+    mm/s; breaks perfect symmetry."""
+
+    def validate(self) -> None:
+        _within("orca.neighbor_distance", self.neighbor_distance, 0, MAX_LENGTH,
+                lo_open=True, unit="mm")  # fmt: skip
+        _check(1 <= self.max_neighbors <= 1000, "orca.max_neighbors", "an integer in [1, 1000]",
+               self.max_neighbors)  # fmt: skip
+        _within("orca.time_horizon", self.time_horizon, 0, 3600, lo_open=True, unit="s")
+        _within("orca.time_horizon_obstacles", self.time_horizon_obstacles, 0, 3600,
+                lo_open=True, unit="s")  # fmt: skip
+        _within("orca.margin", self.margin, 0, MAX_LENGTH, unit="mm")
+        _within("orca.perturbation", self.perturbation, 0, MAX_LENGTH, unit="mm/s")
 
 
 @dataclass(frozen=True)
@@ -260,8 +333,15 @@ class RunSettings:
     """Convergence = this many trials in a row where both robots reach their goals (P)."""
     stop_at_convergence: bool = True
     """Stop the run at convergence (D); False runs the whole budget."""
+    steps_measure: str = "streak-mean"
+    """What Fig. 8's "number of steps" of a converged run is (D; a reading, not part of
+    the run): 'streak-mean' the mean trial length over the converged streak; 'all-steps'
+    every environment step of every trial until convergence. Not in the settings hash:
+    a stored run has both."""
 
     def validate(self) -> None:
+        _check(self.steps_measure in STEPS_MEASURES, "run.steps_measure",
+               f"one of {', '.join(STEPS_MEASURES)}", self.steps_measure)  # fmt: skip
         _check(1 <= self.trials <= MAX_INT, "run.trials", f"an integer in [1, {MAX_INT}]",
                self.trials)  # fmt: skip
         _check(1 <= self.max_steps <= MAX_STEPS, "run.max_steps",
@@ -285,6 +365,7 @@ class Settings:
     adjustment: AdjustmentSettings = field(default_factory=AdjustmentSettings)
     case: CaseSettings = field(default_factory=CaseSettings)
     run: RunSettings = field(default_factory=RunSettings)
+    orca: OrcaSettings = field(default_factory=OrcaSettings)
 
     def validate(self) -> Settings:
         """Check every section and the geometry; return self, or raise SettingsError."""
@@ -318,10 +399,21 @@ class Settings:
 
     @property
     def hash(self) -> str:
-        """A stable 16-hex-digit hash of every setting and of the scenario's text."""
+        """A stable 16-hex-digit hash of every setting and of the scenario's text (but
+        those of ``ANALYSIS_ONLY``, and those of ``ADDED_LATER`` at their defaults)."""
         from .scenario import digest
 
-        text = self.to_json() + digest(self.world.name)
+        d = self.to_dict()
+        for key in ANALYSIS_ONLY:
+            section, _, name = key.partition(".")
+            del d[section][name]
+        for key, default in ADDED_LATER.items():
+            section, _, name = key.partition(".")
+            if d[section][name] == default:
+                del d[section][name]
+                if not d[section]:
+                    del d[section]
+        text = json.dumps(d, sort_keys=True, separators=(",", ":")) + digest(self.world.name)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def replace(self, **changes: Any) -> Settings:

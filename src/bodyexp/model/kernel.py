@@ -13,8 +13,12 @@ import numpy as np
 from .geometry import distance
 from .jit import jit, jit_inline, unmanaged
 from .layout import (
+    ACCEL,
     ACTION,
     ACTIVE,
+    ANSWER,
+    ANSWER_ONCE,
+    ANSWERED,
     B_ACC,
     B_DEC,
     B_REACHED,
@@ -31,6 +35,7 @@ from .layout import (
     GOAL,
     GOAL_TOL,
     HEAD,
+    LAST_MOVE,
     LEFT,
     LIFETIME,
     MAX_STEPS,
@@ -58,7 +63,12 @@ from .layout import (
     SIG_AGE,
     SIGNAL,
     SLOWER,
+    SPEAKER,
+    SPEAKER_LAST_MOVE,
     SPEED,
+    SPEED_CHANGE,
+    SPEED_EVERY_STEP,
+    SPOKEN,
     STOP_AT_CONV,
     STREAK,
     T_ACTION,
@@ -112,6 +122,11 @@ def reset(rf, ri, segments, starts, goals, head0, p):
         ri[i, DSTATE] = -1
         ri[i, ACTION] = -1
         ri[i, TARGET] = -1
+        ri[i, ACCEL] = 0
+        ri[i, LAST_MOVE] = -1
+        ri[i, SPOKEN] = 0
+        for j in range(int(p[N_ROBOTS])):
+            ri[i, ANSWERED + j] = -1
     for i in range(int(p[N_ROBOTS])):  # with every robot in place: whom each perceives
         perceive(i, rf, ri, p)
 
@@ -128,34 +143,60 @@ def _sense_wall(i, rf, ri, segments, p):
 
 
 @jit_inline
+def _move(i, a, rf, ri, p):
+    """Move ``a`` (0..4) of robot ``i`` on its own body: speed once, or an acceleration
+    in force until its next decision (``robot.speed_change``); heading once."""
+    every_step = int(p[SPEED_CHANGE]) == SPEED_EVERY_STEP
+    ri[i, ACCEL] = 0
+    if a == SLOWER:
+        if every_step:
+            ri[i, ACCEL] = -1
+        else:
+            rf[i, SPEED] = max(p[VMIN], rf[i, SPEED] - p[VSTEP])
+    elif a == FASTER:
+        if every_step:
+            ri[i, ACCEL] = 1
+        else:
+            rf[i, SPEED] = min(p[VMAX], rf[i, SPEED] + p[VSTEP])
+    elif a == LEFT:
+        ri[i, HEAD] = (ri[i, HEAD] + 1) % int(p[N_HEAD])
+    elif a == RIGHT:
+        ri[i, HEAD] = (ri[i, HEAD] - 1) % int(p[N_HEAD])
+
+
+@jit_inline
 def apply_action(i, a, rf, ri, p):
     """Execute action ``a`` of robot ``i`` at a decision.
 
-    A move (0..4) changes the robot's own speed or heading once. In case A it also
-    withdraws the robot's request; in case B it is broadcast as the robot's latest
-    move. Speech (5..9, case A) leaves the robot's motion unchanged and makes the
-    request "please do move a - 5" visible to the robot it perceives (as of its last
-    observation), its addressee.
+    A move (0..4) changes the robot's own speed or heading (:func:`_move`). In case A it
+    also withdraws the robot's request; in case B it is broadcast as the robot's latest
+    move. Speech (5..9, case A) makes the request "please do move a - 5" visible to the
+    robot it perceives (as of its last observation), its addressee; the speaker's body
+    keeps its motion, or executes its latest move again (``case.speaker_body``). With
+    ``case.request_answer = once`` the request robot ``i`` saw at this decision is
+    answered, whatever ``a`` is, and it sees that request no more.
     """
     case = int(p[CASE])
+    if case == CASE_A and ri[i, SEEN] >= 0 and int(p[ANSWER]) == ANSWER_ONCE:
+        sender = ri[i, SENDER]
+        ri[i, ANSWERED + sender] = ri[sender, SPOKEN]
     if a < N_MOVES:
-        if a == SLOWER:
-            rf[i, SPEED] = max(p[VMIN], rf[i, SPEED] - p[VSTEP])
-        elif a == FASTER:
-            rf[i, SPEED] = min(p[VMAX], rf[i, SPEED] + p[VSTEP])
-        elif a == LEFT:
-            ri[i, HEAD] = (ri[i, HEAD] + 1) % int(p[N_HEAD])
-        elif a == RIGHT:
-            ri[i, HEAD] = (ri[i, HEAD] - 1) % int(p[N_HEAD])
+        _move(i, a, rf, ri, p)
+        ri[i, LAST_MOVE] = a
         if case == CASE_B:
             ri[i, SIGNAL] = a
             ri[i, SIG_AGE] = 0
         elif case == CASE_A:
             ri[i, SIGNAL] = -1
     else:
+        if int(p[SPEAKER]) == SPEAKER_LAST_MOVE and ri[i, LAST_MOVE] >= 0:
+            _move(i, ri[i, LAST_MOVE], rf, ri, p)
+        else:
+            ri[i, ACCEL] = 0
         ri[i, SIGNAL] = a - N_MOVES
         ri[i, SIG_AGE] = 0
         ri[i, TARGET] = ri[i, PERCEIVED]
+        ri[i, SPOKEN] += 1
     ri[i, ACTION] = a
 
 
@@ -176,6 +217,10 @@ def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event, n):
         reward[i] = 0.0
         event[i] = NO_EVENT
         if ri[i, ACTIVE] == 1:
+            if ri[i, ACCEL] > 0:
+                rf[i, SPEED] = min(p[VMAX], rf[i, SPEED] + p[VSTEP])
+            elif ri[i, ACCEL] < 0:
+                rf[i, SPEED] = max(p[VMIN], rf[i, SPEED] - p[VSTEP])
             h = ri[i, HEAD]
             rf[i, X] += rf[i, SPEED] * dt * cos_t[h]
             rf[i, Y] += rf[i, SPEED] * dt * sin_t[h]
@@ -209,6 +254,7 @@ def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event, n):
                 event[i] = REACHED
                 ri[i, ACTIVE] = 0
                 rf[i, SPEED] = 0.0
+                ri[i, ACCEL] = 0
                 ri[i, SIGNAL] = -1
         rf[i, DGOAL] = dg
         n_active += ri[i, ACTIVE]

@@ -14,7 +14,16 @@ from fractions import Fraction
 import numpy as np
 
 from .angles import OCTANTS, cos_sin
-from .config import ADJUSTMENT_RULES, CASES, PERCEPTIONS, Settings
+from .config import (
+    ADJUSTMENT_RULES,
+    CASES,
+    PERCEPTIONS,
+    REQUEST_ANSWERS,
+    SPEAKER_BODIES,
+    SPEED_CHANGES,
+    Settings,
+)
+from .world import MAX_ROBOTS
 
 # --- parameter vector p -------------------------------------------------------
 DT, RADIUS, DIAMETER, VMIN, VMAX, VSTEP, V0 = 0, 1, 2, 3, 4, 5, 6
@@ -29,8 +38,16 @@ B_OTHER, B_GOAL, B_WALL = 29, 30, 31
 N_ROBOTS, SHARED, PERCEIVE = 32, 33, 34
 #: Where in p the directions of the headings start (``heading_table``).
 B_HEAD = 35
-N_PARAMS = 36
+#: Readings of the paper (``docs/model.md``): speed changes once or every step
+#: (SPEED_ONCE, SPEED_EVERY_STEP), a request answered at each decision or once
+#: (ANSWER_EACH, ANSWER_ONCE), the speaker keeps its motion or its last move
+#: (SPEAKER_KEEP, SPEAKER_LAST_MOVE).
+SPEED_CHANGE, ANSWER, SPEAKER = 36, 37, 38
+N_PARAMS = 39
 PERCEIVE_NEAREST, PERCEIVE_AHEAD = 0, 1
+SPEED_ONCE, SPEED_EVERY_STEP = 0, 1
+ANSWER_EACH, ANSWER_ONCE = 0, 1
+SPEAKER_KEEP, SPEAKER_LAST_MOVE = 0, 1
 
 CASE_A, CASE_B, CASE_C = 0, 1, 2
 RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER = 0, 1, 2, 3
@@ -51,9 +68,14 @@ N_RF = 9
 #: decision (-1 none: a robot decides whenever its state differs from it), the action
 #: executed at that decision (-1 none), the robot a request is addressed to, and, as
 #: of the robot's last observation, the robot it perceives, the message it sees and
-#: the robot that sent it (-1 none).
+#: the robot that sent it (-1 none). Then: the acceleration in force (-1, 0, +1 speed
+#: steps per step; ``robot.speed_change = every-step``), the robot's latest move (-1
+#: none yet), the number of speech acts it made this trial (a request's identity), and
+#: a block of one column per possible sender j: the count of j's request this robot last
+#: answered (-1 none; ``case.request_answer = once``).
 HEAD, ACTIVE, SIGNAL, SIG_AGE, DSTATE, ACTION, TARGET, PERCEIVED, SEEN, SENDER = range(10)
-N_RI = 10
+ACCEL, LAST_MOVE, SPOKEN, ANSWERED = 10, 11, 12, 13
+N_RI = ANSWERED + MAX_ROBOTS
 
 # --- learner rows (one per robot; the SMDP transition in progress) ---------------
 #: li columns: state and executed action of the transition, whether one is pending.
@@ -146,6 +168,9 @@ def pack(settings: Settings, n_robots: int = 2) -> np.ndarray:
     p[N_ROBOTS] = n_robots
     p[SHARED] = float(s.learning.shared_table)
     p[PERCEIVE] = PERCEPTIONS.index(s.sensing.perceive)
+    p[SPEED_CHANGE] = SPEED_CHANGES.index(s.robot.speed_change)
+    p[ANSWER] = REQUEST_ANSWERS.index(s.case.request_answer)
+    p[SPEAKER] = SPEAKER_BODIES.index(s.case.speaker_body)
     start = N_PARAMS
     for key, table in zip((B_OTHER, B_GOAL, B_WALL, B_HEAD), tables, strict=True):
         p[key] = start

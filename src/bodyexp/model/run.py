@@ -247,6 +247,12 @@ def run(
         world: a map of one's own instead of the named one (see :class:`bodyexp.World`);
             the run is then a function of settings, seed and this map.
     """
+    if isinstance(settings, Settings) and settings.case.name == "ORCA":
+        from .orca import run_orca
+
+        model = Model.build(settings, world)  # the same checks of settings, seed and map
+        seed_state(seed)
+        return run_orca(model.settings, seed, trajectory_of=trajectory_of, world=model.world)
     model = Model.build(settings, world)
     s = model.settings
     rng = seed_state(seed)

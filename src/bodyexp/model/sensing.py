@@ -15,6 +15,9 @@ import math
 from .geometry import nearer, segment_distance, segment_point
 from .jit import jit, jit_inline
 from .layout import (
+    ANSWER,
+    ANSWER_ONCE,
+    ANSWERED,
     B_GOAL,
     B_HEAD,
     B_OTHER,
@@ -38,6 +41,7 @@ from .layout import (
     SENDER,
     SIGNAL,
     SPEED,
+    SPOKEN,
     TARGET,
     WALL_D,
     WALL_P,
@@ -234,7 +238,7 @@ def perceive(i, rf, ri, p):
     ri[i, PERCEIVED] = j
     msg = -1
     case = int(p[CASE])
-    if case == CASE_B or (case == CASE_A and ri[j, TARGET] == i):
+    if case == CASE_B or (case == CASE_A and _addressed(j, i, ri, p)):
         msg = ri[j, SIGNAL]
     ri[i, SEEN] = msg
     ri[i, SENDER] = j if msg >= 0 else -1
@@ -277,13 +281,13 @@ def perceive_among(i, rf, ri, p):
         msg = ri[j, SIGNAL]
         sender = j
     elif case == CASE_A:
-        if ri[j, SIGNAL] >= 0 and ri[j, TARGET] == i:
+        if _addressed(j, i, ri, p):
             msg = ri[j, SIGNAL]
             sender = j
         else:
             best = math.inf
             for k in range(n):
-                if k == i or ri[k, SIGNAL] < 0 or ri[k, TARGET] != i:
+                if k == i or not _addressed(k, i, ri, p):
                     continue
                 d2 = (rf[k, X] - x) * (rf[k, X] - x) + (rf[k, Y] - y) * (rf[k, Y] - y)
                 if sender < 0 or _closer(d2, k, best, sender, rf, x, y):
@@ -293,6 +297,15 @@ def perceive_among(i, rf, ri, p):
                 msg = ri[sender, SIGNAL]
     ri[i, SEEN] = msg
     ri[i, SENDER] = sender if msg >= 0 else -1
+
+
+@jit_inline
+def _addressed(j, i, ri, p):
+    """Whether robot j has a request standing for robot i that i may still answer: one
+    addressed to i and, with ``case.request_answer = once``, not answered by i yet."""
+    if ri[j, SIGNAL] < 0 or ri[j, TARGET] != i:
+        return False
+    return int(p[ANSWER]) != ANSWER_ONCE or ri[i, ANSWERED + j] != ri[j, SPOKEN]
 
 
 @jit_inline

@@ -22,8 +22,13 @@ from .draw import save_figure
 CASE_STYLE = {"A": ("tab:red", "o"), "B": ("tab:blue", "s"), "C": ("tab:green", "^")}
 
 
-def plot_paper_figures(points: list[Point], out: Path, title: str) -> list[Path]:
+def plot_paper_figures(points: list[Point], out: Path, title: str,
+                       reference: dict[str, dict[float, float | None]] | None = None
+                       ) -> list[Path]:  # fmt: skip
     """Fig. 7 and Fig. 8 as PNG and SVG into ``out``; returns the files written.
+
+    ``reference`` (Fig. 8 only): lines to hold the learners' steps against, by label, each
+    a {width: steps or None}; e.g. ORCA's steps and the straight-line bound.
 
     A width where a case has runs but too few of them converged gets an open symbol on
     the bottom of the axes (not a point: there is no value to draw), so that it reads as
@@ -73,6 +78,13 @@ def plot_paper_figures(points: list[Point], out: Path, title: str) -> list[Path]
                 ax.fill_between(x, lo, hi, alpha=0.2, color=color)
             if rows == 2:
                 axes[1, 0].plot(x, [p.rate for p in pts], marker=marker, color=color)
+        if fig_no == 8 and reference:
+            styles = (("black", "x", "--"), ("grey", "", ":"))
+            for k, (label, by_width) in enumerate(reference.items()):
+                color, marker, ls = styles[min(k, len(styles) - 1)]
+                xs = sorted(by_width)
+                ys = [np.nan if by_width[x] is None else by_width[x] for x in xs]
+                ax.plot(xs, ys, color=color, marker=marker or None, ls=ls, label=label)
         ax.set_ylabel(ylabel)
         note = "95% bootstrap CI shaded; " if with_ci else ""
         ax.set_title(f"Fig. {fig_no}: {title}\n({note}points where >= "
@@ -132,5 +144,58 @@ def plot_study(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path
     fig.suptitle(f"{study.name}: convergence rate per setting value (over widths)", fontsize=10)
     fig.tight_layout()
     paths = save_figure(fig, out, study.name)
+    plt.close(fig)
+    return paths
+
+
+def plot_readings(study, screening: list[dict[str, Any]], out: Path) -> list[Path]:
+    """The readings study's screening: main effects of each factor on the number of claims
+    that hold (and on each claim), and the two-way interactions on it; PNG and SVG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..experiments.readings import EFFECT_SCORES, effects, with_claim_scores
+
+    with_claim_scores(screening)
+    names = [f.name for f in study.factors]
+    eff = {s: effects(study, screening, s) for s in EFFECT_SCORES}
+    scores = [s for s in EFFECT_SCORES if s.startswith("claim")]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(14, 0.55 * len(names) + 2.5),
+                                 gridspec_kw={"width_ratios": [1.2, 1]})  # fmt: skip
+    y = np.arange(len(names))
+    a1.barh(y, [eff["holds"][n] for n in names], color="black", height=0.5,
+            label="claims that hold (of 5)")  # fmt: skip
+    a1.barh(y + 0.3, [eff["score"][n] for n in names], color="tab:grey", height=0.2,
+            label="claims' score (1 holds, 0.5 partly; of 5)")  # fmt: skip
+    for k, s in enumerate(scores, 1):
+        a1.scatter([eff[s][n] for n in names], y + 0.1 * (k - 3), s=18, zorder=3,
+                   label=f"claim {k}'s score")  # fmt: skip
+    a1.set_yticks(y, [f"{f.name}\n{f.values[0]} -> {f.values[1]}" for f in study.factors],
+                  fontsize=7)  # fmt: skip
+    a1.invert_yaxis()
+    a1.axvline(0, color="grey", lw=0.8)
+    a1.set_xlabel("main effect: mean at the second value minus mean at the first")
+    a1.grid(alpha=0.3, axis="x")
+    a1.legend(fontsize=7, loc="lower right")
+    n = len(names)
+    grid = np.full((n, n), np.nan)
+    for i in range(n):
+        for j in range(i + 1, n):
+            grid[j, i] = eff["holds"][f"{names[i]} x {names[j]}"]
+    lim = max(0.25, float(np.nanmax(np.abs(grid)))) if n > 1 else 1.0
+    im = a2.imshow(grid, cmap="coolwarm", vmin=-lim, vmax=lim)
+    for i in range(n):
+        for j in range(i + 1, n):
+            a2.text(i, j, f"{grid[j, i]:+.2f}", ha="center", va="center", fontsize=6)
+    a2.set_xticks(range(n), names, rotation=60, ha="right", fontsize=7)
+    a2.set_yticks(range(n), names, fontsize=7)
+    a2.set_title("two-way interactions on the claims that hold", fontsize=9)
+    fig.colorbar(im, ax=a2, shrink=0.7)
+    fig.suptitle(f"{study.name}: screening of {len(screening)} readings, seeds {study.seed}.."
+                 f"{study.seed + study.runs - 1}", fontsize=10)  # fmt: skip
+    fig.tight_layout()
+    paths = save_figure(fig, out, "effects")
     plt.close(fig)
     return paths

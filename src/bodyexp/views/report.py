@@ -11,6 +11,8 @@ import time
 from datetime import datetime
 from pathlib import Path
 
+import numpy as np
+
 from ..experiments.claims import Claim, check_claims
 from ..experiments.points import CI_MIN_RUNS, Point, sweep_points, write_tables
 from ..experiments.store import Store
@@ -116,6 +118,55 @@ def _sweep_line(store: Store, spec: SweepSpec) -> str:
             f"{wall:.0f} s from first start to last end, {cpu:.0f} s of compute)")  # fmt: skip
 
 
+def _reference(store: Store, sim: str, spec, points: dict[str, list[Point]]):
+    """Fig. 8's references for a simulation: the straight-line bound at every width, and
+    ORCA's steps where a sweep ``orca-<sim>`` or ``orca-<sim>-<N>runs`` (``bodyexp
+    baseline orca <sim>``) is stored (the one of most runs); and a sentence on how far
+    each case's solutions are from them."""
+    from ..experiments.baseline import straight_line_bound
+    from ..experiments.sweep import SweepSpec
+
+    bound = {s.world.width: float(straight_line_bound(s)) for s in spec.points()}
+    ref: dict[str, dict[float, float | None]] = {}
+    import re
+
+    stored = store.sweeps()
+    names = [n for n in stored if re.fullmatch(rf"orca-{sim}(-\d+runs)?", n)]
+    orca_name = max(names, key=lambda n: stored[n]["runs"], default=None)
+    if orca_name is not None:
+        orca_spec = SweepSpec.from_dict(stored[orca_name])
+        opts = sweep_points(store, orca_spec)
+        ref[f"ORCA ({orca_spec.runs} runs; sweep {orca_name})"] = {
+            p.width: (p.steps if p.converged else None) for p in opts}  # fmt: skip
+    ref["straight-line bound (farthest goal at full speed)"] = bound
+    pts = points.get("16") or points["4"]
+    orca = next(iter(ref.values())) if orca_name else None
+    parts = []
+    for case in ("A", "B", "C"):
+        drawn = [p for p in pts if p.case == case and p.drawn and p.steps is not None]
+        if not drawn:
+            continue
+        over_bound = np.mean([p.steps / bound[p.width] for p in drawn])
+        text = f"{case} {over_bound:.2f}x the bound"
+        if orca:
+            ratios = [p.steps / orca[p.width] for p in drawn if orca.get(p.width)]
+            if ratios:
+                text += f", {np.mean(ratios):.2f}x ORCA"
+        parts.append(text)
+    line = (
+        (
+            "*Against a reference* (Fig. 8, mean over the drawn widths of the ratio of a "
+            "case's steps to the reference's): " + "; ".join(parts) + "."
+        )
+        if parts
+        else ""
+    )
+    if orca_name is None:
+        line += (" ORCA is not drawn: its sweep is not in the database (`bodyexp baseline "
+                 f"orca {sim} --db ...` adds it).")  # fmt: skip
+    return ref, line
+
+
 def build_report(db: str | Path, out: str | Path, notes: str | None = None,
                  animations: bool = True,
                  sweeps: dict[str, str | None] | None = None) -> list[Path]:  # fmt: skip
@@ -148,7 +199,8 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
             points_by[sim] = {"4": p4}
             used.append(f"- {label}: {_sweep_line(store, spec)}")
             title = f"{label} ({world}), {spec.runs} runs per point"
-            plot_paper_figures(p4, out / sim, title)
+            ref, ref_text = _reference(store, sim, spec, {"4": p4})
+            plot_paper_figures(p4, out / sim, title, ref)
             write_tables(p4, out / sim)
             sec = [f"## {label}: {world}", "",
                    f"Sweep {_sweep_line(store, spec)}.", "",
@@ -162,12 +214,15 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
                 used.append(f"- {label}, more seeds: {_sweep_line(store, many)}")
                 t16 = f"{label} ({world}), {many.runs} runs per point"
                 sub = f"{sim}-{many.runs}"
-                plot_paper_figures(p16, out / sub, t16)
+                ref, ref_text = _reference(store, sim, spec, points_by[sim])
+                plot_paper_figures(p16, out / sub, t16, ref)
                 write_tables(p16, out / sub)
                 sec += [f"With {many.runs} runs per point (sweep `{many.name}`; 95% bootstrap "
                         "intervals shaded, convergence rate below):", "",
                         f"![Fig. 7, {many.runs} runs]({sub}/fig7.png)", "",
                         f"![Fig. 8, {many.runs} runs]({sub}/fig8.png)", ""]  # fmt: skip
+            if ref_text:
+                sec += [ref_text, ""]
             if animations:
                 gif = _animation(store, spec, p4, out)
                 if gif is not None:

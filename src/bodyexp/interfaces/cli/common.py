@@ -27,6 +27,7 @@ EXTRAS = {
     "parquet": ("pyarrow", "Parquet files"),
     "dask": ("distributed", "a Dask cluster"),
     "env": ("pettingzoo", "the PettingZoo environment"),
+    "orca": ("pyrvo", "ORCA baselines"),
 }
 
 
@@ -150,7 +151,12 @@ def settings_args(p: argparse.ArgumentParser) -> None:
         help="robots, for a scenario that makes any number (world.robots)",
     )
     g.add_argument("--width", type=float, metavar="MM", help="road width x in mm (world.width)")
-    g.add_argument("--case", choices=CASES, help="A requests, B broadcast moves, C none")
+    g.add_argument(
+        "--case",
+        choices=CASES,
+        help="A requests, B broadcast moves, C none, ORCA the classical "
+        "baseline (extra bodyexp[orca])",
+    )
     g.add_argument("--rule", choices=ADJUSTMENT_RULES, help="action adjustment (adjustment.rule)")
     g.add_argument("--trials", type=int, metavar="N", help="trial budget (run.trials)")
     g.add_argument(

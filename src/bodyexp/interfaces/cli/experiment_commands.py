@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -23,6 +24,9 @@ def _execute_sweep(spec, args, name: str | None = None) -> int:
     from ...experiments.sweep import Executors, run_sweep
 
     name = name or spec.name
+    if any("ORCA" in sp.axes.get("case.name", []) for sp in (spec if isinstance(spec, list)
+                                                             else [spec])):  # fmt: skip
+        require("orca")
     executors = Executors(args.workers, args.scheduler)  # refused options write nothing
     try:
         store = open_store(args.db)
@@ -112,11 +116,19 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
+    from ...experiments.readings import is_readings_file
     from ...experiments.study import load_study, summarise, write_tables
+    from ...model.config import read_toml
 
     _check_execution(args)
     require("figures")
-    study = load_study(_experiment(args.file), runs=args.runs)
+    path = _experiment(args.file)
+    if is_readings_file(read_toml(path, "study file")):
+        return _readings(path, args)
+    if args.screening_only:
+        raise CLIError("--screening-only is an option of a readings study (a file with "
+                       "[readings]); this is a sensitivity study")  # fmt: skip
+    study = load_study(path, runs=args.runs)
     out = output_dir("--out", args.out or Path("results") / study.name)
     from ...views.figures import plot_study
 
@@ -127,6 +139,79 @@ def cmd_study(args: argparse.Namespace) -> int:
     for f in [*write_tables(rows, study, out), *plot_study(rows, study, out)]:
         print(f"wrote {f}", file=sys.stderr)
     print((out / f"{study.name}.md").read_text())
+    return 0
+
+
+def _readings(path: Path, args: argparse.Namespace) -> int:
+    """A readings study: the screening, then the chosen readings on held-out seeds."""
+    import time
+
+    from ...experiments import readings as rd
+    from ...views.figures import plot_readings
+
+    if args.runs is not None:
+        raise CLIError("--runs is not an option of a readings study: set study.runs and "
+                       "study.heldout_runs in its file")  # fmt: skip
+    study = rd.load_readings(path)
+    out = output_dir("--out", args.out or Path("results") / study.name)
+    t0 = time.perf_counter()
+    code = _execute_sweep(study.screening_specs(), args, name=f"{study.name} screening")
+    if code != 0:
+        return code
+    t1 = time.perf_counter()
+    store = open_store(args.db, readonly=True)
+    try:
+        screening = [rd.verdicts(store, study, r, heldout=False) for r in study.readings]
+    finally:
+        store.close()
+    heldout: list[dict] = []
+    t2 = t1
+    if not args.screening_only:
+        picked = rd.chosen(study, screening)
+        code = _execute_sweep(rd.heldout_specs(study, picked), args,
+                              name=f"{study.name} held out")  # fmt: skip
+        if code != 0:
+            return code
+        t2 = time.perf_counter()
+        store = open_store(args.db, readonly=True)
+        try:
+            heldout = [rd.verdicts(store, study, r, heldout=True) for r in picked]
+        finally:
+            store.close()
+    files = [
+        *rd.write_tables(study, screening, heldout, out),
+        *plot_readings(study, screening, out),
+    ]
+    for f in files:
+        print(f"wrote {f}", file=sys.stderr)
+    print((out / "readings.md").read_text())
+    print(f"screening {t1 - t0:.0f} s, held out {t2 - t1:.0f} s of wall time", file=sys.stderr)
+    return 0
+
+
+def cmd_baseline(args: argparse.Namespace) -> int:
+    """ORCA in a paper's simulation (its widths) or in a scenario, stored like a case."""
+    from ...experiments.baseline import baseline_rows, baseline_spec
+
+    _check_execution(args)
+    require("orca")
+    try:
+        spec = baseline_spec(args.where, args.scenario, args.width, args.robots,
+                             args.runs or 4, args.seed)  # fmt: skip
+    except SettingsError as e:
+        raise CLIError(str(e)) from None
+    code, rows = _sweep_then_read(spec, args, lambda store: baseline_rows(store, spec))
+    if code != 0:
+        return code
+    if args.json:
+        print(json.dumps(rows))
+        return 0
+    print("| world | width | robots | reached all goals | steps (mean) | straight-line bound |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for r in rows:
+        steps = "–" if r["steps"] is None else f"{r['steps']:.1f}"
+        print(f"| {r['world']} | {r['width']:g} | {r['robots']} | {r['converged']}/{r['runs']} | "
+              f"{steps} | {r['bound']} |")  # fmt: skip
     return 0
 
 
@@ -187,6 +272,7 @@ def _file_format(module) -> str:
 
 
 def register(sub) -> None:
+    from ...experiments import readings as readings_module
     from ...experiments import study as study_module
     from ...experiments import sweep as sweep_module
 
@@ -228,21 +314,66 @@ def register(sub) -> None:
 
     p = sub.add_parser(
         "study",
-        help="a sensitivity study: each setting varied on its own, then a table and a figure",
+        help="a study: sensitivity (one setting at a time) or readings (a factorial over "
+        "the paper's open readings, checked on held-out seeds)",
         description=(
-            "Runs a study file (see bodyexp.study; configs/sensitivity.toml is the shipped "
-            "one) into --db, then writes <name>.csv, <name>.md and <name>.png/.svg with the "
-            "convergence rate, trials to convergence and steps per setting value. The "
-            "file format:"
+            "Runs a study file into --db (resumable, like every sweep). A sensitivity study "
+            "(shipped: sensitivity) varies each setting on its own and writes <name>.csv, "
+            "<name>.md and <name>.png/.svg with the convergence rate, trials to convergence "
+            "and steps per setting value. A readings study (shipped: readings) screens a "
+            "(fractional) factorial over readings on a few seeds, checks the paper's five "
+            "claims for each, then runs the best readings and today's defaults on the full "
+            "paper sweeps with held-out seeds; it writes screening.csv, heldout.csv, "
+            "effects.csv, readings.json, readings.md and effects.png/.svg. The file formats:"
         ),
-        epilog=_file_format(study_module),
+        epilog=_file_format(study_module)
+        + "\n\nA readings file:\n\n"
+        + _file_format(readings_module),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("file", metavar="FILE.toml", help="study file, or the name of a shipped one")
     _execution_args(p, "results/bodyexp.db", quick=False)
     p.add_argument("--out", metavar="DIR", default=None,
                    help="folder for the table and figure (default results/<name>)")  # fmt: skip
+    p.add_argument(
+        "--screening-only",
+        action="store_true",
+        help="a readings study: stop after the screening (no held-out runs)",
+    )
     p.set_defaults(func=cmd_study)
+
+    p = sub.add_parser(
+        "baseline",
+        help="a classical baseline (ORCA) in a paper's simulation or a scenario, stored "
+        "like a case",
+        description=(
+            "Runs ORCA (optimal reciprocal collision avoidance, through pyrvo; extra "
+            "bodyexp[orca]) at the same dt, speed limit and disc size as the learners, each "
+            "robot's preferred velocity toward its goal, into --db as case 'ORCA' of a sweep "
+            "named orca-<sim1|sim2|scenario>. Outcomes are bodyexp's own collision and goal "
+            "tests. `bodyexp report` draws the sweeps orca-sim1 and orca-sim2 in Fig. 8. "
+            "Prints, per width: how many runs (seeds) reached every goal, their mean steps, "
+            "and the straight-line bound (the farthest goal at full speed)."
+        ),
+    )
+    p.add_argument("method", choices=["orca"], help="the baseline (orca)")
+    p.add_argument("where", nargs="?", default=None, metavar="sim1|sim2",
+                   help="a paper simulation: its world and widths (or --scenario)")  # fmt: skip
+    p.add_argument("--scenario", metavar="NAME|FILE.toml", default=None,
+                   help="a shipped scenario or a scenario file instead")  # fmt: skip
+    p.add_argument("--width", type=float, action="append", metavar="MM", default=None,
+                   help="road width, repeatable (default: the simulation's, or 1500)")  # fmt: skip
+    p.add_argument(
+        "--robots",
+        type=int,
+        metavar="N",
+        default=None,
+        help="robots, for a scenario that makes any number",
+    )
+    p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    p.add_argument("--json", action="store_true", help="print the rows as JSON")
+    _execution_args(p, "results/bodyexp.db", quick=False)
+    p.set_defaults(func=cmd_baseline)
 
     p = sub.add_parser(
         "report",

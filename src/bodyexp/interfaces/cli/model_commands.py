@@ -6,13 +6,22 @@ import argparse
 import json
 
 from ...model.config import describe
-from .common import output_dir, positive, progress_bar, settings_args, settings_from_args
+from .common import (
+    output_dir,
+    positive,
+    progress_bar,
+    require,
+    settings_args,
+    settings_from_args,
+)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     from ...model.run import run
 
     settings = settings_from_args(args)
+    if settings.case.name == "ORCA":
+        require("orca")
     out = output_dir("--out", args.out) if args.out else None
     bar = progress_bar(settings.run.trials, "trials", not args.no_progress)
 
@@ -31,15 +40,23 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary))
     else:
-        print(readable(summary))
+        print(readable(summary, settings))
     return 0
 
 
-def readable(s: dict) -> str:
-    """A run's summary as a few lines of text."""
+def readable(s: dict, settings=None) -> str:
+    """A run's summary as a few lines of text (``settings``: the run's, for the meaning
+    of its request counts and for the settings that differ from the defaults)."""
+    from ...model.config import non_defaults
+
     lines = [
         f"bodyexp run: {s['world']} width {s['width']:g} mm, case {s['case']}, seed {s['seed']}",
     ]
+    if settings is not None:
+        changed = non_defaults(settings, ("world.name", "world.width", "case.name", "run.trials"))
+        if changed:
+            lines.append("  settings not at their defaults: "
+                         + ", ".join(f"{k}={v}" for k, v in changed.items()))  # fmt: skip
     if s["converged"]:
         lines.append(
             f"  converged at trial {s['trials_to_convergence']}, "
@@ -55,7 +72,13 @@ def readable(s: dict) -> str:
         lines.append(
             f"  requests sent {s['requests_sent']} (speech decisions); decisions taken while "
             f"a request stood {seen}: obeyed {s['requests_accepted']}, refused "
-            f"{s['requests_refused']} (a standing request can be answered at several decisions)"
+            f"{s['requests_refused']} ("
+            + (
+                "each request is answered once"
+                if settings is not None and settings.case.request_answer == "once"
+                else "a standing request can be answered at several decisions"
+            )
+            + ")"
         )
     rate = s["env_steps"] / s["seconds"] / 1e6 if s["seconds"] > 0 else float("nan")
     lines.append(f"  {s['seconds']:.2f} s ({rate:.2f} M steps/s), settings {s['settings_hash']}")

@@ -11,14 +11,16 @@ from .common import output_file, require, settings_args, settings_from_args
 def cmd_list(args: argparse.Namespace) -> int:
     import textwrap
 
-    for name in scenario.shipped():
+    names = scenario.shipped()
+    pad = max(len(n) for n in names) + 2
+    for name in names:
         head = []
         for line in scenario.resolve(name).read_text(encoding="utf-8").splitlines():
             if not line.startswith("#"):
                 break
             head.append(line.lstrip("# ").strip())
-        text = textwrap.fill(" ".join(head), width=96, initial_indent=f"{name:<13}",
-                             subsequent_indent=" " * 13)  # fmt: skip
+        text = textwrap.fill(" ".join(head), width=96, initial_indent=f"{name:<{pad}}",
+                             subsequent_indent=" " * pad)  # fmt: skip
         print(text)
     print(f"\n(files in {scenario.SHIPPED}; give any other scenario file by its path)")
     return 0

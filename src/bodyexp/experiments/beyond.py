@@ -1,0 +1,173 @@
+"""Beyond the paper: cases A, B, C and the ORCA baseline in scenes of more robots and
+junctions, with 95% intervals.
+
+A scenes file (TOML)::
+
+    [study]
+    name = "beyond"
+    cases = ["A", "B", "C", "ORCA"]
+    runs = 16                  # seeds seed .. seed + runs - 1 per scene and case
+    seed = 0
+    trials = 30000             # the learners' budget (ORCA plays one trial)
+
+    [[scenes]]
+    label = "4-robot crossroad"
+    world = "crossroad-4"      # a shipped scenario or a scenario file
+    width = 1200               # optional: the scenario's width
+    robots = 4                 # optional: for a scenario that makes any number
+
+Each scene is a sweep of its own (resumable like every sweep); runs they share run once.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..model.config import SettingsError, read_toml
+from .points import _bootstrap
+from .store import Store
+from .sweep import SweepSpec, parse_spec
+
+STUDY_KEYS = ("name", "cases", "runs", "seed", "trials")
+SCENE_KEYS = ("label", "world", "width", "robots")
+#: z for a 95% interval.
+Z95 = 1.959963984540054
+
+
+@dataclass(frozen=True)
+class Scene:
+    label: str
+    spec: SweepSpec
+
+
+@dataclass(frozen=True)
+class BeyondStudy:
+    name: str
+    cases: list[str]
+    runs: int
+    scenes: list[Scene]
+
+    @property
+    def specs(self) -> list[SweepSpec]:
+        return [s.spec for s in self.scenes]
+
+
+def is_scenes_file(data: dict[str, Any]) -> bool:
+    return "scenes" in data
+
+
+def parse_beyond(data: dict[str, Any], source: str = "scenes file") -> BeyondStudy:
+    for key in data:
+        if key not in ("study", "scenes"):
+            raise SettingsError(f"{source}: unknown section [{key}]: allowed are study, scenes")
+    st = data.get("study", {})
+    for key in st:
+        if key not in STUDY_KEYS:
+            raise SettingsError(f"{source}: unknown key study.{key}: allowed are "
+                                f"{', '.join(STUDY_KEYS)}")  # fmt: skip
+    scenes = data.get("scenes", [])
+    if not isinstance(scenes, list) or not scenes:
+        raise SettingsError(f"{source}: no [[scenes]]: name at least one scene")
+    name = str(st.get("name", "beyond"))
+    cases = st.get("cases", ["A", "B", "C", "ORCA"])
+    out, labels = [], set()
+    for k, sc in enumerate(scenes):
+        if not isinstance(sc, dict):
+            raise SettingsError(f"{source}: scenes[{k}] must be a table")
+        bad = set(sc) - set(SCENE_KEYS)
+        if bad:
+            raise SettingsError(f"{source}: unknown key scenes[{k}].{sorted(bad)[0]}: allowed "
+                                f"are {', '.join(SCENE_KEYS)}")  # fmt: skip
+        if "world" not in sc or "label" not in sc:
+            raise SettingsError(f"{source}: scenes[{k}] needs a label and a world")
+        label = str(sc["label"])
+        if label in labels:
+            raise SettingsError(f"{source}: scenes[{k}].label {label!r} is used twice")
+        labels.add(label)
+        sweep: dict[str, Any] = {"name": f"{name}/{label}", "world": sc["world"],
+                                 "cases": cases, "runs": st.get("runs", 16),
+                                 "seed": st.get("seed", 0),
+                                 "trials": st.get("trials", 30000)}  # fmt: skip
+        if "width" in sc:
+            sweep["widths"] = [sc["width"]]
+        if "robots" in sc:
+            sweep["robots"] = sc["robots"]
+        out.append(Scene(label, parse_spec({"sweep": sweep}, source=f"{source}: {label}")))
+    return BeyondStudy(name, list(cases), out[0].spec.runs, out)
+
+
+def load_beyond(path: str | Path) -> BeyondStudy:
+    return parse_beyond(read_toml(path, "scenes file"), str(path))
+
+
+def wilson(k: int, n: int) -> tuple[float, float]:
+    """95% Wilson interval of a share k / n."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = k / n
+    d = 1 + Z95**2 / n
+    centre = (p + Z95**2 / (2 * n)) / d
+    half = Z95 * math.sqrt(p * (1 - p) / n + Z95**2 / (4 * n * n)) / d
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def summarise(store: Store, study: BeyondStudy) -> list[dict[str, Any]]:
+    """A row per (scene, case): robots, runs, share converged (ORCA: reached every goal)
+    with its 95% interval, trials to convergence and steps (means over the converged runs,
+    95% bootstrap intervals)."""
+    rows = []
+    for k, scene in enumerate(study.scenes):
+        for j, settings in enumerate(scene.spec.points()):
+            keys = {(settings.hash, scene.spec.seed + r) for r in range(scene.spec.runs)}
+            runs = store.runs(keys)
+            conv = [r for r in runs if r["converged"]]
+            trials = np.array([r["trials_to_convergence"] for r in conv], dtype=float)
+            steps = np.array([r["steps_at_convergence"] for r in conv], dtype=float)
+            ci_ok = len(conv) >= 2
+            lo, hi = wilson(len(conv), len(runs))
+            row = {"scene": scene.label, "world": settings.world.name,
+                   "robots": settings.build_world().robots, "case": settings.case.name,
+                   "runs": len(runs), "converged": len(conv),
+                   "rate": len(conv) / len(runs) if runs else math.nan,
+                   "rate_low": lo, "rate_high": hi}  # fmt: skip
+            for key, values in (("trials", trials), ("steps", steps)):
+                row[key] = float(values.mean()) if len(conv) else None
+                ci = _bootstrap(values, 100 * k + j) if ci_ok else (None, None)
+                row[f"{key}_low"], row[f"{key}_high"] = ci
+            if settings.case.name == "ORCA":
+                row["trials"] = row["trials_low"] = row["trials_high"] = None  # no learning
+            rows.append(row)
+    return rows
+
+
+def write_tables(rows: list[dict[str, Any]], out: Path, name: str) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    csv_path = out / f"{name}.csv"
+    with open(csv_path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+    def ci(r, key, fmt):
+        if r[key] is None:
+            return "–"
+        text = format(r[key], fmt)
+        if r[f"{key}_low"] is not None:
+            text += f" [{format(r[f'{key}_low'], fmt)}, {format(r[f'{key}_high'], fmt)}]"
+        return text
+
+    md = ["| scene | robots | case | converged / runs | share [95%] | trials to convergence "
+          "[95%] | steps [95%] |", "|---|---:|---|---:|---:|---:|---:|"]  # fmt: skip
+    for r in rows:
+        md.append(f"| {r['scene']} | {r['robots']} | {r['case']} | {r['converged']} / {r['runs']} "
+                  f"| {r['rate']:.2f} [{r['rate_low']:.2f}, {r['rate_high']:.2f}] | "
+                  f"{ci(r, 'trials', '.0f')} | {ci(r, 'steps', '.1f')} |")  # fmt: skip
+    md_path = out / f"{name}.md"
+    md_path.write_text("\n".join(md) + "\n")
+    return [csv_path, md_path]

@@ -1,0 +1,474 @@
+"""The joint study of the paper's open readings: a (fractional) factorial over readings,
+screened on a few seeds and reduced widths, the best readings then checked on the full
+paper sweeps with seeds held out from the screening.
+
+A readings file (TOML)::
+
+    [study]
+    name = "readings"
+    cases = ["A", "B", "C"]
+    design = "fractional"      # "full", or the smallest resolution-V fraction
+    runs = 8                   # screening seeds: seed .. seed + runs - 1
+    seed = 0
+    heldout_runs = 16          # held-out seeds: heldout_seed .. + heldout_runs - 1
+    heldout_seed = 16
+    best = 3                   # readings carried to the held-out runs (besides the default)
+
+    [study.worlds.straightway]
+    widths = [800, 900, 2400]  # screening widths
+    trials = 30000
+    paper = "sim1"             # the full sweep of the held-out runs (a shipped sweep)
+
+    [readings.request_answer]  # a factor: two readings of one open choice
+    setting = "case.request_answer"
+    values = ["each-decision", "once"]   # the first: the default reading
+    cases = ["A"]              # where the choice means something (else left at the first)
+    worlds = ["crossroad"]     # optional, likewise
+    paper = "..."              # the paper's sentence it reads
+
+A factor whose setting is ``run.steps_measure`` (how a run is summarised, not what it
+computes) costs no runs: every design point is read under each of its values.
+
+Each claim's test is the one of :mod:`bodyexp.experiments.claims`, on the study's widths;
+a reading's score is the number of claims that hold, then the number that partly hold.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..model.config import ANALYSIS_ONLY, SettingsError, from_dict, read_toml
+from .claims import HOLDS, PARTLY, check_claims
+from .points import sweep_points
+from .store import Store
+from .sweep import SweepSpec, config_path, load_spec, parse_spec
+
+STUDY_KEYS = ("name", "cases", "design", "runs", "seed", "heldout_runs", "heldout_seed",
+              "best", "worlds")  # fmt: skip
+WORLD_KEYS = ("widths", "trials", "paper")
+FACTOR_KEYS = ("setting", "values", "cases", "worlds", "paper")
+DESIGNS = ("full", "fractional")
+#: Largest number of design points a study may have.
+MAX_POINTS = 4096
+
+
+@dataclass(frozen=True)
+class Factor:
+    name: str
+    setting: str
+    values: tuple[Any, Any]
+    cases: tuple[str, ...]
+    worlds: tuple[str, ...]
+    paper: str = ""
+
+    @property
+    def analysis(self) -> bool:
+        return self.setting in ANALYSIS_ONLY
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One combination of the factors' values (0 = the first, the default reading)."""
+
+    number: int
+    levels: tuple[int, ...]
+
+    def label(self, factors: list[Factor]) -> str:
+        changed = [f"{f.name}={f.values[lv]}" for f, lv in zip(factors, self.levels, strict=True)
+                   if lv]  # fmt: skip
+        return ", ".join(changed) or "today's defaults"
+
+
+@dataclass
+class ReadingsStudy:
+    name: str
+    cases: list[str]
+    worlds: dict[str, dict[str, Any]]
+    factors: list[Factor]
+    design: str
+    runs: int
+    seed: int
+    heldout_runs: int
+    heldout_seed: int
+    best: int
+    readings: list[Reading] = field(default_factory=list)
+
+    @property
+    def simulated(self) -> list[Factor]:
+        return [f for f in self.factors if not f.analysis]
+
+    def changes(self, reading: Reading, world: str) -> tuple[dict[str, Any], dict[str, Any]]:
+        """(settings for every case, per-case overrides) of ``reading`` in ``world``."""
+        common: dict[str, Any] = {}
+        per_case: dict[str, dict[str, Any]] = {}
+        for f, lv in zip(self.factors, reading.levels, strict=True):
+            if world not in f.worlds:
+                continue
+            if set(self.cases) <= set(f.cases):
+                common[f.setting] = f.values[lv]
+            else:
+                for c in f.cases:
+                    per_case.setdefault(c, {})[f.setting] = f.values[lv]
+        return common, {f"case.name={c}": d for c, d in per_case.items()}
+
+    def spec(self, reading: Reading, world: str, *, heldout: bool) -> SweepSpec:
+        """The sweep of ``reading`` in ``world``: the screening grid, or the full paper
+        sweep with the held-out seeds."""
+        common, overrides = self.changes(reading, world)
+        w = self.worlds[world]
+        scenario = common.pop("world.name", world)
+        if heldout:
+            paper = load_spec(config_path(w["paper"]))
+            sweep = {"name": f"{self.name}/heldout/r{reading.number}/{world}",
+                     "world": scenario, "widths": paper.axes["world.width"],
+                     "cases": self.cases, "runs": self.heldout_runs, "seed": self.heldout_seed,
+                     "trials": paper.settings.get("run.trials", 30000)}  # fmt: skip
+        else:
+            sweep = {"name": f"{self.name}/screening/r{reading.number}/{world}",
+                     "world": scenario, "widths": w["widths"], "cases": self.cases,
+                     "runs": self.runs, "seed": self.seed}  # fmt: skip
+            if "trials" in w:
+                sweep["trials"] = w["trials"]
+        for sel in list(overrides):
+            overrides[sel].pop("world.name", None)
+        return parse_spec({"sweep": sweep, "settings": common, "overrides": overrides},
+                          source=f"readings study {self.name}")  # fmt: skip
+
+    def screening_specs(self) -> list[SweepSpec]:
+        """Every sweep of the screening (a reading's analysis factors share its runs)."""
+        out = {}
+        for r in self.readings:
+            for world in self.worlds:
+                spec = self.spec(r, world, heldout=False)
+                out.setdefault(spec.name, spec)
+        return list(out.values())
+
+
+def design_points(k: int, design: str) -> np.ndarray:
+    """0/1 levels of k two-level factors: every combination ("full"), or the smallest
+    regular fraction 2^(k-p) of resolution V or more ("fractional": main effects and
+    two-way interactions are aliased with nothing of lower than third order). Row 0 is
+    all first levels."""
+    if design == "full" or k <= 4:
+        return np.array(list(itertools.product((0, 1), repeat=k)), dtype=np.int64)
+    gens = None
+    for p in range(k - 4, 0, -1):  # as few points as possible
+        gens = _generators(k - p, p)
+        if gens is not None:
+            break
+    if gens is None:
+        return np.array(list(itertools.product((0, 1), repeat=k)), dtype=np.int64)
+    base = np.array(list(itertools.product((0, 1), repeat=k - len(gens))), dtype=np.int64)
+    extra = [np.bitwise_xor.reduce(base[:, list(g)], axis=1) for g in gens]
+    return np.column_stack([base, *extra])
+
+
+def _generators(b: int, p: int) -> list[tuple[int, ...]] | None:
+    """p generator words over b base factors whose defining relation has no word shorter
+    than 5, or None (a depth-first search, words of length >= 4 first-largest)."""
+    words = [w for n in range(b, 3, -1) for w in itertools.combinations(range(b), n)]
+    masks = [sum(1 << i for i in w) for w in words]
+
+    def ok(chosen: list[int]) -> bool:
+        for r in range(1, len(chosen) + 1):
+            for sub in itertools.combinations(range(len(chosen)), r):
+                m = 0
+                for s in sub:
+                    m ^= masks[chosen[s]]
+                if bin(m).count("1") + r < 5:  # base letters plus the r generated ones
+                    return False
+        return True
+
+    def search(start: int, chosen: list[int]) -> list[int] | None:
+        if len(chosen) == p:
+            return chosen
+        for i in range(start, len(words)):
+            if ok([*chosen, i]) and (found := search(i + 1, [*chosen, i])) is not None:
+                return found
+        return None
+
+    found = search(0, [])
+    return None if found is None else [words[i] for i in found]
+
+
+def resolution(points: np.ndarray) -> bool:
+    """Whether main effects and two-way interactions of a 0/1 design are estimable
+    independently of each other (their +-1 contrast columns are orthogonal)."""
+    x = 2 * points - 1
+    k = x.shape[1]
+    cols = [x[:, i] for i in range(k)] + [x[:, i] * x[:, j] for i, j in
+                                           itertools.combinations(range(k), 2)]  # fmt: skip
+    m = np.column_stack([np.ones(len(x)), *cols]) if cols else np.ones((len(x), 1))
+    gram = m.T @ m
+    return bool(np.allclose(gram, len(x) * np.eye(gram.shape[0])))
+
+
+def parse_readings(data: dict[str, Any], source: str = "readings file") -> ReadingsStudy:
+    for key in data:
+        if key not in ("study", "readings"):
+            raise SettingsError(f"{source}: unknown section [{key}]: allowed are study, readings")
+    st = data.get("study", {})
+    for key in st:
+        if key not in STUDY_KEYS:
+            raise SettingsError(f"{source}: unknown key study.{key}: allowed are "
+                                f"{', '.join(STUDY_KEYS)}")  # fmt: skip
+    worlds = st.get("worlds", {})
+    if not isinstance(worlds, dict) or not worlds:
+        raise SettingsError(f"{source}: study.worlds is missing (e.g. [study.worlds.straightway])")
+    for world, w in worlds.items():
+        bad = set(w) - set(WORLD_KEYS)
+        if bad:
+            raise SettingsError(f"{source}: unknown key study.worlds.{world}.{sorted(bad)[0]}: "
+                                f"allowed are {', '.join(WORLD_KEYS)}")  # fmt: skip
+        if "paper" not in w:
+            raise SettingsError(f"{source}: study.worlds.{world}.paper is missing: the shipped "
+                                "sweep of the held-out runs (sim1, sim2)")  # fmt: skip
+        config_path(w["paper"])  # refused here when it is not a sweep
+    cases = st.get("cases", ["A", "B", "C"])
+    design = st.get("design", "fractional")
+    if design not in DESIGNS:
+        raise SettingsError(
+            f"study.design = {design!r} is not allowed: one of {', '.join(DESIGNS)}"
+        )
+    ints = {}
+    for key, default, lo in (("runs", 8, 1), ("seed", 0, 0), ("heldout_runs", 16, 1),
+                             ("heldout_seed", 16, 0), ("best", 3, 0)):  # fmt: skip
+        v = st.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            raise SettingsError(f"study.{key} = {v!r} is not allowed: an integer >= {lo}")
+        ints[key] = v
+    if ints["seed"] + ints["runs"] > ints["heldout_seed"] and (
+        ints["heldout_seed"] + ints["heldout_runs"] > ints["seed"]
+    ):
+        raise SettingsError(
+            f"study.heldout_seed = {ints['heldout_seed']} is not allowed: the held-out seeds "
+            f"must not overlap the screening seeds {ints['seed']}.."
+            f"{ints['seed'] + ints['runs'] - 1}"
+        )
+    entries = data.get("readings", {})
+    if not isinstance(entries, dict) or not entries:
+        raise SettingsError(f"{source}: [readings] is empty: name at least one reading")
+    factors = []
+    for name, e in entries.items():
+        if not isinstance(e, dict):
+            raise SettingsError(f"readings.{name} = {e!r}: expected a table with setting, values")
+        bad = set(e) - set(FACTOR_KEYS)
+        if bad:
+            raise SettingsError(f"{source}: unknown key readings.{name}.{sorted(bad)[0]}: "
+                                f"allowed are {', '.join(FACTOR_KEYS)}")  # fmt: skip
+        setting, values = e.get("setting"), e.get("values")
+        if not isinstance(setting, str):
+            raise SettingsError(f"readings.{name}.setting is missing: the setting it varies")
+        if not isinstance(values, list) or len(values) != 2 or values[0] == values[1]:
+            raise SettingsError(f"readings.{name}.values = {values!r} is not allowed: two "
+                                "different values, the default reading first")  # fmt: skip
+        f_cases = tuple(e.get("cases", cases))
+        f_worlds = tuple(e.get("worlds", list(worlds)))
+        for w in f_worlds:
+            if w not in worlds:
+                raise SettingsError(f"readings.{name}.worlds: {w!r} is not allowed: one of "
+                                    f"{', '.join(worlds)}")  # fmt: skip
+        for v in values:  # each value must be a valid setting (refused here, naming it)
+            if setting == "world.name":
+                for w in f_worlds:
+                    from_dict({"world.name": v, "world.width": max(worlds[w]["widths"])})
+            else:
+                try:
+                    from_dict({setting: v})
+                except SettingsError as err:
+                    raise SettingsError(f"readings.{name}: {err}") from None
+        factors.append(Factor(name, setting, (values[0], values[1]), f_cases, f_worlds,
+                              str(e.get("paper", ""))))  # fmt: skip
+    study = ReadingsStudy(str(st.get("name", "readings")), list(cases), worlds, factors, design,
+                          **ints)  # fmt: skip
+    sim = [i for i, f in enumerate(factors) if not f.analysis]
+    ana = [i for i, f in enumerate(factors) if f.analysis]
+    rows = design_points(len(sim), design)
+    if len(rows) * 2 ** len(ana) > MAX_POINTS:
+        raise SettingsError(f"{source}: {len(rows) * 2 ** len(ana)} readings; at most "
+                            f"{MAX_POINTS} are allowed")  # fmt: skip
+    number = 0
+    for row in rows:
+        for extra in itertools.product((0, 1), repeat=len(ana)):
+            levels = [0] * len(factors)
+            for i, lv in zip(sim, row, strict=True):
+                levels[i] = int(lv)
+            for i, lv in zip(ana, extra, strict=True):
+                levels[i] = lv
+            study.readings.append(Reading(number, tuple(levels)))
+            number += 1
+    for spec in study.screening_specs():  # every point valid before anything runs
+        spec.points()
+    return study
+
+
+def load_readings(path: str | Path) -> ReadingsStudy:
+    return parse_readings(read_toml(path, "readings file"), str(path))
+
+
+def is_readings_file(data: dict[str, Any]) -> bool:
+    return "readings" in data
+
+
+# --- reading the results ---------------------------------------------------------------
+
+
+def _points(store: Store, study: ReadingsStudy, reading: Reading, world: str, heldout: bool):
+    spec = study.spec(reading, world, heldout=heldout)
+    measure = {f.setting: f.values[lv] for f, lv in zip(study.factors, reading.levels,
+                                                       strict=True) if f.analysis}  # fmt: skip
+    if measure:
+        spec = SweepSpec(spec.name, spec.axes, spec.runs, spec.seed,
+                         {**spec.settings, **measure}, spec.overrides)  # fmt: skip
+    return sweep_points(store, spec)
+
+
+def _sims(study: ReadingsStudy) -> tuple[str | None, str | None]:
+    """The worlds checked as Simulation 1 and 2: by their held-out sweep (sim1, sim2) or
+    name (straightway, crossroad), else in the order of the file."""
+    worlds = list(study.worlds)
+
+    def find(paper: str, name: str) -> str | None:
+        return next((w for w, d in study.worlds.items() if d["paper"] == paper or w == name),
+                    None)  # fmt: skip
+
+    sim1, sim2 = find("sim1", "straightway"), find("sim2", "crossroad")
+    rest = [w for w in worlds if w not in (sim1, sim2)]
+    if sim1 is None and rest:
+        sim1 = rest.pop(0)
+    if sim2 is None and rest:
+        sim2 = rest.pop(0)
+    return sim1, sim2
+
+
+def verdicts(store: Store, study: ReadingsStudy, reading: Reading, heldout: bool) -> dict:
+    """The five claims' verdicts for ``reading`` (screening or held-out runs)."""
+    sim1, sim2 = _sims(study)
+    p1 = _points(store, study, reading, sim1, heldout) if sim1 else None
+    p2 = _points(store, study, reading, sim2, heldout) if sim2 else None
+    claims = check_claims(p1, p2)
+    row = {"reading": reading.number, "label": reading.label(study.factors)}
+    for f, lv in zip(study.factors, reading.levels, strict=True):
+        row[f.name] = f.values[lv]
+    for c in claims:
+        row[f"claim{c.number}"] = c.verdict
+    row["holds"] = sum(c.verdict == HOLDS for c in claims)
+    row["partly"] = sum(c.verdict == PARTLY for c in claims)
+    row["evidence"] = {c.number: c.evidence for c in claims}
+    row["converged"] = {f"{w}/{p.case}/{p.width:g}": f"{p.converged}/{p.runs}"
+                        for w, pts in ((sim1, p1), (sim2, p2)) if pts for p in pts}  # fmt: skip
+    return row
+
+
+def rank(rows: list[dict]) -> list[dict]:
+    """Best first: most claims holding, then most partly holding, then the lower number
+    (the default reading, number 0, wins a tie)."""
+    return sorted(rows, key=lambda r: (-r["holds"], -r["partly"], r["reading"]))
+
+
+def chosen(study: ReadingsStudy, screening: list[dict]) -> list[Reading]:
+    """The readings of the held-out runs: the ``best`` of the screening and the default."""
+    ranked = rank(screening)
+    numbers = [r["reading"] for r in ranked[: study.best]]
+    if 0 not in numbers:
+        numbers.append(0)
+    return [study.readings[n] for n in numbers]
+
+
+def heldout_specs(study: ReadingsStudy, readings: list[Reading]) -> list[SweepSpec]:
+    out = {}
+    for r in readings:
+        for world in study.worlds:
+            spec = study.spec(r, world, heldout=True)
+            out.setdefault(spec.name, spec)
+    return list(out.values())
+
+
+def effects(study: ReadingsStudy, rows: list[dict], score: str = "holds") -> dict[str, float]:
+    """Main effects and two-way interactions of the factors on ``score`` (a column of the
+    screening rows): mean at +1 minus mean at -1 of the factor (or of the product of two
+    factors' +-1 codes)."""
+    x = 2 * np.array([[study.readings[r["reading"]].levels[i] for i in range(len(study.factors))]
+                      for r in rows]) - 1  # fmt: skip
+    y = np.array([float(r[score]) for r in rows])
+    out = {}
+    names = [f.name for f in study.factors]
+    for i, n in enumerate(names):
+        out[n] = float(y[x[:, i] > 0].mean() - y[x[:, i] < 0].mean())
+    for i, j in itertools.combinations(range(len(names)), 2):
+        prod = x[:, i] * x[:, j]
+        out[f"{names[i]} x {names[j]}"] = float(y[prod > 0].mean() - y[prod < 0].mean())
+    return out
+
+
+def write_tables(study: ReadingsStudy, screening: list[dict], heldout: list[dict],
+                 out: Path) -> list[Path]:  # fmt: skip
+    """screening.csv, heldout.csv, effects.csv, readings.json and readings.md."""
+    out.mkdir(parents=True, exist_ok=True)
+    names = [f.name for f in study.factors]
+    cols = ["reading", *names, *[f"claim{i}" for i in range(1, 6)], "holds", "partly"]
+    files = []
+    for stem, rows in (("screening", rank(screening)), ("heldout", rank(heldout))):
+        path = out / f"{stem}.csv"
+        with open(path, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
+            w.writeheader()
+            w.writerows(rows)
+        files.append(path)
+    with_claim_scores(screening)
+    eff = {s: effects(study, screening, s) for s in EFFECT_SCORES} if screening else {}
+    path = out / "effects.csv"
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["term", *eff])
+        for term in next(iter(eff.values()), {}):
+            w.writerow([term, *[f"{eff[s][term]:.4f}" for s in eff]])
+    files.append(path)
+    path = out / "readings.json"
+    path.write_text(json.dumps({"screening": rank(screening), "heldout": rank(heldout)},
+                               indent=1, default=str))  # fmt: skip
+    files.append(path)
+    md = [f"Screening: {len(study.readings)} readings ({study.design} design over "
+          f"{len(study.simulated)} simulated factors, {len(study.factors) - len(study.simulated)} "
+          f"read from the same runs), seeds {study.seed}..{study.seed + study.runs - 1}.", "",
+          "| rank | reading | 1 | 2 | 3 | 4 | 5 | holds | partly |",
+          "|---:|---|---|---|---|---|---|---:|---:|"]  # fmt: skip
+    short = {HOLDS: "holds", PARTLY: "partly", "does not hold": "no"}
+    for k, r in enumerate(rank(screening)[:15], 1):
+        md.append(f"| {k} | r{r['reading']}: {r['label']} | "
+                  + " | ".join(short[r[f"claim{i}"]] for i in range(1, 6))
+                  + f" | {r['holds']} | {r['partly']} |")  # fmt: skip
+    last = study.heldout_seed + study.heldout_runs - 1
+    md += ["", f"Held out: seeds {study.heldout_seed}..{last}, the full paper sweeps.", "",
+           "| reading | 1 | 2 | 3 | 4 | 5 | holds | partly |",
+           "|---|---|---|---|---|---|---:|---:|"]  # fmt: skip
+    for r in rank(heldout):
+        md.append(f"| r{r['reading']}: {r['label']} | "
+                  + " | ".join(short[r[f"claim{i}"]] for i in range(1, 6))
+                  + f" | {r['holds']} | {r['partly']} |")  # fmt: skip
+    path = out / "readings.md"
+    path.write_text("\n".join(md) + "\n")
+    files.append(path)
+    return files
+
+
+def with_claim_scores(rows: list[dict]) -> list[dict]:
+    """Add to each row ``claim<i>_score`` (1 holds, 0.5 partly, 0 does not hold) and
+    ``score``, their sum: a finer measure than ``holds`` for the effects."""
+    value = {HOLDS: 1.0, PARTLY: 0.5}
+    for r in rows:
+        for i in range(1, 6):
+            r[f"claim{i}_score"] = value.get(r[f"claim{i}"], 0.0)
+        r["score"] = sum(r[f"claim{i}_score"] for i in range(1, 6))
+    return rows
+
+
+#: The columns of the screening rows the effects are computed on.
+EFFECT_SCORES = ("holds", "score", *[f"claim{i}_score" for i in range(1, 6)])
