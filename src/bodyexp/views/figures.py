@@ -199,3 +199,46 @@ def plot_readings(study, screening: list[dict[str, Any]], out: Path) -> list[Pat
     paths = save_figure(fig, out, "effects")
     plt.close(fig)
     return paths
+
+
+def plot_beyond(rows: list[dict[str, Any]], out: Path, name: str) -> list[Path]:
+    """Per scene and case: share converged (ORCA: reached every goal), trials to
+    convergence and steps, with 95% intervals; PNG and SVG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scenes = list(dict.fromkeys(r["scene"] for r in rows))
+    cases = list(dict.fromkeys(r["case"] for r in rows))
+    fig, axes = plt.subplots(3, 1, figsize=(max(8, 1.5 * len(scenes)), 10), sharex=True)
+    width = 0.8 / len(cases)
+    x = np.arange(len(scenes))
+    for k, case in enumerate(cases):
+        color = CASE_STYLE.get(case, ("black", "x"))[0]
+        for ax, key in zip(axes, ("rate", "trials", "steps"), strict=True):
+            vals, lo, hi = [], [], []
+            for sc in scenes:
+                r = next((r for r in rows if r["scene"] == sc and r["case"] == case), None)
+                v = None if r is None else r[key]
+                vals.append(np.nan if v is None else v)
+                low = None if r is None else r[f"{key}_low" if key != "rate" else "rate_low"]
+                high = None if r is None else r[f"{key}_high" if key != "rate" else "rate_high"]
+                lo.append(np.nan if low is None or v is None else v - low)
+                hi.append(np.nan if high is None or v is None else high - v)
+            ax.bar(x + (k - (len(cases) - 1) / 2) * width, vals, width, color=color,
+                   yerr=[lo, hi], capsize=2, label=f"case {case}")  # fmt: skip
+    axes[0].set_ylabel("share converged\n(ORCA: reached every goal)")
+    axes[0].set_ylim(0, 1.05)
+    axes[1].set_ylabel("trials to convergence")
+    axes[2].set_ylabel("steps per trial at convergence")
+    axes[2].set_xticks(x, scenes, rotation=20, ha="right", fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3, axis="y")
+    axes[0].legend(fontsize=8, ncol=len(cases))
+    fig.suptitle(f"{name}: means and 95% intervals (rates: Wilson; means: bootstrap)",
+                 fontsize=10)  # fmt: skip
+    fig.tight_layout()
+    paths = save_figure(fig, out, name)
+    plt.close(fig)
+    return paths

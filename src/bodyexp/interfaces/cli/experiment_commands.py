@@ -122,9 +122,14 @@ def cmd_study(args: argparse.Namespace) -> int:
 
     _check_execution(args)
     require("figures")
+    from ...experiments.beyond import is_scenes_file
+
     path = _experiment(args.file)
-    if is_readings_file(read_toml(path, "study file")):
+    data = read_toml(path, "study file")
+    if is_readings_file(data):
         return _readings(path, args)
+    if is_scenes_file(data):
+        return _beyond(path, args)
     if args.screening_only:
         raise CLIError("--screening-only is an option of a readings study (a file with "
                        "[readings]); this is a sensitivity study")  # fmt: skip
@@ -137,6 +142,26 @@ def cmd_study(args: argparse.Namespace) -> int:
     if code != 0:
         return code
     for f in [*write_tables(rows, study, out), *plot_study(rows, study, out)]:
+        print(f"wrote {f}", file=sys.stderr)
+    print((out / f"{study.name}.md").read_text())
+    return 0
+
+
+def _beyond(path: Path, args: argparse.Namespace) -> int:
+    """A scenes study: cases and the baseline in scenes of more robots, with intervals."""
+    from ...experiments import beyond
+    from ...views.figures import plot_beyond
+
+    if args.runs is not None or args.screening_only:
+        raise CLIError("--runs and --screening-only are not options of a scenes study: set "
+                       "study.runs in its file")  # fmt: skip
+    study = beyond.load_beyond(path)
+    out = output_dir("--out", args.out or Path("results") / study.name)
+    code, rows = _sweep_then_read(study.specs, args, lambda st: beyond.summarise(st, study),
+                                  name=study.name)  # fmt: skip
+    if code != 0:
+        return code
+    for f in [*beyond.write_tables(rows, out, study.name), *plot_beyond(rows, out, study.name)]:
         print(f"wrote {f}", file=sys.stderr)
     print((out / f"{study.name}.md").read_text())
     return 0
@@ -272,6 +297,7 @@ def _file_format(module) -> str:
 
 
 def register(sub) -> None:
+    from ...experiments import beyond as beyond_module
     from ...experiments import readings as readings_module
     from ...experiments import study as study_module
     from ...experiments import sweep as sweep_module
@@ -314,8 +340,9 @@ def register(sub) -> None:
 
     p = sub.add_parser(
         "study",
-        help="a study: sensitivity (one setting at a time) or readings (a factorial over "
-        "the paper's open readings, checked on held-out seeds)",
+        help="a study: sensitivity (one setting at a time), readings (a factorial over "
+        "the paper's open readings, checked on held-out seeds) or scenes (beyond: cases and "
+        "the ORCA baseline with more robots)",
         description=(
             "Runs a study file into --db (resumable, like every sweep). A sensitivity study "
             "(shipped: sensitivity) varies each setting on its own and writes <name>.csv, "
@@ -324,11 +351,16 @@ def register(sub) -> None:
             "(fractional) factorial over readings on a few seeds, checks the paper's five "
             "claims for each, then runs the best readings and today's defaults on the full "
             "paper sweeps with held-out seeds; it writes screening.csv, heldout.csv, "
-            "effects.csv, readings.json, readings.md and effects.png/.svg. The file formats:"
+            "effects.csv, readings.json, readings.md and effects.png/.svg. A scenes study "
+            "(shipped: beyond) runs cases and the ORCA baseline in scenes of more robots and "
+            "writes <name>.csv, <name>.md and <name>.png/.svg with 95% intervals. The file "
+            "formats:"
         ),
         epilog=_file_format(study_module)
         + "\n\nA readings file:\n\n"
-        + _file_format(readings_module),
+        + _file_format(readings_module)
+        + "\n\nA scenes file:\n\n"
+        + _file_format(beyond_module),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("file", metavar="FILE.toml", help="study file, or the name of a shipped one")

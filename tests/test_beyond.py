@@ -1,0 +1,88 @@
+"""Scenes studies: cases and the ORCA baseline with more robots, with intervals."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from bodyexp import SettingsError
+from bodyexp.experiments.beyond import load_beyond, parse_beyond, wilson
+from bodyexp.interfaces.cli import main
+
+TINY = """
+[study]
+name = "tiny-beyond"
+cases = ["A", "C", "ORCA"]
+runs = 2
+trials = 300
+
+[[scenes]]
+label = "straightway, 3 robots"
+world = "straightway"
+width = 1500
+robots = 3
+
+[[scenes]]
+label = "doorway"
+world = "doorway"
+"""
+
+
+def test_wilson_interval():
+    lo, hi = wilson(16, 16)
+    assert hi == 1.0 and lo == pytest.approx(0.8063, abs=1e-4)
+    lo, hi = wilson(0, 16)
+    assert lo == 0.0 and hi == pytest.approx(0.1937, abs=1e-4)
+    lo, hi = wilson(8, 16)
+    assert lo < 0.5 < hi and hi - 0.5 == pytest.approx(0.5 - lo)
+
+
+def test_the_shipped_scenes_study():
+    study = load_beyond("configs/beyond.toml")
+    labels = [s.label for s in study.scenes]
+    assert {"4-robot crossroad", "doorway", "6-robot circle swap"} <= set(labels)
+    robots = sorted(p.build_world().robots for s in study.scenes for p in s.spec.points()[:1]
+                    if p.world.name == "straightway")  # fmt: skip
+    assert robots == [2, 3, 4] and study.runs == 16 and study.cases == ["A", "B", "C", "ORCA"]
+
+
+@pytest.mark.parametrize("text, words", [
+    (TINY.replace('world = "doorway"', 'world = "nowhere"'), "nowhere"),
+    (TINY.replace('label = "doorway"', 'label = "straightway, 3 robots"'), "used twice"),
+    (TINY.replace("robots = 3", "robots = 99"), "world.robots"),
+    (TINY.replace("[[scenes]]\nlabel = \"doorway\"", "[[scenes]]\ncolour = 1\nlabel = \"d\""),
+     "colour"),
+    (TINY.split("[[scenes]]")[0], "no [[scenes]]"),
+    (TINY.replace('cases = ["A", "C", "ORCA"]', 'cases = ["D"]'), "case.name"),
+])  # fmt: skip
+def test_a_bad_scenes_file_is_refused_naming_the_problem(tmp_path, text, words):
+    import tomllib
+
+    with pytest.raises(SettingsError) as e:
+        parse_beyond(tomllib.loads(text))
+    assert words in str(e.value)
+
+
+def test_a_scenes_study_runs_and_writes_rates_with_intervals(tmp_path, capsys):
+    pytest.importorskip("pyrvo")
+    f = tmp_path / "b.toml"
+    f.write_text(TINY)
+    db, out = tmp_path / "b.db", tmp_path / "out"
+    args = ["study", str(f), "--db", str(db), "--out", str(out), "--workers", "1",
+            "--no-progress"]  # fmt: skip
+    assert main(args) == 0
+    assert "tiny-beyond: 12 of 12 runs stored" in capsys.readouterr().err
+    with open(out / "tiny-beyond.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(r["scene"], r["case"]) for r in rows][:3] == [
+        ("straightway, 3 robots", "A"), ("straightway, 3 robots", "C"),
+        ("straightway, 3 robots", "ORCA")]  # fmt: skip
+    orca = [r for r in rows if r["case"] == "ORCA"]
+    assert all(r["trials"] == "" for r in orca)  # ORCA does not learn
+    for r in rows:
+        assert float(r["rate_low"]) <= float(r["rate"]) <= float(r["rate_high"])
+        assert r["robots"] == ("3" if r["scene"].startswith("straightway") else "2")
+    assert (out / "tiny-beyond.png").exists()
+    assert main(args) == 0  # resumes: nothing to run
+    assert "(0 run now, 12 already there" in capsys.readouterr().err
