@@ -8,6 +8,7 @@ import pytest
 
 from bodyexp import SettingsError
 from bodyexp.experiments.beyond import load_beyond, parse_beyond, wilson
+from bodyexp.experiments.sweep import config_path
 from bodyexp.interfaces.cli import main
 
 TINY = """
@@ -39,7 +40,7 @@ def test_wilson_interval():
 
 
 def test_the_shipped_scenes_study():
-    study = load_beyond("configs/beyond.toml")
+    study = load_beyond(config_path("beyond"))
     labels = [s.label for s in study.scenes]
     assert {"4-robot crossroad", "doorway", "6-robot circle swap"} <= set(labels)
     robots = sorted(p.build_world().robots for s in study.scenes for p in s.spec.points()[:1]

@@ -17,6 +17,7 @@ from bodyexp.experiments.readings import (
     parse_readings,
     resolution,
 )
+from bodyexp.experiments.sweep import config_path
 from bodyexp.interfaces.cli import main
 
 #: The fewest points of a regular two-level design of resolution V or more.
@@ -39,7 +40,7 @@ def test_a_smaller_fraction_would_not_resolve_them():
 
 
 def test_the_shipped_study_is_a_resolution_v_fraction_with_the_defaults_in_it():
-    study = load_readings("configs/readings.toml")
+    study = load_readings(config_path("readings"))
     sim = study.simulated
     assert len(sim) == 8 and len(study.readings) == 64 * 2  # x 2 Fig. 8 measures
     assert study.readings[0].label(study.factors) == "today's defaults"

@@ -32,7 +32,7 @@ import numpy as np
 from ..model.config import SettingsError, read_toml
 from .points import _bootstrap
 from .store import Store
-from .sweep import SweepSpec, parse_spec
+from .sweep import SweepSpec, check_keys, parse_spec
 
 STUDY_KEYS = ("name", "cases", "runs", "seed", "trials")
 SCENE_KEYS = ("label", "world", "width", "robots")
@@ -63,14 +63,8 @@ def is_scenes_file(data: dict[str, Any]) -> bool:
 
 
 def parse_beyond(data: dict[str, Any], source: str = "scenes file") -> BeyondStudy:
-    for key in data:
-        if key not in ("study", "scenes"):
-            raise SettingsError(f"{source}: unknown section [{key}]: allowed are study, scenes")
-    st = data.get("study", {})
-    for key in st:
-        if key not in STUDY_KEYS:
-            raise SettingsError(f"{source}: unknown key study.{key}: allowed are "
-                                f"{', '.join(STUDY_KEYS)}")  # fmt: skip
+    check_keys(data, ("study", "scenes"), "", source)
+    st = check_keys(data.get("study", {}), STUDY_KEYS, "study.", source)
     scenes = data.get("scenes", [])
     if not isinstance(scenes, list) or not scenes:
         raise SettingsError(f"{source}: no [[scenes]]: name at least one scene")
@@ -78,12 +72,7 @@ def parse_beyond(data: dict[str, Any], source: str = "scenes file") -> BeyondStu
     cases = st.get("cases", ["A", "B", "C", "ORCA"])
     out, labels = [], set()
     for k, sc in enumerate(scenes):
-        if not isinstance(sc, dict):
-            raise SettingsError(f"{source}: scenes[{k}] must be a table")
-        bad = set(sc) - set(SCENE_KEYS)
-        if bad:
-            raise SettingsError(f"{source}: unknown key scenes[{k}].{sorted(bad)[0]}: allowed "
-                                f"are {', '.join(SCENE_KEYS)}")  # fmt: skip
+        check_keys(sc, SCENE_KEYS, f"scenes[{k}].", source)
         if "world" not in sc or "label" not in sc:
             raise SettingsError(f"{source}: scenes[{k}] needs a label and a world")
         label = str(sc["label"])

@@ -48,7 +48,7 @@ from ..model.config import ANALYSIS_ONLY, SettingsError, from_dict, read_toml
 from .claims import HOLDS, PARTLY, check_claims
 from .points import sweep_points
 from .store import Store
-from .sweep import SweepSpec, config_path, load_spec, parse_spec
+from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec
 
 STUDY_KEYS = ("name", "cases", "design", "runs", "seed", "heldout_runs", "heldout_seed",
               "best", "worlds")  # fmt: skip
@@ -211,22 +211,13 @@ def resolution(points: np.ndarray) -> bool:
 
 
 def parse_readings(data: dict[str, Any], source: str = "readings file") -> ReadingsStudy:
-    for key in data:
-        if key not in ("study", "readings"):
-            raise SettingsError(f"{source}: unknown section [{key}]: allowed are study, readings")
-    st = data.get("study", {})
-    for key in st:
-        if key not in STUDY_KEYS:
-            raise SettingsError(f"{source}: unknown key study.{key}: allowed are "
-                                f"{', '.join(STUDY_KEYS)}")  # fmt: skip
+    check_keys(data, ("study", "readings"), "", source)
+    st = check_keys(data.get("study", {}), STUDY_KEYS, "study.", source)
     worlds = st.get("worlds", {})
     if not isinstance(worlds, dict) or not worlds:
         raise SettingsError(f"{source}: study.worlds is missing (e.g. [study.worlds.straightway])")
     for world, w in worlds.items():
-        bad = set(w) - set(WORLD_KEYS)
-        if bad:
-            raise SettingsError(f"{source}: unknown key study.worlds.{world}.{sorted(bad)[0]}: "
-                                f"allowed are {', '.join(WORLD_KEYS)}")  # fmt: skip
+        check_keys(w, WORLD_KEYS, f"study.worlds.{world}.", source)
         if "paper" not in w:
             raise SettingsError(f"{source}: study.worlds.{world}.paper is missing: the shipped "
                                 "sweep of the held-out runs (sim1, sim2)")  # fmt: skip
@@ -259,10 +250,7 @@ def parse_readings(data: dict[str, Any], source: str = "readings file") -> Readi
     for name, e in entries.items():
         if not isinstance(e, dict):
             raise SettingsError(f"readings.{name} = {e!r}: expected a table with setting, values")
-        bad = set(e) - set(FACTOR_KEYS)
-        if bad:
-            raise SettingsError(f"{source}: unknown key readings.{name}.{sorted(bad)[0]}: "
-                                f"allowed are {', '.join(FACTOR_KEYS)}")  # fmt: skip
+        check_keys(e, FACTOR_KEYS, f"readings.{name}.", source)
         setting, values = e.get("setting"), e.get("values")
         if not isinstance(setting, str):
             raise SettingsError(f"readings.{name}.setting is missing: the setting it varies")

@@ -132,6 +132,18 @@ def _table(value: Any, what: str, source: str) -> dict[str, Any]:
     return value
 
 
+def check_keys(table: Any, allowed: tuple[str, ...], where: str, source: str) -> dict[str, Any]:
+    """``table`` (a table of a TOML file) when every key is in ``allowed``; else a
+    SettingsError naming the first unknown one. ``where`` is '' for the file's sections,
+    else the table's dotted prefix ('study.')."""
+    table = _table(table, where.rstrip(".") or "the file", source)
+    for key in table:
+        if key not in allowed:
+            what = f"key {where}{key}" if where else f"section [{key}]"
+            raise SettingsError(f"{source}: unknown {what}: allowed are {', '.join(allowed)}")
+    return table
+
+
 def _finite(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 

@@ -296,18 +296,18 @@ class OrcaSettings:
     """The ORCA baseline (case 'ORCA'; D throughout: the paper has no baseline)."""
 
     neighbor_distance: float = 1500.0
-    """Other robots within this distance are taken into account, mm."""
+    """Other robots within this distance are taken into account, mm (D)."""
     max_neighbors: int = 10
-    """At most this many other robots are taken into account."""
+    """At most this many other robots are taken into account (D)."""
     time_horizon: float = 10.0
-    """Velocities are kept free of collisions with other robots for this long, s."""
+    """Velocities are kept free of collisions with other robots for this long, s (D)."""
     time_horizon_obstacles: float = 5.0
-    """Velocities are kept free of collisions with walls for this long, s."""
+    """Velocities are kept free of collisions with walls for this long, s (D)."""
     margin: float = 5.0
-    """Added to the radius in ORCA's planning (not in bodyexp's collision test), mm."""
+    """Added to the radius in ORCA's planning (not in bodyexp's collision test), mm (D)."""
     perturbation: float = 0.5
     """Largest random change of a preferred velocity per step (from the run's seed),
-    mm/s; breaks perfect symmetry."""
+    mm/s; breaks perfect symmetry (D)."""
 
     def validate(self) -> None:
         _within("orca.neighbor_distance", self.neighbor_distance, 0, MAX_LENGTH,

@@ -41,6 +41,7 @@ from .layout import (
     rec_float,
     rec_int,
 )
+from .results import Records, RunResult, trajectory_table
 from .world import World
 
 #: The extra that installs the binding, and the command that installs it.
@@ -150,8 +151,6 @@ def run_orca(settings: Settings, seed: int, *, trajectory_of: int | None = None,
              world: World | None = None):  # fmt: skip
     """An ORCA run (one trial) as a :class:`bodyexp.model.run.RunResult`: converged when
     every robot reached its goal (trials to convergence 1, steps = the trial's length)."""
-    from .run import Records, RunResult, trajectory_table
-
     t0 = time.perf_counter()
     outcome, steps, reached, traj = play(settings, seed, world)
     n = traj.shape[1] // N_TRAJ

@@ -43,6 +43,11 @@ def _execute_sweep(spec, args, name: str | None = None) -> int:
         file=sys.stderr,
     )
     if report.interrupted:
+        # the command ends now with 130: a further Ctrl-C while the process exits must
+        # not end it by the signal instead
+        import signal
+
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         print(f"bodyexp: interrupted; {stored} finished runs are kept, run the same "
               "command again to resume", file=sys.stderr)  # fmt: skip
         return 130

@@ -1,0 +1,164 @@
+"""What a run returns: per-trial records, convergence, Q-tables; saved as files."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..version import __version__
+from .config import Settings
+from .layout import MOVE_NAMES, N_MOVES, N_TRAJ, OUTCOMES, TRAJ_ROBOT, rec_float, rec_int
+
+
+@dataclass
+class Records:
+    """Per-trial records, one array per column (``layout.rec_int`` and ``rec_float`` of
+    the number of robots)."""
+
+    columns: dict[str, np.ndarray]
+
+    def __len__(self) -> int:
+        return len(self.columns["outcome"])
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+    def outcome_counts(self) -> dict[str, int]:
+        counts = np.bincount(self.columns["outcome"], minlength=len(OUTCOMES))
+        return {name: int(n) for name, n in zip(OUTCOMES, counts, strict=True)}
+
+    def outcome_names(self) -> np.ndarray:
+        return np.array(OUTCOMES)[self.columns["outcome"]]
+
+    @property
+    def robots(self) -> int:
+        """Number of robots (one ``decisions_<i>`` column each)."""
+        return sum(1 for c in self.columns if c.startswith("decisions_"))
+
+    def total(self, column: str) -> int:
+        """A per-robot count summed over robots and trials (e.g. "decisions")."""
+        return int(sum(self.columns[f"{column}_{i}"].sum() for i in range(self.robots)))
+
+
+@dataclass
+class RunResult:
+    """What one learning run returns.
+
+    Attributes:
+        settings: the settings used (validated).
+        seed: the seed.
+        records: per-trial records (trial i is row i; trial numbers start at 1).
+        trials_to_convergence: number of the trial that completes the first streak of
+            ``run.convergence_streak`` goal trials, or None.
+        steps_at_convergence: mean trial length over that streak, or None.
+        q: final Q-tables, shape (tables, states, actions): one table per robot, or one
+            shared by all (``learning.shared_table``).
+        seconds: wall time of the learning loop.
+        request_types: per requested move (keep, slower, faster, left, right), how often
+            it was sent, seen by the receiver at a decision, and accepted; shape (5, 3).
+    """
+
+    settings: Settings
+    seed: int
+    records: Records
+    trials_to_convergence: int | None
+    steps_at_convergence: float | None
+    q: np.ndarray
+    seconds: float
+    request_types: np.ndarray = field(default_factory=lambda: np.zeros((N_MOVES, 3), np.int64))
+    version: str = field(default=__version__)
+
+    @property
+    def converged(self) -> bool:
+        return self.trials_to_convergence is not None
+
+    @property
+    def trials_run(self) -> int:
+        return len(self.records)
+
+    @property
+    def env_steps(self) -> int:
+        return int(self.records["steps"].sum())
+
+    def summary(self) -> dict:
+        """The run's summary as plain JSON-ready values."""
+        return {
+            "converged": self.converged,
+            "trials_to_convergence": self.trials_to_convergence,
+            "steps_at_convergence": self.steps_at_convergence,
+            "trials_run": self.trials_run,
+            "env_steps": self.env_steps,
+            "decisions": self.records.total("decisions"),
+            "outcomes": self.records.outcome_counts(),
+            "requests_sent": self.records.total("requests_sent"),
+            "requests_accepted": self.records.total("requests_accepted"),
+            "requests_refused": self.records.total("requests_refused"),
+            "robots": self.records.robots,
+            "request_types": {
+                name: dict(zip(("sent", "seen", "accepted"), map(int, row), strict=True))
+                for name, row in zip(MOVE_NAMES, self.request_types, strict=True)
+            },
+            "seconds": round(self.seconds, 4),
+            "seed": self.seed,
+            "settings_hash": self.settings.hash,
+            "world": self.settings.world.name,
+            "width": self.settings.world.width,
+            "case": self.settings.case.name,
+            "version": self.version,
+        }
+
+    def save(self, out: str | Path) -> Path:
+        """Write settings.json, summary.json, trials.csv and qtables.npz into ``out``.
+
+        Files are written under temporary names and renamed when complete, so a
+        folder never holds a partial file under a final name.
+        """
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        settings = {"settings": self.settings.to_dict(), "settings_hash": self.settings.hash,
+                    "seed": self.seed, "version": self.version}  # fmt: skip
+        _write_atomic(out / "settings.json", json.dumps(settings, indent=2, sort_keys=True))
+        _write_atomic(out / "summary.json", json.dumps(self.summary(), indent=2))
+        tmp = out / ".trials.csv.tmp"
+        write_records_csv(self.records, tmp)
+        tmp.replace(out / "trials.csv")
+        tmp = out / ".qtables.tmp.npz"
+        np.savez_compressed(tmp, q=self.q)
+        tmp.replace(out / "qtables.npz")
+        return out
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text + "\n")
+    tmp.replace(path)
+
+
+def write_records_csv(records: Records, path: str | Path) -> None:
+    """Per-trial records as CSV: trial, outcome name, then every column."""
+    ints, floats = rec_int(records.robots), rec_float(records.robots)
+    cols = ["trial", *ints, *floats]
+    n = len(records)
+    table = np.empty((n, len(cols)), dtype=object)
+    table[:, 0] = np.arange(1, n + 1)
+    for k, name in enumerate(ints):
+        table[:, k + 1] = records[name]
+    table[:, 1] = records.outcome_names()
+    for k, name in enumerate(floats):
+        table[:, len(ints) + 1 + k] = [repr(float(v)) for v in records[name]]
+    with open(path, "w") as f:
+        f.write(",".join(cols) + "\n")
+        for row in table:
+            f.write(",".join(str(v) for v in row) + "\n")
+
+
+def trajectory_table(traj: np.ndarray, robots: int) -> dict[str, np.ndarray]:
+    """Trajectory columns by name: ``x_0``, ``y_0``, ... (see :data:`TRAJ_ROBOT`)."""
+    return {
+        f"{name}_{i}": traj[:, i * N_TRAJ + k]
+        for i in range(robots)
+        for k, name in enumerate(TRAJ_ROBOT)
+    }
