@@ -123,3 +123,12 @@ def test_a_missing_extra_is_named_before_any_work(tmp_path, monkeypatch, capsys)
     monkeypatch.setitem(sys.modules, "pyrvo", None)  # the Python API: an ImportError naming it
     with pytest.raises(ImportError, match=r"bodyexp\[orca\]"):
         run(_orca(), 0)
+
+
+def test_the_env_takes_only_the_learning_cases():
+    pytest.importorskip("pettingzoo")
+    from bodyexp import SettingsError
+    from bodyexp.interfaces.env import parallel_env
+
+    with pytest.raises(SettingsError, match="learning cases A, B, C"):
+        parallel_env(_orca())

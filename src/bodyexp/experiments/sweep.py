@@ -188,7 +188,9 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
         axes["world.robots"] = [_int("sweep.robots", r, 2) for r in robots]
     cases = sw.get("cases", ["A", "B", "C"])
     if not isinstance(cases, list) or not cases:
-        raise SettingsError(f"sweep.cases = {cases!r} is not allowed: a non-empty list of A, B, C")
+        raise SettingsError(
+            f"sweep.cases = {cases!r} is not allowed: a non-empty list of A, B, C, ORCA"
+        )
     axes["case.name"] = cases
     for key, values in _table(sw.get("axes", {}), "sweep.axes", source).items():
         if not isinstance(values, list) or not values:

@@ -27,7 +27,7 @@ try:
 except ImportError as e:  # pragma: no cover
     raise ImportError("bodyexp.env needs PettingZoo: pip install 'bodyexp[env]'") from e
 
-from ..model.config import Settings
+from ..model.config import LEARNING_CASES, Settings, SettingsError
 from ..model.kernel import NO_EVENT, REACHED, advance, apply_action, reset
 from ..model.layout import (
     ACTIVE,
@@ -68,6 +68,12 @@ class BodyExpEnv(ParallelEnv):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode = {render_mode!r} is not allowed: None or 'rgb_array'")
         self.settings = (settings or Settings()).validate()
+        if self.settings.case.name not in LEARNING_CASES:
+            raise SettingsError(
+                f"case.name = {self.settings.case.name!r} is not allowed here: the env takes "
+                f"the learning cases {', '.join(LEARNING_CASES)} (ORCA drives the robots "
+                "itself: `bodyexp baseline orca`)"
+            )
         self.model = Model.build(self.settings)
         n = self.model.robots
         self.names = agent_names(n)
