@@ -289,7 +289,8 @@ def command_lines(draw, d: Path):
     path = st.sampled_from(_paths(d))
     num = st.sampled_from(NUMBERS)
     cmd = draw(st.sampled_from(["run", "settings", "bench", "sweep", "runs", "export",
-                                "animate", "plot", "report", "reproduce", "nope"]))  # fmt: skip
+                                "animate", "plot", "report", "reproduce", "baseline", "study",
+                                "scenario", "nope"]))  # fmt: skip
     opts = {
         "run": {"--width": num, "--trials": st.sampled_from(["0", "3", "40", "x", "-2"]),
                 "--seed": num, "--case": st.sampled_from(["A", "B", "C", "D"]),
@@ -310,18 +311,30 @@ def command_lines(draw, d: Path):
         "report": {"--out": path, "--notes": path, "--sim1": st.sampled_from(["tiny", "x"]),
                    "--sim2": st.sampled_from(["none", "x"])},
         "reproduce": {"--db": path, "--workers": st.sampled_from(["0", "-3"]), "--runs": num},
+        "baseline": {"--scenario": st.sampled_from(["doorway", "nowhere"]), "--width": num,
+                     "--robots": num, "--runs": num, "--seed": num, "--db": path},
+        "study": {"--db": path, "--runs": num, "--out": path},
+        "scenario": {"--width": num, "--robots": num, "--out": path},
         "nope": {},
     }[cmd]  # fmt: skip
     argv = [cmd]
     if cmd in ("sweep", "runs", "export", "report", "reproduce"):
         argv.append(draw(path))
+    if cmd == "baseline":
+        argv += [draw(st.sampled_from(["orca", "rvo"]))]
+        argv += draw(st.sampled_from([[], ["sim1"], ["sim3"]]))
+    if cmd == "study":
+        argv.append(draw(st.sampled_from(["readings", "beyond", "sensitivity", "nothing"])))
+    if cmd == "scenario":
+        argv += draw(st.sampled_from([["list"], ["show", "doorway"], ["show", "nowhere"],
+                                      ["show"]]))  # fmt: skip
     if cmd == "sweep":
         argv.append("--dry-run")  # never a long computation
     chosen = draw(st.lists(st.sampled_from(sorted(opts)), max_size=4, unique=True)) if opts else []
     for opt in chosen:
         argv += [opt, draw(opts[opt])]
-    if cmd == "reproduce" and "--workers" not in argv:
-        argv += ["--workers", "0"]
+    if cmd in ("reproduce", "baseline", "study") and "--workers" not in argv:
+        argv += ["--workers", "0"]  # refused before any work: never a long computation
     if cmd in ("animate", "plot", "report"):
         argv.append("--no-animations" if cmd == "report" else "")
         argv = [a for a in argv if a]

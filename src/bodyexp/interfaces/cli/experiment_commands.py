@@ -224,6 +224,7 @@ def cmd_baseline(args: argparse.Namespace) -> int:
     from ...experiments.baseline import baseline_rows, baseline_spec
 
     _check_execution(args)
+    positive("--seed", args.seed, 0, 2**63 - 1)
     require("orca")
     try:
         spec = baseline_spec(args.where, args.scenario, args.width, args.robots,
