@@ -91,6 +91,8 @@ def test_a_baseline_run_stored_and_read_back_equals_the_one_computed(tmp_path, c
             assert r["steps_at_convergence"] == again.steps_at_convergence
     assert main(["runs", str(db), "--json"]) == 0
     assert '"ORCA"' in capsys.readouterr().out
+    assert main(["run", "--case", "ORCA", "--width", "800", "--no-progress"]) == 0
+    assert "ORCA (one trial, no learning): every robot at its goal in" in capsys.readouterr().out
 
 
 def test_fig8_draws_orca_and_the_bound_when_the_baseline_is_stored(tmp_path, capsys):

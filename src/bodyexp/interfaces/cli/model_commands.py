@@ -57,7 +57,13 @@ def readable(s: dict, settings=None) -> str:
         if changed:
             lines.append("  settings not at their defaults: "
                          + ", ".join(f"{k}={v}" for k, v in changed.items()))  # fmt: skip
-    if s["converged"]:
+    if s["case"] == "ORCA":  # one trial, no learning
+        ended = next(k for k, v in s["outcomes"].items() if v)
+        lines.append(f"  ORCA (one trial, no learning): every robot at its goal in "
+                     f"{s['env_steps']} steps" if s["converged"] else
+                     f"  ORCA (one trial, no learning): ended by {ended.replace('_', ' ')} "
+                     f"after {s['env_steps']} steps")  # fmt: skip
+    elif s["converged"]:
         lines.append(
             f"  converged at trial {s['trials_to_convergence']}, "
             f"{s['steps_at_convergence']:.1f} steps per trial over the final streak"
