@@ -26,7 +26,7 @@ def test_pettingzoo_seed():
 
 
 @pytest.mark.parametrize("name", ["t-junction", "doorway", "crossroad-4", "corridor-3",
-                                  "circle-6"])  # fmt: skip
+                                  "circle-6", "crossroad-arms"])  # fmt: skip
 def test_pettingzoo_api_with_more_robots_and_other_maps(name):
     s = settings(**{"case.name": "A", "world.name": name, "world.width": 1000})
     env = parallel_env(s)
