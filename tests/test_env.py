@@ -94,6 +94,34 @@ def test_env_driven_learners_reproduce_run_exactly(case, world, shared):
     np.testing.assert_array_equal(q, ref.q)
 
 
+@pytest.mark.parametrize("world", ["straightway", "crossroad-4"])
+def test_env_and_kernel_agree_under_the_other_readings(world):
+    # the readings are in the step functions both call: one implementation
+    readings = {
+        "case.request_answer": "once",
+        "robot.speed_change": "every-step",
+        "case.speaker_body": "last-move",
+    }
+    s = settings(**{"case.name": "A", "world.name": world, "world.width": 1200,
+                    "run.trials": 25, **readings})  # fmt: skip
+    rows, q = drive(s, 2, 25)
+    ref = run(s, 2)
+    for name in rec_int(ref.records.robots):
+        assert [r[name] for r in rows] == ref.records[name].tolist(), name
+    np.testing.assert_array_equal(q, ref.q)
+    assert (
+        ref.records["steps"].tolist()
+        != run(
+            settings(
+                **{"case.name": "A", "world.name": world, "world.width": 1200, "run.trials": 25}
+            ),
+            2,
+        )
+        .records["steps"]
+        .tolist()
+    )  # and the readings do change the run
+
+
 def test_infos_report_decisions_and_requests():
     env = parallel_env(settings(**{"case.name": "A"}))
     obs, infos = env.reset(seed=1)
