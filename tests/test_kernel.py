@@ -19,7 +19,7 @@ from bodyexp.model.layout import (
     X,
     Y,
 )
-from bodyexp.model.learning import choose, credit
+from bodyexp.model.learning import choose, close, credit
 from bodyexp.model.rng import seed_state
 
 
@@ -143,11 +143,11 @@ def test_credit_on_collision_and_goal_does_not_bootstrap(sim_factory):
     qq = sim.model.new_q()
     q = qq[0]
     _pending(sim, 0, 10, 3, 2.0, 0.9)
-    credit(qq, 0, 0, -5.0, True, False, 7, sim.li, sim.lf, sim.p)
+    credit(qq, 0, 0, -5.0, True, sim.li, sim.lf, sim.p)
     # R = 2 + 0.9 * -5; target R (no gamma^N max Q)
     assert q[10, 3] == pytest.approx(0.96 * 1.0 + 0.04 * (2.0 + 0.9 * -5.0))
     assert sim.li[0, L_PENDING] == 0
-    credit(qq, 0, 0, 1.0, True, False, 7, sim.li, sim.lf, sim.p)  # nothing pending: no change
+    credit(qq, 0, 0, 1.0, True, sim.li, sim.lf, sim.p)  # nothing pending: no change
     assert q[10, 3] == pytest.approx(0.96 * 1.0 + 0.04 * (2.0 + 0.9 * -5.0))
 
 
@@ -157,7 +157,8 @@ def test_credit_on_truncation_bootstraps(sim_factory):
     q = qq[0]
     q[7] = 3.0
     _pending(sim, 0, 10, 3, 0.0, 1.0)
-    credit(qq, 0, 0, 4.0, False, True, 7, sim.li, sim.lf, sim.p)
+    credit(qq, 0, 0, 4.0, False, sim.li, sim.lf, sim.p)
+    close(qq, 0, 0, 7, False, sim.li, sim.lf, sim.p)  # cut short: bootstraps from state 7
     assert q[10, 3] == pytest.approx(0.96 + 0.04 * (4.0 + 0.9 * 3.0))
 
 
@@ -167,7 +168,7 @@ def test_credit_mid_trial_accumulates_eq1(sim_factory):
     q = qq[0]
     _pending(sim, 0, 10, 3, 0.0, 1.0)
     for r in (1.0, 2.0, 3.0):
-        credit(qq, 0, 0, r, False, False, 0, sim.li, sim.lf, sim.p)
+        credit(qq, 0, 0, r, False, sim.li, sim.lf, sim.p)
     assert sim.lf[0, RSUM] == pytest.approx(1 + 0.9 * 2 + 0.81 * 3)
     assert sim.lf[0, GPOW] == pytest.approx(0.729)
     assert not q.any()

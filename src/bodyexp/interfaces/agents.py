@@ -90,8 +90,7 @@ class SMDPQLearners:
         for i, agent in enumerate(self.names):
             if agent in rewards:
                 credit(self.q, self.table(i), i, float(rewards[agent]),
-                       bool(terminations[agent]), False, 0, self.li, self.lf,
-                       self.model.p)  # fmt: skip
+                       bool(terminations[agent]), self.li, self.lf, self.model.p)  # fmt: skip
         for i, agent in enumerate(self.names):
             if agent in rewards and truncations[agent] and not terminations[agent]:
                 close(self.q, self.table(i), i, self.state(observations[agent]), False,

@@ -384,8 +384,7 @@ def _trial_loop(robots: int):
                     rec_i[r_reached + i] = 1
                 if record:
                     traj[t - 1, i * N_TRAJ + T_REWARD] = reward[i]
-                credit(q, 0 if shared else i, i, reward[i], event[i] != NO_EVENT, False, 0, li, lf,
-                       p)  # fmt: skip
+                credit(q, 0 if shared else i, i, reward[i], event[i] != NO_EVENT, li, lf, p)
                 truncated[i] = ended and event[i] == NO_EVENT
         if record:
             for i in range(n):

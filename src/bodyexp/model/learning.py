@@ -143,21 +143,20 @@ def choose(q, t, i, s, seen, li, lf, p, rng, w):
 
 
 @jit_inline
-def credit(q, t, i, r, terminal, truncated, s_next, li, lf, p):
+def credit(q, t, i, r, terminal, li, lf, p):
     """Robot ``i`` (Q-table ``t``) receives reward ``r`` for a step: Eq. 1's sum grows
     by gamma^N r.
 
     ``terminal`` (its own goal or collision) closes the transition with no bootstrap
-    term; ``truncated`` (the trial ends for another reason: another robot's collision,
-    the step limit) closes it bootstrapping from ``s_next``, its state now (or call
-    :func:`close` once that state is known).
+    term; a transition the end of the trial cuts short (another robot's collision, the
+    step limit) is closed by :func:`close` once the state it bootstraps from is known.
     """
     if li[i, L_PENDING] == 0:
         return
     lf[i, RSUM] += lf[i, GPOW] * r
     lf[i, GPOW] *= p[GAMMA]
-    if terminal or truncated:
-        close(q, t, i, s_next, terminal, li, lf, p)
+    if terminal:
+        close(q, t, i, 0, True, li, lf, p)
 
 
 @jit_inline
