@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from .config import Settings
-from .geometry import wall_distance
+from .geometry import distance, wall_distance
 from .layout import (
     GOAL,
     N_MOVES,
@@ -114,7 +114,8 @@ def play(settings: Settings, seed: int, world: World | None = None):
                 sim.set_agent_position(i, (float(pos[i, 0]), float(pos[i, 1])))
                 sim.set_agent_velocity(i, (float(vx), float(vy)))
         rows.append(_row(pos, vel, w, n))
-        hit = any(math.hypot(*(pos[a] - pos[b])) < s.robot.diameter
+        # bodyexp's own tests, with the kernel's distance
+        hit = any(distance(pos[a, 0], pos[a, 1], pos[b, 0], pos[b, 1]) < s.robot.diameter
                   for a in range(n) for b in range(a + 1, n))  # fmt: skip
         if hit:
             outcome = ROBOT_COLLISION
@@ -124,7 +125,8 @@ def play(settings: Settings, seed: int, world: World | None = None):
             outcome = WALL_COLLISION
             break
         for i in range(n):
-            if active[i] and math.hypot(*(pos[i] - w.goals[i])) <= s.sensing.goal_tolerance:
+            dg = distance(pos[i, 0], pos[i, 1], w.goals[i, 0], w.goals[i, 1])
+            if active[i] and dg <= s.sensing.goal_tolerance:
                 active[i] = False  # stops where it is and stays an obstacle
                 sim.set_agent_max_speed(i, 0.0)
                 sim.set_agent_velocity(i, (0.0, 0.0))
