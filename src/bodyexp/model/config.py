@@ -11,13 +11,13 @@ import hashlib
 import itertools
 import json
 import math
-import tomllib
 import typing
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 from .errors import SettingsError
+from .tomlfile import read_toml
 
 #: The paper's worlds (shipped scenarios); any other shipped scenario or a scenario file
 #: may be named too (see bodyexp.model.scenario).
@@ -524,26 +524,6 @@ def from_dict(data: dict[str, Any], base: Settings | None = None) -> Settings:
         changes.setdefault(section, {})[name] = _coerce(key, types[name], value)
     new = {s: dataclasses.replace(getattr(base, s), **changes.get(s, {})) for s in SECTIONS}
     return Settings(**new).validate()
-
-
-def read_toml(path: str | Path, what: str = "settings file") -> dict[str, Any]:
-    """The contents of a TOML file; a file that is missing, a folder, unreadable, not
-    text or not TOML is a SettingsError naming it."""
-    p = Path(path)
-    try:
-        return tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SettingsError(f"{what} {str(p)!r} does not exist") from None
-    except IsADirectoryError:
-        raise SettingsError(f"{what} {str(p)!r} is a folder, not a file") from None
-    except PermissionError:
-        raise SettingsError(f"{what} {str(p)!r} cannot be read (permission denied)") from None
-    except UnicodeDecodeError:
-        raise SettingsError(f"{what} {str(p)!r} is not a text file (TOML expected)") from None
-    except tomllib.TOMLDecodeError as e:
-        raise SettingsError(f"{what} {str(p)!r} is not valid TOML: {e}") from None
-    except OSError as e:
-        raise SettingsError(f"{what} {str(p)!r} cannot be read: {e.strerror}") from None
 
 
 def load_toml(path: str | Path, base: Settings | None = None) -> Settings:

@@ -52,7 +52,6 @@ import dataclasses
 import hashlib
 import math
 import operator
-import tomllib
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -61,6 +60,7 @@ import numpy as np
 
 from .angles import cos_sin_float
 from .errors import SettingsError
+from .tomlfile import read_toml
 from .world import MAX_ROBOTS, World
 
 SHIPPED = Path(__file__).parent / "scenarios"
@@ -164,14 +164,7 @@ def _eval(node: ast.AST, names: dict[str, float]) -> float:
 # --- files -----------------------------------------------------------------------------
 @lru_cache(maxsize=64)
 def _read(path: Path, mtime: float) -> dict[str, Any]:
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise SettingsError(f"scenario {str(path)!r} is not a text file (TOML expected)") from None
-    except tomllib.TOMLDecodeError as e:
-        raise SettingsError(f"scenario {str(path)!r} is not valid TOML: {e}") from None
-    except OSError as e:
-        raise SettingsError(f"scenario {str(path)!r} cannot be read: {e.strerror}") from None
+    return read_toml(path, "scenario")
 
 
 def read(name: str) -> dict[str, Any]:

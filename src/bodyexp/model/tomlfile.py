@@ -1,0 +1,30 @@
+"""Reading a TOML file (settings, sweeps, studies, scenarios) with one clear error for
+every way it can fail."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from .errors import SettingsError
+
+
+def read_toml(path: str | Path, what: str = "settings file") -> dict[str, Any]:
+    """The contents of a TOML file; a file that is missing, a folder, unreadable, not
+    text or not TOML is a SettingsError naming it."""
+    p = Path(path)
+    try:
+        return tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise SettingsError(f"{what} {str(p)!r} does not exist") from None
+    except IsADirectoryError:
+        raise SettingsError(f"{what} {str(p)!r} is a folder, not a file") from None
+    except PermissionError:
+        raise SettingsError(f"{what} {str(p)!r} cannot be read (permission denied)") from None
+    except UnicodeDecodeError:
+        raise SettingsError(f"{what} {str(p)!r} is not a text file (TOML expected)") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SettingsError(f"{what} {str(p)!r} is not valid TOML: {e}") from None
+    except OSError as e:
+        raise SettingsError(f"{what} {str(p)!r} cannot be read: {e.strerror}") from None
