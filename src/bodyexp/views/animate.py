@@ -12,7 +12,7 @@ import numpy as np
 
 from ..model.layout import MOVE_NAMES, n_headings
 from ..model.replay import Replay
-from .draw import RequestView, RobotView, Scene, figure_size, leave_room
+from .draw import RequestView, RobotView, Scene, figure_size, leave_room, write_whole
 
 FORMATS = (".gif", ".mp4")
 
@@ -120,16 +120,10 @@ def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = 
         return []
 
     anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.stem}.tmp{out.suffix}")
     writer = (
         animation.PillowWriter(fps=fps) if out.suffix == ".gif" else animation.FFMpegWriter(fps=fps)
     )
     try:
-        anim.save(tmp, writer=writer, dpi=dpi)
-        tmp.replace(out)
+        return write_whole(out, lambda tmp: anim.save(tmp, writer=writer, dpi=dpi))
     finally:
         plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
-    return out

@@ -202,30 +202,32 @@ def draw_scenario(settings: Settings, out: Path) -> Path:
               enumerate(zip(world.starts, world.goals, world.headings, strict=True))]  # fmt: skip
     scene.update(robots, [], "\n".join(lines))
     leave_room(fig)
+    try:
+        return write_whole(out, lambda tmp: fig.savefig(tmp, dpi=110, bbox_inches="tight"))
+    finally:
+        plt.close(fig)
+
+
+def write_whole(out: Path, write) -> Path:
+    """``write(tmp)`` to a temporary name beside ``out``, then rename it to ``out``: a
+    folder never holds a partial file under a final name (and keeps none if it fails)."""
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.stem}.tmp{out.suffix}")
     try:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight")
+        write(tmp)
         tmp.replace(out)
     finally:
-        plt.close(fig)
         if tmp.exists():
             tmp.unlink()
     return out
 
 
 def save_figure(fig, out: Path, stem: str, dpi: int = 110) -> list[Path]:
-    """``out/stem.png`` and ``out/stem.svg``, each written whole under a temporary name
-    first; returns the paths."""
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for ext in ("png", "svg"):
-        path = out / f"{stem}.{ext}"
-        tmp = out / f".{stem}.tmp.{ext}"
-        fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
-        tmp.replace(path)
-        paths.append(path)
-    return paths
+    """``out/stem.png`` and ``out/stem.svg``, each written whole (:func:`write_whole`);
+    returns the paths."""
+    return [write_whole(out / f"{stem}.{ext}",
+                        lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight"))
+            for ext in ("png", "svg")]  # fmt: skip
 
 
 def figure_rgb(fig) -> np.ndarray:
