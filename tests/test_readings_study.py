@@ -10,13 +10,8 @@ import numpy as np
 import pytest
 
 from bodyexp import SettingsError
-from bodyexp.experiments.readings import (
-    design_points,
-    effects,
-    load_readings,
-    parse_readings,
-    resolution,
-)
+from bodyexp.experiments.design import design_points, resolution
+from bodyexp.experiments.readings import effects, load_readings, parse_readings
 from bodyexp.experiments.sweep import config_path
 from bodyexp.interfaces.cli import main
 
