@@ -32,20 +32,10 @@ REQUEST_ANSWERS = ("each-decision", "once")
 SPEAKER_BODIES = ("keep-motion", "last-move")
 STEPS_MEASURES = ("streak-mean", "all-steps")
 
-#: Settings added after results databases of schema 3 were written: left out of the
-#: settings hash while they hold their default, so that a run stored before they
-#: existed keeps its identity (and is not computed again).
-ADDED_LATER = {
-    "robot.speed_change": "once",
-    "case.request_answer": "each-decision",
-    "case.speaker_body": "keep-motion",
-    "orca.neighbor_distance": 1500.0,
-    "orca.max_neighbors": 10,
-    "orca.time_horizon": 10.0,
-    "orca.time_horizon_obstacles": 5.0,
-    "orca.margin": 5.0,
-    "orca.perturbation": 0.5,
-}
+#: Settings (a dotted key, or a whole section) added after results databases of schema 3
+#: were written: left out of the settings hash while they hold their defaults, so that a
+#: run stored before they existed keeps its identity (and is not computed again).
+ADDED_LATER = ("robot.speed_change", "case.request_answer", "case.speaker_body", "orca")
 #: Settings that choose how a stored run is summarised, not what is computed: never
 #: part of the settings hash.
 ANALYSIS_ONLY = ("run.steps_measure",)
@@ -407,12 +397,14 @@ class Settings:
         for key in ANALYSIS_ONLY:
             section, _, name = key.partition(".")
             del d[section][name]
-        for key, default in ADDED_LATER.items():
+        default = _DEFAULTS.to_dict()
+        for key in ADDED_LATER:
             section, _, name = key.partition(".")
-            if d[section][name] == default:
-                del d[section][name]
-                if not d[section]:
-                    del d[section]
+            for k in [name] if name else list(d[section]):
+                if d[section][k] == default[section][k]:
+                    del d[section][k]
+            if not d[section]:
+                del d[section]
         text = json.dumps(d, sort_keys=True, separators=(",", ":")) + digest(self.world.name)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -422,6 +414,8 @@ class Settings:
 
 
 SECTIONS: dict[str, type] = {f.name: f.default_factory for f in fields(Settings)}  # type: ignore[misc]
+#: The defaults, for the settings hash.
+_DEFAULTS = Settings()
 
 
 def _field_types(cls: type) -> dict[str, type]:
