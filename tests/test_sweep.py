@@ -338,6 +338,21 @@ def test_two_sweeps_started_together_never_see_a_false_error(tmp_path):
             assert len(keys) == len(set(keys)) == 8
 
 
+def test_a_database_another_sweep_is_creating_is_not_called_foreign(tmp_path):
+    # the state a second sweep can see while the first creates the file: an SQLite
+    # header and no table yet
+    db = tmp_path / "new.db"
+    con = sqlite3.connect(db)
+    con.execute("PRAGMA journal_mode=WAL")
+    con.close()
+    with pytest.raises(StoreError, match="not a bodyexp results database"):
+        Store(db, readonly=True)  # reading: still nothing to read
+    with Store(db) as st:  # writing: it becomes (or is found to be) a results database
+        assert st.runs() == []
+    with Store(db, readonly=True) as st:
+        assert st.sweeps() == {}
+
+
 def test_corrupt_or_foreign_databases_are_refused_untouched(tmp_path, capsys):
     from bodyexp.interfaces.cli import main
 

@@ -155,13 +155,18 @@ class Store:
                 # look before touching: read-only, so a foreign file stays byte-identical
                 self.db = _connect_ro(self.path)
                 try:
-                    self._check()
+                    # a database with no table yet is one another sweep is creating this
+                    # moment (or an empty file): for writing, it is created or checked below
+                    blank = not readonly and self._blank()
+                    if not blank:
+                        self._check()
                 except sqlite3.DatabaseError as e:
                     raise StoreError(f"{self.path} is damaged or not a database: {e}") from None
                 if readonly:
                     return
                 self.db.close()
                 self.db = None
+                existed = not blank
             self.db = sqlite3.connect(self.path, timeout=BUSY_TIMEOUT, isolation_level=None)
             _retry_locked(lambda: self.db.execute("PRAGMA journal_mode=WAL"))
             self.db.execute("PRAGMA synchronous=NORMAL")
@@ -202,6 +207,10 @@ class Store:
                 self.db.execute(stmt)
         self.db.execute("INSERT INTO meta VALUES ('app', ?), ('schema', ?)",
                         (APP, str(SCHEMA_VERSION)))  # fmt: skip
+
+    def _blank(self) -> bool:
+        """Whether the database has no table, index or view at all."""
+        return self.db.execute("SELECT count(*) FROM sqlite_master").fetchone()[0] == 0
 
     def _check(self) -> None:
         try:
