@@ -36,7 +36,7 @@ import numpy as np
 
 from ..model.config import SettingsError, flatten, read_toml
 from .store import Store
-from .sweep import SweepSpec, parse_spec
+from .sweep import SweepSpec, check_keys, parse_spec
 
 STUDY_KEYS = ("name", "runs", "cases", "seed", "worlds")
 
@@ -52,17 +52,8 @@ class Study:
 
 
 def parse_study(data: dict[str, Any], source: str = "study file", runs: int | None = None) -> Study:
-    for key in data:
-        if key not in ("study", "settings", "vary"):
-            raise SettingsError(
-                f"{source}: unknown section [{key}]: allowed are study, settings, vary"
-            )
-    st = data.get("study", {})
-    for key in st:
-        if key not in STUDY_KEYS:
-            raise SettingsError(
-                f"{source}: unknown key study.{key}: allowed are {', '.join(STUDY_KEYS)}"
-            )
+    check_keys(data, ("study", "settings", "vary"), "", source)
+    st = check_keys(data.get("study", {}), STUDY_KEYS, "study.", source)
     worlds = st.get("worlds", {})
     if not worlds:
         raise SettingsError(f"{source}: study.worlds is missing (e.g. [study.worlds.straightway])")
