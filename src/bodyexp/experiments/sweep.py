@@ -47,6 +47,7 @@ from typing import Any
 
 from ..model.config import Settings, SettingsError, flatten, from_dict, read_toml
 from ..model.rng import MAX_SEED
+from ..model.shipped import folder
 from ..version import __version__
 from .store import Store, pack_records
 
@@ -238,7 +239,7 @@ def load_spec(path: str | Path, **kw: Any) -> SweepSpec:
 
 def config_path(name: str) -> Path:
     """A shipped experiment (sim1, sim2, sensitivity) by name, or a path to a file."""
-    shipped = Path(__file__).parent / "configs"
+    shipped = folder("bodyexp.experiments", "configs")
     here = shipped / f"{name}.toml"
     if here.exists():
         return here

@@ -60,10 +60,12 @@ import numpy as np
 
 from .angles import cos_sin_float
 from .errors import SettingsError
+from .shipped import folder
 from .tomlfile import read_toml
 from .world import MAX_ROBOTS, World
 
-SHIPPED = Path(__file__).parent / "scenarios"
+#: The folder of the shipped scenario files.
+SHIPPED = folder("bodyexp.model", "scenarios")
 #: The settings that set a scenario parameter, by parameter.
 PARAMETER_SETTINGS = {"width": "world.width", "length": "world.length",
                       "offset": "world.start_offset", "robots": "world.robots"}  # fmt: skip
