@@ -83,35 +83,24 @@ def check_writer(out: str | Path) -> None:
         raise ValueError("--out *.mp4 needs ffmpeg on the PATH; write a .gif instead")
 
 
-def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = None,
-            max_frames: int = 400, dpi: int = 100, note: str = "") -> Path:  # fmt: skip
-    """Write the trial as a GIF (Pillow) or MP4 (ffmpeg); returns the path. ``note`` (e.g.
-    which stored run this is) is printed under the title."""
+def figure(rep: Replay, note: str = ""):
+    """The figure of a replayed trial and ``draw(t)``, which shows it at step ``t``; every
+    frame of :func:`animate` is this figure. ``note`` is printed under the title."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib import animation
 
-    out = Path(out)
-    check_writer(out)
-    if fps < 1 or (every is not None and every < 1):
-        raise ValueError(f"fps = {fps}, every = {every}: both must be >= 1")
     s = rep.settings
     world = s.build_world()
     traj = rep.trajectory
     steps = rep.steps
-    n = steps + 1
-    every = every or max(1, math.ceil(n / max_frames))
-    frames = list(range(0, n, every))
-    if frames[-1] != n - 1:
-        frames.append(n - 1)
     fig, ax = plt.subplots(figsize=figure_size(world))
     outcome = ("goal", "robot collision", "wall collision", "timeout")[int(rep.record["outcome"])]
     title = (f"{s.world.name}, width {s.world.width:g} mm, case {s.case.name}, seed {rep.seed}, "
              f"trial {rep.trial} ({outcome})") + (f"\n{note}" if note else "")  # fmt: skip
-    scene = Scene(ax, world, s, title=title)
     leave_room(fig)
+    scene = Scene(ax, world, s, title=title)
     n_head = n_headings(s)
 
     def draw(t: int):
@@ -119,6 +108,26 @@ def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = 
                      frame_text(traj, t, steps))  # fmt: skip
         return []
 
+    return fig, draw
+
+
+def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = None,
+            max_frames: int = 400, dpi: int = 100, note: str = "") -> Path:  # fmt: skip
+    """Write the trial as a GIF (Pillow) or MP4 (ffmpeg); returns the path. ``note`` (e.g.
+    which stored run this is) is printed under the title."""
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+
+    out = Path(out)
+    check_writer(out)
+    if fps < 1 or (every is not None and every < 1):
+        raise ValueError(f"fps = {fps}, every = {every}: both must be >= 1")
+    n = rep.steps + 1
+    every = every or max(1, math.ceil(n / max_frames))
+    frames = list(range(0, n, every))
+    if frames[-1] != n - 1:
+        frames.append(n - 1)
+    fig, draw = figure(rep, note)
     anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
     writer = (
         animation.PillowWriter(fps=fps) if out.suffix == ".gif" else animation.FFMpegWriter(fps=fps)

@@ -50,9 +50,13 @@ class RequestView:
 
 
 def figure_size(world: World, width: float = 6.0) -> tuple[float, float]:
-    """A figure size for one scene: the map ``width`` inches wide, room beside it."""
+    """A figure size for one scene: the map ``width`` inches wide, room beside it, and
+    tall enough for the legend above the running text beside the map (both grow with the
+    number of robots)."""
     w, h = world.size
-    return width + SIDE, max(3.2, width * h / w + 1.0)
+    n = world.robots
+    side = 0.17 * (n + len(legend_handles(0))) + 0.13 * (n + 3) + 0.5
+    return width + SIDE, max(3.2, width * h / w + 1.0, side)
 
 
 def leave_room(fig) -> None:
@@ -121,12 +125,17 @@ class Scene:
             )  # fmt: skip
             self.request_texts.append(ax.text(0, 0, "", fontsize=7, ha="center",
                                               color=robot_color(i)))  # fmt: skip
-        # beside the map: the legend above, the running text below it
-        self.info = ax.text(1.03, 0.0, "", transform=ax.transAxes, va="bottom", ha="left",
-                            fontsize=7, family="monospace", clip_on=False)  # fmt: skip
+        # beside the map: the legend at the top of the figure, the running text at its
+        # bottom (placed on the figure: an equal-aspect map may be much lower than it)
+        text = {"va": "bottom", "ha": "left", "fontsize": 7, "family": "monospace"}
         if legend:
-            ax.legend(handles=legend_handles(self.n), loc="upper left", bbox_to_anchor=(1.02, 1),
-                      fontsize=7, borderaxespad=0, frameon=False)  # fmt: skip
+            fig = ax.figure
+            x = 1 - (SIDE - 0.05) / fig.get_size_inches()[0]
+            self.info = fig.text(x, 0.02, "", **text)
+            fig.legend(handles=legend_handles(self.n), loc="upper left", bbox_to_anchor=(x, 0.98),
+                       fontsize=7, borderaxespad=0, frameon=False)  # fmt: skip
+        else:
+            self.info = ax.text(1.03, 0.0, "", transform=ax.transAxes, clip_on=False, **text)
 
     def update(self, robots: list[RobotView], requests: list[RequestView] = (),
                text: str = "") -> None:  # fmt: skip
@@ -228,6 +237,12 @@ def save_figure(fig, out: Path, stem: str, dpi: int = 110) -> list[Path]:
     return [write_whole(out / f"{stem}.{ext}",
                         lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight"))
             for ext in ("png", "svg")]  # fmt: skip
+
+
+def legend_outside(ax, *args, fontsize: float = 8, **kw):
+    """The legend of ``ax`` right of it, top-aligned, where it covers no data."""
+    return ax.legend(*args, fontsize=fontsize, loc="upper left", bbox_to_anchor=(1.01, 1),
+                     borderaxespad=0, **kw)  # fmt: skip
 
 
 def figure_rgb(fig) -> np.ndarray:

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..experiments.points import MIN_CONVERGED_SHARE, Point
 from ..experiments.study import Study
-from .draw import save_figure
+from .draw import legend_outside, save_figure
 
 CASE_STYLE = {"A": ("tab:red", "o"), "B": ("tab:blue", "s"), "C": ("tab:green", "^")}
 
@@ -94,7 +94,7 @@ def plot_paper_figures(points: list[Point], out: Path, title: str,
         if any_missing:
             handles.append(Line2D([], [], ls="none", marker="o", mfc="none", color="black"))
             labels.append(f"fewer than {MIN_CONVERGED_SHARE:.0%} converged (open, on the axis)")
-        ax.legend(handles, labels, fontsize=8)
+        legend_outside(ax, handles, labels)
         if rows == 2:
             axes[1, 0].set_ylabel("share converged")
             axes[1, 0].set_ylim(-0.05, 1.05)
@@ -140,7 +140,7 @@ def plot_study(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path
         ax.grid(alpha=0.3)
     for ax in list(axes.flat)[len(keys) :]:
         ax.axis("off")
-    axes.flat[0].legend(fontsize=7)
+    legend_outside(axes.flat[ncol - 1], *axes.flat[0].get_legend_handles_labels(), fontsize=7)
     fig.suptitle(f"{study.name}: convergence rate per setting value (over widths)", fontsize=10)
     fig.tight_layout()
     paths = save_figure(fig, out, study.name)
@@ -178,7 +178,7 @@ def plot_readings(study, screening: list[dict[str, Any]], out: Path) -> list[Pat
     a1.axvline(0, color="grey", lw=0.8)
     a1.set_xlabel("main effect: mean at the second value minus mean at the first")
     a1.grid(alpha=0.3, axis="x")
-    a1.legend(fontsize=7, loc="lower right")
+    legend_outside(a1, fontsize=7)
     n = len(names)
     grid = np.full((n, n), np.nan)
     for i in range(n):
@@ -236,7 +236,7 @@ def plot_beyond(rows: list[dict[str, Any]], out: Path, name: str) -> list[Path]:
     axes[2].set_xticks(x, scenes, rotation=20, ha="right", fontsize=8)
     for ax in axes:
         ax.grid(alpha=0.3, axis="y")
-    axes[0].legend(fontsize=8, ncol=len(cases))
+    legend_outside(axes[0])
     fig.suptitle(f"{name}: means and 95% intervals (rates: Wilson; means: bootstrap)",
                  fontsize=10)  # fmt: skip
     fig.tight_layout()

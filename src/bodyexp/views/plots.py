@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.layout import MOVE_NAMES, OUTCOMES, n_headings
-from .draw import save_figure
+from .draw import legend_outside, save_figure
 
 OUTCOME_COLORS = {"goal": "tab:green", "robot_collision": "tab:red",
                   "wall_collision": "tab:gray", "timeout": "tab:orange"}  # fmt: skip
@@ -49,7 +49,7 @@ def learning_curves(records: dict[str, np.ndarray], title: str, out: Path,
         axes[0].plot(x, y, label=name.replace("_", " "), color=OUTCOME_COLORS[name])
     axes[0].set_ylabel(f"share of trials\n(blocks of {block})")
     axes[0].set_ylim(-0.03, 1.03)
-    axes[0].legend(fontsize=8, ncol=4)
+    legend_outside(axes[0])
     x, y = block_means(records["steps"].astype(float), block)
     axes[1].plot(x, y, color="black")
     axes[1].set_ylabel("steps per trial")
@@ -66,7 +66,7 @@ def learning_curves(records: dict[str, np.ndarray], title: str, out: Path,
         axes[2].plot(x, y, label=label, color=color)
     axes[2].set_ylabel(f"per trial\n(all {len(robots)} robots)")
     axes[2].set_xlabel("trial")
-    axes[2].legend(fontsize=8)
+    legend_outside(axes[2])
     for ax in axes:
         ax.grid(alpha=0.3)
     axes[0].set_title(f"Learning: {title}", fontsize=10)

@@ -1,0 +1,92 @@
+"""What a reader of a figure must be able to read: the extents of its texts and legends
+(from matplotlib's own renderer) against its data points and against each other."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _visible_text(t) -> bool:
+    return t.get_visible() and bool(t.get_text().strip())
+
+
+def _drawn_ticks(labels, limits, k: int) -> list:
+    """The tick labels within the view (matplotlib keeps others, undrawn)."""
+    lo, hi = sorted(limits)
+    return [t for t in labels if lo - 1e-9 * abs(hi - lo) <= t.get_position()[k] <= hi + 1e-9 *
+            abs(hi - lo)]
+
+
+def _boxes(fig, renderer):
+    """(name, display bbox) of every legend and every text placed in axes or figure
+    coordinates (titles, labels, tick labels, running text); texts placed in data
+    coordinates (labels on the map itself) are data."""
+    out = []
+    for k, leg in enumerate([*fig.legends, *(a.get_legend() for a in fig.axes)]):
+        if leg is not None and leg.get_visible():
+            out.append((f"legend {k}", leg.get_window_extent(renderer)))
+    texts = list(fig.texts)  # the suptitle among them
+    for ax in fig.axes:
+        texts += [ax.title, ax._left_title, ax._right_title, ax.xaxis.label, ax.yaxis.label]
+        texts += [t for t in ax.texts if t.get_transform() != ax.transData]
+        texts += _drawn_ticks(ax.get_xticklabels(), ax.get_xlim(), 0)
+        texts += _drawn_ticks(ax.get_yticklabels(), ax.get_ylim(), 1)
+    for t in dict.fromkeys(texts):
+        if _visible_text(t):
+            out.append((f"text {t.get_text()[:30]!r}", t.get_window_extent(renderer)))
+    return out
+
+
+def _points(fig) -> np.ndarray:
+    """Display coordinates of every data point (line vertices, markers, scatter)."""
+    pts = []
+    for ax in fig.axes:
+        for line in ax.lines:
+            if not line.get_visible():
+                continue
+            xy = np.asarray(line.get_xydata(), dtype=float)
+            if len(xy):
+                xy = line.get_transform().transform(xy[np.isfinite(xy).all(axis=1)])
+                if line.get_clip_on():  # a point outside its axes is not drawn
+                    b = ax.bbox
+                    xy = xy[(xy[:, 0] >= b.x0) & (xy[:, 0] <= b.x1) & (xy[:, 1] >= b.y0)
+                            & (xy[:, 1] <= b.y1)]  # fmt: skip
+                pts.append(xy)
+        for bars in ax.containers:  # a bar's top and its middle
+            for patch in getattr(bars, "patches", []):
+                x0, y0, x1, y1 = patch.get_bbox().extents
+                if np.isfinite([x0, y0, x1, y1]).all() and (x1 - x0) * (y1 - y0) != 0:
+                    xy = [((x0 + x1) / 2, y1), ((x0 + x1) / 2, (y0 + y1) / 2)]
+                    pts.append(ax.transData.transform(xy))
+        for coll in ax.collections:
+            off = np.asarray(coll.get_offsets(), dtype=float)
+            if len(off) and coll.get_visible():
+                off = off[np.isfinite(off).all(axis=1)]
+                pts.append(coll.get_offset_transform().transform(off))
+    return np.concatenate(pts) if pts else np.zeros((0, 2))
+
+
+def problems(fig, inside_figure: bool = False) -> list[str]:
+    """Every legend or text that covers a data point or another legend or text (and,
+    with ``inside_figure``, every one that reaches past the figure's edge: a frame of
+    an animation is saved as it is, not cropped to its contents)."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    boxes = _boxes(fig, renderer)
+    pts = _points(fig)
+    found = []
+    for name, b in boxes:
+        if len(pts):
+            inside = ((pts[:, 0] > b.x0) & (pts[:, 0] < b.x1) & (pts[:, 1] > b.y0)
+                      & (pts[:, 1] < b.y1))  # fmt: skip
+            if inside.any():
+                found.append(f"{name} covers {int(inside.sum())} data points")
+        if inside_figure and (b.x0 < 0 or b.y0 < 0 or b.x1 > fig.bbox.x1 or b.y1 > fig.bbox.y1):
+            found.append(f"{name} reaches past the figure's edge")
+    for i, (n1, b1) in enumerate(boxes):
+        for n2, b2 in boxes[i + 1 :]:
+            w = min(b1.x1, b2.x1) - max(b1.x0, b2.x0)
+            h = min(b1.y1, b2.y1) - max(b1.y0, b2.y0)
+            if w > 0.5 and h > 0.5:
+                found.append(f"{n1} overlaps {n2}")
+    return found
