@@ -286,3 +286,30 @@ def test_what_ends_a_trial_with_three_robots(tmp_path):
     _place(sim, 2, 1000, 3000)
     assert sim.advance() == GOAL
     assert sim.ri[:, ACTIVE].tolist() == [0, 0, 0]
+
+
+@pytest.mark.parametrize(("name", "fixed"), [("crossroad-4", 4), ("corridor-3", 3),
+                                             ("doorway", 2), ("crossroad", 2)])  # fmt: skip
+def test_a_fixed_robot_count_refuses_another_naming_it(name, fixed, capsys):
+    from bodyexp.interfaces.cli import main
+
+    other = 3 if fixed != 3 else 4
+    assert main(["run", "--scenario", name, "--robots", str(other), "--trials", "5"]) == 2
+    err = capsys.readouterr().err
+    assert f"world.robots = {other} is not allowed here" in err and f" {fixed} robots" in err
+    assert scenario.robot_count(name) == f"{fixed} robots, fixed"
+    assert main(["run", "--scenario", name, "--robots", str(fixed), "--trials", "5"]) == 0
+
+
+@pytest.mark.parametrize(("name", "default"), [("circle-6", 6), ("straightway", 2)])
+def test_a_scenario_of_any_number_of_robots_says_so(name, default, tmp_path, capsys):
+    from bodyexp.interfaces.cli import main
+
+    rule = scenario.robot_count(name)
+    assert rule.startswith("any number of robots") and rule.endswith(f"default {default}")
+    pytest.importorskip("matplotlib")
+    assert main(["scenario", "show", name, "--robots", "5", "--out", str(tmp_path / "s.png")]) == 0
+    out = capsys.readouterr().out
+    assert "5 robots (any number of robots" in out
+    assert main(["scenario", "list"]) == 0
+    assert "Robots: any number of robots" in capsys.readouterr().out

@@ -322,8 +322,15 @@ def _robots(data: dict[str, Any], names: dict[str, float], where: str):
     else:
         each = _table(each, f"{where}: [each_robot]")
         count = int(round(evaluate(each.get("count", 2), names, f"{where}: each_robot.count")))
-        if "robots" in names and int(names["robots"]) > 0:
-            count = int(names["robots"])
+        wanted = int(names.get("robots", 0))
+        if wanted > 0 and wanted != count:
+            if not _names_robots(each.get("count", 2)):
+                raise SettingsError(
+                    f"world.robots = {wanted} is not allowed here: {where} has a fixed "
+                    f"{count} robots (each_robot.count does not depend on `robots`; 0 = the "
+                    "scenario's own number)"
+                )
+            count = wanted
         if not 2 <= count <= MAX_ROBOTS:
             raise SettingsError(f"world.robots = {count} is not allowed: 2 to {MAX_ROBOTS} robots")
         rows = [(each, {**names, "k": float(k), "count": float(count)},
@@ -344,6 +351,33 @@ def _robots(data: dict[str, Any], names: dict[str, float], where: str):
         starts.append(start)
         goals.append(goal)
     return starts, goals, headings
+
+
+def _names_robots(expr: Any) -> bool:
+    """Does a count expression depend on the parameter ``robots``?"""
+    if not isinstance(expr, str):
+        return False
+    try:
+        tree = ast.parse(expr.strip(), mode="eval")
+    except SyntaxError:
+        return False
+    return any(isinstance(n, ast.Name) and n.id == "robots" for n in ast.walk(tree))
+
+
+def robot_count(name: str) -> str:
+    """How many robots scenario ``name`` has: "2 robots, fixed", or "any number of robots
+    (world.robots, 2 to 16), default 6"."""
+    data = read(name)
+    each = data.get("each_robot")
+    if isinstance(each, dict) and _names_robots(each.get("count", 2)):
+        default = data.get("parameters", {}).get("robots", each.get("count"))
+        return (f"any number of robots (world.robots, 2 to {MAX_ROBOTS}), default "
+                f"{default if not isinstance(default, str) else 'from ' + default}")  # fmt: skip
+    if isinstance(each, dict):
+        count = each.get("count", 2)
+        return f"{count} robots, fixed"
+    listed = data.get("robots")
+    return f"{len(listed) if isinstance(listed, list) else '?'} robots, fixed"
 
 
 def build(name: str, overrides: dict[str, float], diameter: float, turn_step: float) -> World:

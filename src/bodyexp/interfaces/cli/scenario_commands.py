@@ -19,6 +19,7 @@ def cmd_list(args: argparse.Namespace) -> int:
             if not line.startswith("#"):
                 break
             head.append(line.lstrip("# ").strip())
+        head.append(f"Robots: {scenario.robot_count(name)}.")
         text = textwrap.fill(" ".join(head), width=96, initial_indent=f"{name:<{pad}}",
                              subsequent_indent=" " * pad)  # fmt: skip
         print(text)
@@ -35,8 +36,9 @@ def cmd_show(args: argparse.Namespace) -> int:
 
     world = settings.build_world()
     path = draw_scenario(settings, out)
-    print(f"wrote {path}: scenario {world.name}, {world.robots} robots, "
-          f"{len(world.segments)} wall segments")  # fmt: skip
+    print(f"wrote {path}: scenario {world.name}, {world.robots} robots "
+          f"({scenario.robot_count(settings.world.name)}), {len(world.segments)} wall "
+          "segments")  # fmt: skip
     return 0
 
 
