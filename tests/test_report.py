@@ -60,12 +60,15 @@ def test_report_markdown_and_self_contained_html(tmp_path):
     notes = tmp_path / "notes.md"
     notes.write_text("## Discussion\n\nA hand-written note.\n")
     out = tmp_path / "report"
-    # without Simulation 2 the report refuses, naming what is missing, writing nothing
-    assert main(["report", str(db), "--out", str(out), "--notes", str(notes)]) == 2
-    assert not out.exists()
-    argv = ["report", str(db), "--out", str(out), "--notes", str(notes), "--sim2", "none"]
+    # without Simulation 2 the report says so, and how to add it
+    argv = ["report", str(db), "--out", str(out), "--notes", str(notes)]
     assert main(argv) == 0
     md = (out / "reproduction.md").read_text()
+    assert "Simulation 2: not in this database (`bodyexp reproduce sim2 --db r.db`" in md
+    argv += ["--sim2", "none"]
+    assert main(argv) == 0
+    md = (out / "reproduction.md").read_text()
+    assert "Simulation 2" not in md
     assert "Sweeps used:" in md and "`sim1`: widths 800..3000 mm" in md and "budget 400" in md
     assert "## The paper's claims, 4 runs per point" in md and "A hand-written note." in md
     for k in range(1, 6):
@@ -80,3 +83,26 @@ def test_report_markdown_and_self_contained_html(tmp_path):
     for href in page.links:
         assert (out / href).exists(), href
     assert main(["report", str(tmp_path / "none.db")]) == 2
+
+
+def test_after_the_readme_main_job_the_report_shows_the_quick_sweep(tmp_path, capsys):
+    db = tmp_path / "r.db"
+    spec = tmp_path / "quick.toml"
+    spec.write_text('[sweep]\nname = "sim1-quick"\nworld = "straightway"\nwidths = [800, 3000]'
+                    '\ncases = ["A", "C"]\nruns = 4\ntrials = 300\n')  # fmt: skip
+    assert main(["sweep", str(spec), "--db", str(db), "--no-progress"]) == 0
+    out = tmp_path / "report"
+    assert main(["report", str(db), "--out", str(out), "--no-animations"]) == 0
+    md = (out / "reproduction.md").read_text()
+    assert "`sim1-quick`" in md and "4 runs per point" in md and "the quick variant" in md
+    assert "claims, 4 runs per point (quick variant sim1-quick" in md
+    # a database of no paper sweep at all is refused, naming the sweeps it holds
+    other = tmp_path / "o.toml"
+    other.write_text(spec.read_text().replace("sim1-quick", "mine"))
+    db2 = tmp_path / "o.db"
+    assert main(["sweep", str(other), "--db", str(db2), "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["report", str(db2), "--out", str(tmp_path / "r2")]) == 2
+    err = capsys.readouterr().err
+    assert "holds no sweep of Simulation 1 or 2" in err and "sweeps in it: mine" in err
+    assert not (tmp_path / "r2").exists()
