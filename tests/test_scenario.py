@@ -313,3 +313,36 @@ def test_a_scenario_of_any_number_of_robots_says_so(name, default, tmp_path, cap
     assert "5 robots (any number of robots" in out
     assert main(["scenario", "list"]) == 0
     assert "Robots: any number of robots" in capsys.readouterr().out
+
+
+def _doc_examples():
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).parent.parent / "docs" / "scenarios.md").read_text()
+    return re.findall(r"```toml\n# (\S+)\n(.*?)```", text, re.S)
+
+
+@pytest.mark.parametrize(("name", "body"), _doc_examples())
+def test_the_worked_examples_of_the_scenario_docs_build_and_run(tmp_path, name, body):
+    from bodyexp import Settings, run
+
+    path = tmp_path / name
+    path.write_text(body)
+    for width in (400.0, 800.0):
+        s = Settings().replace(**{"world.name": str(path), "world.width": width,
+                                  "run.trials": 20})  # fmt: skip
+        world = s.build_world()
+        assert world.robots >= 2 and len(world.segments) >= 1
+        assert run(s, seed=0).records["outcome"].shape == (20,)
+
+
+def test_the_scenario_docs_show_every_shipped_scenario_key():
+    from pathlib import Path
+
+    text = (Path(__file__).parent.parent / "docs" / "scenarios.md").read_text()
+    keys = [*scenario.TOP_KEYS, *scenario.SCENARIO_KEYS, *scenario.WALL_KINDS, *scenario.FACES,
+            "faces", "start", "goal", "heading", "count", *scenario._FUNCTIONS]  # fmt: skip
+    missing = [k for k in keys if not any(f"{a}{k}" in text for a in ("`", "\"", "`[", "`[["))]
+    assert not missing, missing
+    assert len(_doc_examples()) == 3

@@ -12,6 +12,7 @@ A readings file (TOML)::
     seed = 0
     heldout_runs = 16          # held-out seeds: heldout_seed .. + heldout_runs - 1
     heldout_seed = 16
+    heldout_quick = false      # true: held out on the paper sweeps' [quick] variants
     best = 3                   # readings carried to the held-out runs (besides the default)
 
     [study.worlds.straightway]
@@ -52,7 +53,7 @@ from .store import Store
 from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec
 
 STUDY_KEYS = ("name", "cases", "design", "runs", "seed", "heldout_runs", "heldout_seed",
-              "best", "worlds")  # fmt: skip
+              "best", "worlds", "heldout_quick")  # fmt: skip
 WORLD_KEYS = ("widths", "trials", "paper")
 FACTOR_KEYS = ("setting", "values", "cases", "worlds", "paper")
 DESIGNS = ("full", "fractional")
@@ -100,6 +101,8 @@ class ReadingsStudy:
     heldout_seed: int
     best: int
     readings: list[Reading] = field(default_factory=list)
+    #: the held-out runs on the quick variants of the paper's sweeps (``--quick``)
+    heldout_quick: bool = False
 
     @property
     def simulated(self) -> list[Factor]:
@@ -126,7 +129,7 @@ class ReadingsStudy:
         w = self.worlds[world]
         scenario = common.pop("world.name", world)
         if heldout:
-            paper = load_spec(config_path(w["paper"]))
+            paper = load_spec(config_path(w["paper"]), quick=self.heldout_quick)
             sweep = {"name": f"{self.name}/heldout/r{reading.number}/{world}",
                      "world": scenario, "widths": paper.axes["world.width"],
                      "cases": self.cases, "runs": self.heldout_runs, "seed": self.heldout_seed,
@@ -216,8 +219,12 @@ def parse_readings(data: dict[str, Any], source: str = "readings file") -> Readi
                     raise SettingsError(f"readings.{name}: {err}") from None
         factors.append(Factor(name, setting, (values[0], values[1]), f_cases, f_worlds,
                               str(e.get("paper", ""))))  # fmt: skip
+    heldout_quick = st.get("heldout_quick", False)
+    if not isinstance(heldout_quick, bool):
+        raise SettingsError(f"study.heldout_quick = {heldout_quick!r} is not allowed: true or "
+                            "false")  # fmt: skip
     study = ReadingsStudy(str(st.get("name", "readings")), list(cases), worlds, factors, design,
-                          **ints)  # fmt: skip
+                          **ints, heldout_quick=heldout_quick)  # fmt: skip
     sim = [i for i, f in enumerate(factors) if not f.analysis]
     ana = [i for i, f in enumerate(factors) if f.analysis]
     rows = design_points(len(sim), design)

@@ -155,6 +155,32 @@ def _int(key: str, value: Any, low: int) -> int:
     return value
 
 
+def _merged(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merged(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def study_variant(data: dict[str, Any], quick: bool, source: str) -> dict[str, Any]:
+    """A study file's contents as run: with ``quick``, its ``[quick]`` table's keys replace
+    those of ``[study]`` (tables such as ``[quick.worlds.straightway]`` are merged key by
+    key; ``name`` becomes ``<name>-quick`` unless given); without, ``[quick]`` is dropped."""
+    data = dict(data)
+    variant = _table(data.pop("quick", {}), "[quick]", source)
+    if not quick:
+        return data
+    if not variant:
+        raise SettingsError(f"--quick: {source} has no [quick] table (what --quick changes)")
+    study = _table(data.get("study", {}), "[study]", source)
+    variant.setdefault("name", f"{study.get('name', 'study')}-quick")
+    data["study"] = _merged(study, variant)
+    return data
+
+
 def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = None,
                source: str = "sweep file") -> SweepSpec:  # fmt: skip
     """A sweep from the contents of a sweep file; every setting is validated here."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
+import time
 from pathlib import Path
 
 import numba
@@ -59,6 +60,51 @@ def jit_inline(fn):
     step. (A call that is not inlined costs atomic reference-count updates for every
     array it is passed, which would dominate the trial loop.)"""
     return numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(fn)
+
+
+_announced: set[str] = set()
+
+
+def announce_compile(key: str, what: str, seconds: int) -> None:
+    """Say on stderr that ``what`` is being compiled, when this machine's cache does not
+    hold it yet (a marker file beside numba's cache, written by :func:`compiled`): once
+    per process, and once among the processes of a sweep's pool that start together
+    (the first to create ``<key>.compiling`` says it)."""
+    if numba.config.DISABLE_JIT or key in _announced:
+        return
+    _announced.add(key)
+    base = os.path.join(numba.config.CACHE_DIR, key)
+    if os.path.exists(f"{base}.ready"):
+        return
+    try:
+        if time.time() - os.stat(f"{base}.compiling").st_mtime > 600:
+            os.unlink(f"{base}.compiling")  # left by a process that died compiling
+    except OSError:
+        pass
+    try:
+        os.close(os.open(f"{base}.compiling", os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644))
+    except FileExistsError:
+        return  # another process is compiling it and has said so
+    except OSError:
+        pass  # a cache folder that cannot be written: say it here
+    import sys
+
+    print(f"bodyexp: compiling {what}, once per machine and version of bodyexp (about "
+          f"{seconds} s on 2 cores; cached in {numba.config.CACHE_DIR})",
+          file=sys.stderr, flush=True)  # fmt: skip
+
+
+def compiled(key: str) -> None:
+    """Mark ``key`` as compiled and cached (see :func:`announce_compile`)."""
+    if numba.config.DISABLE_JIT:
+        return
+    path = os.path.join(numba.config.CACHE_DIR, f"{key}.ready")
+    if not os.path.exists(path):
+        try:
+            with open(path, "w"):
+                pass
+        except OSError:  # a cache folder that cannot be written: announce again next time
+            pass
 
 
 if numba.config.DISABLE_JIT:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .geometry import distance
-from .jit import jit, jit_inline, unmanaged
+from .jit import announce_compile, compiled, jit, jit_inline, unmanaged
 from .layout import (
     ACCEL,
     ACTION,
@@ -439,6 +439,15 @@ def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, re
     trajectory of trial ``traj_trial`` goes into ``traj``. Returns the number of trials
     played (fewer than ``count`` when the run stops at convergence).
     """
-    loop = _LOOPS[2 if int(p[N_ROBOTS]) == 2 else 0]
+    two = int(p[N_ROBOTS]) == 2
+    loop = _LOOPS[2 if two else 0]
+    if not getattr(loop, "signatures", True):  # the first call in this process
+        key = "trial-loop-2" if two else "trial-loop-n"
+        what = "the trial loop" + ("" if two else " for more than two robots")
+        announce_compile(key, what, 30 if two else 25)
+        played = loop(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, req_types,
+                      rec_i, rec_f, first, count, traj_trial, traj)  # fmt: skip
+        compiled(key)
+        return played
     return loop(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, req_types, rec_i,
                 rec_f, first, count, traj_trial, traj)  # fmt: skip

@@ -46,7 +46,18 @@ def build_parser() -> argparse.ArgumentParser:
     result_commands.register(sub)
     view_commands.register(sub)
     scenario_commands.register(sub)
+    _name_progs(parser)
     return parser
+
+
+def _name_progs(parser: argparse.ArgumentParser) -> None:
+    """Every subcommand's parser records its name, so that an unknown option is refused
+    naming the subcommand and its help."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sp in action.choices.values():
+                sp.set_defaults(_prog=sp.prog)
+                _name_progs(sp)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -54,9 +65,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     line on stderr naming what is wrong), 130 after Ctrl-C."""
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args, unknown = parser.parse_known_args(argv)
     except SystemExit as e:  # --help, --version, or a bad option (already printed)
         return int(e.code or 0)
+    if unknown:
+        prog = getattr(args, "_prog", parser.prog)
+        print(f"{prog}: error: unrecognized arguments: {' '.join(unknown)} (see `{prog} "
+              "--help`)", file=sys.stderr)  # fmt: skip
+        return EXIT_USAGE
     try:
         return int(args.func(args) or 0)
     except (SettingsError, CLIError, StoreError) as e:

@@ -122,23 +122,24 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_study(args: argparse.Namespace) -> int:
     from ...experiments.readings import is_readings_file
-    from ...experiments.study import load_study, summarise, write_tables
+    from ...experiments.study import parse_study, summarise, write_tables
     from ...model.config import read_toml
 
     _check_execution(args)
     require("figures")
     from ...experiments.beyond import is_scenes_file
+    from ...experiments.sweep import study_variant
 
     path = _experiment(args.file)
-    data = read_toml(path, "study file")
+    data = study_variant(read_toml(path, "study file"), args.quick, str(path))
     if is_readings_file(data):
-        return _readings(path, args)
+        return _readings(data, path, args)
     if is_scenes_file(data):
-        return _beyond(path, args)
+        return _beyond(data, path, args)
     if args.screening_only:
         raise CLIError("--screening-only is an option of a readings study (a file with "
                        "[readings]); this is a sensitivity study")  # fmt: skip
-    study = load_study(path, runs=args.runs)
+    study = parse_study(data, str(path), runs=args.runs)
     out = output_dir("--out", args.out or Path("results") / study.name)
     from ...views.figures import plot_study
 
@@ -152,7 +153,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     return 0
 
 
-def _beyond(path: Path, args: argparse.Namespace) -> int:
+def _beyond(data: dict, path: Path, args: argparse.Namespace) -> int:
     """A scenes study: cases and the baseline in scenes of more robots, with intervals."""
     from ...experiments import beyond
     from ...views.figures import plot_beyond
@@ -160,7 +161,7 @@ def _beyond(path: Path, args: argparse.Namespace) -> int:
     if args.runs is not None or args.screening_only:
         raise CLIError("--runs and --screening-only are not options of a scenes study: set "
                        "study.runs in its file")  # fmt: skip
-    study = beyond.load_beyond(path)
+    study = beyond.parse_beyond(data, str(path))
     out = output_dir("--out", args.out or Path("results") / study.name)
     code, rows = _sweep_then_read(study.specs, args, lambda st: beyond.summarise(st, study),
                                   name=study.name)  # fmt: skip
@@ -172,7 +173,7 @@ def _beyond(path: Path, args: argparse.Namespace) -> int:
     return 0
 
 
-def _readings(path: Path, args: argparse.Namespace) -> int:
+def _readings(data: dict, path: Path, args: argparse.Namespace) -> int:
     """A readings study: the screening, then the chosen readings on held-out seeds."""
     import time
 
@@ -182,7 +183,7 @@ def _readings(path: Path, args: argparse.Namespace) -> int:
     if args.runs is not None:
         raise CLIError("--runs is not an option of a readings study: set study.runs and "
                        "study.heldout_runs in its file")  # fmt: skip
-    study = rd.load_readings(path)
+    study = rd.parse_readings(data, str(path))
     out = output_dir("--out", args.out or Path("results") / study.name)
     t0 = time.perf_counter()
     code = _execute_sweep(study.screening_specs(), args, name=f"{study.name} screening")
@@ -264,6 +265,13 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+QUICK_HELP = (
+    "run the file's quick variant instead (its [quick] table: fewer widths, trials or seeds; "
+    "sim1 and sim2 take under a minute on 2 cores, the studies a few minutes); its results "
+    "are stored under the variant's own name (e.g. sim1-quick), apart from the full ones"
+)
+
+
 def _execution_args(p: argparse.ArgumentParser, default_db: str, quick: bool = True) -> None:
     p.add_argument(
         "--db",
@@ -292,7 +300,7 @@ def _execution_args(p: argparse.ArgumentParser, default_db: str, quick: bool = T
         help="runs (seeds) per point, overriding the file",
     )
     if quick:
-        p.add_argument("--quick", action="store_true", help="the file's [quick] variant")
+        p.add_argument("--quick", action="store_true", help=QUICK_HELP)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")  # fmt: skip
 
 
@@ -330,7 +338,7 @@ def register(sub) -> None:
         description=(
             "Runs the shipped experiment (configs/sim1.toml or sim2.toml) into --db, then "
             "writes fig7 and fig8 (PNG and SVG), points.csv and points.md into --out. With "
-            "16 or more runs per point the figures add 95%% bootstrap intervals and the "
+            "16 or more runs per point the figures add 95% bootstrap intervals and the "
             "convergence rate per width."
         ),
     )
@@ -370,7 +378,7 @@ def register(sub) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("file", metavar="FILE.toml", help="study file, or the name of a shipped one")
-    _execution_args(p, "results/bodyexp.db", quick=False)
+    _execution_args(p, "results/bodyexp.db")
     p.add_argument("--out", metavar="DIR", default=None,
                    help="folder for the table and figure (default results/<name>)")  # fmt: skip
     p.add_argument(

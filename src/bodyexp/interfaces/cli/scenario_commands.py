@@ -54,7 +54,8 @@ def register(sub) -> None:
             "bodyexp.model.scenario."
         ),
     )
-    verbs = p.add_subparsers(dest="verb", metavar="VERB", required=True)
+    verbs = p.add_subparsers(dest="verb", metavar="VERB", required=True,
+                             parser_class=type(p))  # fmt: skip
     q = verbs.add_parser("list", help="the shipped scenarios")
     q.set_defaults(func=cmd_list)
     q = verbs.add_parser("show", help="draw a scenario with its robots at their starts",
