@@ -13,8 +13,11 @@ def _visible_text(t) -> bool:
 def _drawn_ticks(labels, limits, k: int) -> list:
     """The tick labels within the view (matplotlib keeps others, undrawn)."""
     lo, hi = sorted(limits)
-    return [t for t in labels if lo - 1e-9 * abs(hi - lo) <= t.get_position()[k] <= hi + 1e-9 *
-            abs(hi - lo)]
+    return [
+        t
+        for t in labels
+        if lo - 1e-9 * abs(hi - lo) <= t.get_position()[k] <= hi + 1e-9 * abs(hi - lo)
+    ]
 
 
 def _boxes(fig, renderer):

@@ -8,11 +8,12 @@ from bodyexp import Settings
 from bodyexp.experiments.points import Point
 
 pytest.importorskip("matplotlib")
-import matplotlib  # noqa: E402
+import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from legibility import problems  # noqa: E402
+import matplotlib.pyplot as plt
+
+from legibility import problems
 
 
 @pytest.fixture
@@ -44,8 +45,11 @@ def _points(with_ci: bool) -> list[Point]:
             conv = runs if w > 1000 or case == "A" else runs // 4
             trials = float(rng.uniform(300, 9000))
             steps = float(rng.uniform(55, 160))
-            ci = ((trials * 0.8, trials * 1.2), (steps * 0.9, steps * 1.1)) if with_ci else (None,
-                                                                                             None)
+            ci = (
+                ((trials * 0.8, trials * 1.2), (steps * 0.9, steps * 1.1))
+                if with_ci
+                else (None, None)
+            )
             pts.append(Point(case, case, float(w), runs, conv, trials, steps, ci[0], ci[1],
                              conv / runs >= 0.75))  # fmt: skip
     return pts
@@ -77,9 +81,23 @@ def test_study_scenes_and_learning_figures_are_legible(checked, tmp_path):
                           ("sensing.wall_range", [300.0, 500.0, 800.0]))
             for v in vs for w in ("straightway", "crossroad") for c in "ABC"]  # fmt: skip
     plot_study(rows, study, tmp_path)
-    scenes = [{"scene": f"scene {k}", "case": c, "rate": 0.5, "rate_low": 0.2, "rate_high": 0.8,
-               "trials": 900.0, "trials_low": 700.0, "trials_high": 1200.0, "steps": 90.0,
-               "steps_low": 80.0, "steps_high": 100.0} for k in range(5) for c in ("A", "C")]
+    scenes = [
+        {
+            "scene": f"scene {k}",
+            "case": c,
+            "rate": 0.5,
+            "rate_low": 0.2,
+            "rate_high": 0.8,
+            "trials": 900.0,
+            "trials_low": 700.0,
+            "trials_high": 1200.0,
+            "steps": 90.0,
+            "steps_low": 80.0,
+            "steps_high": 100.0,
+        }
+        for k in range(5)
+        for c in ("A", "C")
+    ]
     plot_beyond(scenes, tmp_path, "beyond")
     n = 3000
     rng = np.random.default_rng(0)
@@ -88,8 +106,14 @@ def test_study_scenes_and_learning_figures_are_legible(checked, tmp_path):
         for kind in ("sent", "accepted", "refused"):
             records[f"requests_{kind}_{i}"] = rng.integers(0, 9, n)
     learning_curves(records, "straightway, width 800 mm, case A", tmp_path)
-    request_types({m: {"sent": 9, "seen": 5, "accepted": 3}
-                   for m in ("keep", "slower", "faster", "left", "right")}, "t", tmp_path)
+    request_types(
+        {
+            m: {"sent": 9, "seen": 5, "accepted": 3}
+            for m in ("keep", "slower", "faster", "left", "right")
+        },
+        "t",
+        tmp_path,
+    )
     assert checked[0] == ["s", "beyond", "learning", "requests"]
 
 

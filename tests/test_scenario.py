@@ -343,6 +343,6 @@ def test_the_scenario_docs_show_every_shipped_scenario_key():
     text = (Path(__file__).parent.parent / "docs" / "scenarios.md").read_text()
     keys = [*scenario.TOP_KEYS, *scenario.SCENARIO_KEYS, *scenario.WALL_KINDS, *scenario.FACES,
             "faces", "start", "goal", "heading", "count", *scenario._FUNCTIONS]  # fmt: skip
-    missing = [k for k in keys if not any(f"{a}{k}" in text for a in ("`", "\"", "`[", "`[["))]
+    missing = [k for k in keys if not any(f"{a}{k}" in text for a in ("`", '"', "`[", "`[["))]
     assert not missing, missing
     assert len(_doc_examples()) == 3

@@ -211,8 +211,14 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
             if not any(p.runs for p in p4):
                 raise ReportError(f"sweep {spec.name!r} of {label} has no stored runs in {db}")
             points_by[sim] = {"4": p4}
-            quick = (" (the quick variant: fewer widths and trials than the paper's; "
-                     f"`bodyexp reproduce {sim}` runs the full one)") if is_quick(spec) else ""
+            quick = (
+                (
+                    " (the quick variant: fewer widths and trials than the paper's; "
+                    f"`bodyexp reproduce {sim}` runs the full one)"
+                )
+                if is_quick(spec)
+                else ""
+            )
             used.append(f"- {label}: {_sweep_line(store, spec)}{quick}")
             title = (f"{label} ({world}){', quick variant' if quick else ''}, {spec.runs} runs "
                      "per point")  # fmt: skip
