@@ -100,6 +100,7 @@ def test_bad_numbers_exit_2_naming_the_setting(capsys, tmp_path, argv, words):
     assert list(tmp_path.iterdir()) == []  # nothing written
 
 
+@pytest.mark.slow
 def test_bad_view_options_are_refused_before_any_work(capsys, paths, tmp_path):
     db = str(paths / "good.db")
     for argv, word in (
@@ -197,6 +198,7 @@ def _as_nobody(argv: list[str], cwd: Path) -> subprocess.CompletedProcess:
 NOBODY = shutil.which("setpriv") is not None and os.geteuid() == 0
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not NOBODY, reason="needs root and setpriv to run as a user who may not write")
 def test_read_only_files_and_folders(paths):
     """As a user who may not write: a database in a read-only folder is read (runs,

@@ -65,6 +65,7 @@ def test_a_bad_scenes_file_is_refused_naming_the_problem(tmp_path, text, words):
     assert words in str(e.value)
 
 
+@pytest.mark.slow
 def test_a_scenes_study_runs_and_writes_rates_with_intervals(tmp_path, capsys):
     pytest.importorskip("pyrvo")
     f = tmp_path / "b.toml"

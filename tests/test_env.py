@@ -168,6 +168,7 @@ def test_render_rgb_array():
     assert parallel_env().render() is None
 
 
+@pytest.mark.slow
 def test_example_trains_through_the_env(monkeypatch, capsys):
     import runpy
     from pathlib import Path

@@ -95,6 +95,7 @@ def test_a_baseline_run_stored_and_read_back_equals_the_one_computed(tmp_path, c
     assert "ORCA (one trial, no learning): every robot at its goal in" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_fig8_draws_orca_and_the_bound_when_the_baseline_is_stored(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     db = tmp_path / "p.db"

@@ -155,6 +155,7 @@ def test_a_bad_study_file_on_the_cli_exits_2_and_writes_nothing(tmp_path, capsys
     assert not db.exists() and not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_a_tiny_readings_study_runs_resumes_and_writes_its_tables(tmp_path, capsys):
     f = tmp_path / "tiny.toml"
     paper = tmp_path / "paper.toml"  # the held-out sweep: a small one of the test's own

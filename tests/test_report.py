@@ -50,6 +50,7 @@ class _Page(HTMLParser):
             self.links.append(a["href"])
 
 
+@pytest.mark.slow
 def test_report_markdown_and_self_contained_html(tmp_path):
     f = tmp_path / "sim1.toml"
     f.write_text('[sweep]\nname = "sim1"\nworld = "straightway"\nwidths = [800, 3000]\n'

@@ -134,6 +134,7 @@ def test_bad_sweep_file_exits_2_on_the_cli(tmp_path, capsys):
     assert not (tmp_path / "x.db").exists()
 
 
+@pytest.mark.slow
 def test_one_and_two_workers_give_identical_databases_and_resume_runs_nothing(tmp_path):
     spec = load_spec(write(tmp_path, SWEEP))
     for n in (1, 2):
@@ -176,6 +177,7 @@ def test_sweep_runs_equal_single_runs(tmp_path):
     assert stored["trials_to_convergence"] == direct.trials_to_convergence
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_identical_records(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     spec = load_spec(write(tmp_path, SWEEP))
@@ -234,6 +236,7 @@ def _wait_for_runs(proc, db, n, timeout=120.0) -> int:
     raise AssertionError("sweep made no progress")
 
 
+@pytest.mark.slow
 def test_kill_9_mid_sweep_then_resume_equals_an_uninterrupted_sweep(tmp_path):
     f = write(tmp_path, SLOW.format(runs=12))
     db = tmp_path / "killed.db"
@@ -257,6 +260,7 @@ def test_kill_9_mid_sweep_then_resume_equals_an_uninterrupted_sweep(tmp_path):
     assert content(db) == content(tmp_path / "whole.db")
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_within_two_seconds_and_keeps_finished_runs(tmp_path):
     f = write(tmp_path, SLOW.format(runs=12))
     db = tmp_path / "int.db"
@@ -281,6 +285,7 @@ def test_ctrl_c_stops_within_two_seconds_and_keeps_finished_runs(tmp_path):
         assert all(len(st.records(r["id"])["outcome"]) == 100000 for r in st.runs())
 
 
+@pytest.mark.slow
 def test_workers_stop_when_the_sweep_process_dies(tmp_path):
     f = write(tmp_path, SLOW.format(runs=12))
     db = tmp_path / "dead.db"
@@ -297,6 +302,7 @@ def test_workers_stop_when_the_sweep_process_dies(tmp_path):
     assert time.monotonic() - t0 < 5
 
 
+@pytest.mark.slow
 def test_a_second_sweep_into_a_busy_database_is_refused_naming_the_first(tmp_path, capsys):
     from bodyexp.interfaces.cli import main
 
@@ -320,6 +326,7 @@ def test_a_second_sweep_into_a_busy_database_is_refused_naming_the_first(tmp_pat
         assert rep.ran == 8 and len(st.runs()) == n + 8
 
 
+@pytest.mark.slow
 def test_two_sweeps_started_together_never_see_a_false_error(tmp_path):
     f = write(tmp_path, SWEEP.replace("trials = 400", "trials = 50"))
     for k in range(3):

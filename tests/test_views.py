@@ -59,6 +59,7 @@ def test_resolve_trial():
         resolve_trial("best", 500, None, 100)
 
 
+@pytest.mark.slow
 def test_animate_writes_a_gif_with_a_frame_per_step(db, tmp_path, capsys):
     from PIL import Image
 
@@ -145,6 +146,7 @@ def test_mp4_with_ffmpeg_or_a_clear_error(db, tmp_path, capsys):
         assert not out.exists()
 
 
+@pytest.mark.slow
 def test_reading_commands_never_write_the_database(db, tmp_path, capsys):
     before = db.read_bytes()
     argv = [

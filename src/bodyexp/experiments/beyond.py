@@ -32,7 +32,7 @@ import numpy as np
 from ..model.config import SettingsError, read_toml
 from .points import _bootstrap
 from .store import Store
-from .sweep import SweepSpec, check_keys, parse_spec
+from .sweep import SweepSpec, check_keys, parse_spec, study_variant
 
 STUDY_KEYS = ("name", "cases", "runs", "seed", "trials")
 SCENE_KEYS = ("label", "world", "width", "robots")
@@ -91,8 +91,10 @@ def parse_beyond(data: dict[str, Any], source: str = "scenes file") -> BeyondStu
     return BeyondStudy(name, list(cases), out[0].spec.runs, out)
 
 
-def load_beyond(path: str | Path) -> BeyondStudy:
-    return parse_beyond(read_toml(path, "scenes file"), str(path))
+def load_beyond(path: str | Path, quick: bool = False) -> BeyondStudy:
+    """A scenes file, or (``quick``) its ``[quick]`` variant."""
+    data = study_variant(read_toml(path, "scenes file"), quick, str(path))
+    return parse_beyond(data, str(path))
 
 
 def wilson(k: int, n: int) -> tuple[float, float]:

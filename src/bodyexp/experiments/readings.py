@@ -50,7 +50,7 @@ from .claims import HOLDS, PARTLY, check_claims
 from .design import design_points
 from .points import sweep_points
 from .store import Store
-from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec
+from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec, study_variant
 
 STUDY_KEYS = ("name", "cases", "design", "runs", "seed", "heldout_runs", "heldout_seed",
               "best", "worlds", "heldout_quick")  # fmt: skip
@@ -246,8 +246,10 @@ def parse_readings(data: dict[str, Any], source: str = "readings file") -> Readi
     return study
 
 
-def load_readings(path: str | Path) -> ReadingsStudy:
-    return parse_readings(read_toml(path, "readings file"), str(path))
+def load_readings(path: str | Path, quick: bool = False) -> ReadingsStudy:
+    """A readings file, or (``quick``) its ``[quick]`` variant."""
+    data = study_variant(read_toml(path, "readings file"), quick, str(path))
+    return parse_readings(data, str(path))
 
 
 def is_readings_file(data: dict[str, Any]) -> bool:

@@ -36,7 +36,7 @@ import numpy as np
 
 from ..model.config import SettingsError, flatten, read_toml
 from .store import Store
-from .sweep import SweepSpec, check_keys, parse_spec
+from .sweep import SweepSpec, check_keys, parse_spec, study_variant
 
 STUDY_KEYS = ("name", "runs", "cases", "seed", "worlds")
 
@@ -88,8 +88,10 @@ def parse_study(data: dict[str, Any], source: str = "study file", runs: int | No
     return Study(name, specs)
 
 
-def load_study(path: str | Path, runs: int | None = None) -> Study:
-    return parse_study(read_toml(path, "study file"), str(path), runs)
+def load_study(path: str | Path, runs: int | None = None, quick: bool = False) -> Study:
+    """A sensitivity study file, or (``quick``) its ``[quick]`` variant."""
+    data = study_variant(read_toml(path, "study file"), quick, str(path))
+    return parse_study(data, str(path), runs)
 
 
 def summarise(store: Store, study: Study) -> list[dict[str, Any]]:
