@@ -98,6 +98,9 @@ def test_study_scenes_and_learning_figures_are_legible(checked, tmp_path):
         for k in range(5)
         for c in ("A", "C")
     ]
+    # equal values: the interval's ends round to just beside the mean
+    scenes.append({**scenes[-1], "scene": "ORCA only", "case": "ORCA", "trials": None,
+                   "steps": 53.29999999999999, "steps_low": 53.3, "steps_high": 53.3})  # fmt: skip
     plot_beyond(scenes, tmp_path, "beyond")
     n = 3000
     rng = np.random.default_rng(0)

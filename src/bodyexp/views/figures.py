@@ -224,8 +224,9 @@ def plot_beyond(rows: list[dict[str, Any]], out: Path, name: str) -> list[Path]:
                 vals.append(np.nan if v is None else v)
                 low = None if r is None else r[f"{key}_low" if key != "rate" else "rate_low"]
                 high = None if r is None else r[f"{key}_high" if key != "rate" else "rate_high"]
-                lo.append(np.nan if low is None or v is None else v - low)
-                hi.append(np.nan if high is None or v is None else high - v)
+                # an interval's ends can round to just inside the mean (all values equal)
+                lo.append(np.nan if low is None or v is None else max(0.0, v - low))
+                hi.append(np.nan if high is None or v is None else max(0.0, high - v))
             ax.bar(x + (k - (len(cases) - 1) / 2) * width, vals, width, color=color,
                    yerr=[lo, hi], capsize=2, label=f"case {case}")  # fmt: skip
     axes[0].set_ylabel("share converged\n(ORCA: reached every goal)")
