@@ -47,7 +47,7 @@ def installed(tmp_path_factory):
     assert not missing, f"the wheel lacks {missing}"
     venv = base / "venv"
     _run([sys.executable, "-m", "venv", str(venv)])
-    _run([str(venv / "bin" / "python"), "-m", "pip", "install", "-q", f"{wheel}[figures,env]"])
+    _run([str(venv / "bin" / "python"), "-m", "pip", "install", "-q", f"{wheel}[report,env]"])
     home, work = base / "home", base / "work"
     home.mkdir()
     work.mkdir()

@@ -21,7 +21,6 @@ Each scene is a sweep of its own (resumable like every sweep); runs they share r
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from ..model.config import SettingsError, read_toml
+from ..model.files import safe_name, write_csv, write_text
 from .points import _bootstrap
 from .store import Store
 from .sweep import SweepSpec, check_keys, parse_spec, study_variant
@@ -139,11 +139,9 @@ def summarise(store: Store, study: BeyondStudy) -> list[dict[str, Any]]:
 
 def write_tables(rows: list[dict[str, Any]], out: Path, name: str) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
-    csv_path = out / f"{name}.csv"
-    with open(csv_path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    name = safe_name(name)
+    cols = list(rows[0])
+    csv_path = write_csv(out / f"{name}.csv", cols, ([r[c] for c in cols] for r in rows))
 
     def ci(r, key, fmt):
         if r[key] is None:
@@ -159,6 +157,5 @@ def write_tables(rows: list[dict[str, Any]], out: Path, name: str) -> list[Path]
         md.append(f"| {r['scene']} | {r['robots']} | {r['case']} | {r['converged']} / {r['runs']} "
                   f"| {r['rate']:.2f} [{r['rate_low']:.2f}, {r['rate_high']:.2f}] | "
                   f"{ci(r, 'trials', '.0f')} | {ci(r, 'steps', '.1f')} |")  # fmt: skip
-    md_path = out / f"{name}.md"
-    md_path.write_text("\n".join(md) + "\n")
+    md_path = write_text(out / f"{name}.md", "\n".join(md) + "\n")
     return [csv_path, md_path]

@@ -3,12 +3,12 @@ comma-separated) and trials, in Parquet or CSV."""
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 
 import numpy as np
 
+from ..model.files import write_csv, write_whole
 from ..model.layout import OUTCOMES, rec_float, rec_int
 from .store import RUN_COLUMNS, Store
 
@@ -64,25 +64,15 @@ def export(store: Store, out: str | Path, fmt: str) -> list[Path]:
         tcols = dict(trials)
         tcols["outcome"] = outcome.astype(str)
         for name, table in (("runs", pa.table(runs)), ("trials", pa.table(tcols))):
-            tmp = out / f".{name}.parquet.tmp"
-            pq.write_table(table, tmp)
-            tmp.replace(out / f"{name}.parquet")
-            written.append(out / f"{name}.parquet")
+            written.append(write_whole(out / f"{name}.parquet",
+                                       lambda tmp, t=table: pq.write_table(t, tmp)))  # fmt: skip
         return written
     for name, cols in (("runs", runs), ("trials", trials)):
-        tmp = out / f".{name}.csv.tmp"
         keys = list(cols)
-        with open(tmp, "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(keys)
-            n = len(cols[keys[0]])
-            for k in range(n):
-                w.writerow([
-                    outcome[k] if (name == "trials" and c == "outcome") else _cell(cols[c][k])
-                    for c in keys
-                ])  # fmt: skip
-        tmp.replace(out / f"{name}.csv")
-        written.append(out / f"{name}.csv")
+        n = len(cols[keys[0]])
+        rows = ([outcome[k] if (name == "trials" and c == "outcome") else _cell(cols[c][k])
+                 for c in keys] for k in range(n))  # fmt: skip
+        written.append(write_csv(out / f"{name}.csv", keys, rows))
     return written
 
 

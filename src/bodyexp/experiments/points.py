@@ -8,13 +8,13 @@ point, 95% bootstrap confidence intervals are added.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..model.files import write_csv, write_text
 from .store import Store
 from .sweep import SweepSpec
 
@@ -105,21 +105,14 @@ def write_tables(points: list[Point], out: Path) -> tuple[Path, Path]:
             _fmt(p.trials), *(_fmt(v) for v in (p.trials_ci or (None, None))),
             _fmt(p.steps), *(_fmt(v) for v in (p.steps_ci or (None, None))),
         ])  # fmt: skip
-    csv_path = out / "points.csv"
-    tmp = out / ".points.csv.tmp"
-    with open(tmp, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(cols)
-        w.writerows(rows)
-    tmp.replace(csv_path)
+    csv_path = write_csv(out / "points.csv", cols, rows)
     md = ["| series | width (mm) | converged / runs | trials to convergence | steps |",
           "|---|---:|---:|---:|---:|"]  # fmt: skip
     for p in points:
         t = _fmt_ci(p.trials, p.trials_ci, p.drawn)
         s = _fmt_ci(p.steps, p.steps_ci, p.drawn)
         md.append(f"| {p.label} | {p.width:g} | {p.converged} / {p.runs} | {t} | {s} |")
-    md_path = out / "points.md"
-    md_path.write_text("\n".join(md) + "\n")
+    md_path = write_text(out / "points.md", "\n".join(md) + "\n")
     return csv_path, md_path
 
 

@@ -36,7 +36,6 @@ a reading's score is the number of claims that hold, then the number that partly
 
 from __future__ import annotations
 
-import csv
 import itertools
 import json
 from dataclasses import dataclass, field
@@ -46,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from ..model.config import ANALYSIS_ONLY, SettingsError, from_dict, read_toml
+from ..model.files import write_csv, write_text
 from .claims import HOLDS, PARTLY, check_claims
 from .design import design_points
 from .points import sweep_points
@@ -355,25 +355,21 @@ def write_tables(study: ReadingsStudy, screening: list[dict], heldout: list[dict
     cols = ["reading", *names, *[f"claim{i}" for i in range(1, 6)], "holds", "partly"]
     files = []
     for stem, rows in (("screening", rank(screening)), ("heldout", rank(heldout))):
-        path = out / f"{stem}.csv"
-        with open(path, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
-            w.writeheader()
-            w.writerows(rows)
-        files.append(path)
+        files.append(write_csv(out / f"{stem}.csv", cols,
+                               ([r.get(c, "") for c in cols] for r in rows)))  # fmt: skip
     with_claim_scores(screening)
     eff = {s: effects(study, screening, s) for s in EFFECT_SCORES} if screening else {}
-    path = out / "effects.csv"
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["term", *eff])
-        for term in next(iter(eff.values()), {}):
-            w.writerow([term, *[f"{eff[s][term]:.4f}" for s in eff]])
-    files.append(path)
-    path = out / "readings.json"
-    path.write_text(json.dumps({"screening": rank(screening), "heldout": rank(heldout)},
-                               indent=1, default=str))  # fmt: skip
-    files.append(path)
+    terms = next(iter(eff.values()), {})
+    files.append(write_csv(out / "effects.csv", ["term", *eff],
+                           ([t, *[f"{eff[s][t]:.4f}" for s in eff]] for t in terms)))  # fmt: skip
+    files.append(
+        write_text(
+            out / "readings.json",
+            json.dumps(
+                {"screening": rank(screening), "heldout": rank(heldout)}, indent=1, default=str
+            ),
+        )
+    )
     md = [f"Screening: {len(study.readings)} readings ({study.design} design over "
           f"{len(study.simulated)} simulated factors, {len(study.factors) - len(study.simulated)} "
           f"read from the same runs), seeds {study.seed}..{study.seed + study.runs - 1}.", "",
@@ -392,9 +388,7 @@ def write_tables(study: ReadingsStudy, screening: list[dict], heldout: list[dict
         md.append(f"| r{r['reading']}: {r['label']} | "
                   + " | ".join(short[r[f"claim{i}"]] for i in range(1, 6))
                   + f" | {r['holds']} | {r['partly']} |")  # fmt: skip
-    path = out / "readings.md"
-    path.write_text("\n".join(md) + "\n")
-    files.append(path)
+    files.append(write_text(out / "readings.md", "\n".join(md) + "\n"))
     return files
 
 

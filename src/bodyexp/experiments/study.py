@@ -27,7 +27,6 @@ Every (setting, value, world) is a sweep of its own; runs they share run once.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from ..model.config import SettingsError, flatten, read_toml
+from ..model.files import safe_name, write_csv, write_text
 from .store import Store
 from .sweep import SweepSpec, check_keys, parse_spec, study_variant
 
@@ -119,12 +119,9 @@ def summarise(store: Store, study: Study) -> list[dict[str, Any]]:
 def write_tables(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path]:
     """<name>.csv and <name>.md: a row per (setting, value, world, case)."""
     out.mkdir(parents=True, exist_ok=True)
-    name = study.name
-    csv_path = out / f"{name}.csv"
-    with open(csv_path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    name = safe_name(study.name)
+    cols = list(rows[0])
+    csv_path = write_csv(out / f"{name}.csv", cols, ([r[c] for c in cols] for r in rows))
     md = ["| setting | value | world | case | converged / runs | trials to convergence | steps |",
           "|---|---|---|---|---:|---:|---:|"]  # fmt: skip
     for r in rows:
@@ -132,6 +129,5 @@ def write_tables(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Pa
         s = "–" if r["steps_at_convergence"] is None else f"{r['steps_at_convergence']:.1f}"
         md.append(f"| {r['setting']} | {r['value']} | {r['world']} | {r['case']} | "
                   f"{r['converged']} / {r['runs']} | {t} | {s} |")  # fmt: skip
-    md_path = out / f"{name}.md"
-    md_path.write_text("\n".join(md) + "\n")
+    md_path = write_text(out / f"{name}.md", "\n".join(md) + "\n")
     return [csv_path, md_path]

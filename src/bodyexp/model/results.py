@@ -10,6 +10,7 @@ import numpy as np
 
 from ..version import __version__
 from .config import Settings
+from .files import write_text, write_whole
 from .layout import MOVE_NAMES, N_MOVES, N_TRAJ, OUTCOMES, TRAJ_ROBOT, rec_float, rec_int
 
 
@@ -120,21 +121,11 @@ class RunResult:
         out.mkdir(parents=True, exist_ok=True)
         settings = {"settings": self.settings.to_dict(), "settings_hash": self.settings.hash,
                     "seed": self.seed, "version": self.version}  # fmt: skip
-        _write_atomic(out / "settings.json", json.dumps(settings, indent=2, sort_keys=True))
-        _write_atomic(out / "summary.json", json.dumps(self.summary(), indent=2))
-        tmp = out / ".trials.csv.tmp"
-        write_records_csv(self.records, tmp)
-        tmp.replace(out / "trials.csv")
-        tmp = out / ".qtables.tmp.npz"
-        np.savez_compressed(tmp, q=self.q)
-        tmp.replace(out / "qtables.npz")
+        write_text(out / "settings.json", json.dumps(settings, indent=2, sort_keys=True) + "\n")
+        write_text(out / "summary.json", json.dumps(self.summary(), indent=2) + "\n")
+        write_whole(out / "trials.csv", lambda tmp: write_records_csv(self.records, tmp))
+        write_whole(out / "qtables.npz", lambda tmp: np.savez_compressed(tmp, q=self.q))
         return out
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text + "\n")
-    tmp.replace(path)
 
 
 def write_records_csv(records: Records, path: str | Path) -> None:

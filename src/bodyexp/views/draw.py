@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.config import Settings
+from ..model.files import safe_name, write_whole
 from ..model.layout import MOVE_NAMES
 from ..model.world import World
 
@@ -217,23 +218,10 @@ def draw_scenario(settings: Settings, out: Path) -> Path:
         plt.close(fig)
 
 
-def write_whole(out: Path, write) -> Path:
-    """``write(tmp)`` to a temporary name beside ``out``, then rename it to ``out``: a
-    folder never holds a partial file under a final name (and keeps none if it fails)."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.stem}.tmp{out.suffix}")
-    try:
-        write(tmp)
-        tmp.replace(out)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return out
-
-
 def save_figure(fig, out: Path, stem: str, dpi: int = 110) -> list[Path]:
     """``out/stem.png`` and ``out/stem.svg``, each written whole (:func:`write_whole`);
     returns the paths."""
+    stem = safe_name(stem)
     return [write_whole(out / f"{stem}.{ext}",
                         lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight"))
             for ext in ("png", "svg")]  # fmt: skip

@@ -4,9 +4,8 @@ as Markdown and as a self-contained HTML page (images and animations embedded)."
 
 from __future__ import annotations
 
-import base64
 import dataclasses
-import html
+import re
 import time
 from datetime import datetime
 from pathlib import Path
@@ -17,7 +16,9 @@ from ..experiments.claims import Claim, check_claims
 from ..experiments.points import CI_MIN_RUNS, Point, sweep_points, write_tables
 from ..experiments.store import Store
 from ..experiments.sweep import SweepSpec
+from ..model.files import safe_name, write_text
 from .figures import plot_paper_figures
+from .page import md_code, md_text, render
 
 SIMS = {
     "sim1": ("Simulation 1", "straightway", "configs/sim1.toml"),
@@ -108,15 +109,21 @@ def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) ->
         if runs:
             r = runs[0]
             rep = replay(r.settings, r["seed"], r["trials_to_convergence"])
-            return animate(rep, out / f"{spec.name}_A_{p.width:g}.gif", fps=12, dpi=70)
+            return animate(rep, out / safe_name(f"{spec.name}_A_{p.width:g}.gif"), fps=12, dpi=70)
     return None
+
+
+def _relative(paths, out: Path) -> set[str]:
+    """Names relative to ``out`` (with /) of the files written there."""
+    return {p.relative_to(out).as_posix() for p in paths}
 
 
 def _sweep_line(store: Store, spec: SweepSpec) -> str:
     wall, cpu = _span(store, spec)
     w = spec.axes.get("world.width") or [spec.points()[0].world.width]
-    return (f"`{spec.name}`: widths {w[0]:g}..{w[-1]:g} mm, cases "
-            f"{', '.join(spec.axes['case.name'])}, budget {spec.points()[0].run.trials} trials, "
+    cases = md_text(", ".join(spec.axes["case.name"]))
+    return (f"{md_code(spec.name)}: widths {w[0]:g}..{w[-1]:g} mm, cases {cases}, budget "
+            f"{spec.points()[0].run.trials} trials, "
             f"seeds {spec.seed}..{spec.seed + spec.runs - 1} ({spec.runs} runs per point; wall "
             f"{wall:.0f} s from first start to last end, {cpu:.0f} s of compute)")  # fmt: skip
 
@@ -185,6 +192,7 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
     sweeps = sweeps or {}
     store = Store(db, readonly=True)
     sections, claims_in, used = [], {}, []
+    drawn: set[str] = set()  # the images this report wrote, relative to ``out``
     try:
         chosen = {sim: paper_sweeps(store, sim, sweeps.get(sim)) for sim in SIMS}
         if not any(four for four, _ in chosen.values()):
@@ -197,9 +205,12 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
                 f"reproduce sim1 --db {store.path}` (or sim2, or --quick), or name the "
                 "sweeps to use with --sim1 NAME and --sim2 NAME"
             )
-        missing = [f"- {SIMS[sim][0]}: not in this database (`bodyexp reproduce {sim} --db "
-                   f"{Path(db).name}` adds it)" for sim in SIMS
-                   if chosen[sim][0] is None and sweeps.get(sim) != "none"]  # fmt: skip
+        missing = [
+            f"- {SIMS[sim][0]}: not in this database "
+            f"({md_code(f'bodyexp reproduce {sim} --db {Path(db).name}')} adds it)"
+            for sim in SIMS
+            if chosen[sim][0] is None and sweeps.get(sim) != "none"
+        ]
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         points_by = {}
@@ -223,7 +234,7 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
             title = (f"{label} ({world}){', quick variant' if quick else ''}, {spec.runs} runs "
                      "per point")  # fmt: skip
             ref, ref_text = _reference(store, sim, spec, {"4": p4})
-            plot_paper_figures(p4, out / sim, title, ref)
+            drawn |= _relative(plot_paper_figures(p4, out / sim, title, ref), out)
             write_tables(p4, out / sim)
             sec = [f"## {label}: {world}", "",
                    f"Sweep {_sweep_line(store, spec)}.", "",
@@ -238,10 +249,10 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
                 t16 = f"{label} ({world}), {many.runs} runs per point"
                 sub = f"{sim}-{many.runs}"
                 ref, ref_text = _reference(store, sim, spec, points_by[sim])
-                plot_paper_figures(p16, out / sub, t16, ref)
+                drawn |= _relative(plot_paper_figures(p16, out / sub, t16, ref), out)
                 write_tables(p16, out / sub)
-                sec += [f"With {many.runs} runs per point (sweep `{many.name}`; 95% bootstrap "
-                        "intervals shaded, convergence rate below):", "",
+                sec += [f"With {many.runs} runs per point (sweep {md_code(many.name)}; 95% "
+                        "bootstrap intervals shaded, convergence rate below):", "",
                         f"![Fig. 7, {many.runs} runs]({sub}/fig7.png)", "",
                         f"![Fig. 8, {many.runs} runs]({sub}/fig8.png)", ""]  # fmt: skip
             if ref_text:
@@ -249,6 +260,7 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
             if animations:
                 gif = _animation(store, spec, p4, out)
                 if gif is not None:
+                    drawn |= _relative([gif], out)
                     sec += [f"![case A animation]({gif.name})", ""]
             sections.append("\n".join(sec))
         for n in ("4", "16"):
@@ -260,7 +272,7 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
         store.close()
     md = ["# Reproduction report", "",
           "Generated by `bodyexp report` from the results database "
-          f"`{Path(db).name}`; regenerating this page took "
+          f"{md_code(Path(db).name)}; regenerating this page took "
           f"{time.perf_counter() - t_start:.0f} s (the sweeps' own times are given below).", "",
           "Sweeps used:", "", *used, *missing, "",
           "Verdicts: **holds** (the claim is seen in at least 75% of the comparisons it "
@@ -278,67 +290,10 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
     md += sections
     if notes:
         md += ["", notes]
-    md_path = out / "reproduction.md"
-    md_path.write_text("\n".join(md) + "\n")
-    html_path = out / "reproduction.html"
-    html_path.write_text(_html(md, out))
+    text = "\n".join(md) + "\n"
+    md_path = write_text(out / "reproduction.md", text)
+    images = {ref for line in md for ref in re.findall(r"!\[[^\]]*\]\(([^)\s]+)\)", line)
+              if ref in drawn}  # fmt: skip
+    page = render(text, out, images, "bodyexp reproduction report")
+    html_path = write_text(out / "reproduction.html", page)
     return [md_path, html_path]
-
-
-def _embed(path: Path) -> str:
-    mime = "image/gif" if path.suffix == ".gif" else "image/png"
-    return f"data:{mime};base64,{base64.b64encode(path.read_bytes()).decode()}"
-
-
-def _inline(text: str) -> str:
-    """Escape, then the few inline marks the report uses: **bold**, *em*, `code`."""
-    import re
-
-    t = html.escape(text)
-    t = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", t)
-    t = re.sub(r"\*(.+?)\*", r"<i>\1</i>", t)
-    t = re.sub(r"`(.+?)`", r"<code>\1</code>", t)
-    t = re.sub(r"\[(.+?)\]\((.+?)\)", r'<a href="\2">\1</a>', t)
-    return t.replace("&lt;br&gt;", "<br>")
-
-
-def _table_html(table: list[list[str]]) -> str:
-    head, *rows = table
-    th = "".join(f"<th>{_inline(c)}</th>" for c in head)
-    trs = "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in rows)
-    return f"<table><tr>{th}</tr>{trs}</table>"
-
-
-def _html(md_lines: list[str], base: Path) -> str:
-    """A self-contained page from the report's own Markdown subset (headings, tables,
-    images, paragraphs); images are embedded so the page needs no other file."""
-    import re
-
-    body: list[str] = []
-    table: list[list[str]] = []
-    for line in "\n".join(md_lines).splitlines():
-        if line.startswith("|"):
-            cells = [c.strip() for c in line.strip().strip("|").split("|")]
-            if not all(set(c) <= set("-: ") for c in cells):
-                table.append(cells)
-            continue
-        if table:
-            body.append(_table_html(table))
-            table = []
-        m = re.match(r"!\[(.*?)\]\((.+?)\)", line)
-        if m:
-            body.append(f'<figure><img alt="{html.escape(m[1])}" src="{_embed(base / m[2])}">'
-                        f"<figcaption>{html.escape(m[1])}</figcaption></figure>")  # fmt: skip
-        elif line.startswith("#"):
-            level = len(line) - len(line.lstrip("#"))
-            body.append(f"<h{level}>{_inline(line.lstrip('#').strip())}</h{level}>")
-        elif line.strip():
-            body.append(f"<p>{_inline(line)}</p>")
-    if table:
-        body.append(_table_html(table))
-    style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
-             "table{border-collapse:collapse;font-size:90%}td,th{border:1px solid #ccc;"
-             "padding:3px 6px;vertical-align:top}img{max-width:100%}")  # fmt: skip
-    return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-            f"<title>bodyexp reproduction report</title><style>{style}</style></head><body>\n"
-            + "\n".join(body) + "\n</body></html>\n")  # fmt: skip

@@ -24,6 +24,7 @@ EXIT_USAGE = 2
 #: Optional extras: the module each needs, and what it is for.
 EXTRAS = {
     "figures": ("matplotlib", "figures and animations"),
+    "report": (("markdown_it", "nh3", "matplotlib"), "the reproduction report"),
     "parquet": ("pyarrow", "Parquet files"),
     "dask": ("distributed", "a Dask cluster"),
     "env": ("pettingzoo", "the PettingZoo environment"),
@@ -37,9 +38,10 @@ class CLIError(Exception):
 
 def require(extra: str) -> None:
     """Refuse, before any work, a command whose optional extra is not installed."""
-    module, what = EXTRAS[extra]
-    if importlib.util.find_spec(module) is None:
-        raise CLIError(f"{what} need the '{extra}' extra: pip install 'bodyexp[{extra}]'")
+    modules, what = EXTRAS[extra]
+    if any(importlib.util.find_spec(m) is None
+           for m in ((modules,) if isinstance(modules, str) else modules)):  # fmt: skip
+        raise CLIError(f"{what}: the '{extra}' extra is not installed: pip install 'bodyexp[{extra}]'")
 
 
 def positive(option: str, value: int | float, low: float = 1, high: float | None = None) -> None:

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ...experiments.sweep import config_path
 from ...model.config import SettingsError
+from ...model.files import safe_name
 from .common import (
     CLIError,
     input_file,
@@ -104,7 +105,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     _check_execution(args)
     require("figures")
     spec = load_spec(_experiment(args.experiment), quick=args.quick, runs=args.runs)
-    out = output_dir("--out", args.out or Path("results") / spec.name)
+    out = output_dir("--out", args.out or Path("results") / safe_name(spec.name))
     from ...views.figures import plot_paper_figures
 
     code, points = _sweep_then_read(spec, args, lambda store: sweep_points(store, spec))
@@ -140,16 +141,17 @@ def cmd_study(args: argparse.Namespace) -> int:
         raise CLIError("--screening-only is an option of a readings study (a file with "
                        "[readings]); this is a sensitivity study")  # fmt: skip
     study = parse_study(data, str(path), runs=args.runs)
-    out = output_dir("--out", args.out or Path("results") / study.name)
+    out = output_dir("--out", args.out or Path("results") / safe_name(study.name))
     from ...views.figures import plot_study
 
     specs = list(study.specs.values())
     code, rows = _sweep_then_read(specs, args, lambda st: summarise(st, study), name=study.name)
     if code != 0:
         return code
-    for f in [*write_tables(rows, study, out), *plot_study(rows, study, out)]:
+    tables = write_tables(rows, study, out)
+    for f in [*tables, *plot_study(rows, study, out)]:
         print(f"wrote {f}", file=sys.stderr)
-    print((out / f"{study.name}.md").read_text())
+    print(tables[-1].read_text())
     return 0
 
 
@@ -162,14 +164,15 @@ def _beyond(data: dict, path: Path, args: argparse.Namespace) -> int:
         raise CLIError("--runs and --screening-only are not options of a scenes study: set "
                        "study.runs in its file")  # fmt: skip
     study = beyond.parse_beyond(data, str(path))
-    out = output_dir("--out", args.out or Path("results") / study.name)
+    out = output_dir("--out", args.out or Path("results") / safe_name(study.name))
     code, rows = _sweep_then_read(study.specs, args, lambda st: beyond.summarise(st, study),
                                   name=study.name)  # fmt: skip
     if code != 0:
         return code
-    for f in [*beyond.write_tables(rows, out, study.name), *plot_beyond(rows, out, study.name)]:
+    tables = beyond.write_tables(rows, out, study.name)
+    for f in [*tables, *plot_beyond(rows, out, study.name)]:
         print(f"wrote {f}", file=sys.stderr)
-    print((out / f"{study.name}.md").read_text())
+    print(tables[-1].read_text())
     return 0
 
 
@@ -184,7 +187,7 @@ def _readings(data: dict, path: Path, args: argparse.Namespace) -> int:
         raise CLIError("--runs is not an option of a readings study: set study.runs and "
                        "study.heldout_runs in its file")  # fmt: skip
     study = rd.parse_readings(data, str(path))
-    out = output_dir("--out", args.out or Path("results") / study.name)
+    out = output_dir("--out", args.out or Path("results") / safe_name(study.name))
     t0 = time.perf_counter()
     code = _execute_sweep(study.screening_specs(), args, name=f"{study.name} screening")
     if code != 0:
@@ -248,9 +251,9 @@ def cmd_baseline(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    require("report")
     from ...views.report import ReportError, build_report
 
-    require("figures")
     notes = input_text("--notes", args.notes) if args.notes else None
     out = output_dir("--out", args.out)
     store = open_store(args.db, readonly=True)  # refused here, before anything is drawn

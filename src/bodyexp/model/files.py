@@ -1,0 +1,131 @@
+"""Files, safely: names made from data, outputs written whole, inputs that are files.
+
+Every file bodyexp writes goes through :func:`write_whole`: into a temporary file created
+exclusively in the target folder (never a predictable name that an existing link could
+redirect), then renamed into place, so that a folder never holds a partial file under a
+final name. An existing symbolic link at an output path is refused. Every name taken from
+data (a sweep's, a study's, a scenario's name read from a file or a database) becomes a
+file name only through :func:`safe_name`.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import stat
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+from .errors import SettingsError
+
+#: The longest file name :func:`safe_name` makes.
+NAME_LIMIT = 80
+
+
+class UnsafePath(SettingsError):
+    """An output path that bodyexp will not write: a symbolic link, or outside the folder
+    it belongs in."""
+
+
+def safe_name(text: object, limit: int = NAME_LIMIT) -> str:
+    """``text`` as one file name: letters, digits, ``.``, ``_`` and ``-`` kept, any other
+    character (separators, control characters, spaces) as ``_``, no leading dot (no
+    ``..``, no hidden file), at most ``limit`` characters; ``_`` when nothing is left."""
+    name = re.sub(r"[^A-Za-z0-9._-]", "_", str(text))[:limit].lstrip(".")
+    return name or "_"
+
+
+def check_output(out: Path) -> Path:
+    """Refuse an output path that is a symbolic link (writing would follow it)."""
+    if out.is_symlink():
+        raise UnsafePath(f"{out} is a symbolic link; refusing to write through it (remove it "
+                         "or give another path)")  # fmt: skip
+    return out
+
+
+def within(folder: Path, name: str) -> Path:
+    """``folder / name`` for a name that must stay inside ``folder`` (one safe file name,
+    or a relative path of such names)."""
+    parts = [safe_name(p) for p in Path(name).parts if p not in ("", ".", "/")]
+    path = folder.joinpath(*parts) if parts else folder / "_"
+    return path
+
+
+def write_whole(out: str | os.PathLike, write: Callable[[Path], object]) -> Path:
+    """``write(tmp)`` into a fresh temporary file beside ``out`` (created exclusively, a
+    name no one can predict), then renamed to ``out``; the temporary file is removed if
+    ``write`` fails. Refuses an ``out`` that is a symbolic link."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    check_output(out)
+    fd, name = tempfile.mkstemp(prefix=f".{safe_name(out.stem, 40)}.", suffix=out.suffix,
+                                dir=out.parent)  # fmt: skip
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        write(tmp)
+        check_output(out)
+        os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return out
+
+
+def write_text(out: str | os.PathLike, text: str) -> Path:
+    """A text file (UTF-8), written whole."""
+    return write_whole(out, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def write_bytes(out: str | os.PathLike, data: bytes) -> Path:
+    """A binary file, written whole."""
+    return write_whole(out, lambda tmp: tmp.write_bytes(data))
+
+
+def regular_file(path: str | os.PathLike, what: str) -> Path:
+    """``path`` when it is a regular file (following links); a FIFO, a device, a socket or
+    a folder is refused naming it, before anything reads it (a FIFO would block, a device
+    never end)."""
+    p = Path(path)
+    try:
+        mode = os.stat(p).st_mode
+    except FileNotFoundError:
+        raise SettingsError(f"{what} {str(p)!r} does not exist") from None
+    except OSError as e:
+        raise SettingsError(f"{what} {str(p)!r} cannot be used: {e.strerror or e}") from None
+    if stat.S_ISDIR(mode):
+        raise SettingsError(f"{what} {str(p)!r} is a folder, not a file")
+    if not stat.S_ISREG(mode):
+        kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else
+                "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else
+                "a socket" if stat.S_ISSOCK(mode) else "not a regular file")  # fmt: skip
+        raise SettingsError(f"{what} {str(p)!r} is {kind}, not a regular file")
+    return p
+
+
+#: The first characters that make a spreadsheet read a text cell as a formula.
+FORMULA_START = ("=", "+", "-", "@", "\t", "\r", "\n")
+
+
+def csv_cell(value: object) -> object:
+    """A cell as a CSV file holds it: a text that a spreadsheet would read as a formula
+    (``=...``, ``+...``, ``-...``, ``@...``) gets a leading ``'``; numbers stay numbers."""
+    if isinstance(value, str) and value.startswith(FORMULA_START):
+        return "'" + value
+    return value
+
+
+def write_csv(out: str | os.PathLike, header: list[str], rows) -> Path:
+    """A CSV file of ``header`` and ``rows`` (iterables of cells), written whole, every
+    text cell safe for a spreadsheet (:func:`csv_cell`)."""
+    import csv
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "w", newline="", encoding="utf-8") as f:
+            w = csv.writer(f)
+            w.writerow([csv_cell(c) for c in header])
+            for row in rows:
+                w.writerow([csv_cell(c) for c in row])
+
+    return write_whole(out, write)
