@@ -41,7 +41,9 @@ def require(extra: str) -> None:
     modules, what = EXTRAS[extra]
     if any(importlib.util.find_spec(m) is None
            for m in ((modules,) if isinstance(modules, str) else modules)):  # fmt: skip
-        raise CLIError(f"{what}: the '{extra}' extra is not installed: pip install 'bodyexp[{extra}]'")
+        raise CLIError(
+            f"{what}: the '{extra}' extra is not installed: pip install 'bodyexp[{extra}]'"
+        )
 
 
 def positive(option: str, value: int | float, low: float = 1, high: float | None = None) -> None:
