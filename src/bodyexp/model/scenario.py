@@ -100,63 +100,125 @@ def digest(name: str) -> str:
 
 
 # --- expressions ---------------------------------------------------------------------
+#: Bounds of the expression language (docs/scenarios.md): characters of one expression,
+#: depth of nesting, magnitude of every value, of an exponent, of round's digits, and
+#: the number of arguments of min and max.
+MAX_EXPRESSION = 500
+MAX_DEPTH = 32
+MAX_VALUE = 1e12
+MAX_EXPONENT = 64
+MAX_DIGITS = 12
+MAX_ARGS = 16
+
+
+def _pow(base: float, exponent: float) -> float:
+    if abs(exponent) > MAX_EXPONENT:
+        raise SettingsError(f"the exponent {exponent:g} is too large: at most {MAX_EXPONENT} in "
+                            "magnitude")  # fmt: skip
+    if base < 0 and exponent != int(exponent):
+        raise SettingsError(f"{base:g} ** {exponent:g} is not a real number")
+    return math.pow(base, exponent)
+
+
+def _round(x: float, digits: float = 0.0) -> float:
+    if digits != int(digits) or abs(digits) > MAX_DIGITS:
+        raise SettingsError(f"round's digits = {digits:g} is not allowed: an integer in "
+                            f"-{MAX_DIGITS}..{MAX_DIGITS}")  # fmt: skip
+    return float(round(x, int(digits)))
+
+
+def _tan(d: float) -> float:
+    c, s = cos_sin_float(d)
+    return operator.truediv(s, c)
+
+
 _BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
            ast.Div: operator.truediv, ast.FloorDiv: operator.floordiv, ast.Mod: operator.mod,
-           ast.Pow: operator.pow}  # fmt: skip
+           ast.Pow: _pow}  # fmt: skip
 _COMPARE = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt,
             ast.GtE: operator.ge, ast.Eq: operator.eq, ast.NotEq: operator.ne}  # fmt: skip
+#: Each function with the numbers of arguments it takes.
 _FUNCTIONS = {
-    "cos": lambda d: cos_sin_float(d)[0], "sin": lambda d: cos_sin_float(d)[1],
-    "tan": lambda d: operator.truediv(*reversed(cos_sin_float(d))), "sqrt": math.sqrt,
-    "abs": abs, "min": min, "max": max, "floor": math.floor, "ceil": math.ceil, "round": round,
+    "cos": (lambda d: cos_sin_float(d)[0], (1, 1)), "sin": (lambda d: cos_sin_float(d)[1], (1, 1)),
+    "tan": (_tan, (1, 1)), "sqrt": (math.sqrt, (1, 1)), "abs": (abs, (1, 1)),
+    "min": (min, (1, MAX_ARGS)), "max": (max, (1, MAX_ARGS)), "floor": (math.floor, (1, 1)),
+    "ceil": (math.ceil, (1, 1)), "round": (_round, (1, 2)),
 }  # fmt: skip
 
 
+def _bounded(value: Any) -> float:
+    """A value of the language: a real, finite number of bounded magnitude."""
+    if isinstance(value, complex):
+        raise SettingsError("the result is a complex number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise SettingsError("the result is not a finite number")
+    if abs(value) > MAX_VALUE:
+        raise SettingsError(f"a value ({value:.3g}) exceeds {MAX_VALUE:g} in magnitude")
+    return value
+
+
 def evaluate(expr: Any, names: dict[str, float], where: str) -> float:
-    """The value of a number or an expression string; a SettingsError naming ``where``."""
+    """The value of a number or an expression string; a SettingsError naming ``where``.
+
+    Every expression is evaluated in bounded time and memory: its length, its nesting
+    and every value in it are bounded (:data:`MAX_EXPRESSION`, :data:`MAX_DEPTH`,
+    :data:`MAX_VALUE`), and so are exponents and round's digits; a complex, infinite or
+    NaN value is refused.
+    """
     if isinstance(expr, bool) or not isinstance(expr, (int, float, str)):
         raise SettingsError(f"{where} = {expr!r} is not allowed: a number or an expression")
-    if not isinstance(expr, str):
-        value = float(expr)
-    else:
+    shown = repr(expr) if not isinstance(expr, str) or len(expr) <= 80 else repr(expr[:77] + "...")
+    try:
+        if not isinstance(expr, str):
+            return _bounded(expr)
+        if len(expr) > MAX_EXPRESSION:
+            raise SettingsError(f"too long: {len(expr)} characters, at most {MAX_EXPRESSION}")
         try:
-            value = _eval(ast.parse(expr.strip(), mode="eval").body, names)
-        except SettingsError as e:
-            raise SettingsError(f"{where} = {expr!r}: {e}") from None
-        except SyntaxError:
-            raise SettingsError(f"{where} = {expr!r} is not a valid expression") from None
-        except (ArithmeticError, ValueError, TypeError) as e:
-            raise SettingsError(f"{where} = {expr!r} cannot be computed: {e}") from None
-    if not math.isfinite(value):
-        raise SettingsError(f"{where} = {expr!r} is not a finite number")
-    return float(value)
+            tree = ast.parse(expr.strip(), mode="eval").body
+        except (SyntaxError, ValueError, RecursionError, MemoryError):
+            raise SettingsError("not a valid expression") from None
+        return _eval(tree, names, 0)
+    except SettingsError as e:
+        raise SettingsError(f"{where} = {shown}: {e}") from None
+    except RecursionError:
+        raise SettingsError(f"{where} = {shown}: nested too deeply") from None
+    except (ArithmeticError, ValueError, TypeError) as e:
+        raise SettingsError(f"{where} = {shown} cannot be computed: {e}") from None
 
 
-def _eval(node: ast.AST, names: dict[str, float]) -> float:
+def _eval(node: ast.AST, names: dict[str, float], depth: int) -> float:
+    if depth > MAX_DEPTH:
+        raise SettingsError(f"nested too deeply: at most {MAX_DEPTH} levels")
+    depth += 1
     if (
         isinstance(node, ast.Constant)
         and isinstance(node.value, (int, float))
         and not isinstance(node.value, bool)
     ):
-        return node.value
+        return _bounded(node.value)
     if isinstance(node, ast.Name):
         if node.id not in names:
             raise SettingsError(f"unknown name {node.id!r}: known are {', '.join(sorted(names))}")
-        return names[node.id]
+        return _bounded(names[node.id])
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-        v = _eval(node.operand, names)
+        v = _eval(node.operand, names, depth)
         return -v if isinstance(node.op, ast.USub) else v
     if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
-        left, right = _eval(node.left, names), _eval(node.right, names)
-        if isinstance(node.op, ast.Pow) and abs(right) > 64:
-            raise SettingsError("exponent too large")
-        return _BINARY[type(node.op)](left, right)
+        left, right = _eval(node.left, names, depth), _eval(node.right, names, depth)
+        return _bounded(_BINARY[type(node.op)](left, right))
     if isinstance(node, ast.Compare) and len(node.ops) == 1 and type(node.ops[0]) in _COMPARE:
-        return float(_COMPARE[type(node.ops[0])](_eval(node.left, names),
-                                                 _eval(node.comparators[0], names)))  # fmt: skip
+        left, right = _eval(node.left, names, depth), _eval(node.comparators[0], names, depth)
+        return float(_COMPARE[type(node.ops[0])](left, right))
     if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
             and node.func.id in _FUNCTIONS and not node.keywords):  # fmt: skip
-        return float(_FUNCTIONS[node.func.id](*(_eval(a, names) for a in node.args)))
+        fn, (lo, hi) = _FUNCTIONS[node.func.id]
+        if not lo <= len(node.args) <= hi:
+            count = f"{lo}" if lo == hi else f"{lo} to {hi}"
+            raise SettingsError(f"{node.func.id} takes {count} arguments, not {len(node.args)}")
+        if any(isinstance(a, ast.Starred) for a in node.args):
+            raise SettingsError("* arguments are not allowed")
+        return _bounded(fn(*(_eval(a, names, depth) for a in node.args)))
     raise SettingsError(
         "only numbers, names, + - * / // % **, comparisons and the functions "
         f"{', '.join(_FUNCTIONS)} are allowed"

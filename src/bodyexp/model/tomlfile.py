@@ -8,14 +8,23 @@ from pathlib import Path
 from typing import Any
 
 from .errors import SettingsError
+from .files import regular_file
+
+#: The largest TOML file read (settings, sweeps, studies and scenarios are small).
+MAX_BYTES = 4 * 2**20
 
 
 def read_toml(path: str | Path, what: str = "settings file") -> dict[str, Any]:
-    """The contents of a TOML file; a file that is missing, a folder, unreadable, not
-    text or not TOML is a SettingsError naming it."""
-    p = Path(path)
+    """The contents of a TOML file; a file that is missing, a folder, a FIFO or a device,
+    larger than :data:`MAX_BYTES`, unreadable, not text or not TOML is a SettingsError
+    naming it."""
+    p = regular_file(path, what)
     try:
-        return tomllib.loads(p.read_text(encoding="utf-8"))
+        with open(p, "rb") as f:
+            data = f.read(MAX_BYTES + 1)
+        if len(data) > MAX_BYTES:
+            raise SettingsError(f"{what} {str(p)!r} is larger than {MAX_BYTES // 2**20} MiB")
+        return tomllib.loads(data.decode("utf-8"))
     except FileNotFoundError:
         raise SettingsError(f"{what} {str(p)!r} does not exist") from None
     except IsADirectoryError:
@@ -26,5 +35,7 @@ def read_toml(path: str | Path, what: str = "settings file") -> dict[str, Any]:
         raise SettingsError(f"{what} {str(p)!r} is not a text file (TOML expected)") from None
     except tomllib.TOMLDecodeError as e:
         raise SettingsError(f"{what} {str(p)!r} is not valid TOML: {e}") from None
+    except RecursionError:
+        raise SettingsError(f"{what} {str(p)!r} is nested too deeply") from None
     except OSError as e:
         raise SettingsError(f"{what} {str(p)!r} cannot be read: {e.strerror}") from None

@@ -18,8 +18,11 @@ from ...model.config import (
     load_toml,
     parse_assignment,
 )
+from ...model.files import regular_file
 
 EXIT_USAGE = 2
+#: The largest text file a command reads (a notes file).
+MAX_TEXT = 4 * 2**20
 
 #: Optional extras: the module each needs, and what it is for.
 EXTRAS = {
@@ -69,12 +72,12 @@ def _guarded(check):
 
 @_guarded
 def input_file(option: str, path: str | os.PathLike) -> Path:
-    """A file the command reads: it must exist, be a file and be readable."""
-    p = Path(path)
-    if not p.exists():
-        raise CLIError(f"{option} {str(p)!r} does not exist")
-    if p.is_dir():
-        raise CLIError(f"{option} {str(p)!r} is a folder, not a file")
+    """A file the command reads: it must exist, be a regular file (not a folder, a FIFO
+    or a device) and be readable."""
+    try:
+        p = regular_file(path, option)
+    except SettingsError as e:
+        raise CLIError(str(e)) from None
     if not os.access(p, os.R_OK):
         raise CLIError(f"{option} {str(p)!r} cannot be read (permission denied)")
     return p
@@ -84,7 +87,11 @@ def input_text(option: str, path: str | os.PathLike) -> str:
     """The text of a file the command reads (UTF-8), read before any work starts."""
     p = input_file(option, path)
     try:
-        return p.read_text(encoding="utf-8")
+        with open(p, "rb") as f:
+            data = f.read(MAX_TEXT + 1)
+        if len(data) > MAX_TEXT:
+            raise CLIError(f"{option} {str(p)!r} is larger than {MAX_TEXT // 2**20} MiB")
+        return data.decode("utf-8")
     except UnicodeDecodeError:
         raise CLIError(f"{option} {str(p)!r} is not a text file (UTF-8 expected)") from None
     except OSError as e:
