@@ -109,6 +109,9 @@ MAX_VALUE = 1e12
 MAX_EXPONENT = 64
 MAX_DIGITS = 12
 MAX_ARGS = 16
+#: Walls (and polygon corners) of one scenario, and its conditions.
+MAX_WALLS = 1000
+MAX_RULES = 64
 
 
 def _pow(base: float, exponent: float) -> float:
@@ -280,7 +283,11 @@ def _build(name: str, mtime: float, overrides: tuple[tuple[str, float], ...],
             )
     params = parameters(data, dict(overrides), where)
     names = {**params, "diameter": diameter, "radius": diameter / 2, "pi": math.pi}
-    for rule in sc.get("requires", []):
+    rules = sc.get("requires", [])
+    if not isinstance(rules, list) or len(rules) > MAX_RULES:
+        raise SettingsError(f"{where}: scenario.requires must be a list of at most {MAX_RULES} "
+                            "conditions")  # fmt: skip
+    for rule in rules:
         if not evaluate(rule, names, f"{where}: requires"):
             raise SettingsError(_refusal(rule, params, diameter, sc.get("name", name)))
     if "size" not in sc:
@@ -294,6 +301,11 @@ def _build(name: str, mtime: float, overrides: tuple[tuple[str, float], ...],
     walls = data.get("walls", [])
     if not isinstance(walls, list):
         raise SettingsError(f"{where}: walls must be a list of [[walls]] tables")
+    corners = sum(len(w.get("polygon", [])) for w in walls if isinstance(w, dict)
+                  and isinstance(w.get("polygon"), list))  # fmt: skip
+    if len(walls) + corners > MAX_WALLS:
+        raise SettingsError(f"{where}: {len(walls)} walls with {corners} polygon corners; at "
+                            f"most {MAX_WALLS} walls and corners in all")  # fmt: skip
     for k, wall in enumerate(walls):
         _wall(_table(wall, f"{where}: walls[{k}]"), names, f"{where}: walls[{k}]", segments,
               blocks, polygons)  # fmt: skip
