@@ -23,6 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from ..model.layout import OUTCOMES
+from . import integrity
+from .integrity import BadValue
 
 APP = "bodyexp"
 SCHEMA_VERSION = 3
@@ -87,6 +89,21 @@ RUN_COLUMNS = (
 BUSY_TIMEOUT = 30.0
 
 
+def _expected_schema() -> dict[str, list[tuple[str, str, int]]]:
+    """(column, declared type, not null) of every table of :data:`SCHEMA`."""
+    db = sqlite3.connect(":memory:")
+    try:
+        db.executescript(SCHEMA)
+        tables = [r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type='table'")]
+        return {t: [(c[1], c[2], c[3]) for c in db.execute(f"PRAGMA table_info({t})")]
+                for t in tables}  # fmt: skip
+    finally:
+        db.close()
+
+
+EXPECTED = _expected_schema()
+
+
 class StoreError(Exception):
     """The database file is not a bodyexp results database, is damaged, or cannot be
     opened as asked; the message says which."""
@@ -114,13 +131,6 @@ def pack_records(columns: dict[str, np.ndarray]) -> bytes:
             small[name] = a
     np.savez_compressed(buf, **small)
     return buf.getvalue()
-
-
-def unpack_records(blob: bytes) -> dict[str, np.ndarray]:
-    """The columns of :func:`pack_records`: integers as int64, the rest as float64."""
-    with np.load(io.BytesIO(blob), allow_pickle=False) as z:
-        return {name: z[name].astype(np.int64 if z[name].dtype.kind in "iu" else np.float64)
-                for name in z.files}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -232,6 +242,19 @@ class Store:
         ok = self.db.execute("PRAGMA quick_check").fetchone()[0]
         if ok != "ok":
             raise StoreError(f"{self.path} failed its integrity check: {ok}")
+        for table, columns in EXPECTED.items():
+            have = [(c[1], c[2], c[3]) for c in self.db.execute(f"PRAGMA table_info({table})")]
+            if not have:
+                raise StoreError(f"{self.path}: table {table} is missing (a damaged or altered "
+                                 "database)")  # fmt: skip
+            if have != columns:
+                missing = [c[0] for c in columns if c not in have]
+                extra = [c[0] for c in have if c not in columns]
+                raise StoreError(
+                    f"{self.path}: table {table} does not have the columns of a bodyexp "
+                    f"database (missing or of another type: {', '.join(missing) or 'none'}; "
+                    f"unknown: {', '.join(extra) or 'none'})"
+                )
 
     def transaction(self):
         return _Transaction(self.db)
@@ -319,9 +342,22 @@ class Store:
                             (os.getpid(), socket.gethostname()))  # fmt: skip
 
     # --- reading -------------------------------------------------------------------
+    def _checked(self, check, *args):
+        """``check(*args)``; a bad value read is a StoreError naming the file, table, row
+        and column."""
+        try:
+            return check(*args)
+        except BadValue as e:
+            raise StoreError(f"{self.path}: {e}") from None
+
     def done_keys(self) -> set[tuple[str, int]]:
-        rows = self.db.execute("SELECT settings_hash, seed FROM runs WHERE status = 'done'")
-        return {(h, int(s)) for h, s in rows}
+        rows = self.db.execute("SELECT id, settings_hash, seed FROM runs WHERE status = 'done'")
+        out = set()
+        for rid, h, seed in rows:
+            self._checked(integrity.text, "runs", rid, "settings_hash", h, r"[0-9a-f]{16}")
+            self._checked(integrity.integer, "runs", rid, "seed", seed, 0, 2**63 - 1)
+            out.add((h, seed))
+        return out
 
     def runs(self, keys: Iterable[tuple[str, int]] | None = None) -> list[StoredRun]:
         """Stored runs (all, or those with the given (settings hash, seed) keys)."""
@@ -334,7 +370,7 @@ class Store:
             sql += f" WHERE settings_hash IN ({', '.join('?' * len(hashes))})"
             params = hashes
         rows = self.db.execute(sql + " ORDER BY id", params).fetchall()
-        runs = [_stored(r) for r in rows]
+        runs = [self._checked(_stored, r) for r in rows]
         if want is None:
             return runs
         return [r for r in runs if (r["settings_hash"], r["seed"]) in want]
@@ -344,54 +380,75 @@ class Store:
         r = self.db.execute(f"SELECT {cols}, settings FROM runs WHERE id = ?", (run_id,)).fetchone()
         if r is None:
             raise StoreError(f"no run with id {run_id} in {self.path}")
-        return _stored(r)
+        return self._checked(_stored, r)
 
     def scenario(self, run_id: int) -> str:
         """The text of the scenario file the run was made in."""
         row = self.db.execute("SELECT scenario FROM runs WHERE id = ?", (run_id,)).fetchone()
         if row is None:
             raise StoreError(f"no run with id {run_id} in {self.path}")
-        return row[0]
+        return self._checked(integrity.text, "runs", run_id, "scenario", row[0], None, 10**7)
 
     def records(self, run_id: int) -> dict[str, np.ndarray]:
-        row = self.db.execute("SELECT records FROM trials WHERE run_id = ?", (run_id,)).fetchone()
+        """The per-trial records of a run, checked against its row (see
+        :func:`bodyexp.experiments.integrity.records`)."""
+        return self._records(self.run(run_id))
+
+    def _records(self, run: StoredRun) -> dict[str, np.ndarray]:
+        from ..model.run import available_memory
+
+        row = self.db.execute("SELECT records FROM trials WHERE run_id = ?",
+                              (run["id"],)).fetchone()  # fmt: skip
         if row is None:
-            raise StoreError(f"no records for run {run_id} in {self.path}")
-        return unpack_records(row[0])
+            raise StoreError(f"{self.path}: table trials has no row for run {run['id']}")
+        return self._checked(integrity.records, row[0], run["id"], run["trials_run"],
+                             run["robots"], available_memory())  # fmt: skip
 
     def sweeps(self) -> dict[str, dict]:
-        rows = self.db.execute("SELECT name, spec FROM sweeps ORDER BY created").fetchall()
-        return {name: json.loads(spec) for name, spec in rows}
+        rows = self.db.execute("SELECT name, spec, created FROM sweeps ORDER BY created").fetchall()
+        return {name: self._checked(integrity.sweep_spec, name, spec, created)
+                for name, spec, created in rows}  # fmt: skip
+
+    def _members(self) -> list[tuple[str, str, int]]:
+        """Every row of sweep_runs, checked: (sweep, settings hash, seed), the sweep one
+        of the database's."""
+        names = set(self.sweeps())  # the sweeps checked first: a reference is checked after
+        out = []
+        for rowid, sweep, h, seed in self.db.execute(
+            "SELECT rowid, sweep, settings_hash, seed FROM sweep_runs ORDER BY rowid"
+        ):
+            if sweep not in names:
+                raise StoreError(f"{self.path}: table sweep_runs, row {rowid}, column sweep: "
+                                 f"{repr(sweep)[:40]} is not a sweep of this database")  # fmt: skip
+            out.append((sweep, *self._checked(integrity.sweep_member, rowid, h, seed)))
+        return out
 
     def sweep_keys(self, name: str) -> set[tuple[str, int]]:
         """(settings hash, seed) of every run of sweep ``name`` (stored or not)."""
-        rows = self.db.execute("SELECT settings_hash, seed FROM sweep_runs WHERE sweep = ?",
-                               (name,))  # fmt: skip
-        return {(h, int(seed)) for h, seed in rows}
+        return {(h, seed) for sweep, h, seed in self._members() if sweep == name}
 
     def memberships(self) -> dict[int, list[str]]:
         """Run id -> the sweeps it belongs to, in the order they were recorded."""
-        rows = self.db.execute(
-            "SELECT r.id, m.sweep FROM runs r JOIN sweep_runs m ON m.settings_hash = "
-            "r.settings_hash AND m.seed = r.seed JOIN sweeps s ON s.name = m.sweep "
-            "ORDER BY r.id, s.created"
-        )
+        created = {n: c for n, c in self.db.execute("SELECT name, created FROM sweeps")}
+        ids = {(h, seed): rid for rid, h, seed in
+               self.db.execute("SELECT id, settings_hash, seed FROM runs")}  # fmt: skip
         out: dict[int, list[str]] = {}
-        for run_id, sweep in rows:
-            out.setdefault(run_id, []).append(sweep)
-        return out
+        for sweep, h, seed in sorted(self._members(), key=lambda m: str(created[m[0]])):
+            if (h, seed) in ids:
+                out.setdefault(ids[h, seed], []).append(sweep)
+        return dict(sorted(out.items()))
 
     def iter_trials(self) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
-        for run_id, blob in self.db.execute("SELECT run_id, records FROM trials ORDER BY run_id"):
-            yield run_id, unpack_records(blob)
+        """Every stored run's id and records, in the order of the ids."""
+        for run in self.runs():
+            yield run["id"], self._records(run)
 
 
 def _stored(r: tuple) -> StoredRun:
-    """A runs-table row (RUN_COLUMNS, then settings) as a StoredRun."""
+    """A runs-table row (RUN_COLUMNS, then settings) as a StoredRun, checked."""
     row = dict(zip(RUN_COLUMNS, r[:-1], strict=True))
-    row["outcomes"] = json.loads(row["outcomes"])
-    row["request_types"] = json.loads(row["request_types"])
-    return StoredRun(row, json.loads(r[-1]))
+    row, settings = integrity.run_row(row, r[-1])
+    return StoredRun(row, settings)
 
 
 class _Transaction:

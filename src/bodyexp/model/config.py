@@ -357,8 +357,9 @@ class Settings:
     run: RunSettings = field(default_factory=RunSettings)
     orca: OrcaSettings = field(default_factory=OrcaSettings)
 
-    def validate(self) -> Settings:
-        """Check every section and the geometry; return self, or raise SettingsError."""
+    def validate(self, world: bool = True) -> Settings:
+        """Check every section and (``world``) the geometry of the scenario; return self,
+        or raise SettingsError."""
         for f in fields(self):
             section = getattr(self, f.name)
             if not isinstance(section, SECTIONS[f.name]):
@@ -369,7 +370,8 @@ class Settings:
             for name, typ in _field_types(type(section)).items():
                 _coerce(f"{f.name}.{name}", typ, getattr(section, name))
             section.validate()
-        self.build_world()  # the scenario with these parameters: refused here if unusable
+        if world:
+            self.build_world()  # the scenario with these parameters: refused here if unusable
         return self
 
     def build_world(self):
@@ -500,12 +502,17 @@ def flatten(data: dict[str, Any]) -> dict[str, Any]:
     return flat
 
 
-def from_dict(data: dict[str, Any], base: Settings | None = None) -> Settings:
-    """Settings from nested or dotted keys over ``base``; validated.
+def from_dict(data: dict[str, Any], base: Settings | None = None,
+              world: bool = True) -> Settings:  # fmt: skip
+    """Settings from nested or dotted keys over ``base``; validated (the scenario's world
+    too, unless not ``world``: settings read from a database, whose scenario file may be
+    elsewhere).
 
     Raises:
         SettingsError: an unknown key or a bad value, named in the message.
     """
+    if not isinstance(data, dict):
+        raise SettingsError(f"settings must be a table of sections, not {type(data).__name__}")
     base = base or Settings()
     changes: dict[str, dict[str, Any]] = {}
     for key, value in flatten(data).items():
@@ -517,7 +524,7 @@ def from_dict(data: dict[str, Any], base: Settings | None = None) -> Settings:
             raise SettingsError(f"unknown setting {key!r}: {section}.* has {', '.join(types)}")
         changes.setdefault(section, {})[name] = _coerce(key, types[name], value)
     new = {s: dataclasses.replace(getattr(base, s), **changes.get(s, {})) for s in SECTIONS}
-    return Settings(**new).validate()
+    return Settings(**new).validate(world)
 
 
 def load_toml(path: str | Path, base: Settings | None = None) -> Settings:

@@ -129,3 +129,22 @@ def write_csv(out: str | os.PathLike, header: list[str], rows) -> Path:
                 w.writerow([csv_cell(c) for c in row])
 
     return write_whole(out, write)
+
+
+def json_text(value: object, **kw) -> str:
+    """``value`` as strict JSON, which every reader parses: a number that is not finite
+    (NaN, infinity) becomes ``null``, never the ``NaN`` or ``Infinity`` no standard
+    allows."""
+    import json
+    import math
+
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, list | tuple):
+            return [clean(x) for x in v]
+        return v
+
+    return json.dumps(clean(value), allow_nan=False, **kw)

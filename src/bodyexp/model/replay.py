@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import Settings, from_dict
+from .errors import SettingsError
 from .run import run
 
 TRIAL_CHOICES = ("first-converged", "last")
@@ -52,9 +53,21 @@ def resolve_trial(choice: str | int, trials_run: int, trials_to_convergence: int
     return n
 
 
-def replay(settings: Settings | dict, seed: int, trial: int) -> Replay:
-    """Trial ``trial`` (1-based) of the run (settings, seed), recorded step by step."""
+def replay(settings: Settings | dict, seed: int, trial: int,
+           settings_hash: str | None = None) -> Replay:  # fmt: skip
+    """Trial ``trial`` (1-based) of the run (settings, seed), recorded step by step.
+
+    ``settings_hash`` (a stored run's) must be the hash of ``settings`` here: otherwise
+    the replay would not be that run (its scenario file differs on this machine, or its
+    settings were altered), and it is refused.
+    """
     s = settings if isinstance(settings, Settings) else from_dict(settings)
+    if settings_hash is not None and s.hash != settings_hash:
+        raise SettingsError(
+            f"the run's settings give the hash {s.hash} here, not its stored {settings_hash}: "
+            f"its scenario ({s.world.name}) differs on this machine, or its settings were "
+            "altered; it cannot be replayed exactly"
+        )
     result = run(s.replace(**{"run.trials": trial}), seed, trajectory_of=trial)
     if result.trials_run < trial:
         raise ValueError(f"the run stopped at trial {result.trials_run}, before trial {trial}")

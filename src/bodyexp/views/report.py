@@ -108,7 +108,7 @@ def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) ->
                 if r["converged"]]  # fmt: skip
         if runs:
             r = runs[0]
-            rep = replay(r.settings, r["seed"], r["trials_to_convergence"])
+            rep = replay(r.settings, r["seed"], r["trials_to_convergence"], r["settings_hash"])
             return animate(rep, out / safe_name(f"{spec.name}_A_{p.width:g}.gif"), fps=12, dpi=70)
     return None
 

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from ...experiments.sweep import config_path
 from ...model.config import SettingsError
-from ...model.files import safe_name
+from ...model.files import json_text, safe_name
 from .common import (
     CLIError,
     input_file,
@@ -239,7 +238,7 @@ def cmd_baseline(args: argparse.Namespace) -> int:
     if code != 0:
         return code
     if args.json:
-        print(json.dumps(rows))
+        print(json_text(rows))
         return 0
     print("| world | width | robots | reached all goals | steps (mean) | straight-line bound |")
     print("|---|---:|---:|---:|---:|---:|")

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from ...model.config import describe
+from ...model.files import json_text
 from .common import (
     output_dir,
     positive,
@@ -38,7 +38,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         result.save(out)
         summary["out"] = str(out)
     if args.json:
-        print(json.dumps(summary))
+        print(json_text(summary))
     else:
         print(readable(summary, settings))
     return 0
@@ -96,7 +96,7 @@ def readable(s: dict, settings=None) -> str:
 def cmd_settings(args: argparse.Namespace) -> int:
     settings = settings_from_args(args)
     if args.json:
-        print(json.dumps({"settings": settings.to_dict(), "settings_hash": settings.hash},
+        print(json_text({"settings": settings.to_dict(), "settings_hash": settings.hash},
                          indent=2, sort_keys=True))  # fmt: skip
         return 0
     flat = {f"{sec}.{k}": v for sec, d in settings.to_dict().items() for k, v in d.items()}
@@ -116,7 +116,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     figures = benchmark(settings, trials=settings.run.trials, python_trials=args.python_trials,
                         seed=args.seed)  # fmt: skip
     if args.json:
-        print(json.dumps(figures))
+        print(json_text(figures))
     else:
         for k, v in figures.items():
             print(f"{k}: {v}")

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from ...model.config import CASES, WORLDS
+from ...model.files import json_text
 from .common import CLIError, open_store, output_dir, require
 
 
@@ -40,7 +40,7 @@ def cmd_runs(args: argparse.Namespace) -> int:
         store.close()
     shown = rows if args.limit is None else rows[: args.limit]
     if args.json:
-        print(json.dumps({"sweeps": sweeps, "runs": shown, "matching_runs": len(rows)}))
+        print(json_text({"sweeps": sweeps, "runs": shown, "matching_runs": len(rows)}))
         return 0
     print(f"{args.db}: {len(sweeps)} sweeps")
     if sweeps:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ...model.config import WORLDS, non_defaults
+from ...model.config import WORLDS, SettingsError, non_defaults
 from .common import CLIError, open_store, output_dir, output_file, positive, require
 
 #: Settings a run's description leaves out: they are in its title already.
@@ -36,7 +36,11 @@ def _replay_of(stored, trial: str):
                           stored.settings["run"]["convergence_streak"])  # fmt: skip
     except ValueError as e:
         raise CLIError(str(e)) from None
-    return replay(stored.settings, stored["seed"], n)
+    try:
+        return replay(stored.settings, stored["seed"], n, stored["settings_hash"])
+    except SettingsError as e:
+        raise CLIError(f"run {stored['id']} (table runs, row {stored['id']}, column settings): "
+                       f"{e}") from None
 
 
 def cmd_animate(args: argparse.Namespace) -> int:

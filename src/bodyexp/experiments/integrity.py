@@ -1,0 +1,265 @@
+"""What every value read from a results database must be.
+
+A database may come from anyone: a colleague, a corrupted disk, a crafted file. Every
+cell is checked when it is read (its type, its range, a known code, a finite number) and
+against the other cells of its row (a converged run has a trial of convergence within its
+trials; its outcomes add up to its trials); a records blob is checked against the run's
+stored counts before it is decompressed. A bad value is a :class:`BadValue` that names the
+table, the row and the column: never a traceback, never a wrong value shown as right.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import re
+import zipfile
+from datetime import datetime
+from typing import Any
+
+import numpy as np
+
+from ..model.config import ADJUSTMENT_RULES, CASES, from_dict
+from ..model.errors import SettingsError
+from ..model.layout import MOVE_NAMES, OUTCOMES, rec_float, rec_int
+from ..model.world import MAX_ROBOTS
+
+#: Bounds of the counts a run may hold (a run's trials are at most run.trials' limit).
+MAX_TRIALS = 10**9
+MAX_COUNT = 2**62
+MAX_TEXT = 10_000
+MAX_SPEC_POINTS = 1_000_000
+
+
+class BadValue(Exception):
+    """A value of a database that is not what it must be; the message names where."""
+
+
+def where(table: str, row: Any, column: str) -> str:
+    return f"table {table}, row {row}, column {column}"
+
+
+def _bad(table: str, row: Any, column: str, value: Any, expected: str) -> BadValue:
+    shown = repr(value)
+    if len(shown) > 60:
+        shown = shown[:57] + "..."
+    return BadValue(f"{where(table, row, column)}: {shown} is not {expected}")
+
+
+def integer(table, row, column, value, lo: int = 0, hi: int = MAX_COUNT) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise _bad(table, row, column, value, f"an integer in [{lo}, {hi}]")
+    return value
+
+
+def number(table, row, column, value, lo: float = 0.0, hi: float = 1e15) -> float:
+    if (isinstance(value, bool) or not isinstance(value, (int, float))
+            or not math.isfinite(value) or not lo <= value <= hi):  # fmt: skip
+        raise _bad(table, row, column, value, f"a finite number in [{lo:g}, {hi:g}]")
+    return float(value)
+
+
+def text(table, row, column, value, pattern: str | None = None, limit: int = MAX_TEXT) -> str:
+    if not isinstance(value, str) or len(value) > limit:
+        raise _bad(table, row, column, value, f"a text of at most {limit} characters")
+    if pattern is not None and not re.fullmatch(pattern, value):
+        raise _bad(table, row, column, value, f"a text of the form {pattern}")
+    return value
+
+
+def choice(table, row, column, value, allowed) -> str:
+    if value not in allowed:
+        raise _bad(table, row, column, value, f"one of {', '.join(map(str, allowed))}")
+    return value
+
+
+def timestamp(table, row, column, value) -> str:
+    text(table, row, column, value, limit=64)
+    try:
+        datetime.fromisoformat(value)
+    except ValueError:
+        raise _bad(table, row, column, value, "an ISO date and time") from None
+    return value
+
+
+def json_value(table, row, column, value) -> Any:
+    text(table, row, column, value, limit=10**7)
+    try:
+        return json.loads(value, parse_constant=_no_constant)
+    except (ValueError, RecursionError):
+        raise _bad(table, row, column, value, "valid JSON (without NaN or Infinity)") from None
+
+
+def _no_constant(name: str):
+    raise ValueError(name)
+
+
+def run_row(row: dict[str, Any], settings_text: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+    """A row of the runs table (columns by name) and its settings, checked; returns them
+    with ``outcomes`` and ``request_types`` parsed."""
+    t = "runs"
+    rid = row.get("id")
+    integer(t, rid, "id", rid, 1)
+    r = rid
+    text(t, r, "settings_hash", row["settings_hash"], r"[0-9a-f]{16}")
+    integer(t, r, "seed", row["seed"], 0, 2**63 - 1)
+    text(t, r, "version", row["version"], r"[0-9A-Za-z.+_-]{1,40}")
+    timestamp(t, r, "started", row["started"])
+    timestamp(t, r, "finished", row["finished"])
+    choice(t, r, "status", row["status"], ("done",))
+    text(t, r, "world", row["world"], limit=4096)
+    number(t, r, "width", row["width"], 1e-9, 1e7)
+    choice(t, r, "case_name", row["case_name"], CASES)
+    choice(t, r, "rule", row["rule"], ADJUSTMENT_RULES)
+    integer(t, r, "converged", row["converged"], 0, 1)
+    trials = integer(t, r, "trials_run", row["trials_run"], 1, MAX_TRIALS)
+    for c in ("env_steps", "decisions", "requests_sent", "requests_accepted"):
+        integer(t, r, c, row[c])
+    number(t, r, "seconds", row["seconds"], 0.0, 1e9)
+    integer(t, r, "robots", row["robots"], 2, MAX_ROBOTS)
+    settings = json_value(t, r, "settings", settings_text)
+    try:
+        s = from_dict(settings, world=False)
+    except SettingsError as e:
+        raise BadValue(f"{where(t, r, 'settings')}: {e}") from None
+    for column, value in (("world", s.world.name), ("width", s.world.width),
+                          ("case_name", s.case.name), ("rule", s.adjustment.rule)):  # fmt: skip
+        if row[column] != value:
+            raise _bad(t, r, column, row[column], f"the run's setting ({value!r})")
+    if trials > s.run.trials:
+        raise _bad(t, r, "trials_run", trials, f"at most the run's budget ({s.run.trials})")
+    ttc, sac = row["trials_to_convergence"], row["steps_at_convergence"]
+    if row["converged"]:
+        integer(t, r, "trials_to_convergence", ttc, 1, trials)
+        number(t, r, "steps_at_convergence", sac, 0.0, 1e9)
+    else:
+        if ttc is not None:
+            raise _bad(t, r, "trials_to_convergence", ttc, "empty (the run did not converge)")
+        if sac is not None:
+            raise _bad(t, r, "steps_at_convergence", sac, "empty (the run did not converge)")
+    outcomes = json_value(t, r, "outcomes", row["outcomes"])
+    if (not isinstance(outcomes, dict) or not set(outcomes) <= set(OUTCOMES)
+            or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0
+                       for v in outcomes.values())
+            or sum(outcomes.values()) != trials):  # fmt: skip
+        raise _bad(t, r, "outcomes", row["outcomes"], f"counts of {', '.join(OUTCOMES)} that add "
+                   f"up to the run's {trials} trials")  # fmt: skip
+    types = json_value(t, r, "request_types", row["request_types"])
+    counts = ("sent", "seen", "accepted")
+    if (not isinstance(types, dict) or not set(types) <= set(MOVE_NAMES)
+            or not all(isinstance(v, dict) and set(v) == set(counts)
+                       and all(isinstance(v[c], int) and not isinstance(v[c], bool)
+                               and 0 <= v[c] <= MAX_COUNT for c in counts)
+                       for v in types.values())):  # fmt: skip
+        raise _bad(
+            t,
+            r,
+            "request_types",
+            row["request_types"],
+            f"counts sent/seen/accepted per requested move ({', '.join(MOVE_NAMES)})",
+        )
+    return {**row, "outcomes": outcomes, "request_types": types}, settings
+
+
+def records(blob: Any, run_id: int, trials: int, robots: int,
+            memory: int | None = None) -> dict[str, np.ndarray]:  # fmt: skip
+    """A run's per-trial records from its blob, checked against the run's counts before
+    anything is decompressed: the columns of ``robots`` robots, ``trials`` rows each, no
+    member larger than that, known outcome codes, finite returns; ``memory`` bytes (when
+    given) must hold the decompressed columns."""
+    t, c = "trials", "records"
+    if not isinstance(blob, bytes):
+        raise _bad(t, run_id, c, type(blob).__name__, "a blob (bytes)")
+    ints, floats = rec_int(robots), rec_float(robots)
+    need = trials * 8 * (len(ints) + len(floats))
+    if memory is not None and need > memory:
+        raise BadValue(f"{where(t, run_id, c)}: {trials} trials need {need / 2**30:.3g} GiB, "
+                       f"more than the {memory / 2**30:.3g} GiB of memory available")  # fmt: skip
+    try:
+        z = zipfile.ZipFile(io.BytesIO(blob))
+        infos = z.infolist()
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError):
+        raise BadValue(f"{where(t, run_id, c)}: not a records archive (a damaged blob)") from None
+    names = [i.filename for i in infos]
+    want = [f"{n}.npy" for n in (*ints, *floats)]
+    if sorted(names) != sorted(want):
+        theirs = sum(1 for n in names if re.fullmatch(r"decisions_\d+\.npy", n))
+        if theirs != robots and sorted(names) == sorted(
+            f"{n}.npy" for n in (*rec_int(theirs), *rec_float(theirs))
+        ):
+            raise BadValue(f"{where('runs', run_id, 'robots')}: {robots} is not the number of "
+                           f"robots of the run's records ({theirs})")  # fmt: skip
+        raise BadValue(f"{where(t, run_id, c)}: its columns are not those of a run of {robots} "
+                       "robots")  # fmt: skip
+    limit = trials * 8 + 4096  # the widest column, and its header
+    for info in infos:
+        if info.file_size > limit or info.compress_size > limit + 1024:
+            raise BadValue(f"{where(t, run_id, c)}: column {info.filename[:-4]} holds more than "
+                           f"the run's {trials} trials")  # fmt: skip
+    out: dict[str, np.ndarray] = {}
+    try:
+        with np.load(io.BytesIO(blob), allow_pickle=False) as npz:
+            for name in (*ints, *floats):
+                a = npz[name]
+                kind = "iu" if name in ints else "f"
+                if a.ndim != 1 or len(a) != trials or a.dtype.kind not in kind:
+                    raise BadValue(f"{where(t, run_id, c)}: column {name} is not {trials} "
+                                   f"{'integers' if name in ints else 'numbers'}")  # fmt: skip
+                out[name] = a.astype(np.int64 if name in ints else np.float64)
+    except BadValue:
+        raise
+    except Exception:  # a damaged member: zlib, npy header, CRC
+        raise BadValue(f"{where(t, run_id, c)}: a damaged records blob") from None
+    if len(out["outcome"]) and (out["outcome"].min() < 0 or out["outcome"].max() >= len(OUTCOMES)):
+        raise BadValue(f"{where(t, run_id, c)}: column outcome holds a code that is not one of "
+                       f"0..{len(OUTCOMES) - 1} ({', '.join(OUTCOMES)})")  # fmt: skip
+    for name in ints:
+        if len(out[name]) and out[name].min() < 0 and name != "outcome":
+            raise BadValue(f"{where(t, run_id, c)}: column {name} holds a negative count")
+    for name in floats:
+        if not np.isfinite(out[name]).all():
+            raise BadValue(f"{where(t, run_id, c)}: column {name} holds a value that is not "
+                           "finite")  # fmt: skip
+    return out
+
+
+def sweep_spec(name: Any, spec_text: Any, created: Any) -> dict[str, Any]:
+    """A row of the sweeps table, checked; returns the spec."""
+    t = "sweeps"
+    text(t, repr(name)[:40], "name", name, limit=1000)
+    r = repr(name) if len(repr(name)) <= 40 else repr(name)[:37] + "..."
+    timestamp(t, r, "created", created)
+    spec = json_value(t, r, "spec", spec_text)
+    if not isinstance(spec, dict) or set(spec) != {"name", "axes", "runs", "seed", "settings",
+                                                   "overrides"}:  # fmt: skip
+        raise _bad(t, r, "spec", spec_text, "a sweep (name, axes, runs, seed, settings, "
+                   "overrides)")  # fmt: skip
+    if spec["name"] != name:
+        raise _bad(t, r, "spec", spec_text, "the spec of the sweep of this name")
+    integer(t, r, "spec (runs)", spec["runs"], 1, 100_000)
+    integer(t, r, "spec (seed)", spec["seed"], 0, 2**63 - 1)
+    axes = spec["axes"]
+    if (not isinstance(axes, dict) or not axes
+            or not all(isinstance(k, str) and isinstance(v, list) and v for k, v in axes.items())
+            or "case.name" not in axes or "world.name" not in axes):  # fmt: skip
+        raise _bad(t, r, "spec (axes)", axes, "non-empty lists of setting values, with "
+                   "world.name and case.name")  # fmt: skip
+    size = math.prod(len(v) for v in axes.values())
+    if size > MAX_SPEC_POINTS:
+        raise _bad(t, r, "spec (axes)", f"{size} points", f"at most {MAX_SPEC_POINTS} points")
+    if not isinstance(spec["settings"], dict) or not isinstance(spec["overrides"], dict):
+        raise _bad(t, r, "spec (settings)", spec["settings"], "a table of settings")
+    try:
+        from_dict({**spec["settings"], **{k: v[0] for k, v in axes.items()}}, world=False)
+    except SettingsError as e:
+        raise BadValue(f"{where(t, r, 'spec')}: {e}") from None
+    return spec
+
+
+def sweep_member(rowid: int, settings_hash: Any, seed: Any) -> tuple[str, int]:
+    """A row of the sweep_runs table (its run's key), checked."""
+    t, r = "sweep_runs", rowid
+    text(t, r, "settings_hash", settings_hash, r"[0-9a-f]{16}")
+    integer(t, r, "seed", seed, 0, 2**63 - 1)
+    return settings_hash, seed

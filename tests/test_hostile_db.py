@@ -1,0 +1,339 @@
+"""Results databases from anyone: a cell of a real database is set to a value its column
+does not allow, and every reading command either succeeds with output equal to the
+unmutated one (the cell was not used) or exits 2 naming the table, the row and the
+column; never a traceback, never a wrong value shown as right."""
+
+import io
+import re
+import shutil
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from bodyexp.interfaces.cli import main
+
+pytest.importorskip("matplotlib")
+
+SWEEP = """
+[sweep]
+name = "sim1"
+world = "straightway"
+widths = [800, 1200]
+cases = ["A", "C"]
+runs = 2
+trials = 200
+"""
+
+
+def _npz(**cols) -> bytes:
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **cols)
+    return buf.getvalue()
+
+
+def _records_like(blob: bytes, **changes) -> bytes:
+    with np.load(io.BytesIO(blob)) as z:
+        cols = {k: z[k] for k in z.files}
+    cols.update(changes)
+    return _npz(**cols)
+
+
+def _bomb(blob: bytes) -> bytes:
+    """A small blob whose columns decompress to far more rows than the run holds."""
+    with np.load(io.BytesIO(blob)) as z:
+        cols = {k: np.zeros(5_000_000, dtype=np.uint8) for k in z.files}
+    return _npz(**cols)
+
+
+def _truncated(blob: bytes) -> bytes:
+    return blob[: len(blob) // 2]
+
+
+def _wrong_columns(blob: bytes) -> bytes:
+    with np.load(io.BytesIO(blob)) as z:
+        cols = {k: z[k] for k in z.files if k != "steps"}
+    return _npz(**cols)
+
+
+#: Per table and column: values its column does not allow (or functions of the stored
+#: value that make one). SQLite's type affinity may turn some into an allowed value;
+#: the property below holds either way.
+TEXT_BAD = ["", "maybe", "x" * 20_000, "\x00\n../../etc/passwd"]
+INT_BAD = [-1, "maybe", 1.5, 2**62 * 3 // 2, float("inf")]
+MUTATIONS = {
+    "runs": {
+        "settings_hash": ["zz", "ABCDEF0123456789", *TEXT_BAD],
+        "seed": INT_BAD,
+        "settings": [
+            "{",
+            "[]",
+            '{"world": 5}',
+            '{"run": {"trials": -5}}',
+            "NaN",
+            '{"world": {"name": "crossroad"}}',
+            '{"bogus": {"x": 1}}',
+            "null",
+        ],
+        "version": ["", "a b", "x" * 100, "\n"],
+        "started": ["maybe", "", "2026-13-45T99:00"],
+        "finished": ["maybe", ""],
+        "status": ["running", "", "maybe"],
+        "world": ["crossroad", "", "x" * 5000],
+        "width": [-1, 0, "wide", float("inf"), 1e30, 900],
+        "case_name": ["D", "", "a", "ORCA"],
+        "rule": ["x", "", "always"],
+        "converged": [2, -1, "maybe", 0.5],
+        "trials_to_convergence": [-1, 0, "x", 10**12, 1.5],
+        "steps_at_convergence": [-1, "x", float("inf")],
+        "trials_run": [0, -1, "x", 10**12, 10**6],
+        "env_steps": INT_BAD,
+        "decisions": INT_BAD,
+        "requests_sent": INT_BAD,
+        "requests_accepted": INT_BAD,
+        "outcomes": [
+            "{",
+            '{"goal": -1}',
+            '{"bogus": 1}',
+            "[]",
+            '{"goal": 1e400}',
+            '{"goal": 1}',
+            '{"goal": NaN}',
+        ],
+        "request_types": [
+            "{",
+            '{"keep": 1}',
+            '{"keep": {"sent": -1, "seen": 0, "accepted": 0}}',
+            '{"jump": {"sent": 1, "seen": 0, "accepted": 0}}',
+        ],
+        "seconds": [-1, "x", float("inf")],
+        "robots": [1, 17, "x", 2.5, 3],
+    },
+    "trials": {
+        "records": [
+            b"garbage",
+            "text",
+            _bomb,
+            _truncated,
+            _wrong_columns,
+            lambda b: _records_like(b, outcome=np.full(200, 9, dtype=np.uint8)),
+            lambda b: _records_like(b, return_0=np.full(200, np.nan)),
+            lambda b: _records_like(b, steps=np.full(3, 1, dtype=np.uint8)),
+        ],
+        "run_id": [999],
+    },
+    "sweeps": {
+        "name": ["other", "", "../x"],
+        "spec": ["{", '{"name": "sim1"}', "[]"],
+        "created": ["maybe", ""],
+    },
+    "sweep_runs": {
+        "sweep": ["ghost", ""],
+        "settings_hash": ["zz", ""],
+        "seed": [-1, "x"],
+    },
+    "meta": {"value": ["other", "", "99"]},
+}
+COMMANDS = {
+    "runs": lambda db, out: ["runs", db],
+    "runs-json": lambda db, out: ["runs", db, "--json"],
+    "export-csv": lambda db, out: ["export", db, "--format", "csv", "--out", out],
+    "export-parquet": lambda db, out: ["export", db, "--format", "parquet", "--out", out],
+    "plot": lambda db, out: ["plot", "--db", db, "--run", "1", "--out", out],
+    "animate": lambda db, out: [
+        "animate",
+        "--db",
+        db,
+        "--run",
+        "1",
+        "--trial",
+        "last",
+        "--out",
+        f"{out}/a.gif",
+    ],
+    "report": lambda db, out: ["report", db, "--out", out, "--sim2", "none"],
+}
+
+
+CHEAP = ["export-csv", "export-parquet", "runs", "runs-json"]
+
+
+def _outputs(out: Path) -> dict[str, object]:
+    """What a command wrote that must not change: tables and text, not pictures."""
+    found: dict[str, object] = {}
+    if not out.exists():
+        return found
+    for p in sorted(out.rglob("*")):
+        if p.suffix in (".csv", ".md"):
+            text = p.read_text()
+            found[p.name] = re.sub(r"took \d+ s", "took N s", text)
+        elif p.suffix == ".parquet":
+            import pyarrow.parquet as pq
+
+            found[p.name] = pq.read_table(p).to_pydict()
+        elif p.suffix in (".png", ".gif", ".svg", ".html"):
+            found[p.name] = "drawn"
+    return found
+
+
+def _call(argv, capsys) -> tuple[int, str, str]:
+    capsys.readouterr()
+    code = main(argv)
+    cap = capsys.readouterr()
+    return code, cap.out, cap.err
+
+
+@pytest.fixture(scope="module")
+def source(tmp_path_factory):
+    d = tmp_path_factory.mktemp("hostile")
+    f = d / "s.toml"
+    f.write_text(SWEEP)
+    db = d / "src.db"
+    assert main(["sweep", str(f), "--db", str(db), "--workers", "1", "--no-progress"]) == 0
+    with sqlite3.connect(db) as con:
+        con.execute("PRAGMA journal_mode=DELETE")  # one file to copy
+    return db
+
+
+@pytest.fixture(scope="module")
+def baseline(source, tmp_path_factory):
+    """Each command's exit code, stdout and outputs on the unmutated database."""
+    import contextlib
+
+    work = tmp_path_factory.mktemp("base")
+    db = work / "db.sqlite"
+    out = work / "out"
+    got = {}
+    for name, argv in COMMANDS.items():
+        shutil.copy(source, db)
+        if out.exists():
+            shutil.rmtree(out)
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            code = main(argv(str(db), str(out)))
+        got[name] = (code, buf.getvalue().replace(str(work), "<work>"), _outputs(out))
+        assert code == 0, name
+    return got
+
+
+@st.composite
+def mutations(draw, rows):
+    table = draw(st.sampled_from(sorted(MUTATIONS)))
+    column = draw(st.sampled_from(sorted(MUTATIONS[table])))
+    value = draw(st.sampled_from(MUTATIONS[table][column]))
+    rowid = draw(st.sampled_from(rows[table]))
+    # the commands that only read and write tables are drawn three times as often as
+    # those that also draw (which cost a second an example)
+    command = draw(st.sampled_from([*CHEAP * 3, *sorted(set(COMMANDS) - set(CHEAP))]))
+    return table, column, value, rowid, command
+
+
+@pytest.mark.slow
+def test_a_mutated_cell_is_named_or_unused(source, baseline, tmp_path_factory, capsys):
+    with sqlite3.connect(source) as con:
+        rows = {t: [r[0] for r in con.execute(f"SELECT rowid FROM {t}")] for t in MUTATIONS}
+    work = tmp_path_factory.mktemp("mutated")
+    db = work / "db.sqlite"
+    out = work / "out"
+
+    @settings(max_examples=200, deadline=None, derandomize=True,
+              suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                     HealthCheck.too_slow])  # fmt: skip
+    @given(mutations(rows))
+    def check(m):
+        table, column, value, rowid, command = m
+        shutil.copy(source, db)
+        if out.exists():
+            shutil.rmtree(out)
+        with sqlite3.connect(db) as con:
+            if callable(value):
+                (old,) = con.execute(f"SELECT {column} FROM {table} WHERE rowid = ?",
+                                     (rowid,)).fetchone()  # fmt: skip
+                value = value(old)
+            try:
+                con.execute(f"UPDATE {table} SET {column} = ? WHERE rowid = ?", (value, rowid))
+            except sqlite3.IntegrityError:
+                return  # the schema itself refuses it
+        code, stdout, err = _call(COMMANDS[command](str(db), str(out)), capsys)
+        stdout = stdout.replace(str(work), "<work>")
+        assert "Traceback" not in err, err
+        _, want_out, want_files = baseline[command]
+        if code == 0:
+            assert stdout == want_out, (m, stdout[:300])
+            assert _outputs(out) == want_files, m
+        else:
+            assert code == 2, (m, err)
+            if table == "meta":
+                assert "not a bodyexp results database" in err or "schema" in err, err
+            else:
+                assert f"table {table}" in err or (table == "trials" and "table trials" in err), (
+                    m,
+                    err,
+                )
+                if table == "runs":
+                    assert re.search(rf"row {rowid}\b", err) and f"column {column}" in err, (
+                        m, err)  # fmt: skip
+            files = [p for p in out.rglob("*") if p.is_file()] if out.exists() else []
+            assert not [p for p in files if p.name.startswith(".")], files  # nothing partial
+
+    check()
+
+
+def test_a_records_bomb_is_refused_before_it_is_decompressed(source, tmp_path, capsys):
+    import tracemalloc
+
+    db = tmp_path / "db.sqlite"
+    shutil.copy(source, db)
+    with sqlite3.connect(db) as con:
+        (blob,) = con.execute("SELECT records FROM trials WHERE run_id = 1").fetchone()
+        with np.load(io.BytesIO(blob)) as z:
+            names = z.files
+        bomb = _npz(**{k: np.zeros(50_000_000, dtype=np.uint8) for k in names})
+        con.execute("UPDATE trials SET records = ? WHERE run_id = 1", (bomb,))
+    assert len(bomb) < 3_000_000
+    tracemalloc.start()
+    code, _, err = _call(["export", str(db), "--format", "csv", "--out", str(tmp_path / "o")],
+                         capsys)  # fmt: skip
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert code == 2 and "table trials, row 1, column records" in err
+    assert "holds more than the run's 200 trials" in err
+    assert peak < 200 * 2**20  # never the 50 MB per column it would decompress to
+
+
+def test_a_converged_flag_that_is_not_0_or_1_is_refused_not_shown_as_yes(source, tmp_path, capsys):
+    db = tmp_path / "db.sqlite"
+    shutil.copy(source, db)
+    with sqlite3.connect(db) as con:
+        con.execute("UPDATE runs SET converged = 'maybe' WHERE id = 2")
+    code, out, err = _call(["runs", str(db)], capsys)
+    assert code == 2 and out == ""
+    assert "table runs, row 2, column converged: 'maybe' is not an integer in [0, 1]" in err
+
+
+def test_a_huge_trial_count_is_refused_before_any_replay(source, tmp_path, capsys):
+    db = tmp_path / "db.sqlite"
+    shutil.copy(source, db)
+    with sqlite3.connect(db) as con:
+        con.execute("UPDATE runs SET trials_run = 999999999 WHERE id = 1")
+    code, _, err = _call(["animate", "--db", str(db), "--run", "1", "--trial", "last",
+                          "--out", str(tmp_path / "a.gif")], capsys)  # fmt: skip
+    assert code == 2 and "table runs, row 1, column trials_run" in err
+    assert not (tmp_path / "a.gif").exists()
+
+
+def test_a_missing_table_or_column_is_refused_naming_it(source, tmp_path, capsys):
+    db = tmp_path / "db.sqlite"
+    shutil.copy(source, db)
+    with sqlite3.connect(db) as con:
+        con.execute("ALTER TABLE runs DROP COLUMN robots")
+    code, _, err = _call(["runs", str(db)], capsys)
+    assert code == 2 and "table runs does not have the columns" in err and "robots" in err
+    shutil.copy(source, db)
+    with sqlite3.connect(db) as con:
+        con.execute("DROP TABLE sweep_runs")
+    code, _, err = _call(["runs", str(db)], capsys)
+    assert code == 2 and "table sweep_runs is missing" in err
