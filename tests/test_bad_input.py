@@ -372,3 +372,52 @@ def test_any_command_line_exits_0_or_2_without_a_traceback(fuzz_dir, tmp_path_fa
             assert err.getvalue().strip(), argv
 
     check()
+
+
+def test_the_memory_check_respects_the_process_limits():
+    import resource
+    import subprocess
+    import sys
+
+    limit = 3 * 2**30
+
+    def cap():
+        resource.setrlimit(resource.RLIMIT_AS, (limit, resource.getrlimit(resource.RLIMIT_AS)[1]))
+
+    # 30 million trials of records need about 4 GiB: within this machine, not within 3
+    proc = subprocess.run([sys.executable, "-m", "bodyexp", "run", "--trials", "30000000"],
+                          capture_output=True, text=True, preexec_fn=cap, timeout=120)  # fmt: skip
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert "run.trials = 30000000: the per-trial records need" in proc.stderr
+    assert "Traceback" not in proc.stderr and "MemoryError" not in proc.stderr
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device"])
+def test_inputs_that_are_not_regular_files_are_refused_without_reading(tmp_path, kind, capsys):
+    import os
+    import threading
+
+    from bodyexp.interfaces.cli import main
+
+    if kind == "fifo":
+        path = tmp_path / "in.toml"
+        os.mkfifo(path)
+    else:
+        path = "/dev/zero"
+    runs = [
+        ["run", "--config", str(path)],
+        ["run", "--scenario", str(path)],
+        ["sweep", str(path)],
+        ["runs", str(path)],
+        ["report", str(tmp_path / "x.db"), "--notes", str(path)],
+        ["study", str(path)],
+    ]
+    for argv in runs:
+        done = []
+        t = threading.Thread(target=lambda a=argv: done.append(main(a)), daemon=True)
+        t.start()
+        t.join(20)
+        assert done, f"{argv} blocked on {kind}"
+        err = capsys.readouterr().err
+        assert done[0] == 2 and "Traceback" not in err, (argv, err)
+        assert str(path) in err, (argv, err)

@@ -14,6 +14,7 @@ import json
 import os
 import socket
 import sqlite3
+import stat
 import time
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -518,6 +519,9 @@ def _check_path_unguarded(path: Path, readonly: bool) -> bool:
     if path.is_dir():
         raise StoreError(f"{path} is a folder, not a database file")
     exists = path.exists()
+    if exists and not stat.S_ISREG(os.stat(path).st_mode):
+        raise StoreError(f"{path} is not a regular file (a FIFO, a device or a socket): not a "
+                         "database file")  # fmt: skip
     if readonly:
         if not exists:
             raise StoreError(f"database {str(path)!r} does not exist")

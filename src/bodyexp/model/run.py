@@ -174,19 +174,85 @@ def memory_needed(settings: Settings, trajectory: bool = False,
     return need
 
 
+def _read_int(path: str) -> int | None:
+    try:
+        with open(path) as f:
+            text = f.read(64).strip()
+    except OSError:
+        return None
+    return int(text) if text.isdigit() else None
+
+
+def _cgroup_room() -> int | None:
+    """Bytes this process's memory cgroup (v2, else v1) still allows, if it is limited."""
+    try:
+        with open("/proc/self/cgroup") as f:
+            lines = f.read(65536).splitlines()
+    except OSError:
+        return None
+    rooms = []
+    for line in lines:
+        hier, _, rest = line.partition(":")
+        controllers, _, path = rest.partition(":")
+        if hier == "0" and controllers == "":  # v2
+            base = f"/sys/fs/cgroup{path.rstrip('/')}"
+            limit, used = _read_int(f"{base}/memory.max"), _read_int(f"{base}/memory.current")
+        elif "memory" in controllers.split(","):  # v1
+            for base in (f"/sys/fs/cgroup/memory{path.rstrip('/')}", "/sys/fs/cgroup/memory"):
+                limit = _read_int(f"{base}/memory.limit_in_bytes")
+                used = _read_int(f"{base}/memory.usage_in_bytes")
+                if limit is not None:
+                    break
+        else:
+            continue
+        if limit is not None and limit < 1 << 60:
+            rooms.append(max(0, limit - (used or 0)))
+    return min(rooms) if rooms else None
+
+
+def _rlimit_room() -> int | None:
+    """Bytes the process's own limits (``ulimit -v``, ``ulimit -d``) still allow."""
+    import resource
+
+    rooms = []
+    for which, field in ((resource.RLIMIT_AS, "VmSize"), (resource.RLIMIT_DATA, "VmData")):
+        soft = resource.getrlimit(which)[0]
+        if soft == resource.RLIM_INFINITY or soft < 0:
+            continue
+        used = 0
+        try:
+            with open("/proc/self/status") as f:
+                for line in f:
+                    if line.startswith(f"{field}:"):
+                        used = int(line.split()[1]) * 1024
+        except OSError:
+            pass
+        rooms.append(max(0, soft - used))
+    return min(rooms) if rooms else None
+
+
 def available_memory() -> int:
-    """Bytes of memory available on this machine (MemAvailable), or the physical size."""
+    """Bytes of memory this process can still allocate: the machine's available memory
+    (MemAvailable, or the physical size), and no more than its memory cgroup and its
+    own resource limits (``ulimit -v`` / ``-d``) allow."""
+    have = None
     try:
         with open("/proc/meminfo") as f:
             for line in f:
                 if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
+                    have = int(line.split()[1]) * 1024
+                    break
     except OSError:
         pass
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):  # pragma: no cover
-        return 1 << 62
+    if have is None:
+        try:
+            have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        except (ValueError, OSError, AttributeError):  # pragma: no cover
+            have = 1 << 62
+    for room in (_cgroup_room(), _rlimit_room()):
+        if room is not None:
+            have = min(have, room)
+    return have
 
 
 def check_memory(settings: Settings, trajectory: bool = False, robots: int = 2) -> None:
