@@ -414,7 +414,7 @@ def test_inputs_that_are_not_regular_files_are_refused_without_reading(tmp_path,
     ]
     for argv in runs:
         done = []
-        t = threading.Thread(target=lambda a=argv: done.append(main(a)), daemon=True)
+        t = threading.Thread(target=lambda a=argv, d=done: d.append(main(a)), daemon=True)
         t.start()
         t.join(20)
         assert done, f"{argv} blocked on {kind}"

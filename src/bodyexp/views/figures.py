@@ -86,6 +86,8 @@ def plot_paper_figures(points: list[Point], out: Path, title: str,
                 ys = [np.nan if by_width[x] is None else by_width[x] for x in xs]
                 ax.plot(xs, ys, color=color, marker=marker or None, ls=ls, label=label)
         ax.set_ylabel(ylabel)
+        if not any(p.drawn for p in points):  # no value to draw: an empty positive axis
+            ax.set_ylim(0, 1)
         note = "95% bootstrap CI shaded; " if with_ci else ""
         ax.set_title(f"Fig. {fig_no}: {title}\n({note}points where >= "
                      f"{MIN_CONVERGED_SHARE:.0%} of runs converged)", fontsize=10)  # fmt: skip
