@@ -49,6 +49,7 @@ from ..model.files import write_csv, write_text
 from .claims import HOLDS, PARTLY, check_claims
 from .design import design_points
 from .points import sweep_points
+from .replication import STATEMENTS, point_runs, replication
 from .store import Store
 from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec, study_variant
 
@@ -57,6 +58,9 @@ STUDY_KEYS = ("name", "cases", "design", "runs", "seed", "heldout_runs", "heldou
 WORLD_KEYS = ("widths", "trials", "paper")
 FACTOR_KEYS = ("setting", "values", "cases", "worlds", "paper")
 DESIGNS = ("full", "fractional")
+#: Runs per point from which the replication probabilities are computed (a 4-run
+#: experiment drawn from fewer is too close to the runs themselves).
+REPLICATION_MIN_RUNS = 16
 #: Largest number of design points a study may have.
 MAX_POINTS = 4096
 
@@ -259,14 +263,19 @@ def is_readings_file(data: dict[str, Any]) -> bool:
 # --- reading the results ---------------------------------------------------------------
 
 
-def _points(store: Store, study: ReadingsStudy, reading: Reading, world: str, heldout: bool):
+def _measured(study: ReadingsStudy, reading: Reading, world: str, heldout: bool) -> SweepSpec:
+    """The sweep of ``reading`` in ``world`` with its analysis readings (Fig. 8's measure)."""
     spec = study.spec(reading, world, heldout=heldout)
     measure = {f.setting: f.values[lv] for f, lv in zip(study.factors, reading.levels,
                                                        strict=True) if f.analysis}  # fmt: skip
     if measure:
         spec = SweepSpec(spec.name, spec.axes, spec.runs, spec.seed,
                          {**spec.settings, **measure}, spec.overrides)  # fmt: skip
-    return sweep_points(store, spec)
+    return spec
+
+
+def _points(store: Store, study: ReadingsStudy, reading: Reading, world: str, heldout: bool):
+    return sweep_points(store, _measured(study, reading, world, heldout))
 
 
 def _sims(study: ReadingsStudy) -> tuple[str | None, str | None]:
@@ -303,6 +312,14 @@ def verdicts(store: Store, study: ReadingsStudy, reading: Reading, heldout: bool
     row["evidence"] = {c.number: c.evidence for c in claims}
     row["converged"] = {f"{w}/{p.case}/{p.width:g}": f"{p.converged}/{p.runs}"
                         for w, pts in ((sim1, p1), (sim2, p2)) if pts for p in pts}  # fmt: skip
+    runs = min((p.runs for pts in (p1, p2) if pts for p in pts), default=0)
+    if runs >= REPLICATION_MIN_RUNS:  # the paper's 4-run experiment, drawn from these runs
+        r1 = point_runs(store, _measured(study, reading, sim1, heldout)) if sim1 else None
+        r2 = point_runs(store, _measured(study, reading, sim2, heldout)) if sim2 else None
+        for need in (3, 4):
+            probs = replication(r1, r2, need=need, seed=reading.number)
+            for name, v in probs.items():
+                row[f"rep{need}_{name}"] = v
     return row
 
 
@@ -355,8 +372,9 @@ def write_tables(study: ReadingsStudy, screening: list[dict], heldout: list[dict
     cols = ["reading", *names, *[f"claim{i}" for i in range(1, 6)], "holds", "partly"]
     files = []
     for stem, rows in (("screening", rank(screening)), ("heldout", rank(heldout))):
-        files.append(write_csv(out / f"{stem}.csv", cols,
-                               ([r.get(c, "") for c in cols] for r in rows)))  # fmt: skip
+        rep = [k for k in dict.fromkeys(k for r in rows for k in r) if k.startswith("rep")]
+        files.append(write_csv(out / f"{stem}.csv", cols + rep,
+                               ([r.get(c, "") for c in cols + rep] for r in rows)))  # fmt: skip
     with_claim_scores(screening)
     eff = {s: effects(study, screening, s) for s in EFFECT_SCORES} if screening else {}
     terms = next(iter(eff.values()), {})
@@ -388,8 +406,34 @@ def write_tables(study: ReadingsStudy, screening: list[dict], heldout: list[dict
         md.append(f"| r{r['reading']}: {r['label']} | "
                   + " | ".join(short[r[f"claim{i}"]] for i in range(1, 6))
                   + f" | {r['holds']} | {r['partly']} |")  # fmt: skip
+    md += replication_table(heldout)
     files.append(write_text(out / "readings.md", "\n".join(md) + "\n"))
     return files
+
+
+def replication_table(rows: list[dict]) -> list[str]:
+    """Markdown: per reading, the replication probability of each statement in a 4-run
+    experiment (a point drawn at 3 of 4 converged runs), all at once, the score, and the
+    score when a point needs all 4 (docs/readings.md)."""
+    rows = [r for r in rows if "rep3_score" in r]
+    if not rows:
+        return []
+    names = list(STATEMENTS)
+    md = ["", "Replication probabilities of a 4-run experiment (a point drawn at 3 of 4; "
+          "score = the mean of the eight; last column: the score when a point needs 4 of 4):",
+          "", "| reading | " + " | ".join(names) + " | all | score | score (4 of 4) |",
+          "|---|" + "---:|" * (len(names) + 3)]  # fmt: skip
+
+    def f(v):
+        return "–" if v is None else f"{v:.2f}"
+
+    for r in sorted(rows, key=lambda r: -r["rep3_score"]):
+        md.append(
+            f"| r{r['reading']}: {r['label']} | "
+            + " | ".join(f(r[f"rep3_{n}"]) for n in names)
+            + f" | {f(r['rep3_all'])} | {f(r['rep3_score'])} | {f(r['rep4_score'])} |"
+        )
+    return md
 
 
 def with_claim_scores(rows: list[dict]) -> list[dict]:

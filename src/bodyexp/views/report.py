@@ -14,6 +14,7 @@ import numpy as np
 
 from ..experiments.claims import Claim, check_claims
 from ..experiments.points import CI_MIN_RUNS, Point, sweep_points, write_tables
+from ..experiments.replication import point_runs, replication
 from ..experiments.store import Store
 from ..experiments.sweep import SweepSpec
 from ..model.files import safe_name, write_text
@@ -113,6 +114,32 @@ def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) ->
     return None
 
 
+def _replication_md(replicated: dict[int, dict], source: str) -> list[str]:
+    """The replication probabilities of the paper's statements (docs/readings.md)."""
+    labels = {"claim1": "C converges fastest when the road is wide (both simulations)",
+              "claim2": "B not drawn at 800 nor at 900 mm (Sim. 1)",
+              "claim3": "C not drawn at 800 mm (Sim. 1)",
+              "claim4-sim1": "A drawn where B and C are not, and wherever they are (Sim. 1)",
+              "claim4-sim2": "the same in Sim. 2",
+              "claim5": "A has the fewest steps (both simulations)",
+              "drawn-sim1": "every point no caption names as failing is drawn (Sim. 1)",
+              "drawn-sim2": "every point is drawn (Sim. 2)",
+              "all": "all of them in one experiment",
+              "score": "score: the mean of the eight"}  # fmt: skip
+
+    def f(v):
+        return "–" if v is None else f"{v:.2f}"
+
+    md = ["## How likely the paper's own 4-run experiment shows each statement", "",
+          f"From {source}: the share of 2,000 experiments of 4 runs per point, drawn "
+          "without replacement, in which a statement is seen (`docs/readings.md` states "
+          "them); a point is drawn at 3 of 4 converged runs, or at 4 of 4.", "",
+          "| statement | 3 of 4 | 4 of 4 |", "|---|---:|---:|"]  # fmt: skip
+    for name, label in labels.items():
+        md.append(f"| {label} | {f(replicated[3][name])} | {f(replicated[4][name])} |")
+    return [*md, ""]
+
+
 def _relative(paths, out: Path) -> set[str]:
     """Names relative to ``out`` (with /) of the files written there."""
     return {p.relative_to(out).as_posix() for p in paths}
@@ -193,6 +220,7 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
     store = Store(db, readonly=True)
     sections, claims_in, used = [], {}, []
     drawn: set[str] = set()  # the images this report wrote, relative to ``out``
+    many: dict = {}
     try:
         chosen = {sim: paper_sweeps(store, sim, sweeps.get(sim)) for sim in SIMS}
         if not any(four for four, _ in chosen.values()):
@@ -268,6 +296,13 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
             s2 = points_by.get("sim2", {}).get(n)
             if s1 or s2:
                 claims_in[n] = check_claims(s1, s2)
+        many = {sim: m for sim, (_, m) in chosen.items() if m is not None}
+        if many:  # the paper's 4-run experiment, drawn from the larger sweeps
+            runs = {sim: point_runs(store, m) for sim, m in many.items()}
+            replicated = {need: replication(runs.get("sim1"), runs.get("sim2"), need=need)
+                          for need in (3, 4)}  # fmt: skip
+            replicated_from = ", ".join(f"{md_code(m.name)} ({m.runs} runs per point)"
+                                        for m in many.values())  # fmt: skip
     finally:
         store.close()
     md = ["# Reproduction report", "",
@@ -287,6 +322,8 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
     if "16" in claims_in:
         md += ["## The same claims, 16 runs per point (95% intervals in the points tables)", "",
                *_claims_md(claims_in["16"]), ""]  # fmt: skip
+    if many:
+        md += _replication_md(replicated, replicated_from)
     md += sections
     if notes:
         md += ["", notes]

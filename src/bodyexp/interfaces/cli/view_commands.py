@@ -39,8 +39,9 @@ def _replay_of(stored, trial: str):
     try:
         return replay(stored.settings, stored["seed"], n, stored["settings_hash"])
     except SettingsError as e:
-        raise CLIError(f"run {stored['id']} (table runs, row {stored['id']}, column settings): "
-                       f"{e}") from None
+        raise CLIError(
+            f"run {stored['id']} (table runs, row {stored['id']}, column settings): {e}"
+        ) from None
 
 
 def cmd_animate(args: argparse.Namespace) -> int:

@@ -1,0 +1,171 @@
+"""The paper's statements as replication probabilities of its own 4-run experiment.
+
+The paper ran 4 runs per point and drew a point where "more than 3 out of 4" converged;
+its figures are one 4-run sample. From N >= 16 stored runs per point, this module gives
+the probability that a 4-run experiment (4 runs drawn without replacement at every point,
+independently) shows each of the paper's statements (docs/readings.md states them, and
+the score, before the numbers). The drawing rule (``need`` converged runs of 4) is a
+setting of the test.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .claims import (
+    HOLDS,
+    claim_a_fewest_steps,
+    claim_a_where_others_fail,
+    claim_b_fails_narrow,
+    claim_c_fails_800,
+    claim_c_fastest_when_wide,
+)
+from .points import Point, solution_steps
+from .store import Store
+from .sweep import SweepSpec
+
+#: Runs of one experiment per point (the paper's), and experiments drawn per estimate.
+DRAW = 4
+EXPERIMENTS = 2000
+
+
+@dataclass(frozen=True)
+class PointRuns:
+    """The stored runs of one point: whether each converged, its trials to convergence
+    and its steps (NaN where it did not converge)."""
+
+    case: str
+    width: float
+    converged: np.ndarray
+    trials: np.ndarray
+    steps: np.ndarray
+
+    @property
+    def runs(self) -> int:
+        return len(self.converged)
+
+
+def point_probability(runs: int, converged: int, need: int = 3, draw: int = DRAW) -> float:
+    """P(at least ``need`` of ``draw`` runs drawn without replacement from ``runs``, of
+    which ``converged`` converged, converged): the hypergeometric tail, exactly."""
+    if not 0 <= converged <= runs or not 1 <= draw <= runs:
+        raise ValueError(f"runs = {runs}, converged = {converged}, draw = {draw}: need "
+                         "0 <= converged <= runs and 1 <= draw <= runs")  # fmt: skip
+    total = math.comb(runs, draw)
+    hits = sum(math.comb(converged, x) * math.comb(runs - converged, draw - x)
+               for x in range(need, draw + 1))  # fmt: skip
+    return hits / total
+
+
+def point_runs(store: Store, spec: SweepSpec) -> list[PointRuns]:
+    """The runs the store holds for every point of ``spec`` (steps as the point's
+    ``run.steps_measure`` reads them)."""
+    out = []
+    for settings in spec.points():
+        keys = {(settings.hash, spec.seed + r) for r in range(spec.runs)}
+        runs = sorted(store.runs(keys), key=lambda r: r["seed"])
+        conv = np.array([bool(r["converged"]) for r in runs])
+        trials = np.array([r["trials_to_convergence"] if r["converged"] else np.nan
+                           for r in runs], dtype=float)  # fmt: skip
+        measure = settings.run.steps_measure
+        steps = np.array([solution_steps(store, r, measure) if r["converged"] else np.nan
+                          for r in runs], dtype=float)  # fmt: skip
+        out.append(PointRuns(settings.case.name, settings.world.width, conv, trials, steps))
+    return out
+
+
+def experiment(points: list[PointRuns], rng: np.random.Generator, need: int = 3,
+               draw: int = DRAW) -> list[Point]:  # fmt: skip
+    """One experiment of ``draw`` runs per point: the points as the paper would draw them."""
+    out = []
+    for p in points:
+        pick = rng.choice(p.runs, size=draw, replace=False)
+        conv = p.converged[pick]
+        k = int(conv.sum())
+        trials = float(p.trials[pick][conv].mean()) if k else None
+        steps = float(p.steps[pick][conv].mean()) if k else None
+        out.append(Point(p.case, p.case, p.width, draw, k, trials, steps, None, None, k >= need))
+    return out
+
+
+def _holds(fn, pts: list[Point] | None) -> bool | None:
+    return None if not pts else fn(pts).verdict == HOLDS
+
+
+def _every_sim(fn) -> Callable:
+    def check(sim1, sim2):
+        got = [_holds(fn, pts) for pts in (sim1, sim2) if pts]
+        return None if not got else all(got)
+
+    return check
+
+
+def _drawn_sim1(sim1, _sim2) -> bool | None:
+    """A at every width, B from 1000 mm, C from 900 mm (the points no caption names)."""
+    if not sim1:
+        return None
+    first = {"A": 0.0, "B": 1000.0, "C": 900.0}
+    return all(p.drawn for p in sim1 if p.case in first and p.width >= first[p.case])
+
+
+def _drawn_sim2(_sim1, sim2) -> bool | None:
+    return None if not sim2 else all(p.drawn for p in sim2 if p.case in ("A", "B", "C"))
+
+
+#: The statements of docs/readings.md, each of (Sim. 1 points, Sim. 2 points): True,
+#: False, or None when its simulation is not there.
+STATEMENTS: dict[str, Callable] = {
+    "claim1": _every_sim(claim_c_fastest_when_wide),
+    "claim2": lambda s1, s2: _holds(claim_b_fails_narrow, s1),
+    "claim3": lambda s1, s2: _holds(claim_c_fails_800, s1),
+    "claim4-sim1": lambda s1, s2: _holds(claim_a_where_others_fail, s1),
+    "claim4-sim2": lambda s1, s2: _holds(claim_a_where_others_fail, s2),
+    "claim5": _every_sim(claim_a_fewest_steps),
+    "drawn-sim1": _drawn_sim1,
+    "drawn-sim2": _drawn_sim2,
+}
+
+
+def replication(sim1: list[PointRuns] | None, sim2: list[PointRuns] | None, need: int = 3,
+                experiments: int = EXPERIMENTS,
+                seed: int = 0) -> dict[str, float | None]:  # fmt: skip
+    """The replication probability of every statement (None where its simulation is not
+    given), of all of them at once ("all"), and the score (their mean, "score")."""
+    for pts in (sim1, sim2):
+        for p in pts or []:
+            if p.runs < DRAW:
+                raise ValueError(
+                    f"case {p.case} at {p.width:g} mm has {p.runs} runs: a 4-run "
+                    "experiment needs at least 4 (16 or more for a useful estimate)"
+                )
+    rng = np.random.default_rng(seed)
+    counts = dict.fromkeys(STATEMENTS, 0)
+    together = 0
+    for _ in range(experiments):
+        e1 = experiment(sim1, rng, need) if sim1 else None
+        e2 = experiment(sim2, rng, need) if sim2 else None
+        seen = {name: fn(e1, e2) for name, fn in STATEMENTS.items()}
+        for name, ok in seen.items():
+            counts[name] += bool(ok)
+        together += all(v for v in seen.values() if v is not None)
+    probs: dict[str, float | None] = {
+        name: counts[name] / experiments if _present(name, sim1, sim2) else None
+        for name in STATEMENTS
+    }
+    given = [v for v in probs.values() if v is not None]
+    probs["all"] = together / experiments
+    probs["score"] = float(np.mean(given)) if given else None
+    return probs
+
+
+def _present(name: str, sim1, sim2) -> bool:
+    """Whether the simulation(s) a statement speaks of are given."""
+    if name in ("claim2", "claim3", "claim4-sim1", "drawn-sim1"):
+        return bool(sim1)
+    if name in ("claim4-sim2", "drawn-sim2"):
+        return bool(sim2)
+    return bool(sim1) or bool(sim2)
