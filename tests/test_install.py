@@ -86,6 +86,7 @@ def test_every_command_works_from_the_installed_wheel(installed):
     for name in shipped:
         assert re.search(rf"^{re.escape(name)}\s", listing, re.M), name
     assert str(ROOT) not in listing  # the files come from the installed package
+    assert bodyexp("scenario", "format").stdout.startswith("# Scenario files")
     compiles = []
     for name in shipped:
         proc = bodyexp("run", "--scenario", name, "--trials", "20")

@@ -346,3 +346,18 @@ def test_the_scenario_docs_show_every_shipped_scenario_key():
     missing = [k for k in keys if not any(f"{a}{k}" in text for a in ("`", '"', "`[", "`[["))]
     assert not missing, missing
     assert len(_doc_examples()) == 3
+
+
+def test_the_format_is_printed_and_named_by_every_error_about_a_file(tmp_path, capsys):
+    from bodyexp.interfaces.cli import main
+
+    assert main(["scenario", "format"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("# Scenario files") and "## Expressions" in out
+    bad = tmp_path / "bad.toml"
+    for text in ("[scenario]\nsize = [1, 2]\nbogus = 1\n", "not toml [", "[scenario]\n"):
+        bad.write_text(text)
+        assert main(["run", "--scenario", str(bad), "--trials", "5"]) == 2
+        assert scenario.FORMAT_HINT in capsys.readouterr().err
+    assert main(["run", "--scenario", "no-such-scenario"]) == 2
+    assert scenario.FORMAT_HINT in capsys.readouterr().err

@@ -75,6 +75,15 @@ WALL_KINDS = ("segment", "rectangle", "polygon")
 FACES = ("bottom", "right", "top", "left")
 
 
+#: Where a scenario file's format is documented; every error about a file names it.
+FORMAT_HINT = "(the format: docs/scenarios.md, or `bodyexp scenario format`)"
+
+
+def format_text() -> str:
+    """The documentation of the scenario format (docs/scenarios.md), as shipped."""
+    return (SHIPPED / "FORMAT.md").read_text(encoding="utf-8")
+
+
 def shipped() -> list[str]:
     """Names of the shipped scenarios."""
     return sorted(p.stem for p in SHIPPED.glob("*.toml"))
@@ -90,7 +99,7 @@ def resolve(name: str) -> Path:
         return p
     raise SettingsError(
         f"world.name = {name!r} is not allowed: a shipped scenario ({', '.join(shipped())}) "
-        "or a scenario file (.toml) that exists"
+        f"or a scenario file (.toml) that exists {FORMAT_HINT}"
     )
 
 
@@ -463,7 +472,12 @@ def build(name: str, overrides: dict[str, float], diameter: float, turn_step: fl
     """
     path = resolve(name)
     items = tuple(sorted((k, float(v)) for k, v in overrides.items() if v is not None))
-    return _checked(name, path.stat().st_mtime, items, float(diameter), float(turn_step))
+    try:
+        return _checked(name, path.stat().st_mtime, items, float(diameter), float(turn_step))
+    except SettingsError as e:
+        if str(e).startswith(("scenario ", "world ")) and FORMAT_HINT not in str(e):
+            raise SettingsError(f"{e} {FORMAT_HINT}") from None
+        raise
 
 
 @lru_cache(maxsize=256)

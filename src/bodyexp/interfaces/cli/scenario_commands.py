@@ -49,15 +49,17 @@ def register(sub) -> None:
         description=(
             "A scenario is a TOML file: the bounds, the walls (segments, rectangles, "
             "polygons) and the robots (start, goal, heading); numbers may be expressions "
-            "of its parameters (width, length, offset, robots, and its own). See "
-            "`bodyexp scenario list` and the format in the documentation of "
-            "bodyexp.model.scenario."
+            "of its parameters (width, length, offset, robots, and its own). Every key, "
+            "the expressions and three worked examples: docs/scenarios.md, also printed "
+            "by `bodyexp scenario format`; the shipped scenarios: `bodyexp scenario list`."
         ),
     )
     verbs = p.add_subparsers(dest="verb", metavar="VERB", required=True,
                              parser_class=type(p))  # fmt: skip
     q = verbs.add_parser("list", help="the shipped scenarios")
     q.set_defaults(func=cmd_list)
+    q = verbs.add_parser("format", help="print the scenario file format (docs/scenarios.md)")
+    q.set_defaults(func=lambda args: print(scenario.format_text()) or 0)
     q = verbs.add_parser("show", help="draw a scenario with its robots at their starts",
                          description="Draws the scenario (walls, starts, headings, goals) "
                          "with the given settings' parameters and checks it.")  # fmt: skip
