@@ -30,9 +30,10 @@ class UnsafePath(SettingsError):
 
 def safe_name(text: object, limit: int = NAME_LIMIT) -> str:
     """``text`` as one file name: letters, digits, ``.``, ``_`` and ``-`` kept, any other
-    character (separators, control characters, spaces) as ``_``, no leading dot (no
-    ``..``, no hidden file), at most ``limit`` characters; ``_`` when nothing is left."""
-    name = re.sub(r"[^A-Za-z0-9._-]", "_", str(text))[:limit].lstrip(".")
+    character (separators, control characters, spaces) as ``_``, no ``..``, no leading dot
+    (no hidden file), at most ``limit`` characters; ``_`` when nothing is left."""
+    name = re.sub(r"\.{2,}", ".", re.sub(r"[^A-Za-z0-9._-]", "_", str(text)))
+    name = name.strip("._")[:limit].rstrip(".")
     return name or "_"
 
 
@@ -42,14 +43,6 @@ def check_output(out: Path) -> Path:
         raise UnsafePath(f"{out} is a symbolic link; refusing to write through it (remove it "
                          "or give another path)")  # fmt: skip
     return out
-
-
-def within(folder: Path, name: str) -> Path:
-    """``folder / name`` for a name that must stay inside ``folder`` (one safe file name,
-    or a relative path of such names)."""
-    parts = [safe_name(p) for p in Path(name).parts if p not in ("", ".", "/")]
-    path = folder.joinpath(*parts) if parts else folder / "_"
-    return path
 
 
 def write_whole(out: str | os.PathLike, write: Callable[[Path], object]) -> Path:

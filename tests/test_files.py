@@ -1,0 +1,94 @@
+"""Files written safely: names from data never leave the folder, outputs never follow a
+link, a folder never holds a partial file; CSV safe for spreadsheets."""
+
+import csv
+import os
+
+import pytest
+
+from bodyexp.interfaces.cli import main
+from bodyexp.model.errors import SettingsError
+from bodyexp.model.files import csv_cell, json_text, safe_name, write_csv, write_text
+
+
+@pytest.mark.parametrize("name", ["../../etc/passwd", "a/b\\c", "x\ny", "..", ".", "", "/abs",
+                                  "\x00\x1b[31m", "é" * 200, "sim1 quick"])  # fmt: skip
+def test_a_safe_name_is_one_plain_file_name(name):
+    s = safe_name(name)
+    assert s and len(s) <= 80 and not s.startswith(".") and ".." not in s
+    assert all(c.isascii() and (c.isalnum() or c in "._-") for c in s)
+
+
+def test_an_output_that_is_a_symbolic_link_is_refused_and_its_target_untouched(tmp_path):
+    target = tmp_path / "precious.txt"
+    target.write_text("keep me")
+    link = tmp_path / "out.csv"
+    link.symlink_to(target)
+    with pytest.raises(SettingsError, match="symbolic link"):
+        write_csv(link, ["a"], [[1]])
+    assert target.read_text() == "keep me" and link.is_symlink()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.csv", "precious.txt"]
+
+
+def test_a_predictable_temporary_name_cannot_redirect_a_write(tmp_path):
+    target = tmp_path / "precious.txt"
+    target.write_text("keep me")
+    # the names an older writer used beside its output
+    for name in (".points.csv.tmp", ".points.tmp.csv", ".points.csv"):
+        (tmp_path / name).symlink_to(target)
+    write_csv(tmp_path / "points.csv", ["a"], [[1]])
+    assert target.read_text() == "keep me"
+    assert (tmp_path / "points.csv").read_text().splitlines() == ["a", "1"]
+
+
+def test_a_failed_write_leaves_nothing(tmp_path):
+    def boom(rows):
+        yield [1]
+        raise RuntimeError("disk full")
+
+    with pytest.raises(RuntimeError):
+        write_csv(tmp_path / "t.csv", ["a"], boom(None))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_csv_cells_that_a_spreadsheet_would_run_are_neutralised(tmp_path):
+    for cell in ('=HYPERLINK("http://x")', "+1+1", "-2+3", "@SUM(A1)", "\tx", "\rx"):
+        assert csv_cell(cell) == "'" + cell
+    assert csv_cell(-2.5) == -2.5 and csv_cell("plain") == "plain"
+    path = write_csv(tmp_path / "t.csv", ["=x"], [["=1+1", -3, "ok"]])
+    with path.open() as f:
+        assert list(csv.reader(f)) == [["'=x"], ["'=1+1", "-3", "ok"]]
+
+
+def test_json_text_is_strict_json():
+    import json
+
+    text = json_text({"a": float("nan"), "b": [float("inf"), 1.0], "c": "x"})
+    assert json.loads(text, parse_constant=lambda c: pytest.fail(c)) == {
+        "a": None, "b": [None, 1.0], "c": "x"}  # fmt: skip
+
+
+def test_a_sweep_name_with_a_path_in_it_writes_only_inside_the_folder(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    work = tmp_path / "work"
+    work.mkdir()
+    f = work / "s.toml"
+    f.write_text('[sweep]\nname = "../../escaped\\nnew"\nworld = "straightway"\nwidths = [1200]'
+                 '\ncases = ["C"]\nruns = 1\ntrials = 50\n')  # fmt: skip
+    before = set(tmp_path.rglob("*"))
+    cwd = os.getcwd()
+    os.chdir(work)
+    try:
+        assert main(["reproduce", "s.toml", "--db", "r.db", "--no-progress"]) == 0
+    finally:
+        os.chdir(cwd)
+    made = set(tmp_path.rglob("*")) - before
+    assert made and all(work in p.parents for p in made), sorted(map(str, made))
+    assert not any("\n" in p.name for p in made)
+    assert (work / "results" / "escaped_new" / "fig7.png").exists()
+
+
+def test_write_text_replaces_whole(tmp_path):
+    p = write_text(tmp_path / "a.md", "one")
+    write_text(p, "two")
+    assert p.read_text() == "two" and [x.name for x in tmp_path.iterdir()] == ["a.md"]
