@@ -107,3 +107,27 @@ def test_after_the_readme_main_job_the_report_shows_the_quick_sweep(tmp_path, ca
     err = capsys.readouterr().err
     assert "holds no sweep of Simulation 1 or 2" in err and "sweeps in it: mine" in err
     assert not (tmp_path / "r2").exists()
+
+
+def test_a_report_of_16_runs_gives_the_replication_probabilities(tmp_path):
+    from bodyexp.experiments.replication import point_probability
+    from bodyexp.experiments.store import Store
+
+    f = tmp_path / "sim1.toml"
+    f.write_text('[sweep]\nname = "sim1-16runs"\nworld = "straightway"\nwidths = [800, 3000]\n'
+                 'cases = ["A", "C"]\nruns = 16\ntrials = 300\n')  # fmt: skip
+    db = tmp_path / "r.db"
+    assert main(["sweep", str(f), "--db", str(db), "--no-progress"]) == 0
+    out = tmp_path / "report"
+    assert main(["report", str(db), "--out", str(out), "--sim2", "none", "--no-animations"]) == 0
+    md = (out / "reproduction.md").read_text()
+    assert "## How likely the paper's own 4-run experiment shows each statement" in md
+    assert "`sim1-16runs` (16 runs per point)" in md
+    # claim 3 depends on one point: C at 800 not drawn, whose value is the hypergeometric one
+    with Store(db, readonly=True) as st:
+        c800 = [r for r in st.runs() if r["case_name"] == "C" and r["width"] == 800]
+    k = sum(r["converged"] for r in c800)
+    row = next(line for line in md.splitlines() if line.startswith("| C not drawn at 800"))
+    three, four = (float(v) for v in row.strip("|").split("|")[1:3])
+    assert abs(three - (1 - point_probability(16, k, 3))) < 0.04
+    assert abs(four - (1 - point_probability(16, k, 4))) < 0.04
