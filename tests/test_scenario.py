@@ -361,3 +361,26 @@ def test_the_format_is_printed_and_named_by_every_error_about_a_file(tmp_path, c
         assert scenario.FORMAT_HINT in capsys.readouterr().err
     assert main(["run", "--scenario", "no-such-scenario"]) == 2
     assert scenario.FORMAT_HINT in capsys.readouterr().err
+
+
+def test_settings_read_a_scenario_file_once_per_version(tmp_path, monkeypatch):
+    from pathlib import Path
+
+    from bodyexp import Settings
+
+    f = tmp_path / "mine.toml"
+    f.write_text((scenario.SHIPPED / "doorway.toml").read_text())
+    reads = []
+    real = Path.read_bytes
+
+    def counted(self):
+        reads.append(self)
+        return real(self)
+
+    monkeypatch.setattr(Path, "read_bytes", counted)
+    s = Settings().replace(**{"world.name": str(f)})
+    hashes = {s.replace(**{"world.width": w}).hash for w in (1000.0, 1100.0, 1200.0) * 20}
+    assert len(hashes) == 3 and reads.count(f) <= 1
+    f.write_text(f.read_text() + "\n# another version\n")
+    assert s.replace(**{"world.width": 1000.0}).hash not in hashes  # its text is in the hash
+    assert reads.count(f) <= 2

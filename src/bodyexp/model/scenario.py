@@ -60,6 +60,7 @@ import numpy as np
 
 from .angles import cos_sin_float
 from .errors import SettingsError
+from .files import regular_file
 from .shipped import folder
 from .tomlfile import read_toml
 from .world import MAX_ROBOTS, World
@@ -103,9 +104,22 @@ def resolve(name: str) -> Path:
     )
 
 
+def _version(path: Path) -> tuple[int, int]:
+    """What identifies one version of a file: its modification time and size."""
+    st = path.stat()
+    return st.st_mtime_ns, st.st_size
+
+
+@lru_cache(maxsize=256)
+def _digest(path: Path, version: tuple[int, int]) -> str:
+    return hashlib.sha256(regular_file(path, "scenario").read_bytes()).hexdigest()[:16]
+
+
 def digest(name: str) -> str:
-    """A hash of the scenario's text: part of the identity of every run in it."""
-    return hashlib.sha256(resolve(name).read_bytes()).hexdigest()[:16]
+    """A hash of the scenario's text: part of the identity of every run in it. Each
+    version of a file is read once per process."""
+    path = resolve(name)
+    return _digest(path, _version(path))
 
 
 # --- expressions ---------------------------------------------------------------------
@@ -239,14 +253,14 @@ def _eval(node: ast.AST, names: dict[str, float], depth: int) -> float:
 
 # --- files -----------------------------------------------------------------------------
 @lru_cache(maxsize=64)
-def _read(path: Path, mtime: float) -> dict[str, Any]:
+def _read(path: Path, version: tuple[int, int]) -> dict[str, Any]:
     return read_toml(path, "scenario")
 
 
 def read(name: str) -> dict[str, Any]:
-    """The contents of a scenario file (shipped name or path)."""
+    """The contents of a scenario file (shipped name or path), read once per version."""
     path = resolve(name)
-    return _read(path, path.stat().st_mtime)
+    return _read(path, _version(path))
 
 
 def _table(value: Any, where: str) -> dict[str, Any]:
@@ -273,7 +287,7 @@ def parameters(data: dict[str, Any], overrides: dict[str, float], where: str) ->
 
 
 @lru_cache(maxsize=256)
-def _build(name: str, mtime: float, overrides: tuple[tuple[str, float], ...],
+def _build(name: str, version: tuple[int, int], overrides: tuple[tuple[str, float], ...],
            diameter: float) -> tuple[World, tuple[tuple[str, float], ...]]:  # fmt: skip
     """The world (headings not yet set) and each robot's heading: ("fixed", degrees) or
     ("goal", the direction of its goal)."""
@@ -473,7 +487,7 @@ def build(name: str, overrides: dict[str, float], diameter: float, turn_step: fl
     path = resolve(name)
     items = tuple(sorted((k, float(v)) for k, v in overrides.items() if v is not None))
     try:
-        return _checked(name, path.stat().st_mtime, items, float(diameter), float(turn_step))
+        return _checked(name, _version(path), items, float(diameter), float(turn_step))
     except SettingsError as e:
         if str(e).startswith(("scenario ", "world ")) and FORMAT_HINT not in str(e):
             raise SettingsError(f"{e} {FORMAT_HINT}") from None
@@ -481,9 +495,9 @@ def build(name: str, overrides: dict[str, float], diameter: float, turn_step: fl
 
 
 @lru_cache(maxsize=256)
-def _checked(name: str, mtime: float, items: tuple[tuple[str, float], ...], diameter: float,
-             turn_step: float) -> World:  # fmt: skip
-    world, specs = _build(name, mtime, items, diameter)
+def _checked(name: str, version: tuple[int, int], items: tuple[tuple[str, float], ...],
+             diameter: float, turn_step: float) -> World:  # fmt: skip
+    world, specs = _build(name, version, items, diameter)
     headings = []
     for k, (kind, value) in enumerate(specs):
         if kind == "goal":
