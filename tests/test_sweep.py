@@ -406,3 +406,32 @@ def test_sweep_axes_over_scenarios_and_numbers_of_robots(tmp_path):
         three = next(r for r in st.runs() if r["robots"] == 3)
         assert "decisions_2" in st.records(three["id"])
         assert "[each_robot]" in st.scenario(three["id"])  # the scenario's text is kept
+
+
+def test_numbers_from_a_database_do_not_depend_on_the_order_runs_were_stored(tmp_path):
+    import shutil
+    import sqlite3
+
+    from bodyexp.experiments.points import sweep_points
+    from bodyexp.experiments.store import Store
+    from bodyexp.experiments.sweep import load_spec
+    from bodyexp.interfaces.cli import main
+
+    f = tmp_path / "s.toml"
+    f.write_text('[sweep]\nname = "o"\nworld = "straightway"\nwidths = [3000]\ncases = ["C"]\n'
+                 'runs = 16\ntrials = 3000\n')  # fmt: skip
+    db = tmp_path / "a.db"
+    assert main(["sweep", str(f), "--db", str(db), "--no-progress"]) == 0
+    other = tmp_path / "b.db"
+    shutil.copy(db, other)
+    with sqlite3.connect(other) as con:  # the same runs, stored in the reverse order
+        con.execute("PRAGMA foreign_keys = OFF")
+        n = con.execute("SELECT max(id) FROM runs").fetchone()[0]
+        con.execute("UPDATE runs SET id = id + 1000")
+        con.execute("UPDATE trials SET run_id = run_id + 1000")
+        con.execute(f"UPDATE runs SET id = {n + 1} + 1000 - (id - 1000) - 1000")
+        con.execute(f"UPDATE trials SET run_id = {n + 1} + 1000 - (run_id - 1000) - 1000")
+    spec = load_spec(f, runs=16)
+    with Store(db, readonly=True) as a, Store(other, readonly=True) as b:
+        assert [r["seed"] for r in a.runs()] != [r["seed"] for r in b.runs()]
+        assert sweep_points(a, spec) == sweep_points(b, spec)

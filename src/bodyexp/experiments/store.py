@@ -361,7 +361,8 @@ class Store:
         return out
 
     def runs(self, keys: Iterable[tuple[str, int]] | None = None) -> list[StoredRun]:
-        """Stored runs (all, or those with the given (settings hash, seed) keys)."""
+        """Stored runs: all (in the order they were stored), or those with the given
+        (settings hash, seed) keys, ordered by settings hash, then seed."""
         cols = ", ".join(RUN_COLUMNS)
         sql = f"SELECT {cols}, settings FROM runs"
         want = set(keys) if keys is not None else None
@@ -374,7 +375,10 @@ class Store:
         runs = [self._checked(_stored, r) for r in rows]
         if want is None:
             return runs
-        return [r for r in runs if (r["settings_hash"], r["seed"]) in want]
+        # in an order of their own, not of when they were stored (which depends on the
+        # workers): every number computed from them is the same in any database
+        return sorted((r for r in runs if (r["settings_hash"], r["seed"]) in want),
+                      key=lambda r: (r["settings_hash"], r["seed"]))  # fmt: skip
 
     def run(self, run_id: int) -> StoredRun:
         cols = ", ".join(RUN_COLUMNS)
