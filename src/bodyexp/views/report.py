@@ -92,7 +92,7 @@ def _span(store: Store, spec: SweepSpec) -> tuple[float, float]:
 def _claims_md(claims: list[Claim]) -> list[str]:
     lines = ["| # | claim (paper, Sec. 5.2) | verdict | numbers |", "|---|---|---|---|"]
     for c in claims:
-        ev = c.evidence.replace("|", "/").replace(" // ", "<br>")
+        ev = c.evidence.replace(" || ", " — ").replace("|", "/")
         lines.append(f"| {c.number} | {c.text} | **{c.verdict}** | {ev} |")
     return lines
 
