@@ -68,6 +68,7 @@ def test_json_text_is_strict_json():
         "a": None, "b": [None, 1.0], "c": "x"}  # fmt: skip
 
 
+@pytest.mark.slow
 def test_a_sweep_name_with_a_path_in_it_writes_only_inside_the_folder(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     work = tmp_path / "work"

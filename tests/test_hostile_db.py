@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from bodyexp.interfaces.cli import main
 
 pytest.importorskip("matplotlib")
+pytestmark = pytest.mark.slow
 
 SWEEP = """
 [sweep]
@@ -231,7 +232,6 @@ def mutations(draw, rows):
     return table, column, value, rowid, command
 
 
-@pytest.mark.slow
 def test_a_mutated_cell_is_named_or_unused(source, baseline, tmp_path_factory, capsys):
     with sqlite3.connect(source) as con:
         rows = {t: [r[0] for r in con.execute(f"SELECT rowid FROM {t}")] for t in MUTATIONS}

@@ -86,6 +86,7 @@ def test_report_markdown_and_self_contained_html(tmp_path):
     assert main(["report", str(tmp_path / "none.db")]) == 2
 
 
+@pytest.mark.slow
 def test_after_the_readme_main_job_the_report_shows_the_quick_sweep(tmp_path, capsys):
     db = tmp_path / "r.db"
     spec = tmp_path / "quick.toml"
@@ -109,6 +110,7 @@ def test_after_the_readme_main_job_the_report_shows_the_quick_sweep(tmp_path, ca
     assert not (tmp_path / "r2").exists()
 
 
+@pytest.mark.slow
 def test_a_report_of_16_runs_gives_the_replication_probabilities(tmp_path):
     from bodyexp.experiments.replication import point_probability
     from bodyexp.experiments.store import Store

@@ -408,6 +408,7 @@ def test_sweep_axes_over_scenarios_and_numbers_of_robots(tmp_path):
         assert "[each_robot]" in st.scenario(three["id"])  # the scenario's text is kept
 
 
+@pytest.mark.slow
 def test_numbers_from_a_database_do_not_depend_on_the_order_runs_were_stored(tmp_path):
     import shutil
     import sqlite3
