@@ -93,3 +93,33 @@ def test_write_text_replaces_whole(tmp_path):
     p = write_text(tmp_path / "a.md", "one")
     write_text(p, "two")
     assert p.read_text() == "two" and [x.name for x in tmp_path.iterdir()] == ["a.md"]
+
+
+def test_a_sweep_grid_is_counted_before_it_is_expanded(tmp_path, capsys):
+    import time
+
+    f = tmp_path / "huge.toml"
+    f.write_text('[sweep]\nname = "huge"\nworld = "straightway"\nwidths = { start = 800, '
+                 'stop = 3000, step = 0.2 }\ncases = ["A", "B", "C"]\nruns = 4\n')  # fmt: skip
+    t0 = time.perf_counter()
+    assert main(["sweep", str(f), "--dry-run"]) == 2
+    assert "at most 10000 widths" in capsys.readouterr().err
+    f.write_text('[sweep]\nname = "huge"\nworld = "straightway"\nwidths = { start = 800, '
+                 'stop = 3000, step = 1 }\ncases = ["A", "B", "C"]\nruns = 1000\n'
+                 '[sweep.axes]\n"learning.q_init" = [0.0, 1.0, 2.0]\n')  # fmt: skip
+    assert main(["sweep", str(f), "--dry-run"]) == 2
+    assert "runs; at most 1000000 are allowed" in capsys.readouterr().err
+    assert time.perf_counter() - t0 < 5
+
+
+@pytest.mark.parametrize(("href", "ok"), [
+    ("https://example.org/a", True), ("http://x.org", True), ("mailto:a@b.org", True),
+    ("sim1/points.md", True), ("fig.png", True), ("javascript:alert(1)", False),
+    ("JaVaScRiPt:alert(1)", False), ("data:text/html,x", False), ("file:///etc/passwd", False),
+    ("/etc/passwd", False), ("../x", False), ("a/../../x", False), ("//evil.org/x", False),
+    ("\\\\evil\\x", False), ("java\nscript:x", False), ("vbscript:x", False), ("http:", False),
+])  # fmt: skip
+def test_the_report_keeps_only_safe_links(href, ok):
+    from bodyexp.views.page import safe_link
+
+    assert safe_link(href) is ok
