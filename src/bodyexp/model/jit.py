@@ -19,7 +19,7 @@ import numba
 #: Modules whose functions are compiled; their text keys the cache folder.
 COMPILED_MODULES = (
     "jit.py", "layout.py", "rng.py", "predicates.py", "geometry.py", "sensing.py",
-    "learning.py", "kernel.py",
+    "learning.py", "kernel.py", "batch.py",
 )  # fmt: skip
 
 

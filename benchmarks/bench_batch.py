@@ -1,0 +1,73 @@
+"""Agent-steps per second of the batched world (B worlds in one compiled call) beside the
+single-world PettingZoo env, on one core, with random actions; finished worlds are reset
+at once (their robots keep counting only while a trial runs).
+
+Usage: python benchmarks/bench_batch.py [--batch 1024] [--steps 3000] [--scenario NAME]
+       [--width MM] [--case A|B|C] [--robots N]
+Prints one JSON object.
+"""
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from bodyexp import Settings
+from bodyexp.model.batch import BatchedWorld
+from bodyexp.model.layout import RUNNING
+
+
+def batched(settings: Settings, batch: int, steps: int) -> dict:
+    world = BatchedWorld(settings, batch)
+    rng = np.random.default_rng(0)
+    actions = rng.integers(0, world.n_actions, size=(steps, batch, world.robots))
+    world.step(actions[0])  # compiles or loads the step outside the timing
+    world.reset()
+    taken = 0
+    t0 = time.perf_counter()
+    for k in range(steps):
+        taken += world.step(actions[k])
+        world.reset(world.status != RUNNING)
+    seconds = time.perf_counter() - t0
+    return {"agent_steps": taken, "seconds": seconds, "agent_steps_per_s": taken / seconds}
+
+
+def single(settings: Settings, steps: int) -> dict:
+    from bodyexp.interfaces.env import parallel_env
+
+    env = parallel_env(settings)
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    n = env.action_spaces[env.possible_agents[0]].n
+    taken = 0
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        if not env.agents:
+            env.reset()
+        taken += len(env.agents)
+        env.step({a: int(rng.integers(n)) for a in env.agents})
+    seconds = time.perf_counter() - t0
+    return {"agent_steps": taken, "seconds": seconds, "agent_steps_per_s": taken / seconds}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--batch", type=int, default=1024)
+    ap.add_argument("--steps", type=int, default=3000)
+    ap.add_argument("--scenario", default="straightway")
+    ap.add_argument("--width", type=float, default=1500.0)
+    ap.add_argument("--case", default="A")
+    ap.add_argument("--robots", type=int, default=0)
+    args = ap.parse_args()
+    s = Settings().replace(**{"world.name": args.scenario, "world.width": args.width,
+                              "case.name": args.case, "world.robots": args.robots})  # fmt: skip
+    out = {"scenario": args.scenario, "width": args.width, "case": args.case,
+           "batch": args.batch, "batched": batched(s, args.batch, args.steps),
+           "single_env": single(s, 5000)}  # fmt: skip
+    out["speedup"] = out["batched"]["agent_steps_per_s"] / out["single_env"]["agent_steps_per_s"]
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()

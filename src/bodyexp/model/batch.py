@@ -1,0 +1,142 @@
+"""A batched world: B independent worlds of one setting (any scenario, any number of
+robots) stepped in one compiled call, for learners that train on many worlds at once.
+
+A step is the environment's (:class:`bodyexp.interfaces.env.RobotEnv`) for every world:
+each robot at a decision point (active, its discrete state changed since its previous
+decision) executes its action, the world advances one cycle with the trial loop's own
+step functions (:func:`bodyexp.model.kernel.apply_action`, ``advance``, ``observe``), and
+every robot observes its new state. A world whose trial ended (a goal for all, a
+collision, the step limit) is not stepped again until it is reset.
+
+Arrays (world ``b``, robot ``i``): ``state[b, i]`` the discrete state of Table 2,
+``reward[b, i]`` and ``event[b, i]`` of the last step, ``status[b]`` RUNNING (-1) or the
+trial's outcome code, ``steps[b]`` the steps of the trial so far.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .jit import jit
+from .kernel import NO_EVENT, advance, apply_action, reset
+from .layout import ACTIVE, DSTATE, N_RF, N_RI, RUNNING, TIMEOUT, n_actions
+from .sensing import observe
+
+
+@jit
+def _reset(rf, ri, segments, starts, goals, head0, p, which, state, reward, event, status,
+           steps):  # fmt: skip
+    """Reset the worlds ``b`` with ``which[b]``: robots at their starts, their states."""
+    n = rf.shape[1]
+    for b in range(rf.shape[0]):
+        if not which[b]:
+            continue
+        reset(rf[b], ri[b], segments, starts, goals, head0, p)
+        for i in range(n):
+            state[b, i] = observe(i, rf[b], ri[b], goals, p)
+            reward[b, i] = 0.0
+            event[b, i] = NO_EVENT
+        status[b] = RUNNING
+        steps[b] = 0
+
+
+@jit
+def _step(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, event, status,
+          steps, max_steps):  # fmt: skip
+    """One cycle of every running world; returns the number of robot-steps taken."""
+    nb, n = actions.shape
+    rw = np.zeros(n)
+    ev = np.zeros(n, dtype=np.int64)
+    taken = 0
+    for b in range(nb):
+        if status[b] != RUNNING:
+            continue
+        rfb, rib = rf[b], ri[b]
+        for i in range(n):
+            if rib[i, ACTIVE] == 1 and state[b, i] != rib[i, DSTATE]:
+                apply_action(i, actions[b, i], rfb, rib, p)
+                rib[i, DSTATE] = state[b, i]
+            taken += rib[i, ACTIVE]
+        st = advance(rfb, rib, segments, goals, p, cos_t, sin_t, rw, ev, n)
+        steps[b] += 1
+        if st == RUNNING and steps[b] >= max_steps:
+            st = TIMEOUT
+        status[b] = st
+        for i in range(n):
+            reward[b, i] = rw[i]
+            event[b, i] = ev[i]
+            state[b, i] = observe(i, rfb, rib, goals, p)
+    return taken
+
+
+class BatchedWorld:
+    """``batch`` worlds of one setting, stepped together (see the module's doc).
+
+    Args:
+        settings: the model (any learning case, any scenario and number of robots).
+        batch: the number of worlds B.
+    """
+
+    def __init__(self, settings, batch: int):
+        from .run import Model
+
+        if (
+            isinstance(batch, bool)
+            or not isinstance(batch, (int, np.integer))
+            or not (1 <= batch <= 1_000_000)
+        ):
+            raise ValueError(f"batch = {batch!r} is not allowed: an integer in [1, 1000000]")
+        self.model = Model.build(settings)
+        self.settings = self.model.settings
+        if self.settings.case.name not in ("A", "B", "C"):
+            raise ValueError(f"case.name = {self.settings.case.name!r}: a batched world "
+                             "steps the learning cases A, B, C")  # fmt: skip
+        b, n = int(batch), self.model.robots
+        self.batch, self.robots = b, n
+        self.n_actions = n_actions(self.settings)
+        self.rf = np.zeros((b, n, N_RF))
+        self.ri = np.zeros((b, n, N_RI), dtype=np.int64)
+        self.state = np.zeros((b, n), dtype=np.int64)
+        self.reward = np.zeros((b, n))
+        self.event = np.zeros((b, n), dtype=np.int64)
+        self.status = np.full(b, RUNNING, dtype=np.int64)
+        self.steps = np.zeros(b, dtype=np.int64)
+        self.max_steps = int(self.settings.run.max_steps)
+        self.reset()
+
+    def reset(self, which: np.ndarray | None = None) -> np.ndarray:
+        """Reset every world, or those where ``which`` (B booleans) is true; the states."""
+        which = np.ones(self.batch, dtype=np.bool_) if which is None else np.asarray(
+            which, dtype=np.bool_)  # fmt: skip
+        if which.shape != (self.batch,):
+            raise ValueError(f"which: {which.shape} is not ({self.batch},)")
+        m = self.model
+        w = m.world
+        _reset(self.rf, self.ri, w.segments, w.starts, w.goals, m.head0, m.p, which,
+               self.state, self.reward, self.event, self.status, self.steps)  # fmt: skip
+        return self.state
+
+    @property
+    def decision(self) -> np.ndarray:
+        """(B, n) booleans: does the robot's action take effect at the next step?"""
+        return (self.ri[:, :, ACTIVE] == 1) & (self.state != self.ri[:, :, DSTATE]) & (
+            self.status[:, None] == RUNNING)  # fmt: skip
+
+    @property
+    def active(self) -> np.ndarray:
+        """(B, n) booleans: the robot is in a running trial and not at its goal."""
+        return (self.ri[:, :, ACTIVE] == 1) & (self.status[:, None] == RUNNING)
+
+    def step(self, actions: np.ndarray) -> int:
+        """One cycle of every running world with ``actions`` (B x n integers; used only
+        where :attr:`decision`); returns the robot-steps taken. Read ``state``,
+        ``reward``, ``event``, ``status`` and ``steps`` after it."""
+        actions = np.ascontiguousarray(actions, dtype=np.int64)
+        if actions.shape != (self.batch, self.robots):
+            raise ValueError(f"actions: {actions.shape} is not ({self.batch}, {self.robots})")
+        if ((actions < 0) | (actions >= self.n_actions)).any():
+            raise ValueError(f"actions must be in 0..{self.n_actions - 1}")
+        m = self.model
+        return int(_step(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,
+                         m.sin_t, actions, self.state, self.reward, self.event, self.status,
+                         self.steps, self.max_steps))  # fmt: skip
