@@ -101,6 +101,7 @@ def test_env_and_kernel_agree_under_the_other_readings(world):
         "case.request_answer": "once",
         "robot.speed_change": "every-step",
         "case.speaker_body": "last-move",
+        "robot.decide": "every-cycle",
     }
     s = settings(**{"case.name": "A", "world.name": world, "world.width": 1200,
                     "run.trials": 25, **readings})  # fmt: skip

@@ -8,7 +8,18 @@ import pytest
 from bodyexp import Settings, SettingsError, run
 from bodyexp.experiments.points import solution_steps
 from bodyexp.model.kernel import apply_action
-from bodyexp.model.layout import FASTER, HEAD, KEEP, LEFT, SEEN, SENDER, SLOWER, SPEED
+from bodyexp.model.layout import (
+    ACTIVE,
+    DSTATE,
+    FASTER,
+    HEAD,
+    KEEP,
+    LEFT,
+    SEEN,
+    SENDER,
+    SLOWER,
+    SPEED,
+)
 from conftest import Sim, settings
 
 SPEAK = 5  # speech k = 5..9 asks "please do move k - 5"
@@ -149,7 +160,8 @@ def test_the_defaults_keep_todays_runs():
     # their identity; any other value is a run of its own
     assert Settings().hash == "1e0f631b5653490e"
     for key, value in (("case.request_answer", "once"), ("robot.speed_change", "every-step"),
-                       ("case.speaker_body", "last-move")):  # fmt: skip
+                       ("case.speaker_body", "last-move"),
+                       ("robot.decide", "every-cycle")):  # fmt: skip
         assert Settings().replace(**{key: value}).hash != Settings().hash
     a = run(Settings().replace(**{"run.trials": 300}), seed=3)
     b = run(Settings().replace(**{"run.trials": 300, "run.steps_measure": "all-steps"}), seed=3)
@@ -157,7 +169,28 @@ def test_the_defaults_keep_todays_runs():
 
 
 @pytest.mark.parametrize("key", ["case.request_answer", "robot.speed_change",
-                                 "case.speaker_body", "run.steps_measure"])  # fmt: skip
+                                 "case.speaker_body", "run.steps_measure",
+                                 "robot.decide"])  # fmt: skip
 def test_an_unknown_reading_is_refused_naming_it(key):
     with pytest.raises(SettingsError, match=key.replace(".", r"\.") + r".*one of"):
         Settings().replace(**{key: "sometimes"})
+
+
+@pytest.mark.parametrize("decide", ["on-change", "every-cycle"])
+def test_a_robot_decides_when_its_state_changes_or_at_every_cycle(decide):
+    from bodyexp.model.kernel import decides
+
+    sim = Sim(settings(**{"case.name": "C", "robot.decide": decide}))
+    state = sim.observe(0)
+    sim.ri[0, DSTATE] = state  # it decided in this state at its previous decision
+    assert decides(0, state, sim.ri, sim.p) == (decide == "every-cycle")
+    assert decides(0, state + 1, sim.ri, sim.p)  # a new state: always a decision
+    sim.ri[0, ACTIVE] = 0  # at its goal: never
+    assert not decides(0, state + 1, sim.ri, sim.p)
+    # over a run: every cycle of an active robot is a decision, or fewer on a change only
+    r = run(settings(**{"case.name": "C", "robot.decide": decide, "run.trials": 200}), seed=1)
+    per_step = r.records["decisions_0"] / r.records["steps"]
+    if decide == "every-cycle":
+        assert (r.records["decisions_0"] <= r.records["steps"]).all() and per_step.mean() > 0.99
+    else:
+        assert per_step.mean() < 0.9

@@ -28,7 +28,7 @@ except ImportError as e:  # pragma: no cover
     raise ImportError("bodyexp.env needs PettingZoo: pip install 'bodyexp[env]'") from e
 
 from ..model.config import LEARNING_CASES, Settings, SettingsError
-from ..model.kernel import NO_EVENT, REACHED, advance, apply_action, reset
+from ..model.kernel import NO_EVENT, REACHED, advance, apply_action, decides, reset
 from ..model.layout import (
     ACTIVE,
     CASE,
@@ -183,7 +183,7 @@ class BodyExpEnv(ParallelEnv):
         return np.array(np.unravel_index(s, self._shape), dtype=np.int64)
 
     def _is_decision(self, i: int) -> bool:
-        return bool(self.ri[i, ACTIVE] == 1 and self._state[i] != self.ri[i, DSTATE])
+        return bool(decides(i, self._state[i], self.ri, self.model.p))
 
     def _request_seen(self, i: int) -> int:
         """The request robot ``i`` saw at its last observation (case A), -1 none."""

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .jit import jit
-from .kernel import NO_EVENT, advance, apply_action, reset
+from .kernel import NO_EVENT, advance, apply_action, decides, reset
 from .layout import ACTIVE, DSTATE, N_RF, N_RI, RUNNING, TIMEOUT, n_actions
 from .sensing import observe
 
@@ -53,7 +53,7 @@ def _step(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, even
             continue
         rfb, rib = rf[b], ri[b]
         for i in range(n):
-            if rib[i, ACTIVE] == 1 and state[b, i] != rib[i, DSTATE]:
+            if decides(i, state[b, i], rib, p):
                 apply_action(i, actions[b, i], rfb, rib, p)
                 rib[i, DSTATE] = state[b, i]
             taken += rib[i, ACTIVE]
@@ -67,6 +67,13 @@ def _step(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, even
             event[b, i] = ev[i]
             state[b, i] = observe(i, rfb, rib, goals, p)
     return taken
+
+
+@jit
+def _decisions(ri, state, status, p, out):
+    for b in range(ri.shape[0]):
+        for i in range(ri.shape[1]):
+            out[b, i] = status[b] == RUNNING and decides(i, state[b, i], ri[b], p)
 
 
 class BatchedWorld:
@@ -119,8 +126,9 @@ class BatchedWorld:
     @property
     def decision(self) -> np.ndarray:
         """(B, n) booleans: does the robot's action take effect at the next step?"""
-        return (self.ri[:, :, ACTIVE] == 1) & (self.state != self.ri[:, :, DSTATE]) & (
-            self.status[:, None] == RUNNING)  # fmt: skip
+        out = np.zeros((self.batch, self.robots), dtype=np.bool_)
+        _decisions(self.ri, self.state, self.status, self.model.p, out)
+        return out
 
     @property
     def active(self) -> np.ndarray:

@@ -28,6 +28,9 @@ LEARNING_CASES = ("A", "B", "C")
 ADJUSTMENT_RULES = ("boltzmann", "greedy", "always", "never")
 PERCEPTIONS = ("nearest", "nearest-ahead")
 SPEED_CHANGES = ("once", "every-step")
+#: When a robot decides: when its discrete state changes (an SMDP option lasts until then),
+#: or at every decision cycle dt.
+DECISIONS = ("on-change", "every-cycle")
 REQUEST_ANSWERS = ("each-decision", "once")
 SPEAKER_BODIES = ("keep-motion", "last-move")
 STEPS_MEASURES = ("streak-mean", "all-steps")
@@ -35,7 +38,8 @@ STEPS_MEASURES = ("streak-mean", "all-steps")
 #: Settings (a dotted key, or a whole section) added after results databases of schema 3
 #: were written: left out of the settings hash while they hold their defaults, so that a
 #: run stored before they existed keeps its identity (and is not computed again).
-ADDED_LATER = ("robot.speed_change", "case.request_answer", "case.speaker_body", "orca")
+ADDED_LATER = ("robot.speed_change", "case.request_answer", "case.speaker_body", "orca",
+               "robot.decide")  # fmt: skip
 #: Settings that choose how a stored run is summarised, not what is computed: never
 #: part of the settings hash.
 ANALYSIS_ONLY = ("run.steps_measure",)
@@ -125,10 +129,16 @@ class RobotSettings:
     """What 'slower' and 'faster' do (D; Table 1 gives -2 and +2 mm/s): 'once' changes
     the speed by speed_step at the decision; 'every-step' accelerates by speed_step at
     every step until the robot's next decision (within the speed limits)."""
+    decide: str = "on-change"
+    """When a robot decides (D; "dt is cycle time for decision making"): 'on-change' when
+    its discrete state differs from its state at its previous decision (an option of the
+    SMDP lasts until then); 'every-cycle' at every cycle dt (options of one step)."""
 
     def validate(self) -> None:
         _check(self.speed_change in SPEED_CHANGES, "robot.speed_change",
                f"one of {', '.join(SPEED_CHANGES)}", self.speed_change)  # fmt: skip
+        _check(self.decide in DECISIONS, "robot.decide", f"one of {', '.join(DECISIONS)}",
+               self.decide)  # fmt: skip
         _within("robot.diameter", self.diameter, 0, MAX_LENGTH, lo_open=True, unit="mm")
         _within("robot.speed_min", self.speed_min, 0, MAX_LENGTH, lo_open=True, unit="mm/s")
         _within("robot.speed_max", self.speed_max, self.speed_min, MAX_LENGTH,

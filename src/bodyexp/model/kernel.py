@@ -27,6 +27,8 @@ from .layout import (
     CASE,
     CASE_A,
     CASE_B,
+    DECIDE,
+    DECIDE_EVERY_CYCLE,
     DGOAL,
     DIAMETER,
     DSTATE,
@@ -201,6 +203,16 @@ def apply_action(i, a, rf, ri, p):
 
 
 @jit_inline
+def decides(i, state, ri, p):
+    """Does robot ``i``, now in discrete state ``state``, decide (``robot.decide``)? An
+    active robot decides when its state differs from its state at its previous decision,
+    or at every cycle. The one rule of the trial loop, the env and the batched world."""
+    if ri[i, ACTIVE] != 1:
+        return False
+    return state != ri[i, DSTATE] or int(p[DECIDE]) == DECIDE_EVERY_CYCLE
+
+
+@jit_inline
 def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event, n):
     """Move every robot by one cycle dt; detect collisions and goals; reward (Eq. 4).
 
@@ -352,7 +364,7 @@ def _trial_loop(robots: int):
             for i in range(n):
                 decided = False
                 selfish = -1
-                if ri[i, ACTIVE] == 1 and obs[i] != ri[i, DSTATE]:
+                if decides(i, obs[i], ri, p):
                     table = 0 if shared else i
                     a, selfish = choose(q, table, i, obs[i], seen[i], li, lf, p, rng, w)
                     apply_action(i, a, rf, ri, p)

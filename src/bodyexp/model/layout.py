@@ -17,6 +17,7 @@ from .angles import OCTANTS, cos_sin
 from .config import (
     ADJUSTMENT_RULES,
     CASES,
+    DECISIONS,
     PERCEPTIONS,
     REQUEST_ANSWERS,
     SPEAKER_BODIES,
@@ -43,11 +44,14 @@ B_HEAD = 35
 #: (ANSWER_EACH, ANSWER_ONCE), the speaker keeps its motion or its last move
 #: (SPEAKER_KEEP, SPEAKER_LAST_MOVE).
 SPEED_CHANGE, ANSWER, SPEAKER = 36, 37, 38
-N_PARAMS = 39
+#: When a robot decides: on a change of its state (DECIDE_ON_CHANGE) or every cycle.
+DECIDE = 39
+N_PARAMS = 40
 PERCEIVE_NEAREST, PERCEIVE_AHEAD = 0, 1
 SPEED_ONCE, SPEED_EVERY_STEP = 0, 1
 ANSWER_EACH, ANSWER_ONCE = 0, 1
 SPEAKER_KEEP, SPEAKER_LAST_MOVE = 0, 1
+DECIDE_ON_CHANGE, DECIDE_EVERY_CYCLE = 0, 1
 
 CASE_A, CASE_B, CASE_C = 0, 1, 2
 RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER = 0, 1, 2, 3
@@ -171,6 +175,7 @@ def pack(settings: Settings, n_robots: int = 2) -> np.ndarray:
     p[SPEED_CHANGE] = SPEED_CHANGES.index(s.robot.speed_change)
     p[ANSWER] = REQUEST_ANSWERS.index(s.case.request_answer)
     p[SPEAKER] = SPEAKER_BODIES.index(s.case.speaker_body)
+    p[DECIDE] = DECISIONS.index(s.robot.decide)
     start = N_PARAMS
     for key, table in zip((B_OTHER, B_GOAL, B_WALL, B_HEAD), tables, strict=True):
         p[key] = start
