@@ -153,6 +153,17 @@ def test_fig8_steps_are_the_streak_mean_or_every_step_until_convergence(tmp_path
     assert streak.converged == total.converged == len(expect) > 0
     assert total.steps == pytest.approx(sum(expect) / len(expect))
     assert total.steps > 10 * streak.steps
+    # the first solution found: the steps of the first trial in which every robot arrived
+    first = parse_spec({"sweep": sweep, "settings": {"run.steps_measure": "first-goal"}})
+    assert first.points()[0].hash == spec.points()[0].hash
+    with Store(path, readonly=True) as store:
+        (found,) = sweep_points(store, first)
+        want = []
+        for r in store.runs():
+            if r["converged"]:
+                rec = store.records(r["id"])
+                want.append(int(rec["steps"][list(rec["outcome"]).index(0)]))
+    assert found.steps == pytest.approx(sum(want) / len(want))
 
 
 def test_the_defaults_keep_todays_runs():

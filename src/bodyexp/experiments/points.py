@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.files import write_csv, write_text
+from ..model.layout import GOAL
 from .store import Store
 from .sweep import SweepSpec
 
@@ -53,9 +54,14 @@ def _bootstrap(values: np.ndarray, seed: int) -> tuple[float, float]:
 def solution_steps(store: Store, run, measure: str) -> float:
     """Fig. 8's "number of steps" of a converged stored run, as ``run.steps_measure``
     reads it: 'streak-mean' the mean trial length over the converged streak, 'all-steps'
-    every environment step of the trials up to and including the one that completed it."""
+    every environment step of the trials up to and including the one that completed it,
+    'first-goal' the steps of its first trial in which every robot reached its goal."""
     if measure == "streak-mean":
         return float(run["steps_at_convergence"])
+    if measure == "first-goal":
+        rec = store.records(run["id"])
+        goals = np.flatnonzero(rec["outcome"] == GOAL)
+        return float(rec["steps"][goals[0]])  # a converged run has goal trials
     if run["trials_run"] == run["trials_to_convergence"]:
         return float(run["env_steps"])  # the run stopped at convergence
     steps = store.records(run["id"])["steps"]

@@ -33,7 +33,7 @@ SPEED_CHANGES = ("once", "every-step")
 DECISIONS = ("on-change", "every-cycle")
 REQUEST_ANSWERS = ("each-decision", "once")
 SPEAKER_BODIES = ("keep-motion", "last-move")
-STEPS_MEASURES = ("streak-mean", "all-steps")
+STEPS_MEASURES = ("streak-mean", "all-steps", "first-goal")
 
 #: Settings (a dotted key, or a whole section) added after results databases of schema 3
 #: were written: left out of the settings hash while they hold their defaults, so that a
@@ -336,8 +336,9 @@ class RunSettings:
     steps_measure: str = "streak-mean"
     """What Fig. 8's "number of steps" of a converged run is (D; a reading, not part of
     the run): 'streak-mean' the mean trial length over the converged streak; 'all-steps'
-    every environment step of every trial until convergence. Not in the settings hash:
-    a stored run has both."""
+    every environment step of every trial until convergence; 'first-goal' the steps of
+    the run's first trial in which every robot reached its goal. Not in the settings
+    hash: a stored run has them all."""
 
     def validate(self) -> None:
         _check(self.steps_measure in STEPS_MEASURES, "run.steps_measure",
