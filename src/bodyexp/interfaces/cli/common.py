@@ -32,6 +32,7 @@ EXTRAS = {
     "dask": ("distributed", "a Dask cluster"),
     "env": ("pettingzoo", "the PettingZoo environment"),
     "orca": ("pyrvo", "ORCA baselines"),
+    "search": ("optuna", "a search over readings"),
 }
 
 

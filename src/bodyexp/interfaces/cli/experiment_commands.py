@@ -132,6 +132,10 @@ def cmd_study(args: argparse.Namespace) -> int:
 
     path = _experiment(args.file)
     data = study_variant(read_toml(path, "study file"), args.quick, str(path))
+    from ...experiments.search import is_search_file
+
+    if is_search_file(data):
+        return _search(data, path, args)
     if is_readings_file(data):
         return _readings(data, path, args)
     if is_scenes_file(data):
@@ -219,6 +223,46 @@ def _readings(data: dict, path: Path, args: argparse.Namespace) -> int:
         print(f"wrote {f}", file=sys.stderr)
     print((out / "readings.md").read_text())
     print(f"screening {t1 - t0:.0f} s, held out {t2 - t1:.0f} s of wall time", file=sys.stderr)
+    return 0
+
+
+def _search(data: dict, path: Path, args: argparse.Namespace) -> int:
+    """A search: readings suggested by Optuna, screened, then held out (search.py)."""
+    import time
+
+    from ...experiments import search as sr
+
+    if args.runs is not None or args.screening_only:
+        raise CLIError("--runs and --screening-only are not options of a search: set "
+                       "study.runs, study.trials and study.heldout_runs in its file")  # fmt: skip
+    require("search")
+    study = sr.parse_search(data, str(path))
+    out = output_dir("--out", args.out or Path("results") / safe_name(study.name))
+    t0 = time.perf_counter()
+
+    def say(k: int, n: int, label: str, value: float) -> None:
+        print(f"{study.name}: reading {k} of {n}: score {value:.3f} ({label})", file=sys.stderr)
+
+    code, rows = sr.search(study, args.db, lambda specs: _execute_sweep(
+        specs, args, name=f"{study.name} reading"), progress=say)  # fmt: skip
+    if code != 0:
+        return code
+    t1 = time.perf_counter()
+    picked = sr.best(study, rows)
+    code = _execute_sweep(sr.heldout_specs(study, picked), args, name=f"{study.name} held out")
+    if code != 0:
+        return code
+    store = open_store(args.db, readonly=True)
+    try:
+        held = sr.heldout_rows(store, study, picked)
+    finally:
+        store.close()
+    files = sr.write_tables(study, rows, held, out)
+    for f in files:
+        print(f"wrote {f}", file=sys.stderr)
+    print(files[-1].read_text())
+    print(f"search {t1 - t0:.0f} s, held out {time.perf_counter() - t1:.0f} s of wall time",
+          file=sys.stderr)  # fmt: skip
     return 0
 
 

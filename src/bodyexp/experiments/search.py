@@ -1,0 +1,379 @@
+"""A model-based search over the paper's open readings, judged as its 4-run experiment.
+
+A search file names the space (each reading a setting with all the values that make
+sense, for some cases or worlds), the screening (seeds and a subset of widths) and the
+held-out stage::
+
+    [study]
+    name = "search"
+    cases = ["A", "B", "C"]
+    runs = 8                 # screening seeds: seed .. seed + runs - 1
+    seed = 0
+    trials = 40              # readings the search evaluates (Optuna trials)
+    sampler_seed = 0
+    need = 3                 # a point is drawn at `need` of 4 converged runs
+    best = 5                 # readings carried to the held-out stage, besides the defaults
+    heldout_seeds = [16, 32] # each a set of heldout_runs seeds, on the full paper sweeps
+    heldout_runs = 16
+
+    [study.worlds.straightway]
+    widths = [800, 900, 1000, 1500, 2400]   # screening widths
+    trials = 30000
+    paper = "sim1"                          # the held-out sweep (its widths and budget)
+
+    [space.lifetime_a]
+    setting = "case.request_lifetime"
+    values = [0, 1, 2, 3, 5]   # the first is today's default
+    cases = ["A"]
+    paper = "(not stated)"
+
+Each reading evaluated is a sweep of the screening grid, stored in the results database
+like any sweep (resumable); its score is the mean replication probability of the
+paper's statements (:mod:`bodyexp.experiments.replication`, docs/readings.md). The search
+is Optuna's TPE sampler, its study stored in SQLite beside the results database
+(``<db>.search.sqlite``), so a search stopped at any point resumes where it stopped;
+each suggestion is a function of the readings evaluated before it (the sampler is seeded
+with the number of readings done), so an interrupted search suggests what an
+uninterrupted one would have. The held-out stage runs the best readings and today's
+defaults on the full paper sweeps with every held-out seed set; a statement counts for a
+reading only where every set agrees.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..model.config import ANALYSIS_ONLY, SettingsError, from_dict
+from .replication import STATEMENTS, point_runs, replication
+from .store import Store
+from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec
+
+STUDY_KEYS = ("name", "cases", "runs", "seed", "trials", "sampler_seed", "need", "best",
+              "heldout_seeds", "heldout_runs", "worlds", "heldout_quick")  # fmt: skip
+WORLD_KEYS = ("widths", "trials", "paper")
+FACTOR_KEYS = ("setting", "values", "cases", "worlds", "paper")
+#: A statement is seen in a held-out set when its replication probability is above this.
+SEEN = 0.5
+
+
+@dataclass(frozen=True)
+class Dimension:
+    """One reading of the search: a setting and the values it may take."""
+
+    name: str
+    setting: str
+    values: tuple[Any, ...]
+    cases: tuple[str, ...]
+    worlds: tuple[str, ...]
+    paper: str = ""
+
+
+@dataclass
+class SearchStudy:
+    name: str
+    cases: list[str]
+    worlds: dict[str, dict[str, Any]]
+    space: list[Dimension]
+    runs: int
+    seed: int
+    trials: int
+    sampler_seed: int
+    need: int
+    best: int
+    heldout_seeds: list[int]
+    heldout_runs: int
+    heldout_quick: bool = False
+
+    def label(self, reading: dict[str, Any]) -> str:
+        changed = [f"{d.name}={reading[d.name]}" for d in self.space
+                   if reading[d.name] != d.values[0]]  # fmt: skip
+        return ", ".join(changed) or "today's defaults"
+
+    def spec(self, reading: dict[str, Any], world: str, seed: int | None = None) -> SweepSpec:
+        """The sweep of ``reading`` in ``world``: the screening grid, or (``seed``) the
+        full paper sweep of that world with the held-out seeds from ``seed``."""
+        common: dict[str, Any] = {}
+        per_case: dict[str, dict[str, Any]] = {}
+        for d in self.space:
+            if world not in d.worlds:
+                continue
+            value = reading[d.name]
+            if set(self.cases) <= set(d.cases):
+                common[d.setting] = value
+            else:
+                for c in d.cases:
+                    per_case.setdefault(c, {})[d.setting] = value
+        w = self.worlds[world]
+        scenario = common.pop("world.name", world)
+        tag = self.tag(reading)
+        if seed is None:
+            sweep = {"name": f"{self.name}/{tag}/{world}", "world": scenario,
+                     "widths": w["widths"], "cases": self.cases, "runs": self.runs,
+                     "seed": self.seed}  # fmt: skip
+            if "trials" in w:
+                sweep["trials"] = w["trials"]
+        else:
+            paper = load_spec(config_path(w["paper"]), quick=self.heldout_quick)
+            sweep = {"name": f"{self.name}/heldout-{seed}/{tag}/{world}", "world": scenario,
+                     "widths": paper.axes["world.width"], "cases": self.cases,
+                     "runs": self.heldout_runs, "seed": seed,
+                     "trials": paper.settings.get("run.trials", 30000)}  # fmt: skip
+        analysis = {k: v for k, v in common.items() if k in ANALYSIS_ONLY}
+        simulated = {k: v for k, v in common.items() if k not in ANALYSIS_ONLY}
+        overrides = {f"case.name={c}": d for c, d in per_case.items()}
+        spec = parse_spec({"sweep": sweep, "settings": simulated, "overrides": overrides},
+                          source=f"search {self.name}")  # fmt: skip
+        if analysis:  # read from the same runs
+            spec = SweepSpec(spec.name, spec.axes, spec.runs, spec.seed,
+                             {**spec.settings, **analysis}, spec.overrides)  # fmt: skip
+        return spec
+
+    def tag(self, reading: dict[str, Any]) -> str:
+        """A short, stable name of a reading's simulated values (its sweeps' names)."""
+        parts = [str(d.values.index(reading[d.name])) for d in self.space]
+        return "r" + "".join(parts) if max(len(d.values) for d in self.space) <= 10 else (
+            "r" + "-".join(parts))  # fmt: skip
+
+    @property
+    def default(self) -> dict[str, Any]:
+        return {d.name: d.values[0] for d in self.space}
+
+    def sims(self) -> tuple[str | None, str | None]:
+        """The worlds judged as Simulation 1 and 2 (by their held-out sweep)."""
+        by = {w["paper"]: name for name, w in self.worlds.items()}
+        return by.get("sim1"), by.get("sim2")
+
+
+def is_search_file(data: dict[str, Any]) -> bool:
+    return "space" in data
+
+
+def parse_search(data: dict[str, Any], source: str = "search file") -> SearchStudy:
+    check_keys(data, ("study", "space"), "", source)
+    st = check_keys(data.get("study", {}), STUDY_KEYS, "study.", source)
+    worlds = st.get("worlds", {})
+    if not isinstance(worlds, dict) or not worlds:
+        raise SettingsError(f"{source}: study.worlds is missing (e.g. [study.worlds.straightway])")
+    for world, w in worlds.items():
+        check_keys(w, WORLD_KEYS, f"study.worlds.{world}.", source)
+        if w.get("paper") not in ("sim1", "sim2"):
+            raise SettingsError(f"{source}: study.worlds.{world}.paper = {w.get('paper')!r} is "
+                                "not allowed: sim1 or sim2 (the held-out sweep)")  # fmt: skip
+    ints = {}
+    for key, default, lo, hi in (("runs", 8, 4, 10_000), ("seed", 0, 0, 2**62),
+                                 ("trials", 40, 1, 10_000), ("sampler_seed", 0, 0, 2**31),
+                                 ("need", 3, 1, 4), ("best", 5, 0, 100),
+                                 ("heldout_runs", 16, 4, 10_000)):  # fmt: skip
+        v = st.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            raise SettingsError(f"study.{key} = {v!r} is not allowed: an integer in [{lo}, {hi}]")
+        ints[key] = v
+    seeds = st.get("heldout_seeds", [16, 32])
+    if (
+        not isinstance(seeds, list)
+        or not seeds
+        or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds)
+    ):
+        raise SettingsError(f"study.heldout_seeds = {seeds!r} is not allowed: a list of seeds")
+    spans = sorted([(ints["seed"], ints["seed"] + ints["runs"])]
+                   + [(s, s + ints["heldout_runs"]) for s in seeds])  # fmt: skip
+    if any(a[1] > b[0] for a, b in itertools.pairwise(spans)):
+        raise SettingsError(f"study.heldout_seeds = {seeds!r} is not allowed: the screening "
+                            "and held-out seed sets must not overlap")  # fmt: skip
+    quick = st.get("heldout_quick", False)
+    if not isinstance(quick, bool):
+        raise SettingsError(f"study.heldout_quick = {quick!r} is not allowed: true or false")
+    cases = st.get("cases", ["A", "B", "C"])
+    entries = data.get("space", {})
+    if not isinstance(entries, dict) or not entries:
+        raise SettingsError(f"{source}: [space] is empty: name at least one reading")
+    space = []
+    for name, e in entries.items():
+        if not isinstance(e, dict):
+            raise SettingsError(f"space.{name} = {e!r}: expected a table with setting, values")
+        check_keys(e, FACTOR_KEYS, f"space.{name}.", source)
+        setting, values = e.get("setting"), e.get("values")
+        if not isinstance(setting, str):
+            raise SettingsError(f"space.{name}.setting is missing: the setting it varies")
+        if (not isinstance(values, list) or len(values) < 2
+                or len({repr(v) for v in values}) != len(values)):  # fmt: skip
+            raise SettingsError(f"space.{name}.values = {values!r} is not allowed: two or more "
+                                "different values, today's default first")  # fmt: skip
+        d_cases = tuple(e.get("cases", cases))
+        d_worlds = tuple(e.get("worlds", list(worlds)))
+        for w in d_worlds:
+            if w not in worlds:
+                raise SettingsError(f"space.{name}.worlds: {w!r} is not allowed: one of "
+                                    f"{', '.join(worlds)}")  # fmt: skip
+        for v in values:  # every value a valid setting, refused here naming it
+            try:
+                if setting == "world.name":
+                    for w in d_worlds:
+                        from_dict({"world.name": v, "world.width": max(worlds[w]["widths"])})
+                else:
+                    from_dict({setting: v})
+            except SettingsError as err:
+                raise SettingsError(f"space.{name}: {err}") from None
+        space.append(Dimension(name, setting, tuple(values), d_cases, d_worlds,
+                               str(e.get("paper", ""))))  # fmt: skip
+    study = SearchStudy(str(st.get("name", "search")), list(cases), worlds, space, **ints,
+                        heldout_seeds=list(seeds), heldout_quick=quick)  # fmt: skip
+    for world in worlds:  # the defaults' sweeps are valid before anything runs
+        study.spec(study.default, world).points()
+    return study
+
+
+def score(store: Store, study: SearchStudy, reading: dict[str, Any],
+          seed: int | None = None) -> dict[str, float | None]:  # fmt: skip
+    """The replication probabilities of ``reading`` from its stored runs (screening, or
+    the held-out set from ``seed``)."""
+    sim1, sim2 = study.sims()
+    r1 = point_runs(store, study.spec(reading, sim1, seed)) if sim1 else None
+    r2 = point_runs(store, study.spec(reading, sim2, seed)) if sim2 else None
+    return replication(r1, r2, need=study.need, seed=0)
+
+
+def _optuna():
+    try:
+        import optuna
+    except ImportError:
+        raise SettingsError("a search needs Optuna: pip install 'bodyexp[search]'") from None
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    return optuna
+
+
+def search(study: SearchStudy, store_path: str | Path, run,
+           progress=None) -> tuple[int, list[dict]]:  # fmt: skip
+    """Evaluate readings until the study has ``study.trials`` of them; ``run(specs)``
+    runs (or resumes) sweeps into the results database and returns 0, or an exit code
+    to stop with. Returns (0 or that code, every reading evaluated: its values, tag and
+    scores)."""
+    optuna = _optuna()
+    storage = f"sqlite:///{Path(f'{store_path}.search.sqlite').resolve()}"
+    names = {d.name: d for d in study.space}
+
+    def load(seed: int):
+        sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(10, study.trials))
+        return optuna.create_study(study_name=study.name, storage=storage, sampler=sampler,
+                                   direction="maximize", load_if_exists=True)  # fmt: skip
+
+    opt = load(study.sampler_seed)
+    if not any(t.state == optuna.trial.TrialState.COMPLETE for t in opt.trials):
+        opt.enqueue_trial({n: 0 for n in names}, skip_if_exists=True)  # the defaults first
+    while True:
+        done = [t for t in opt.trials if t.state == optuna.trial.TrialState.COMPLETE]
+        if len(done) >= study.trials:
+            break
+        opt = load(study.sampler_seed + len(done))  # the suggestion depends on the history
+        trial = opt.ask()
+        reading = {n: d.values[trial.suggest_categorical(n, list(range(len(d.values))))]
+                   for n, d in names.items()}  # fmt: skip
+        code = run([study.spec(reading, w) for w in study.worlds])
+        if code != 0:
+            opt.tell(trial, state=optuna.trial.TrialState.FAIL)
+            return code, []
+        with Store(store_path, readonly=True) as st:
+            probs = score(st, study, reading)
+        trial.set_user_attr("scores", probs)
+        opt.tell(trial, probs["score"])
+        if progress is not None:
+            progress(len(done) + 1, study.trials, study.label(reading), probs["score"])
+    rows = []
+    for t in sorted(opt.trials, key=lambda t: t.number):
+        if t.state != optuna.trial.TrialState.COMPLETE:
+            continue
+        reading = {n: names[n].values[int(t.params[n])] for n in names}
+        rows.append({"number": t.number, "tag": study.tag(reading), "reading": reading,
+                     "label": study.label(reading), **t.user_attrs["scores"]})  # fmt: skip
+    return 0, rows
+
+
+def best(study: SearchStudy, rows: list[dict]) -> list[dict[str, Any]]:
+    """The held-out readings: the ``best`` distinct readings by score, and the defaults."""
+    seen, out = set(), []
+    for r in sorted(rows, key=lambda r: (-r["score"], r["number"])):
+        if r["tag"] not in seen and len(out) < study.best:
+            seen.add(r["tag"])
+            out.append(r["reading"])
+    if study.tag(study.default) not in seen:
+        out.append(study.default)
+    return out
+
+
+def heldout_specs(study: SearchStudy, readings: list[dict[str, Any]]) -> list[SweepSpec]:
+    out = {}
+    for r in readings:
+        for seed in study.heldout_seeds:
+            for world in study.worlds:
+                spec = study.spec(r, world, seed)
+                out.setdefault(spec.name, spec)
+    return list(out.values())
+
+
+def heldout_rows(store: Store, study: SearchStudy, readings: list[dict[str, Any]]) -> list[dict]:
+    """Per reading: the replication probabilities in every held-out set, and the
+    statements seen (above :data:`SEEN`) in every set."""
+    rows = []
+    for r in readings:
+        sets = {seed: score(store, study, r, seed) for seed in study.heldout_seeds}
+        agreed = [n for n in STATEMENTS
+                  if all(v[n] is not None and v[n] > SEEN for v in sets.values())]  # fmt: skip
+        rows.append({"tag": study.tag(r), "label": study.label(r), "reading": r,
+                     "sets": sets, "agreed": agreed,
+                     "score": min(v["score"] for v in sets.values())})  # fmt: skip
+    return sorted(rows, key=lambda r: -r["score"])
+
+
+def write_tables(study: SearchStudy, rows: list[dict], held: list[dict], out: Path) -> list[Path]:
+    """search.csv (every reading evaluated), heldout.csv and search.md."""
+    from ..model.files import write_csv, write_text
+
+    names = list(STATEMENTS)
+    dims = [d.name for d in study.space]
+    files = [
+        write_csv(
+            out / "search.csv",
+            ["number", "tag", *dims, *names, "all", "score"],
+            (
+                [
+                    r["number"],
+                    r["tag"],
+                    *[r["reading"][d] for d in dims],
+                    *[r[n] for n in names],
+                    r["all"],
+                    r["score"],
+                ]
+                for r in rows
+            ),
+        )
+    ]
+    files.append(write_csv(
+        out / "heldout.csv", ["tag", *dims, "seeds", *names, "all", "score"],
+        ([h["tag"], *[h["reading"][d] for d in dims], s, *[v[n] for n in names], v["all"],
+          v["score"]] for h in held for s, v in h["sets"].items())))  # fmt: skip
+
+    def f(v):
+        return "–" if v is None else f"{v:.2f}"
+
+    md = [f"Search: {len(rows)} readings of {math.prod(len(d.values) for d in study.space)} "
+          f"in the space, screening seeds {study.seed}..{study.seed + study.runs - 1}, a point "
+          f"drawn at {study.need} of 4.", "",
+          "| rank | reading | score | " + " | ".join(names) + " |",
+          "|---:|---|---:|" + "---:|" * len(names)]  # fmt: skip
+    for k, r in enumerate(sorted(rows, key=lambda r: -r["score"])[:15], 1):
+        md.append(
+            f"| {k} | {r['label']} | {f(r['score'])} | " + " | ".join(f(r[n]) for n in names) + " |"
+        )
+    sets = ", ".join(f"{s}..{s + study.heldout_runs - 1}" for s in study.heldout_seeds)
+    where = "the paper sweeps' quick variants" if study.heldout_quick else "the full paper sweeps"
+    md += ["", f"Held out: seeds {sets} on {where}; score = the lowest over the "
+           f"sets; seen = above {SEEN:g} in every set.", "",
+           "| reading | score | statements seen in every set |", "|---|---:|---|"]  # fmt: skip
+    for h in held:
+        md.append(f"| {h['label']} | {f(h['score'])} | {', '.join(h['agreed']) or 'none'} |")
+    files.append(write_text(out / "search.md", "\n".join(md) + "\n"))
+    return files

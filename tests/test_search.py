@@ -1,0 +1,105 @@
+"""The search over readings: its file, its space, and a tiny search run end to end and
+resumed."""
+
+import pytest
+
+from bodyexp.experiments.search import parse_search
+from bodyexp.experiments.sweep import config_path, study_variant
+from bodyexp.model.config import SettingsError
+from bodyexp.model.tomlfile import read_toml
+
+TINY = """
+[study]
+name = "tiny-search"
+cases = ["A", "C"]
+runs = 4
+seed = 0
+trials = 3
+best = 1
+heldout_seeds = [16]
+heldout_runs = 4
+heldout_quick = true
+
+[study.worlds.straightway]
+widths = [800, 3000]
+trials = 300
+paper = "sim1"
+
+[space.lifetime_a]
+setting = "case.request_lifetime"
+values = [0, 2]
+cases = ["A"]
+
+[space.fig8_steps]
+setting = "run.steps_measure"
+values = ["streak-mean", "first-goal"]
+"""
+
+
+def test_the_shipped_search_covers_the_open_readings():
+    s = parse_search(study_variant(read_toml(config_path("search")), False, "search"))
+    settings = {d.setting for d in s.space}
+    for key in ("case.request_lifetime", "robot.decide", "adjustment.rule", "run.steps_measure",
+                "learning.distance_unit", "robot.initial_speed", "case.request_answer",
+                "robot.speed_change", "case.speaker_body", "world.name"):  # fmt: skip
+        assert key in settings, key
+    life = [d for d in s.space if d.setting == "case.request_lifetime"]
+    assert {d.cases for d in life} == {("A",), ("B",)}  # separately for A and B
+    assert all(len(d.values) >= 2 for d in s.space)
+    # the default reading is today's settings: its runs are today's runs
+    from bodyexp import Settings
+
+    point = next(p for p in s.spec(s.default, "straightway").points()
+                 if p.case.name == "A" and p.world.width == 800)  # fmt: skip
+    assert point.hash == Settings().replace(**{"world.width": 800.0}).hash
+    quick = parse_search(study_variant(read_toml(config_path("search")), True, "search"))
+    assert quick.name == "search-quick" and quick.trials < s.trials
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ('values = [0, 2]\ncases = ["A"]', None),
+    ('values = [0, "two"]\ncases = ["A"]', "case.request_lifetime"),
+    ('values = [0, 2]\ncases = ["A"]\nbogus = 1', "unknown key space.lifetime_a.bogus"),
+    ('values = [0]\ncases = ["A"]', "two or more"),
+])  # fmt: skip
+def test_a_search_file_with_an_unknown_reading_or_value_is_refused_naming_it(change, message):
+    import tomllib
+
+    text = TINY.replace('values = [0, 2]\ncases = ["A"]', change, 1)
+    if message is None:
+        parse_search(tomllib.loads(text))
+        return
+    with pytest.raises(SettingsError, match=message):
+        parse_search(tomllib.loads(text))
+
+
+def test_overlapping_seed_sets_are_refused():
+    import tomllib
+
+    with pytest.raises(SettingsError, match="must not overlap"):
+        parse_search(tomllib.loads(TINY.replace("heldout_seeds = [16]", "heldout_seeds = [2]")))
+
+
+@pytest.mark.slow
+def test_a_tiny_search_runs_resumes_and_writes_its_tables(tmp_path, capsys):
+    pytest.importorskip("optuna")
+    from bodyexp.interfaces.cli import main
+
+    f = tmp_path / "s.toml"
+    f.write_text(TINY)
+    db = tmp_path / "r.db"
+    out = tmp_path / "out"
+    argv = ["study", str(f), "--db", str(db), "--out", str(out), "--no-progress"]
+    assert main(argv) == 0
+    md = (out / "search.md").read_text()
+    assert "Search: 3 readings of 4 in the space" in md and "today's defaults" in md
+    rows = (out / "search.csv").read_text().splitlines()
+    assert len(rows) == 4 and rows[0].startswith("number,tag,lifetime_a,fig8_steps,claim1")
+    assert "Held out: seeds 16..19" in md
+    first = (out / "search.csv").read_text()
+    capsys.readouterr()
+    # the same command again: nothing is run again, the same tables
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "0 run now" in err and "reading 1 of" not in err
+    assert (out / "search.csv").read_text() == first
