@@ -44,19 +44,19 @@ from typing import Any
 
 import numpy as np
 
-from ..model.config import ANALYSIS_ONLY, SettingsError, from_dict, read_toml
+from ..model.config import ANALYSIS_ONLY, SettingsError, read_toml
 from ..model.files import write_csv, write_text
 from .claims import HOLDS, PARTLY, check_claims
 from .design import design_points
 from .points import sweep_points
 from .replication import STATEMENTS, point_runs, replication
+from .space import parse_entry
 from .store import Store
 from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec, study_variant
 
 STUDY_KEYS = ("name", "cases", "design", "runs", "seed", "heldout_runs", "heldout_seed",
               "best", "worlds", "heldout_quick")  # fmt: skip
 WORLD_KEYS = ("widths", "trials", "paper")
-FACTOR_KEYS = ("setting", "values", "cases", "worlds", "paper")
 DESIGNS = ("full", "fractional")
 #: Runs per point from which the replication probabilities are computed (a 4-run
 #: experiment drawn from fewer is too close to the runs themselves).
@@ -197,32 +197,9 @@ def parse_readings(data: dict[str, Any], source: str = "readings file") -> Readi
         raise SettingsError(f"{source}: [readings] is empty: name at least one reading")
     factors = []
     for name, e in entries.items():
-        if not isinstance(e, dict):
-            raise SettingsError(f"readings.{name} = {e!r}: expected a table with setting, values")
-        check_keys(e, FACTOR_KEYS, f"readings.{name}.", source)
-        setting, values = e.get("setting"), e.get("values")
-        if not isinstance(setting, str):
-            raise SettingsError(f"readings.{name}.setting is missing: the setting it varies")
-        if not isinstance(values, list) or len(values) != 2 or values[0] == values[1]:
-            raise SettingsError(f"readings.{name}.values = {values!r} is not allowed: two "
-                                "different values, the default reading first")  # fmt: skip
-        f_cases = tuple(e.get("cases", cases))
-        f_worlds = tuple(e.get("worlds", list(worlds)))
-        for w in f_worlds:
-            if w not in worlds:
-                raise SettingsError(f"readings.{name}.worlds: {w!r} is not allowed: one of "
-                                    f"{', '.join(worlds)}")  # fmt: skip
-        for v in values:  # each value must be a valid setting (refused here, naming it)
-            if setting == "world.name":
-                for w in f_worlds:
-                    from_dict({"world.name": v, "world.width": max(worlds[w]["widths"])})
-            else:
-                try:
-                    from_dict({setting: v})
-                except SettingsError as err:
-                    raise SettingsError(f"readings.{name}: {err}") from None
-        factors.append(Factor(name, setting, (values[0], values[1]), f_cases, f_worlds,
-                              str(e.get("paper", ""))))  # fmt: skip
+        x = parse_entry("readings", name, e, cases, worlds, source, two=True)
+        factors.append(Factor(name, x.setting, (x.values[0], x.values[1]), x.cases, x.worlds,
+                              x.paper))  # fmt: skip
     heldout_quick = st.get("heldout_quick", False)
     if not isinstance(heldout_quick, bool):
         raise SettingsError(f"study.heldout_quick = {heldout_quick!r} is not allowed: true or "

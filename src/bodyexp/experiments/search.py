@@ -47,15 +47,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..model.config import ANALYSIS_ONLY, SettingsError, from_dict
+from ..model.config import ANALYSIS_ONLY, SettingsError
 from .replication import STATEMENTS, point_runs, replication
+from .space import parse_entry
 from .store import Store
 from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec
 
 STUDY_KEYS = ("name", "cases", "runs", "seed", "trials", "sampler_seed", "need", "best",
               "heldout_seeds", "heldout_runs", "worlds", "heldout_quick")  # fmt: skip
 WORLD_KEYS = ("widths", "trials", "paper")
-FACTOR_KEYS = ("setting", "values", "cases", "worlds", "paper")
 #: A statement is seen in a held-out set when its replication probability is above this.
 SEEN = 0.5
 
@@ -193,33 +193,8 @@ def parse_search(data: dict[str, Any], source: str = "search file") -> SearchStu
         raise SettingsError(f"{source}: [space] is empty: name at least one reading")
     space = []
     for name, e in entries.items():
-        if not isinstance(e, dict):
-            raise SettingsError(f"space.{name} = {e!r}: expected a table with setting, values")
-        check_keys(e, FACTOR_KEYS, f"space.{name}.", source)
-        setting, values = e.get("setting"), e.get("values")
-        if not isinstance(setting, str):
-            raise SettingsError(f"space.{name}.setting is missing: the setting it varies")
-        if (not isinstance(values, list) or len(values) < 2
-                or len({repr(v) for v in values}) != len(values)):  # fmt: skip
-            raise SettingsError(f"space.{name}.values = {values!r} is not allowed: two or more "
-                                "different values, today's default first")  # fmt: skip
-        d_cases = tuple(e.get("cases", cases))
-        d_worlds = tuple(e.get("worlds", list(worlds)))
-        for w in d_worlds:
-            if w not in worlds:
-                raise SettingsError(f"space.{name}.worlds: {w!r} is not allowed: one of "
-                                    f"{', '.join(worlds)}")  # fmt: skip
-        for v in values:  # every value a valid setting, refused here naming it
-            try:
-                if setting == "world.name":
-                    for w in d_worlds:
-                        from_dict({"world.name": v, "world.width": max(worlds[w]["widths"])})
-                else:
-                    from_dict({setting: v})
-            except SettingsError as err:
-                raise SettingsError(f"space.{name}: {err}") from None
-        space.append(Dimension(name, setting, tuple(values), d_cases, d_worlds,
-                               str(e.get("paper", ""))))  # fmt: skip
+        x = parse_entry("space", name, e, cases, worlds, source)
+        space.append(Dimension(x.name, x.setting, x.values, x.cases, x.worlds, x.paper))
     study = SearchStudy(str(st.get("name", "search")), list(cases), worlds, space, **ints,
                         heldout_seeds=list(seeds), heldout_quick=quick)  # fmt: skip
     for world in worlds:  # the defaults' sweeps are valid before anything runs

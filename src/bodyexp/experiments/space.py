@@ -1,0 +1,58 @@
+"""One open reading of a study file: a setting and the values it may take, for some
+cases and worlds, with the paper's words it reads; parsed and checked in one place for
+the readings study and the search."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from ..model.config import SettingsError, from_dict
+from .sweep import check_keys
+
+ENTRY_KEYS = ("setting", "values", "cases", "worlds", "paper")
+
+
+@dataclass(frozen=True)
+class Entry:
+    name: str
+    setting: str
+    values: tuple[Any, ...]
+    cases: tuple[str, ...]
+    worlds: tuple[str, ...]
+    paper: str = ""
+
+
+def parse_entry(section: str, name: str, e: Any, cases: list[str],
+                worlds: dict[str, dict[str, Any]], source: str,
+                two: bool = False) -> Entry:  # fmt: skip
+    """``[section.name]`` of a study file; ``two``: exactly two values (a two-level
+    factor), else two or more. Every value must be a valid setting, refused naming it."""
+    where = f"{section}.{name}"
+    if not isinstance(e, dict):
+        raise SettingsError(f"{where} = {e!r}: expected a table with setting, values")
+    check_keys(e, ENTRY_KEYS, f"{where}.", source)
+    setting, values = e.get("setting"), e.get("values")
+    if not isinstance(setting, str):
+        raise SettingsError(f"{where}.setting is missing: the setting it varies")
+    if (not isinstance(values, list) or len(values) < 2 or (two and len(values) != 2)
+            or len({repr(v) for v in values}) != len(values)):  # fmt: skip
+        count = "two" if two else "two or more"
+        raise SettingsError(f"{where}.values = {values!r} is not allowed: {count} different "
+                            "values, today's default first")  # fmt: skip
+    e_cases = tuple(e.get("cases", cases))
+    e_worlds = tuple(e.get("worlds", list(worlds)))
+    for w in e_worlds:
+        if w not in worlds:
+            raise SettingsError(f"{where}.worlds: {w!r} is not allowed: one of "
+                                f"{', '.join(worlds)}")  # fmt: skip
+    for v in values:
+        try:
+            if setting == "world.name":
+                for w in e_worlds:
+                    from_dict({"world.name": v, "world.width": max(worlds[w]["widths"])})
+            else:
+                from_dict({setting: v})
+        except SettingsError as err:
+            raise SettingsError(f"{where}: {err}") from None
+    return Entry(name, setting, tuple(values), e_cases, e_worlds, str(e.get("paper", "")))
