@@ -359,6 +359,7 @@ def _file_format(module) -> str:
 def register(sub) -> None:
     from ...experiments import beyond as beyond_module
     from ...experiments import readings as readings_module
+    from ...experiments import search as search_module
     from ...experiments import study as study_module
     from ...experiments import sweep as sweep_module
 
@@ -413,14 +414,20 @@ def register(sub) -> None:
             "paper sweeps with held-out seeds; it writes screening.csv, heldout.csv, "
             "effects.csv, readings.json, readings.md and effects.png/.svg. A scenes study "
             "(shipped: beyond) runs cases and the ORCA baseline in scenes of more robots and "
-            "writes <name>.csv, <name>.md and <name>.png/.svg with 95% intervals. The file "
-            "formats:"
+            "writes <name>.csv, <name>.md and <name>.png/.svg with 95% intervals. A search "
+            "(shipped: search; extra bodyexp[search]) lets Optuna propose readings over "
+            "every open reading, scores each as the paper's 4-run experiment, then holds "
+            "out the best; it writes search.csv, heldout.csv and search.md, and resumes "
+            "where it stopped. Every shipped study has a --quick variant of under a minute. "
+            "The file formats:"
         ),
         epilog=_file_format(study_module)
         + "\n\nA readings file:\n\n"
         + _file_format(readings_module)
         + "\n\nA scenes file:\n\n"
-        + _file_format(beyond_module),
+        + _file_format(beyond_module)
+        + "\n\nA search file:\n\n"
+        + _file_format(search_module),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("file", metavar="FILE.toml", help="study file, or the name of a shipped one")
