@@ -120,6 +120,19 @@ def test_study_scenes_and_learning_figures_are_legible(checked, tmp_path):
     assert checked[0] == ["s", "beyond", "learning", "requests"]
 
 
+def test_the_replication_figure_is_legible(checked, tmp_path):
+    from bodyexp.experiments.replication import STATEMENTS
+    from bodyexp.views.figures import plot_replication
+
+    rng = np.random.default_rng(1)
+    held = [{"label": label, "sets": {seed: {**{n: float(rng.uniform()) for n in STATEMENTS},
+                                             "score": 0.4, "all": 0.0} for seed in (16, 32)}}
+            for label in ("today's defaults", "lifetime_a=2, lifetime_b=2, decide=every-cycle, "
+                          "request_answer=once, speed_change=every-step")]  # fmt: skip
+    plot_replication(held, tmp_path, "search")
+    assert checked[0] == ["search-replication"]
+
+
 @pytest.mark.parametrize(("scenario", "width", "robots"),
                          [("straightway", 800, 0), ("crossroad", 1200, 0), ("circle-6", 1500, 8),
                           ("straightway", 3000, 4)])  # fmt: skip

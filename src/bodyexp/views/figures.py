@@ -246,3 +246,37 @@ def plot_beyond(rows: list[dict[str, Any]], out: Path, name: str) -> list[Path]:
     paths = save_figure(fig, out, name)
     plt.close(fig)
     return paths
+
+
+def plot_replication(held: list[dict[str, Any]], out: Path, name: str) -> list[Path]:
+    """The replication probability of each of the paper's statements per held-out reading
+    and seed set (bars; docs/readings.md); PNG and SVG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..experiments.replication import STATEMENTS
+
+    names = list(STATEMENTS)
+    bars = [(h["label"], seed, v) for h in held for seed, v in h["sets"].items()]
+    fig, ax = plt.subplots(figsize=(max(8.0, 0.9 * len(names) + 0.25 * len(bars)), 4.6))
+    width = 0.8 / max(1, len(bars))
+    x = np.arange(len(names))
+    for k, (label, seed, v) in enumerate(bars):
+        ys = [np.nan if v[n] is None else v[n] for n in names]
+        short = label if len(label) <= 60 else label[:57] + "..."
+        ax.bar(x + (k - (len(bars) - 1) / 2) * width, ys, width,
+               label=f"{short} (seeds from {seed}): score {v['score']:.2f}")  # fmt: skip
+    ax.axhline(0.5, color="grey", lw=0.8, ls=":")
+    ax.set_xticks(x, names, rotation=90, fontsize=8)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("replication probability\n(share of 4-run experiments)")
+    ax.set_title(f"{name}: how likely the paper's 4-run experiment shows each statement",
+                 fontsize=10)  # fmt: skip
+    ax.grid(alpha=0.3, axis="y")
+    legend_outside(ax, fontsize=7)
+    fig.tight_layout()
+    paths = save_figure(fig, out, f"{name}-replication")
+    plt.close(fig)
+    return paths

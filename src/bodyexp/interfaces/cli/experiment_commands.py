@@ -257,7 +257,10 @@ def _search(data: dict, path: Path, args: argparse.Namespace) -> int:
         held = sr.heldout_rows(store, study, picked)
     finally:
         store.close()
+    from ...views.figures import plot_replication
+
     files = sr.write_tables(study, rows, held, out)
+    files = [*files[:-1], *plot_replication(held, out, study.name), files[-1]]
     for f in files:
         print(f"wrote {f}", file=sys.stderr)
     print(files[-1].read_text())
