@@ -87,7 +87,7 @@ def test_a_tiny_search_runs_resumes_and_writes_its_tables(tmp_path, capsys):
 
     f = tmp_path / "s.toml"
     f.write_text(TINY)
-    db = tmp_path / "r.db"
+    db = tmp_path / "new" / "folder" / "r.db"  # made as needed, for the search's state too
     out = tmp_path / "out"
     argv = ["study", str(f), "--db", str(db), "--out", str(out), "--no-progress"]
     assert main(argv) == 0
@@ -103,3 +103,17 @@ def test_a_tiny_search_runs_resumes_and_writes_its_tables(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "0 run now" in err and "reading 1 of" not in err
     assert (out / "search.csv").read_text() == first
+
+
+@pytest.mark.slow
+def test_a_damaged_search_state_is_refused_naming_it(tmp_path, capsys):
+    pytest.importorskip("optuna")
+    from bodyexp.interfaces.cli import main
+
+    f = tmp_path / "s.toml"
+    f.write_text(TINY)
+    db = tmp_path / "r.db"
+    (tmp_path / "r.db.search.sqlite").write_bytes(b"not a database" * 100)
+    assert main(["study", str(f), "--db", str(db), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "r.db.search.sqlite cannot be used" in err and "Traceback" not in err

@@ -228,13 +228,23 @@ def search(study: SearchStudy, store_path: str | Path, run,
     to stop with. Returns (0 or that code, every reading evaluated: its values, tag and
     scores)."""
     optuna = _optuna()
-    storage = f"sqlite:///{Path(f'{store_path}.search.sqlite').resolve()}"
+    state = Path(f"{store_path}.search.sqlite").resolve()
+    try:
+        state.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise SettingsError(f"the search's state {state} cannot be made: {e.strerror}") from None
+    storage = f"sqlite:///{state}"
     names = {d.name: d for d in study.space}
 
     def load(seed: int):
         sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(10, study.trials))
-        return optuna.create_study(study_name=study.name, storage=storage, sampler=sampler,
-                                   direction="maximize", load_if_exists=True)  # fmt: skip
+        try:
+            return optuna.create_study(study_name=study.name, storage=storage, sampler=sampler,
+                                       direction="maximize", load_if_exists=True)  # fmt: skip
+        except Exception as e:  # a damaged or foreign state file: SQLAlchemy's, Optuna's errors
+            raise SettingsError(f"the search's state {state} cannot be used ({type(e).__name__}"
+                                "): remove it to start the search afresh, or give another "
+                                "--db") from None  # fmt: skip
 
     opt = load(study.sampler_seed)
     if not any(t.state == optuna.trial.TrialState.COMPLETE for t in opt.trials):
