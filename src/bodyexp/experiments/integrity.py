@@ -194,7 +194,7 @@ def records(blob: Any, run_id: int, trials: int, robots: int,
                        "robots")  # fmt: skip
     limit = trials * 8 + 4096  # the widest column, and its header
     for info in infos:
-        if info.file_size > limit or info.compress_size > limit + 1024:
+        if info.file_size > limit or info.compress_size > limit * 1.01 + 1024:
             raise BadValue(f"{where(t, run_id, c)}: column {info.filename[:-4]} holds more than "
                            f"the run's {trials} trials")  # fmt: skip
     out: dict[str, np.ndarray] = {}
