@@ -14,6 +14,7 @@ pytest.importorskip("pettingzoo")
 @pytest.mark.parametrize(("case", "scenario", "width", "robots"),
                          [("A", "straightway", 800, 0), ("B", "crossroad", 1200, 0),
                           ("C", "straightway", 1500, 0), ("A", "circle-6", 1500, 4)])  # fmt: skip
+@pytest.mark.slow
 def test_the_batched_world_equals_single_envs(case, scenario, width, robots):
     from bodyexp.interfaces.env import parallel_env
 
@@ -63,6 +64,7 @@ def test_the_batched_world_equals_single_envs(case, scenario, width, robots):
     assert (batch.status[done] == RUNNING).all() and (batch.steps[done] == 0).all()
 
 
+@pytest.mark.slow
 def test_bad_batches_and_actions_are_refused():
     s = Settings()
     with pytest.raises(ValueError, match="batch = 0"):

@@ -136,6 +136,7 @@ def test_the_replication_figure_is_legible(checked, tmp_path):
 @pytest.mark.parametrize(("scenario", "width", "robots"),
                          [("straightway", 800, 0), ("crossroad", 1200, 0), ("circle-6", 1500, 8),
                           ("straightway", 3000, 4)])  # fmt: skip
+@pytest.mark.slow
 def test_animation_frames_are_legible(scenario, width, robots):
     from bodyexp.model.replay import replay
     from bodyexp.views.animate import figure
