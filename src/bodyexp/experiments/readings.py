@@ -50,13 +50,12 @@ from .claims import HOLDS, PARTLY, check_claims
 from .design import design_points
 from .points import sweep_points
 from .replication import STATEMENTS, point_runs, replication
-from .space import parse_entry
+from .space import parse_entry, parse_worlds, simulations
 from .store import Store
 from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec, study_variant
 
 STUDY_KEYS = ("name", "cases", "design", "runs", "seed", "heldout_runs", "heldout_seed",
               "best", "worlds", "heldout_quick")  # fmt: skip
-WORLD_KEYS = ("widths", "trials", "paper")
 DESIGNS = ("full", "fractional")
 #: Runs per point from which the replication probabilities are computed (a 4-run
 #: experiment drawn from fewer is too close to the runs themselves).
@@ -162,15 +161,7 @@ class ReadingsStudy:
 def parse_readings(data: dict[str, Any], source: str = "readings file") -> ReadingsStudy:
     check_keys(data, ("study", "readings"), "", source)
     st = check_keys(data.get("study", {}), STUDY_KEYS, "study.", source)
-    worlds = st.get("worlds", {})
-    if not isinstance(worlds, dict) or not worlds:
-        raise SettingsError(f"{source}: study.worlds is missing (e.g. [study.worlds.straightway])")
-    for world, w in worlds.items():
-        check_keys(w, WORLD_KEYS, f"study.worlds.{world}.", source)
-        if "paper" not in w:
-            raise SettingsError(f"{source}: study.worlds.{world}.paper is missing: the shipped "
-                                "sweep of the held-out runs (sim1, sim2)")  # fmt: skip
-        config_path(w["paper"])  # refused here when it is not a sweep
+    worlds = parse_worlds(st, source)
     cases = st.get("cases", ["A", "B", "C"])
     design = st.get("design", "fractional")
     if design not in DESIGNS:
@@ -256,21 +247,7 @@ def _points(store: Store, study: ReadingsStudy, reading: Reading, world: str, he
 
 
 def _sims(study: ReadingsStudy) -> tuple[str | None, str | None]:
-    """The worlds checked as Simulation 1 and 2: by their held-out sweep (sim1, sim2) or
-    name (straightway, crossroad), else in the order of the file."""
-    worlds = list(study.worlds)
-
-    def find(paper: str, name: str) -> str | None:
-        return next((w for w, d in study.worlds.items() if d["paper"] == paper or w == name),
-                    None)  # fmt: skip
-
-    sim1, sim2 = find("sim1", "straightway"), find("sim2", "crossroad")
-    rest = [w for w in worlds if w not in (sim1, sim2)]
-    if sim1 is None and rest:
-        sim1 = rest.pop(0)
-    if sim2 is None and rest:
-        sim2 = rest.pop(0)
-    return sim1, sim2
+    return simulations(study.worlds)
 
 
 def verdicts(store: Store, study: ReadingsStudy, reading: Reading, heldout: bool) -> dict:

@@ -49,27 +49,14 @@ from typing import Any
 
 from ..model.config import ANALYSIS_ONLY, SettingsError
 from .replication import STATEMENTS, point_runs, replication
-from .space import parse_entry
+from .space import Entry, parse_entry, parse_worlds, simulations
 from .store import Store
 from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec
 
 STUDY_KEYS = ("name", "cases", "runs", "seed", "trials", "sampler_seed", "need", "best",
               "heldout_seeds", "heldout_runs", "worlds", "heldout_quick")  # fmt: skip
-WORLD_KEYS = ("widths", "trials", "paper")
 #: A statement is seen in a held-out set when its replication probability is above this.
 SEEN = 0.5
-
-
-@dataclass(frozen=True)
-class Dimension:
-    """One reading of the search: a setting and the values it may take."""
-
-    name: str
-    setting: str
-    values: tuple[Any, ...]
-    cases: tuple[str, ...]
-    worlds: tuple[str, ...]
-    paper: str = ""
 
 
 @dataclass
@@ -77,7 +64,7 @@ class SearchStudy:
     name: str
     cases: list[str]
     worlds: dict[str, dict[str, Any]]
-    space: list[Dimension]
+    space: list[Entry]
     runs: int
     seed: int
     trials: int
@@ -143,9 +130,8 @@ class SearchStudy:
         return {d.name: d.values[0] for d in self.space}
 
     def sims(self) -> tuple[str | None, str | None]:
-        """The worlds judged as Simulation 1 and 2 (by their held-out sweep)."""
-        by = {w["paper"]: name for name, w in self.worlds.items()}
-        return by.get("sim1"), by.get("sim2")
+        """The worlds judged as Simulation 1 and 2."""
+        return simulations(self.worlds)
 
 
 def is_search_file(data: dict[str, Any]) -> bool:
@@ -155,14 +141,7 @@ def is_search_file(data: dict[str, Any]) -> bool:
 def parse_search(data: dict[str, Any], source: str = "search file") -> SearchStudy:
     check_keys(data, ("study", "space"), "", source)
     st = check_keys(data.get("study", {}), STUDY_KEYS, "study.", source)
-    worlds = st.get("worlds", {})
-    if not isinstance(worlds, dict) or not worlds:
-        raise SettingsError(f"{source}: study.worlds is missing (e.g. [study.worlds.straightway])")
-    for world, w in worlds.items():
-        check_keys(w, WORLD_KEYS, f"study.worlds.{world}.", source)
-        if w.get("paper") not in ("sim1", "sim2"):
-            raise SettingsError(f"{source}: study.worlds.{world}.paper = {w.get('paper')!r} is "
-                                "not allowed: sim1 or sim2 (the held-out sweep)")  # fmt: skip
+    worlds = parse_worlds(st, source)
     ints = {}
     for key, default, lo, hi in (("runs", 8, 4, 10_000), ("seed", 0, 0, 2**62),
                                  ("trials", 40, 1, 10_000), ("sampler_seed", 0, 0, 2**31),
@@ -193,8 +172,7 @@ def parse_search(data: dict[str, Any], source: str = "search file") -> SearchStu
         raise SettingsError(f"{source}: [space] is empty: name at least one reading")
     space = []
     for name, e in entries.items():
-        x = parse_entry("space", name, e, cases, worlds, source)
-        space.append(Dimension(x.name, x.setting, x.values, x.cases, x.worlds, x.paper))
+        space.append(parse_entry("space", name, e, cases, worlds, source))
     study = SearchStudy(str(st.get("name", "search")), list(cases), worlds, space, **ints,
                         heldout_seeds=list(seeds), heldout_quick=quick)  # fmt: skip
     for world in worlds:  # the defaults' sweeps are valid before anything runs

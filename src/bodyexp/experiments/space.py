@@ -8,9 +8,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..model.config import SettingsError, from_dict
-from .sweep import check_keys
+from .sweep import check_keys, config_path
 
 ENTRY_KEYS = ("setting", "values", "cases", "worlds", "paper")
+WORLD_KEYS = ("widths", "trials", "paper")
 
 
 @dataclass(frozen=True)
@@ -56,3 +57,34 @@ def parse_entry(section: str, name: str, e: Any, cases: list[str],
         except SettingsError as err:
             raise SettingsError(f"{where}: {err}") from None
     return Entry(name, setting, tuple(values), e_cases, e_worlds, str(e.get("paper", "")))
+
+
+def parse_worlds(st: dict[str, Any], source: str) -> dict[str, dict[str, Any]]:
+    """``[study.worlds.*]`` of a study file: the screening widths and budget of each world
+    and ``paper``, the shipped sweep (sim1, sim2) its held-out runs use."""
+    worlds = st.get("worlds", {})
+    if not isinstance(worlds, dict) or not worlds:
+        raise SettingsError(f"{source}: study.worlds is missing (e.g. [study.worlds.straightway])")
+    for world, w in worlds.items():
+        check_keys(w, WORLD_KEYS, f"study.worlds.{world}.", source)
+        if "paper" not in w:
+            raise SettingsError(f"{source}: study.worlds.{world}.paper is missing: the shipped "
+                                "sweep of the held-out runs (sim1, sim2)")  # fmt: skip
+        config_path(w["paper"])  # refused here when it is not a sweep
+    return worlds
+
+
+def simulations(worlds: dict[str, dict[str, Any]]) -> tuple[str | None, str | None]:
+    """The worlds judged as Simulation 1 and 2: by their held-out sweep (sim1, sim2) or
+    name (straightway, crossroad), else in the order of the file."""
+
+    def find(paper: str, name: str) -> str | None:
+        return next((w for w, d in worlds.items() if d["paper"] == paper or w == name), None)
+
+    sim1, sim2 = find("sim1", "straightway"), find("sim2", "crossroad")
+    rest = [w for w in worlds if w not in (sim1, sim2)]
+    if sim1 is None and rest:
+        sim1 = rest.pop(0)
+    if sim2 is None and rest:
+        sim2 = rest.pop(0)
+    return sim1, sim2
