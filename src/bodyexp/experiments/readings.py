@@ -50,9 +50,9 @@ from .claims import HOLDS, PARTLY, check_claims
 from .design import design_points
 from .points import sweep_points
 from .replication import STATEMENTS, point_runs, replication
-from .space import parse_entry, parse_worlds, simulations
+from .space import parse_entry, parse_worlds, simulations, sweep_of
 from .store import Store
-from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec, study_variant
+from .sweep import SweepSpec, check_keys, study_variant
 
 STUDY_KEYS = ("name", "cases", "design", "runs", "seed", "heldout_runs", "heldout_seed",
               "best", "worlds", "heldout_quick")  # fmt: skip
@@ -111,42 +111,26 @@ class ReadingsStudy:
     def simulated(self) -> list[Factor]:
         return [f for f in self.factors if not f.analysis]
 
-    def changes(self, reading: Reading, world: str) -> tuple[dict[str, Any], dict[str, Any]]:
-        """(settings for every case, per-case overrides) of ``reading`` in ``world``."""
-        common: dict[str, Any] = {}
-        per_case: dict[str, dict[str, Any]] = {}
-        for f, lv in zip(self.factors, reading.levels, strict=True):
-            if world not in f.worlds:
-                continue
-            if set(self.cases) <= set(f.cases):
-                common[f.setting] = f.values[lv]
-            else:
-                for c in f.cases:
-                    per_case.setdefault(c, {})[f.setting] = f.values[lv]
-        return common, {f"case.name={c}": d for c, d in per_case.items()}
-
     def spec(self, reading: Reading, world: str, *, heldout: bool) -> SweepSpec:
         """The sweep of ``reading`` in ``world``: the screening grid, or the full paper
         sweep with the held-out seeds."""
-        common, overrides = self.changes(reading, world)
-        w = self.worlds[world]
-        scenario = common.pop("world.name", world)
+        chosen = [(f, f.values[lv]) for f, lv in zip(self.factors, reading.levels, strict=True)]
+        source = f"readings study {self.name}"
         if heldout:
-            paper = load_spec(config_path(w["paper"]), quick=self.heldout_quick)
-            sweep = {"name": f"{self.name}/heldout/r{reading.number}/{world}",
-                     "world": scenario, "widths": paper.axes["world.width"],
-                     "cases": self.cases, "runs": self.heldout_runs, "seed": self.heldout_seed,
-                     "trials": paper.settings.get("run.trials", 30000)}  # fmt: skip
-        else:
-            sweep = {"name": f"{self.name}/screening/r{reading.number}/{world}",
-                     "world": scenario, "widths": w["widths"], "cases": self.cases,
-                     "runs": self.runs, "seed": self.seed}  # fmt: skip
-            if "trials" in w:
-                sweep["trials"] = w["trials"]
-        for sel in list(overrides):
-            overrides[sel].pop("world.name", None)
-        return parse_spec({"sweep": sweep, "settings": common, "overrides": overrides},
-                          source=f"readings study {self.name}")  # fmt: skip
+            return sweep_of(f"{self.name}/heldout/r{reading.number}/{world}", chosen, world,
+                            self.cases, self.worlds[world], self.heldout_runs,
+                            self.heldout_seed, paper=True, quick=self.heldout_quick,
+                            source=source)  # fmt: skip
+        return sweep_of(
+            f"{self.name}/screening/r{reading.number}/{world}",
+            chosen,
+            world,
+            self.cases,
+            self.worlds[world],
+            self.runs,
+            self.seed,
+            source=source,
+        )
 
     def screening_specs(self) -> list[SweepSpec]:
         """Every sweep of the screening (a reading's analysis factors share its runs)."""
@@ -231,19 +215,8 @@ def is_readings_file(data: dict[str, Any]) -> bool:
 # --- reading the results ---------------------------------------------------------------
 
 
-def _measured(study: ReadingsStudy, reading: Reading, world: str, heldout: bool) -> SweepSpec:
-    """The sweep of ``reading`` in ``world`` with its analysis readings (Fig. 8's measure)."""
-    spec = study.spec(reading, world, heldout=heldout)
-    measure = {f.setting: f.values[lv] for f, lv in zip(study.factors, reading.levels,
-                                                       strict=True) if f.analysis}  # fmt: skip
-    if measure:
-        spec = SweepSpec(spec.name, spec.axes, spec.runs, spec.seed,
-                         {**spec.settings, **measure}, spec.overrides)  # fmt: skip
-    return spec
-
-
 def _points(store: Store, study: ReadingsStudy, reading: Reading, world: str, heldout: bool):
-    return sweep_points(store, _measured(study, reading, world, heldout))
+    return sweep_points(store, study.spec(reading, world, heldout=heldout))
 
 
 def _sims(study: ReadingsStudy) -> tuple[str | None, str | None]:
@@ -268,8 +241,8 @@ def verdicts(store: Store, study: ReadingsStudy, reading: Reading, heldout: bool
                         for w, pts in ((sim1, p1), (sim2, p2)) if pts for p in pts}  # fmt: skip
     runs = min((p.runs for pts in (p1, p2) if pts for p in pts), default=0)
     if runs >= REPLICATION_MIN_RUNS:  # the paper's 4-run experiment, drawn from these runs
-        r1 = point_runs(store, _measured(study, reading, sim1, heldout)) if sim1 else None
-        r2 = point_runs(store, _measured(study, reading, sim2, heldout)) if sim2 else None
+        r1 = point_runs(store, study.spec(reading, sim1, heldout=heldout)) if sim1 else None
+        r2 = point_runs(store, study.spec(reading, sim2, heldout=heldout)) if sim2 else None
         for need in (3, 4):
             probs = replication(r1, r2, need=need, seed=reading.number)
             for name, v in probs.items():

@@ -47,11 +47,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..model.config import ANALYSIS_ONLY, SettingsError
+from ..model.config import SettingsError
 from .replication import STATEMENTS, point_runs, replication
-from .space import Entry, parse_entry, parse_worlds, simulations
+from .space import Entry, parse_entry, parse_worlds, simulations, sweep_of
 from .store import Store
-from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec
+from .sweep import SweepSpec, check_keys
 
 STUDY_KEYS = ("name", "cases", "runs", "seed", "trials", "sampler_seed", "need", "best",
               "heldout_seeds", "heldout_runs", "worlds", "heldout_quick")  # fmt: skip
@@ -83,41 +83,15 @@ class SearchStudy:
     def spec(self, reading: dict[str, Any], world: str, seed: int | None = None) -> SweepSpec:
         """The sweep of ``reading`` in ``world``: the screening grid, or (``seed``) the
         full paper sweep of that world with the held-out seeds from ``seed``."""
-        common: dict[str, Any] = {}
-        per_case: dict[str, dict[str, Any]] = {}
-        for d in self.space:
-            if world not in d.worlds:
-                continue
-            value = reading[d.name]
-            if set(self.cases) <= set(d.cases):
-                common[d.setting] = value
-            else:
-                for c in d.cases:
-                    per_case.setdefault(c, {})[d.setting] = value
         w = self.worlds[world]
-        scenario = common.pop("world.name", world)
+        chosen = [(d, reading[d.name]) for d in self.space]
         tag = self.tag(reading)
         if seed is None:
-            sweep = {"name": f"{self.name}/{tag}/{world}", "world": scenario,
-                     "widths": w["widths"], "cases": self.cases, "runs": self.runs,
-                     "seed": self.seed}  # fmt: skip
-            if "trials" in w:
-                sweep["trials"] = w["trials"]
-        else:
-            paper = load_spec(config_path(w["paper"]), quick=self.heldout_quick)
-            sweep = {"name": f"{self.name}/heldout-{seed}/{tag}/{world}", "world": scenario,
-                     "widths": paper.axes["world.width"], "cases": self.cases,
-                     "runs": self.heldout_runs, "seed": seed,
-                     "trials": paper.settings.get("run.trials", 30000)}  # fmt: skip
-        analysis = {k: v for k, v in common.items() if k in ANALYSIS_ONLY}
-        simulated = {k: v for k, v in common.items() if k not in ANALYSIS_ONLY}
-        overrides = {f"case.name={c}": d for c, d in per_case.items()}
-        spec = parse_spec({"sweep": sweep, "settings": simulated, "overrides": overrides},
-                          source=f"search {self.name}")  # fmt: skip
-        if analysis:  # read from the same runs
-            spec = SweepSpec(spec.name, spec.axes, spec.runs, spec.seed,
-                             {**spec.settings, **analysis}, spec.overrides)  # fmt: skip
-        return spec
+            return sweep_of(f"{self.name}/{tag}/{world}", chosen, world, self.cases, w,
+                            self.runs, self.seed, source=f"search {self.name}")  # fmt: skip
+        return sweep_of(f"{self.name}/heldout-{seed}/{tag}/{world}", chosen, world, self.cases,
+                        w, self.heldout_runs, seed, paper=True, quick=self.heldout_quick,
+                        source=f"search {self.name}")  # fmt: skip
 
     def tag(self, reading: dict[str, Any]) -> str:
         """A short, stable name of a reading's simulated values (its sweeps' names)."""

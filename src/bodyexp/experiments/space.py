@@ -7,8 +7,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from ..model.config import SettingsError, from_dict
-from .sweep import check_keys, config_path
+from ..model.config import ANALYSIS_ONLY, SettingsError, from_dict
+from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec
 
 ENTRY_KEYS = ("setting", "values", "cases", "worlds", "paper")
 WORLD_KEYS = ("widths", "trials", "paper")
@@ -88,3 +88,47 @@ def simulations(worlds: dict[str, dict[str, Any]]) -> tuple[str | None, str | No
     if sim2 is None and rest:
         sim2 = rest.pop(0)
     return sim1, sim2
+
+
+def sweep_of(name: str, chosen: list[tuple[Any, Any]], world: str, cases: list[str],
+             w: dict[str, Any], runs: int, seed: int, *, paper: bool = False,
+             quick: bool = False, source: str = "study") -> SweepSpec:  # fmt: skip
+    """The sweep ``name`` of one reading in ``world``: ``chosen`` pairs each entry (with
+    ``setting``, ``cases``, ``worlds``) with its value. A value for every case is a
+    setting, one for some cases an override of those; ``world.name`` picks the scenario;
+    the settings that only read stored runs (``run.steps_measure``) are added to the
+    sweep's settings. The grid: the screening widths and budget of ``w``, or (``paper``)
+    those of its paper sweep (its ``[quick]`` variant with ``quick``); ``runs`` seeds from
+    ``seed``."""
+    common: dict[str, Any] = {}
+    per_case: dict[str, dict[str, Any]] = {}
+    for entry, value in chosen:
+        if world not in entry.worlds:
+            continue
+        if set(cases) <= set(entry.cases):
+            common[entry.setting] = value
+        else:
+            for c in entry.cases:
+                per_case.setdefault(c, {})[entry.setting] = value
+    scenario = common.pop("world.name", world)
+    for changes in per_case.values():
+        changes.pop("world.name", None)
+    sweep: dict[str, Any] = {"name": name, "world": scenario, "cases": cases, "runs": runs,
+                             "seed": seed}  # fmt: skip
+    if paper:
+        spec = load_spec(config_path(w["paper"]), quick=quick)
+        sweep["widths"] = spec.axes["world.width"]
+        sweep["trials"] = spec.settings.get("run.trials", 30000)
+    else:
+        sweep["widths"] = w["widths"]
+        if "trials" in w:
+            sweep["trials"] = w["trials"]
+    analysis = {k: v for k, v in common.items() if k in ANALYSIS_ONLY}
+    simulated = {k: v for k, v in common.items() if k not in ANALYSIS_ONLY}
+    overrides = {f"case.name={c}": d for c, d in per_case.items()}
+    spec = parse_spec({"sweep": sweep, "settings": simulated, "overrides": overrides},
+                      source=source)  # fmt: skip
+    if analysis:  # read from the same runs
+        spec = SweepSpec(spec.name, spec.axes, spec.runs, spec.seed,
+                         {**spec.settings, **analysis}, spec.overrides)  # fmt: skip
+    return spec
