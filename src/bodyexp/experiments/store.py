@@ -414,23 +414,25 @@ class Store:
         return {name: self._checked(integrity.sweep_spec, name, spec, created)
                 for name, spec, created in rows}  # fmt: skip
 
-    def _members(self) -> list[tuple[str, str, int]]:
-        """Every row of sweep_runs, checked: (sweep, settings hash, seed), the sweep one
-        of the database's."""
-        names = set(self.sweeps())  # the sweeps checked first: a reference is checked after
+    def _members(self, sweep: str | None = None) -> list[tuple[str, str, int]]:
+        """The rows of sweep_runs (of one sweep, or all), checked: (sweep, settings hash,
+        seed); with all, each must name a sweep of the database (the sweeps are checked
+        first: a reference is checked after what it refers to)."""
+        names = set(self.sweeps()) if sweep is None else None
+        sql = "SELECT rowid, sweep, settings_hash, seed FROM sweep_runs"
+        rows = self.db.execute(sql + (" WHERE sweep = ?" if sweep is not None else "")
+                               + " ORDER BY rowid", () if sweep is None else (sweep,))  # fmt: skip
         out = []
-        for rowid, sweep, h, seed in self.db.execute(
-            "SELECT rowid, sweep, settings_hash, seed FROM sweep_runs ORDER BY rowid"
-        ):
-            if sweep not in names:
+        for rowid, name, h, seed in rows:
+            if names is not None and name not in names:
                 raise StoreError(f"{self.path}: table sweep_runs, row {rowid}, column sweep: "
-                                 f"{repr(sweep)[:40]} is not a sweep of this database")  # fmt: skip
-            out.append((sweep, *self._checked(integrity.sweep_member, rowid, h, seed)))
+                                 f"{repr(name)[:40]} is not a sweep of this database")  # fmt: skip
+            out.append((name, *self._checked(integrity.sweep_member, rowid, h, seed)))
         return out
 
     def sweep_keys(self, name: str) -> set[tuple[str, int]]:
         """(settings hash, seed) of every run of sweep ``name`` (stored or not)."""
-        return {(h, seed) for sweep, h, seed in self._members() if sweep == name}
+        return {(h, seed) for _, h, seed in self._members(name)}
 
     def memberships(self) -> dict[int, list[str]]:
         """Run id -> the sweeps it belongs to, in the order they were recorded."""
