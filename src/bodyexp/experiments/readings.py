@@ -50,7 +50,7 @@ from .claims import HOLDS, PARTLY, check_claims
 from .design import design_points
 from .points import sweep_points
 from .replication import STATEMENTS, point_runs, replication
-from .space import parse_entry, parse_worlds, simulations, sweep_of
+from .space import flag, parse_entry, parse_worlds, simulations, sweep_of
 from .store import Store
 from .sweep import SweepSpec, check_keys, study_variant
 
@@ -175,10 +175,7 @@ def parse_readings(data: dict[str, Any], source: str = "readings file") -> Readi
         x = parse_entry("readings", name, e, cases, worlds, source, two=True)
         factors.append(Factor(name, x.setting, (x.values[0], x.values[1]), x.cases, x.worlds,
                               x.paper))  # fmt: skip
-    heldout_quick = st.get("heldout_quick", False)
-    if not isinstance(heldout_quick, bool):
-        raise SettingsError(f"study.heldout_quick = {heldout_quick!r} is not allowed: true or "
-                            "false")  # fmt: skip
+    heldout_quick = flag(st, "heldout_quick")
     study = ReadingsStudy(str(st.get("name", "readings")), list(cases), worlds, factors, design,
                           **ints, heldout_quick=heldout_quick)  # fmt: skip
     sim = [i for i, f in enumerate(factors) if not f.analysis]

@@ -49,7 +49,7 @@ from typing import Any
 
 from ..model.config import SettingsError
 from .replication import STATEMENTS, point_runs, replication
-from .space import Entry, parse_entry, parse_worlds, simulations, sweep_of
+from .space import Entry, flag, parse_entry, parse_worlds, simulations, sweep_of
 from .store import Store
 from .sweep import SweepSpec, check_keys
 
@@ -137,9 +137,7 @@ def parse_search(data: dict[str, Any], source: str = "search file") -> SearchStu
     if any(a[1] > b[0] for a, b in itertools.pairwise(spans)):
         raise SettingsError(f"study.heldout_seeds = {seeds!r} is not allowed: the screening "
                             "and held-out seed sets must not overlap")  # fmt: skip
-    quick = st.get("heldout_quick", False)
-    if not isinstance(quick, bool):
-        raise SettingsError(f"study.heldout_quick = {quick!r} is not allowed: true or false")
+    quick = flag(st, "heldout_quick")
     cases = st.get("cases", ["A", "B", "C"])
     entries = data.get("space", {})
     if not isinstance(entries, dict) or not entries:

@@ -59,6 +59,14 @@ def parse_entry(section: str, name: str, e: Any, cases: list[str],
     return Entry(name, setting, tuple(values), e_cases, e_worlds, str(e.get("paper", "")))
 
 
+def flag(st: dict[str, Any], key: str, default: bool = False) -> bool:
+    """A true/false key of ``[study]``."""
+    value = st.get(key, default)
+    if not isinstance(value, bool):
+        raise SettingsError(f"study.{key} = {value!r} is not allowed: true or false")
+    return value
+
+
 def parse_worlds(st: dict[str, Any], source: str) -> dict[str, dict[str, Any]]:
     """``[study.worlds.*]`` of a study file: the screening widths and budget of each world
     and ``paper``, the shipped sweep (sim1, sim2) its held-out runs use."""

@@ -500,7 +500,7 @@ def flatten(data: dict[str, Any]) -> dict[str, Any]:
     refused as the wrong shape, not silently dropped).
     """
     if not isinstance(data, dict):
-        raise SettingsError(f"settings must be a table of sections, not {data!r}")
+        raise SettingsError(f"settings must be a table of sections, not {type(data).__name__}")
     flat: dict[str, Any] = {}
     for key, value in data.items():
         if not isinstance(key, str):
@@ -522,8 +522,6 @@ def from_dict(data: dict[str, Any], base: Settings | None = None,
     Raises:
         SettingsError: an unknown key or a bad value, named in the message.
     """
-    if not isinstance(data, dict):
-        raise SettingsError(f"settings must be a table of sections, not {type(data).__name__}")
     base = base or Settings()
     changes: dict[str, dict[str, Any]] = {}
     for key, value in flatten(data).items():

@@ -24,8 +24,7 @@ NAME_LIMIT = 80
 
 
 class UnsafePath(SettingsError):
-    """An output path that bodyexp will not write: a symbolic link, or outside the folder
-    it belongs in."""
+    """An output path that bodyexp will not write: a symbolic link."""
 
 
 def safe_name(text: object, limit: int = NAME_LIMIT) -> str:
@@ -69,11 +68,6 @@ def write_whole(out: str | os.PathLike, write: Callable[[Path], object]) -> Path
 def write_text(out: str | os.PathLike, text: str) -> Path:
     """A text file (UTF-8), written whole."""
     return write_whole(out, lambda tmp: tmp.write_text(text, encoding="utf-8"))
-
-
-def write_bytes(out: str | os.PathLike, data: bytes) -> Path:
-    """A binary file, written whole."""
-    return write_whole(out, lambda tmp: tmp.write_bytes(data))
 
 
 def regular_file(path: str | os.PathLike, what: str) -> Path:

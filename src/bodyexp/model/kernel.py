@@ -453,13 +453,13 @@ def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, re
     """
     two = int(p[N_ROBOTS]) == 2
     loop = _LOOPS[2 if two else 0]
-    if not getattr(loop, "signatures", True):  # the first call in this process
-        key = "trial-loop-2" if two else "trial-loop-n"
-        what = "the trial loop" + ("" if two else " for more than two robots")
-        announce_compile(key, what, 30 if two else 25)
-        played = loop(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, req_types,
-                      rec_i, rec_f, first, count, traj_trial, traj)  # fmt: skip
+    key = "trial-loop-2" if two else "trial-loop-n"
+    fresh = not getattr(loop, "signatures", True)  # the first call in this process
+    if fresh:
+        announce_compile(key, "the trial loop" + ("" if two else " for more than two robots"),
+                         30 if two else 25)  # fmt: skip
+    played = loop(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, req_types,
+                  rec_i, rec_f, first, count, traj_trial, traj)  # fmt: skip
+    if fresh:
         compiled(key)
-        return played
-    return loop(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, req_types, rec_i,
-                rec_f, first, count, traj_trial, traj)  # fmt: skip
+    return played

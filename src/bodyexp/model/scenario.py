@@ -350,8 +350,7 @@ def _build(name: str, version: tuple[int, int], overrides: tuple[tuple[str, floa
 
 def _refusal(rule: str, params: dict[str, float], diameter: float, name: str) -> str:
     """'world.width = 299 is not allowed: scenario straightway requires ...'."""
-    used = list(dict.fromkeys(n.id for n in ast.walk(ast.parse(str(rule), mode="eval"))
-                              if isinstance(n, ast.Name)))  # fmt: skip
+    used = _names(rule)
     mine = [f"{PARAMETER_SETTINGS.get(k, 'parameter ' + k)} = {params[k]:g}"
             for k in used if k in params]  # fmt: skip
     robot = [f"robot.diameter = {diameter:g}"] if {"diameter", "radius"} & set(used) else []
@@ -450,15 +449,20 @@ def _robots(data: dict[str, Any], names: dict[str, float], where: str):
     return starts, goals, headings
 
 
-def _names_robots(expr: Any) -> bool:
-    """Does a count expression depend on the parameter ``robots``?"""
+def _names(expr: Any) -> list[str]:
+    """The names an expression uses, in order (none for a number or an invalid one)."""
     if not isinstance(expr, str):
-        return False
+        return []
     try:
         tree = ast.parse(expr.strip(), mode="eval")
-    except SyntaxError:
-        return False
-    return any(isinstance(n, ast.Name) and n.id == "robots" for n in ast.walk(tree))
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return []
+    return list(dict.fromkeys(n.id for n in ast.walk(tree) if isinstance(n, ast.Name)))
+
+
+def _names_robots(expr: Any) -> bool:
+    """Does a count expression depend on the parameter ``robots``?"""
+    return "robots" in _names(expr)
 
 
 def robot_count(name: str) -> str:
