@@ -5,7 +5,6 @@ as Markdown and as a self-contained HTML page (images and animations embedded)."
 from __future__ import annotations
 
 import dataclasses
-import re
 import time
 from datetime import datetime
 from pathlib import Path
@@ -220,7 +219,8 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
     store = Store(db, readonly=True)
     sections, claims_in, used = [], {}, []
     drawn: set[str] = set()  # the images this report wrote, relative to ``out``
-    many: dict = {}
+    replicated: dict[int, dict] = {}  # need (3 or 4 of 4) -> replication probabilities
+    replicated_from = ""
     try:
         chosen = {sim: paper_sweeps(store, sim, sweeps.get(sim)) for sim in SIMS}
         if not any(four for four, _ in chosen.values()):
@@ -296,13 +296,13 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
             s2 = points_by.get("sim2", {}).get(n)
             if s1 or s2:
                 claims_in[n] = check_claims(s1, s2)
-        many = {sim: m for sim, (_, m) in chosen.items() if m is not None}
-        if many:  # the paper's 4-run experiment, drawn from the larger sweeps
-            runs = {sim: point_runs(store, m) for sim, m in many.items()}
+        larger = {sim: m for sim, (_, m) in chosen.items() if m is not None}
+        if larger:  # the paper's 4-run experiment, drawn from the larger sweeps
+            runs = {sim: point_runs(store, m) for sim, m in larger.items()}
             replicated = {need: replication(runs.get("sim1"), runs.get("sim2"), need=need)
                           for need in (3, 4)}  # fmt: skip
             replicated_from = ", ".join(f"{md_code(m.name)} ({m.runs} runs per point)"
-                                        for m in many.values())  # fmt: skip
+                                        for m in larger.values())  # fmt: skip
     finally:
         store.close()
     md = ["# Reproduction report", "",
@@ -322,15 +322,13 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
     if "16" in claims_in:
         md += ["## The same claims, 16 runs per point (95% intervals in the points tables)", "",
                *_claims_md(claims_in["16"]), ""]  # fmt: skip
-    if many:
+    if replicated:
         md += _replication_md(replicated, replicated_from)
     md += sections
     if notes:
         md += ["", notes]
     text = "\n".join(md) + "\n"
     md_path = write_text(out / "reproduction.md", text)
-    images = {ref for line in md for ref in re.findall(r"!\[[^\]]*\]\(([^)\s]+)\)", line)
-              if ref in drawn}  # fmt: skip
-    page = render(text, out, images, "bodyexp reproduction report")
+    page = render(text, out, drawn, "bodyexp reproduction report")
     html_path = write_text(out / "reproduction.html", page)
     return [md_path, html_path]
