@@ -117,3 +117,32 @@ def test_a_damaged_search_state_is_refused_naming_it(tmp_path, capsys):
     assert main(["study", str(f), "--db", str(db), "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert "r.db.search.sqlite cannot be used" in err and "Traceback" not in err
+
+
+def test_a_search_begins_no_reading_once_its_time_budget_is_spent(tmp_path):
+    optuna = pytest.importorskip("optuna")
+    import tomllib
+
+    from bodyexp.experiments.search import search, spent
+
+    study = parse_search(tomllib.loads(TINY.replace("trials = 3\n", "trials = 3\nminutes = 2\n", 1)))
+    db = tmp_path / "r.db"
+    opt = optuna.create_study(study_name=study.name, storage=f"sqlite:///{db}.search.sqlite",
+                              direction="maximize")  # fmt: skip
+    dist = {d.name: optuna.distributions.CategoricalDistribution([0, 1]) for d in study.space}
+    scores = {"score": 0.5, "all": 0.1}
+    for k, seconds in enumerate((70.0, 55.0)):  # two readings, 125 s: over the 2 minutes
+        opt.add_trial(optuna.trial.create_trial(
+            params={d.name: k for d in study.space}, distributions=dist, value=0.5,
+            user_attrs={"seconds": seconds, "scores": scores}))  # fmt: skip
+    assert spent(opt.trials) == 125.0
+
+    def run(specs):
+        raise AssertionError("a reading was begun after the budget")
+
+    code, rows = search(study, db, run)
+    assert code == 0 and [r["number"] for r in rows] == [0, 1] and study.seconds == 125.0
+    # with the budget not yet spent the search goes on (and here, asks for a run)
+    study.minutes = 3
+    with pytest.raises(AssertionError, match="begun after"):
+        search(study, db, run)

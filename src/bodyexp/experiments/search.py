@@ -9,7 +9,8 @@ held-out stage::
     cases = ["A", "B", "C"]
     runs = 8                 # screening seeds: seed .. seed + runs - 1
     seed = 0
-    trials = 40              # readings the search evaluates (Optuna trials)
+    trials = 40              # at most this many readings (Optuna trials)
+    minutes = 60             # and no new reading once the screening has taken this long
     sampler_seed = 0
     need = 3                 # a point is drawn at `need` of 4 converged runs
     best = 5                 # readings carried to the held-out stage, besides the defaults
@@ -53,8 +54,10 @@ from .space import Entry, flag, parse_entry, parse_worlds, simulations, sweep_of
 from .store import Store
 from .sweep import SweepSpec, check_keys
 
-STUDY_KEYS = ("name", "cases", "runs", "seed", "trials", "sampler_seed", "need", "best",
-              "heldout_seeds", "heldout_runs", "worlds", "heldout_quick")  # fmt: skip
+STUDY_KEYS = ("name", "cases", "runs", "seed", "trials", "minutes", "sampler_seed", "need",
+              "best", "heldout_seeds", "heldout_runs", "worlds", "heldout_quick")  # fmt: skip
+#: Readings drawn at random before the sampler's model proposes them.
+STARTUP = 6
 #: A statement is seen in a held-out set when its replication probability is above this.
 SEEN = 0.5
 
@@ -73,7 +76,9 @@ class SearchStudy:
     best: int
     heldout_seeds: list[int]
     heldout_runs: int
+    minutes: int = 0
     heldout_quick: bool = False
+    seconds: float = 0.0  # the screening's wall time, once searched
 
     def label(self, reading: dict[str, Any]) -> str:
         changed = [f"{d.name}={reading[d.name]}" for d in self.space
@@ -118,7 +123,8 @@ def parse_search(data: dict[str, Any], source: str = "search file") -> SearchStu
     worlds = parse_worlds(st, source)
     ints = {}
     for key, default, lo, hi in (("runs", 8, 4, 10_000), ("seed", 0, 0, 2**62),
-                                 ("trials", 40, 1, 10_000), ("sampler_seed", 0, 0, 2**31),
+                                 ("trials", 40, 1, 10_000), ("minutes", 0, 0, 10**6),
+                                 ("sampler_seed", 0, 0, 2**31),
                                  ("need", 3, 1, 4), ("best", 5, 0, 100),
                                  ("heldout_runs", 16, 4, 10_000)):  # fmt: skip
         v = st.get(key, default)
@@ -171,12 +177,27 @@ def _optuna():
     return optuna
 
 
+def spent(trials) -> float:
+    """Seconds of wall time the screening has taken: every reading evaluated or stopped,
+    over every session of the search."""
+    total = 0.0
+    for t in trials:
+        if "seconds" in t.user_attrs:
+            total += float(t.user_attrs["seconds"])
+        elif t.datetime_start is not None and t.datetime_complete is not None:
+            total += (t.datetime_complete - t.datetime_start).total_seconds()
+    return total
+
+
 def search(study: SearchStudy, store_path: str | Path, run,
            progress=None) -> tuple[int, list[dict]]:  # fmt: skip
-    """Evaluate readings until the study has ``study.trials`` of them; ``run(specs)``
+    """Evaluate readings until the study has ``study.trials`` of them or the screening has
+    taken ``study.minutes`` (0: no limit; a reading begun is finished); ``run(specs)``
     runs (or resumes) sweeps into the results database and returns 0, or an exit code
     to stop with. Returns (0 or that code, every reading evaluated: its values, tag and
     scores)."""
+    import time
+
     optuna = _optuna()
     state = Path(f"{store_path}.search.sqlite").resolve()
     try:
@@ -187,7 +208,8 @@ def search(study: SearchStudy, store_path: str | Path, run,
     names = {d.name: d for d in study.space}
 
     def load(seed: int):
-        sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(10, study.trials))
+        sampler = optuna.samplers.TPESampler(seed=seed,
+                                             n_startup_trials=min(STARTUP, study.trials))
         try:
             return optuna.create_study(study_name=study.name, storage=storage, sampler=sampler,
                                        direction="maximize", load_if_exists=True)  # fmt: skip
@@ -203,11 +225,15 @@ def search(study: SearchStudy, store_path: str | Path, run,
         done = [t for t in opt.trials if t.state == optuna.trial.TrialState.COMPLETE]
         if len(done) >= study.trials:
             break
+        if study.minutes and spent(opt.trials) >= 60 * study.minutes:
+            break
         opt = load(study.sampler_seed + len(done))  # the suggestion depends on the history
         trial = opt.ask()
         reading = {n: d.values[trial.suggest_categorical(n, list(range(len(d.values))))]
                    for n, d in names.items()}  # fmt: skip
+        t0 = time.perf_counter()
         code = run([study.spec(reading, w) for w in study.worlds])
+        trial.set_user_attr("seconds", time.perf_counter() - t0)
         if code != 0:
             opt.tell(trial, state=optuna.trial.TrialState.FAIL)
             return code, []
@@ -217,6 +243,7 @@ def search(study: SearchStudy, store_path: str | Path, run,
         opt.tell(trial, probs["score"])
         if progress is not None:
             progress(len(done) + 1, study.trials, study.label(reading), probs["score"])
+    study.seconds = spent(opt.trials)
     rows = []
     for t in sorted(opt.trials, key=lambda t: t.number):
         if t.state != optuna.trial.TrialState.COMPLETE:
@@ -296,7 +323,8 @@ def write_tables(study: SearchStudy, rows: list[dict], held: list[dict], out: Pa
 
     md = [f"Search: {len(rows)} readings of {math.prod(len(d.values) for d in study.space)} "
           f"in the space, screening seeds {study.seed}..{study.seed + study.runs - 1}, a point "
-          f"drawn at {study.need} of 4.", "",
+          f"drawn at {study.need} of 4; screening wall time {study.seconds / 60:.0f} min"
+          + (f" (budget {study.minutes} min)." if study.minutes else "."), "",
           "| rank | reading | score | " + " | ".join(names) + " |",
           "|---:|---|---:|" + "---:|" * len(names)]  # fmt: skip
     for k, r in enumerate(sorted(rows, key=lambda r: -r["score"])[:15], 1):
