@@ -125,7 +125,8 @@ def test_a_search_begins_no_reading_once_its_time_budget_is_spent(tmp_path):
 
     from bodyexp.experiments.search import search, spent
 
-    study = parse_search(tomllib.loads(TINY.replace("trials = 3\n", "trials = 3\nminutes = 2\n", 1)))
+    text = TINY.replace("trials = 3\n", "trials = 3\nminutes = 2\n", 1)
+    study = parse_search(tomllib.loads(text))
     db = tmp_path / "r.db"
     opt = optuna.create_study(study_name=study.name, storage=f"sqlite:///{db}.search.sqlite",
                               direction="maximize")  # fmt: skip

@@ -208,8 +208,7 @@ def search(study: SearchStudy, store_path: str | Path, run,
     names = {d.name: d for d in study.space}
 
     def load(seed: int):
-        sampler = optuna.samplers.TPESampler(seed=seed,
-                                             n_startup_trials=min(STARTUP, study.trials))
+        sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(STARTUP, study.trials))
         try:
             return optuna.create_study(study_name=study.name, storage=storage, sampler=sampler,
                                        direction="maximize", load_if_exists=True)  # fmt: skip
