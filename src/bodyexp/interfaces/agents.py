@@ -17,6 +17,7 @@ from ..model.layout import N_LF, N_LI, N_MOVES, state_shape
 from ..model.learning import choose, close, credit, reset_learner
 from ..model.rng import seed_state
 from ..model.run import Model
+from ..model.schemes import scheme
 
 
 def agent_names(n: int) -> tuple[str, ...]:
@@ -38,7 +39,9 @@ class SMDPQLearners:
         self.lf = np.zeros((self.model.robots, N_LF))
         self.w = np.zeros(self.q.shape[2])
         self.shape = state_shape(self.model.settings)
-        self.case_a = self.model.settings.case.name == "A"
+        sch = scheme(self.model.settings.case.name)
+        self.requests = sch.message == "request"
+        self.answers = 3 if sch.answer else 1  # the answer factor of the message feature
         self.start_trial()
 
     def start_trial(self) -> None:
@@ -55,10 +58,10 @@ class SMDPQLearners:
         return int(np.ravel_multi_index(tuple(int(v) for v in observation), self.shape))
 
     def request(self, observation: Any) -> int:
-        """The request in an observation (case A), -1 for none."""
-        if not self.case_a:
+        """The request in an observation (schemes of requests), -1 for none."""
+        if not self.requests:
             return -1
-        comm = np.unravel_index(self.state(observation), self.shape)[4]
+        comm = np.unravel_index(self.state(observation), self.shape)[4] // self.answers
         return int(comm) if comm < N_MOVES else -1
 
     def act(self, observations: dict, infos: dict) -> tuple[dict, dict]:

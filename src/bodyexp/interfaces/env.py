@@ -28,13 +28,12 @@ except ImportError as e:  # pragma: no cover
     raise ImportError("bodyexp.env needs PettingZoo: pip install 'bodyexp[env]'") from e
 
 from ..model.config import LEARNING_CASES, Settings, SettingsError
-from ..model.kernel import NO_EVENT, REACHED, advance, apply_action, decides, reset
+from ..model.kernel import NO_EVENT, REACHED, act, advance, decides, request_seen, reset
 from ..model.layout import (
     ACTIVE,
-    CASE,
-    CASE_A,
-    DSTATE,
     HEAD,
+    MESSAGE,
+    MESSAGE_REQUEST,
     N_RF,
     N_RI,
     OUTCOMES,
@@ -142,12 +141,11 @@ class BodyExpEnv(ParallelEnv):
                 raise ValueError(f"step: action {a!r} of {agent} is not allowed: 0..{n - 1}")
             if decisions[i]:
                 a = int(a)
-                apply_action(i, a, self.rf, self.ri, m.p)
-                self.ri[i, DSTATE] = self._state[i]
+                answer = act(i, a, self._state[i], seen[i], self.rf, self.ri, m.p)
                 executed[i] = a
                 self._answers.pop(i, None)  # a new decision: any earlier answer is stale
-                if seen[i] >= 0:
-                    accepted[i] = a == seen[i]
+                if answer >= 0:
+                    accepted[i] = answer == 1
                     self._answers[int(self.ri[i, SENDER])] = (int(seen[i]), bool(accepted[i]))
         status = advance(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,
                          m.sin_t, self._reward, self._event, self.model.robots)  # fmt: skip
@@ -186,10 +184,8 @@ class BodyExpEnv(ParallelEnv):
         return bool(decides(i, self._state[i], self.ri, self.model.p))
 
     def _request_seen(self, i: int) -> int:
-        """The request robot ``i`` saw at its last observation (case A), -1 none."""
-        if int(self.model.p[CASE]) != CASE_A:
-            return -1
-        return int(self.ri[i, SEEN])
+        """The request robot ``i`` saw at its last observation, -1 none."""
+        return int(request_seen(i, self.ri, self.model.p))
 
     def _info(self, i: int, executed: int, accepted: bool | None, event: int,
               outcome: str | None) -> dict[str, Any]:  # fmt: skip
@@ -239,7 +235,7 @@ class BodyExpEnv(ParallelEnv):
             for i in range(len(self.names))
         ]  # fmt: skip
         reqs = []
-        if int(self.model.p[CASE]) == CASE_A:
+        if int(self.model.p[MESSAGE]) == MESSAGE_REQUEST:
             for k in range(len(self.names)):
                 move, to = int(self.ri[k, SIGNAL]), int(self.ri[k, TARGET])
                 if move >= 0 and to >= 0:

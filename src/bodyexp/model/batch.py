@@ -4,7 +4,7 @@ robots) stepped in one compiled call, for learners that train on many worlds at 
 A step is the environment's (:class:`bodyexp.interfaces.env.RobotEnv`) for every world:
 each robot at a decision point (active, its discrete state changed since its previous
 decision) executes its action, the world advances one cycle with the trial loop's own
-step functions (:func:`bodyexp.model.kernel.apply_action`, ``advance``, ``observe``), and
+step functions (:func:`bodyexp.model.kernel.act`, ``advance``, ``observe``), and
 every robot observes its new state. A world whose trial ended (a goal for all, a
 collision, the step limit) is not stepped again until it is reset.
 
@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .config import LEARNING_CASES
 from .jit import jit
-from .kernel import NO_EVENT, advance, apply_action, decides, reset
-from .layout import ACTIVE, DSTATE, N_RF, N_RI, RUNNING, TIMEOUT, n_actions
+from .kernel import NO_EVENT, act, advance, decides, request_seen, reset
+from .layout import ACTIVE, N_RF, N_RI, RUNNING, TIMEOUT, n_actions
 from .sensing import observe
 
 
@@ -54,8 +55,7 @@ def _step(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, even
         rfb, rib = rf[b], ri[b]
         for i in range(n):
             if decides(i, state[b, i], rib, p):
-                apply_action(i, actions[b, i], rfb, rib, p)
-                rib[i, DSTATE] = state[b, i]
+                act(i, actions[b, i], state[b, i], request_seen(i, rib, p), rfb, rib, p)
             taken += rib[i, ACTIVE]
         st = advance(rfb, rib, segments, goals, p, cos_t, sin_t, rw, ev, n)
         steps[b] += 1
@@ -95,9 +95,9 @@ class BatchedWorld:
             raise ValueError(f"batch = {batch!r} is not allowed: an integer in [1, 1000000]")
         self.model = Model.build(settings)
         self.settings = self.model.settings
-        if self.settings.case.name not in ("A", "B", "C"):
+        if self.settings.case.name not in LEARNING_CASES:
             raise ValueError(f"case.name = {self.settings.case.name!r}: a batched world "
-                             "steps the learning cases A, B, C")  # fmt: skip
+                             f"steps the learning cases {', '.join(LEARNING_CASES)}")  # fmt: skip
         b, n = int(batch), self.model.robots
         self.batch, self.robots = b, n
         self.n_actions = n_actions(self.settings)

@@ -17,14 +17,16 @@ from pathlib import Path
 from typing import Any
 
 from .errors import SettingsError
+from .schemes import NAMES as SCHEME_NAMES
 from .tomlfile import read_toml
 
 #: The paper's worlds (shipped scenarios); any other shipped scenario or a scenario file
 #: may be named too (see bodyexp.model.scenario).
 WORLDS = ("straightway", "crossroad")
-CASES = ("A", "B", "C", "ORCA")
-#: The paper's cases (the learning ones); ORCA is the classical baseline.
-LEARNING_CASES = ("A", "B", "C")
+#: The learning cases: the communication schemes (bodyexp.model.schemes; the paper's A,
+#: B, C first); ORCA is the classical baseline.
+LEARNING_CASES = SCHEME_NAMES
+CASES = (*LEARNING_CASES, "ORCA")
 ADJUSTMENT_RULES = ("boltzmann", "greedy", "always", "never")
 PERCEPTIONS = ("nearest", "nearest-ahead")
 SPEED_CHANGES = ("once", "every-step")

@@ -24,9 +24,6 @@ from .layout import (
     B_REACHED,
     B_REF,
     B_SENT,
-    CASE,
-    CASE_A,
-    CASE_B,
     DECIDE,
     DECIDE_EVERY_CYCLE,
     DGOAL,
@@ -37,10 +34,17 @@ from .layout import (
     GOAL,
     GOAL_TOL,
     HEAD,
+    HEARD,
+    HEARD_ACCEPTED,
+    HEARD_NONE,
+    HEARD_REFUSED,
     LAST_MOVE,
     LEFT,
     LIFETIME,
     MAX_STEPS,
+    MESSAGE,
+    MESSAGE_MOVE,
+    MESSAGE_REQUEST,
     MU_MM,
     N_ACTIONS,
     N_HEAD,
@@ -127,6 +131,7 @@ def reset(rf, ri, segments, starts, goals, head0, p):
         ri[i, ACCEL] = 0
         ri[i, LAST_MOVE] = -1
         ri[i, SPOKEN] = 0
+        ri[i, HEARD] = HEARD_NONE
         for j in range(int(p[N_ROBOTS])):
             ri[i, ANSWERED + j] = -1
     for i in range(int(p[N_ROBOTS])):  # with every robot in place: whom each perceives
@@ -170,25 +175,26 @@ def _move(i, a, rf, ri, p):
 def apply_action(i, a, rf, ri, p):
     """Execute action ``a`` of robot ``i`` at a decision.
 
-    A move (0..4) changes the robot's own speed or heading (:func:`_move`). In case A it
-    also withdraws the robot's request; in case B it is broadcast as the robot's latest
-    move. Speech (5..9, case A) makes the request "please do move a - 5" visible to the
-    robot it perceives (as of its last observation), its addressee; the speaker's body
-    keeps its motion, or executes its latest move again (``case.speaker_body``). With
+    A move (0..4) changes the robot's own speed or heading (:func:`_move`). Where the
+    scheme's messages are requests it also withdraws the robot's request; where they are
+    moves it is broadcast as the robot's latest move. Speech (5..9, request schemes)
+    makes the request "please do move a - 5" visible to the robot it perceives (as of its
+    last observation), its addressee, with no answer yet; the speaker's body keeps its
+    motion, or executes its latest move again (``case.speaker_body``). With
     ``case.request_answer = once`` the request robot ``i`` saw at this decision is
     answered, whatever ``a`` is, and it sees that request no more.
     """
-    case = int(p[CASE])
-    if case == CASE_A and ri[i, SEEN] >= 0 and int(p[ANSWER]) == ANSWER_ONCE:
+    message = int(p[MESSAGE])
+    if message == MESSAGE_REQUEST and ri[i, SEEN] >= 0 and int(p[ANSWER]) == ANSWER_ONCE:
         sender = ri[i, SENDER]
         ri[i, ANSWERED + sender] = ri[sender, SPOKEN]
     if a < N_MOVES:
         _move(i, a, rf, ri, p)
         ri[i, LAST_MOVE] = a
-        if case == CASE_B:
+        if message == MESSAGE_MOVE:
             ri[i, SIGNAL] = a
             ri[i, SIG_AGE] = 0
-        elif case == CASE_A:
+        elif message == MESSAGE_REQUEST:
             ri[i, SIGNAL] = -1
     else:
         if int(p[SPEAKER]) == SPEAKER_LAST_MOVE and ri[i, LAST_MOVE] >= 0:
@@ -199,7 +205,31 @@ def apply_action(i, a, rf, ri, p):
         ri[i, SIG_AGE] = 0
         ri[i, TARGET] = ri[i, PERCEIVED]
         ri[i, SPOKEN] += 1
+        ri[i, HEARD] = HEARD_NONE
     ri[i, ACTION] = a
+
+
+@jit_inline
+def request_seen(i, ri, p):
+    """The request robot ``i`` saw at its last observation, -1 none (and always -1 where
+    the scheme's messages are not requests)."""
+    return ri[i, SEEN] if int(p[MESSAGE]) == MESSAGE_REQUEST else -1
+
+
+@jit_inline
+def act(i, a, state, seen, rf, ri, p):
+    """Robot ``i``, deciding in ``state`` having seen request ``seen`` (-1 none),
+    executes action ``a`` (:func:`apply_action`): the decision step of the trial loop,
+    the env and the batched world. Returns the answer to the request: 1 accepted (``a``
+    is the requested move), 0 refused, -1 no request; the speaker perceives it where its
+    scheme says so (``HEARD``: it is written whatever the scheme)."""
+    apply_action(i, a, rf, ri, p)
+    ri[i, DSTATE] = state
+    if seen < 0:
+        return -1
+    ok = a == seen
+    ri[ri[i, SENDER], HEARD] = HEARD_ACCEPTED if ok else HEARD_REFUSED
+    return 1 if ok else 0
 
 
 @jit_inline
@@ -338,7 +368,6 @@ def _trial_loop(robots: int):
             rec_i[c] = 0
         for i in range(n):
             rec_f[i] = 0.0
-        case_a = int(p[CASE]) == CASE_A
         max_steps = int(p[MAX_STEPS])
         record = traj.shape[0] > 0
         status = RUNNING
@@ -350,7 +379,7 @@ def _trial_loop(robots: int):
             for i in range(n):
                 if ri[i, ACTIVE]:
                     obs[i] = observe(i, rf, ri, goals, p)
-                    seen[i] = ri[i, SEEN] if case_a else -1
+                    seen[i] = request_seen(i, ri, p)
                 else:  # at its goal: it perceives nothing any more
                     obs[i] = -1
                     seen[i] = -1
@@ -367,15 +396,14 @@ def _trial_loop(robots: int):
                 if decides(i, obs[i], ri, p):
                     table = 0 if shared else i
                     a, selfish = choose(q, table, i, obs[i], seen[i], li, lf, p, rng, w)
-                    apply_action(i, a, rf, ri, p)
-                    ri[i, DSTATE] = obs[i]
+                    answer = act(i, a, obs[i], seen[i], rf, ri, p)
                     rec_i[r_dec + i] += 1
                     if a >= N_MOVES:
                         rec_i[r_sent + i] += 1
                         req_types[a - N_MOVES, 0] += 1
-                    if seen[i] >= 0:
+                    if answer >= 0:
                         req_types[seen[i], 1] += 1
-                        if a == seen[i]:
+                        if answer == 1:
                             rec_i[r_acc + i] += 1
                             req_types[seen[i], 2] += 1
                         else:

@@ -16,7 +16,6 @@ import numpy as np
 from .angles import OCTANTS, cos_sin
 from .config import (
     ADJUSTMENT_RULES,
-    CASES,
     DECISIONS,
     PERCEPTIONS,
     REQUEST_ANSWERS,
@@ -24,6 +23,7 @@ from .config import (
     SPEED_CHANGES,
     Settings,
 )
+from .schemes import MESSAGES, scheme
 from .world import MAX_ROBOTS
 
 # --- parameter vector p -------------------------------------------------------
@@ -31,7 +31,9 @@ DT, RADIUS, DIAMETER, VMIN, VMAX, VSTEP, V0 = 0, 1, 2, 3, 4, 5, 6
 NEAR, WALL_RANGE, FAST, GOAL_TOL = 7, 8, 9, 10
 ALPHA, GAMMA, TEMP, MU_MM, R_COLL = 11, 12, 13, 14, 15
 N_OTHER, N_GOAL, N_WALL, CENTRED, N_COMM, N_ACTIONS = 16, 17, 18, 19, 20, 21
-CASE, RULE, LIFETIME, MAX_STEPS, STREAK, STOP_AT_CONV, N_HEAD = 22, 23, 24, 25, 26, 27, 28
+#: MESSAGE: what the case's scheme sends (MESSAGE_REQUEST, MESSAGE_MOVE, MESSAGE_NONE; see
+#: bodyexp.model.schemes); the compiled code reads it, never the case's name.
+MESSAGE, RULE, LIFETIME, MAX_STEPS, STREAK, STOP_AT_CONV, N_HEAD = 22, 23, 24, 25, 26, 27, 28
 #: Where in p each family's boundary directions start (see ``boundary_table``).
 B_OTHER, B_GOAL, B_WALL = 29, 30, 31
 #: Number of robots, one Q-table shared by all (1) or one each (0), which other robot
@@ -46,14 +48,20 @@ B_HEAD = 35
 SPEED_CHANGE, ANSWER, SPEAKER = 36, 37, 38
 #: When a robot decides: on a change of its state (DECIDE_ON_CHANGE) or every cycle.
 DECIDE = 39
-N_PARAMS = 40
+#: Values of the answer factor of the speaker's message feature: 3 (none, accepted,
+#: refused) when its scheme lets the speaker perceive the answer, else 1.
+N_ANSWER = 40
+N_PARAMS = 41
 PERCEIVE_NEAREST, PERCEIVE_AHEAD = 0, 1
 SPEED_ONCE, SPEED_EVERY_STEP = 0, 1
 ANSWER_EACH, ANSWER_ONCE = 0, 1
 SPEAKER_KEEP, SPEAKER_LAST_MOVE = 0, 1
 DECIDE_ON_CHANGE, DECIDE_EVERY_CYCLE = 0, 1
 
-CASE_A, CASE_B, CASE_C = 0, 1, 2
+MESSAGE_REQUEST, MESSAGE_MOVE, MESSAGE_NONE = (MESSAGES.index(m) for m in ("request", "move",
+                                                                          "none"))  # fmt: skip
+#: The answer a speaker perceives (``HEARD``): none yet, accepted, refused.
+HEARD_NONE, HEARD_ACCEPTED, HEARD_REFUSED = 0, 1, 2
 RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER = 0, 1, 2, 3
 
 #: Table 1: moves 0..4; in case A, speech k = 5..9 asks "please do move k - 5".
@@ -76,9 +84,11 @@ N_RF = 9
 #: steps per step; ``robot.speed_change = every-step``), the robot's latest move (-1
 #: none yet), the number of speech acts it made this trial (a request's identity), and
 #: a block of one column per possible sender j: the count of j's request this robot last
-#: answered (-1 none; ``case.request_answer = once``).
+#: answered (-1 none; ``case.request_answer = once``). HEARD: the answer to the robot's
+#: latest request (HEARD_NONE, HEARD_ACCEPTED, HEARD_REFUSED), kept in every scheme and
+#: perceived where the scheme says so.
 HEAD, ACTIVE, SIGNAL, SIG_AGE, DSTATE, ACTION, TARGET, PERCEIVED, SEEN, SENDER = range(10)
-ACCEL, LAST_MOVE, SPOKEN, ANSWERED = 10, 11, 12, 13
+ACCEL, LAST_MOVE, SPOKEN, HEARD, ANSWERED = 10, 11, 12, 13, 14
 N_RI = ANSWERED + MAX_ROBOTS
 
 # --- learner rows (one per robot; the SMDP transition in progress) ---------------
@@ -159,10 +169,11 @@ def pack(settings: Settings, n_robots: int = 2) -> np.ndarray:
     p[R_COLL] = s.learning.collision_reward
     p[N_OTHER], p[N_GOAL] = s.sensing.other_sectors, s.sensing.goal_sectors
     p[N_WALL], p[CENTRED] = s.sensing.wall_sectors, float(s.sensing.sectors_centred)
-    case = CASES.index(s.case.name)
-    p[CASE] = case
-    p[N_COMM] = 1 if case == CASE_C else N_MOVES + 1
-    p[N_ACTIONS] = 2 * N_MOVES if case == CASE_A else N_MOVES
+    sch = scheme(s.case.name)
+    p[MESSAGE] = MESSAGES.index(sch.message)
+    p[N_COMM] = sch.message_values
+    p[N_ACTIONS] = sch.n_actions
+    p[N_ANSWER] = 3 if sch.answer else 1
     p[RULE] = ADJUSTMENT_RULES.index(s.adjustment.rule)
     p[LIFETIME] = s.case.request_lifetime
     p[MAX_STEPS] = s.run.max_steps
@@ -248,13 +259,14 @@ def n_tables(settings: Settings, n_robots: int) -> int:
 
 
 def n_actions(settings: Settings) -> int:
-    return 2 * N_MOVES if settings.case.name == "A" else N_MOVES
+    return scheme(settings.case.name).n_actions
 
 
 def state_shape(settings: Settings) -> tuple[int, ...]:
-    """Sizes of the state's components: size, other robot, goal, wall, message, speed."""
+    """Sizes of the state's components: size, other robot, goal, wall, message, speed.
+    The message's values are the scheme's (``Scheme.message_values``)."""
     s = settings.sensing
-    n_comm = 1 if settings.case.name == "C" else N_MOVES + 1
+    n_comm = scheme(settings.case.name).message_values
     return (2, s.other_sectors, s.goal_sectors, s.wall_sectors + 1, n_comm, 2)
 
 

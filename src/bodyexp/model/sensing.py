@@ -22,12 +22,14 @@ from .layout import (
     B_HEAD,
     B_OTHER,
     B_WALL,
-    CASE,
-    CASE_A,
-    CASE_B,
     DIR_STRIDE,
     FAST,
     HEAD,
+    HEARD,
+    MESSAGE,
+    MESSAGE_MOVE,
+    MESSAGE_REQUEST,
+    N_ANSWER,
     N_COMM,
     N_GOAL,
     N_OTHER,
@@ -226,10 +228,11 @@ def perceive(i, rf, ri, p):
 
     The other robot of Table 2 is the nearest other one (``sensing.perceive =
     nearest``; equally near: the lower number), or the nearest one less than 90 degrees
-    off the heading (``nearest-ahead``; the nearest one when none is). The message:
-    in case A the request addressed to robot ``i`` by the robot it perceives, else the
-    one from the nearest robot that addresses it; in case B the latest move of the
-    robot it perceives; -1 for none. With two robots this is simply the other one.
+    off the heading (``nearest-ahead``; the nearest one when none is). The message, as
+    the scheme's kind (bodyexp.model.schemes): a request, the one addressed to robot
+    ``i`` by the robot it perceives, else the one from the nearest robot that addresses
+    it; a move, the latest move of the robot it perceives; -1 for none. With two robots
+    this is simply the other one.
     """
     if int(p[N_ROBOTS]) > 2:
         perceive_among(i, rf, ri, p)
@@ -237,8 +240,8 @@ def perceive(i, rf, ri, p):
     j = 1 - i
     ri[i, PERCEIVED] = j
     msg = -1
-    case = int(p[CASE])
-    if case == CASE_B or (case == CASE_A and _addressed(j, i, ri, p)):
+    message = int(p[MESSAGE])
+    if message == MESSAGE_MOVE or (message == MESSAGE_REQUEST and _addressed(j, i, ri, p)):
         msg = ri[j, SIGNAL]
     ri[i, SEEN] = msg
     ri[i, SENDER] = j if msg >= 0 else -1
@@ -276,11 +279,11 @@ def perceive_among(i, rf, ri, p):
     ri[i, PERCEIVED] = j
     msg = -1
     sender = -1
-    case = int(p[CASE])
-    if case == CASE_B:
+    message = int(p[MESSAGE])
+    if message == MESSAGE_MOVE:
         msg = ri[j, SIGNAL]
         sender = j
-    elif case == CASE_A:
+    elif message == MESSAGE_REQUEST:
         if _addressed(j, i, ri, p):
             msg = ri[j, SIGNAL]
             sender = j
@@ -355,7 +358,12 @@ def observe(i, rf, ri, goals, p):
     comm = 0
     n_c = int(p[N_COMM])
     if n_c > 1:
+        # the message seen (a move, or none: the last value), times the answer to the
+        # robot's own latest request where its scheme perceives it
+        n_a = int(p[N_ANSWER])
         sig = ri[i, SEEN]
-        comm = sig if sig >= 0 else n_c - 1
+        comm = sig if sig >= 0 else n_c // n_a - 1
+        if n_a > 1:
+            comm = comm * n_a + ri[i, HEARD]
     fast = 1 if rf[i, SPEED] >= p[FAST] else 0
     return encode(size, other, goal, wall, comm, fast, p)

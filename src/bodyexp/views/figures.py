@@ -17,9 +17,12 @@ import numpy as np
 
 from ..experiments.points import MIN_CONVERGED_SHARE, Point
 from ..experiments.study import Study
+from ..model.config import LEARNING_CASES
+from ..model.schemes import SCHEMES
 from .draw import legend_outside, save_figure
 
-CASE_STYLE = {"A": ("tab:red", "o"), "B": ("tab:blue", "s"), "C": ("tab:green", "^")}
+#: How each case is drawn: its scheme's colour and marker (bodyexp.model.schemes).
+CASE_STYLE = {s.name: (s.colour, s.marker) for s in SCHEMES}
 
 
 def plot_paper_figures(points: list[Point], out: Path, title: str,
@@ -127,7 +130,7 @@ def plot_study(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path
         sub = [r for r in rows if r["setting"] == key]
         values = list(dict.fromkeys(r["value"] for r in sub))
         for world, ls in (("straightway", "-"), ("crossroad", "--")):
-            for case in ("A", "B", "C"):
+            for case in LEARNING_CASES:
                 pts = [r for r in sub if r["world"] == world and r["case"] == case]
                 if not pts:
                     continue

@@ -16,6 +16,7 @@ from ..experiments.points import CI_MIN_RUNS, Point, sweep_points, write_tables
 from ..experiments.replication import point_runs, replication
 from ..experiments.store import Store
 from ..experiments.sweep import SweepSpec
+from ..model.config import LEARNING_CASES
 from ..model.files import safe_name, write_text
 from .figures import plot_paper_figures
 from .page import md_code, md_text, render
@@ -178,7 +179,7 @@ def _reference(store: Store, sim: str, spec, points: dict[str, list[Point]]):
     pts = points.get("16") or points["4"]
     orca = next(iter(ref.values())) if orca_name else None
     parts = []
-    for case in ("A", "B", "C"):
+    for case in LEARNING_CASES:
         drawn = [p for p in pts if p.case == case and p.drawn and p.steps is not None]
         if not drawn:
             continue

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from ...model.config import describe
+from ...model.config import LEARNING_CASES, describe
 from ...model.files import json_text
+from ...model.schemes import scheme
 from .common import (
     output_dir,
     positive,
@@ -73,7 +74,7 @@ def readable(s: dict, settings=None) -> str:
     oc = ", ".join(f"{k} {v}" for k, v in s["outcomes"].items())
     lines.append(f"  trials run {s['trials_run']} ({oc})")
     lines.append(f"  env steps {s['env_steps']}, decisions {s['decisions']}")
-    if s["case"] == "A":
+    if s["case"] in LEARNING_CASES and scheme(s["case"]).speech:
         seen = s["requests_accepted"] + s["requests_refused"]
         lines.append(
             f"  requests sent {s['requests_sent']} (speech decisions); decisions taken while "

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ...model.config import WORLDS, SettingsError, non_defaults
+from ...model.config import LEARNING_CASES, WORLDS, SettingsError, non_defaults
 from .common import CLIError, open_store, output_dir, output_file, positive, require
 
 #: Settings a run's description leaves out: they are in its title already.
@@ -108,7 +108,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
         print(f"drew {about}")
     else:
         replays, notes = {}, {}
-        for case in ("A", "B", "C"):
+        for case in LEARNING_CASES:
             r = _pick(candidates, case, member)
             replays[case] = _replay_of(r, "last") if r is not None else None
             if r is not None:
