@@ -79,7 +79,8 @@ def drive(s, seed, trials):
 @pytest.mark.parametrize(
     ("case", "world", "shared"),
     [("A", "straightway", False), ("B", "crossroad", False), ("C", "straightway", False),
-     ("A", "t-junction", False), ("A", "crossroad-4", True), ("B", "corridor-3", True)],
+     ("A", "t-junction", False), ("A", "crossroad-4", True), ("B", "corridor-3", True),
+     ("D", "straightway", False), ("D", "crossroad-4", True)],
 )  # fmt: skip
 def test_env_driven_learners_reproduce_run_exactly(case, world, shared):
     s = settings(**{"case.name": case, "world.name": world, "world.width": 1200,
