@@ -23,7 +23,7 @@ from .config import (
     SPEED_CHANGES,
     Settings,
 )
-from .schemes import MESSAGES, scheme
+from .schemes import MESSAGES, NAMES, Scheme, scheme
 from .world import MAX_ROBOTS
 
 # --- parameter vector p -------------------------------------------------------
@@ -140,6 +140,13 @@ TRAJ_ROBOT = (
 N_TRAJ = len(TRAJ_ROBOT)
 
 
+def scheme_of(settings: Settings) -> Scheme:
+    """The communication scheme of ``settings``' case; a case that is not a scheme (ORCA,
+    which drives the robots itself) sends nothing, as case C."""
+    name = settings.case.name
+    return scheme(name if name in NAMES else "C")
+
+
 def n_headings(settings: Settings) -> int:
     return round(360.0 / settings.robot.turn_step)
 
@@ -169,7 +176,7 @@ def pack(settings: Settings, n_robots: int = 2) -> np.ndarray:
     p[R_COLL] = s.learning.collision_reward
     p[N_OTHER], p[N_GOAL] = s.sensing.other_sectors, s.sensing.goal_sectors
     p[N_WALL], p[CENTRED] = s.sensing.wall_sectors, float(s.sensing.sectors_centred)
-    sch = scheme(s.case.name)
+    sch = scheme_of(s)
     p[MESSAGE] = MESSAGES.index(sch.message)
     p[N_COMM] = sch.message_values
     p[N_ACTIONS] = sch.n_actions
@@ -259,14 +266,14 @@ def n_tables(settings: Settings, n_robots: int) -> int:
 
 
 def n_actions(settings: Settings) -> int:
-    return scheme(settings.case.name).n_actions
+    return scheme_of(settings).n_actions
 
 
 def state_shape(settings: Settings) -> tuple[int, ...]:
     """Sizes of the state's components: size, other robot, goal, wall, message, speed.
     The message's values are the scheme's (``Scheme.message_values``)."""
     s = settings.sensing
-    n_comm = scheme(settings.case.name).message_values
+    n_comm = scheme_of(settings).message_values
     return (2, s.other_sectors, s.goal_sectors, s.wall_sectors + 1, n_comm, 2)
 
 
