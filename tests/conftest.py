@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from bodyexp import Settings
-from bodyexp.model.layout import N_LF, N_LI, N_RF, N_RI
 from bodyexp.model.run import Model
 
 
@@ -19,16 +17,13 @@ class Sim:
     """The arrays of one trial, reset, for driving the compiled step functions."""
 
     def __init__(self, s: Settings):
-        from bodyexp.model.kernel import reset
+        from bodyexp.model.kernel import reset, trial_arrays
+        from bodyexp.model.layout import n_actions
 
         self.model = Model.build(s)
         n = self.model.robots
-        self.rf = np.zeros((n, N_RF))
-        self.ri = np.zeros((n, N_RI), dtype=np.int64)
-        self.li = np.zeros((n, N_LI), dtype=np.int64)
-        self.lf = np.zeros((n, N_LF))
-        self.reward = np.zeros(n)
-        self.event = np.zeros(n, dtype=np.int64)
+        arrays = trial_arrays(n, n_actions(self.model.settings))
+        self.rf, self.ri, self.li, self.lf, self.reward, self.event = arrays[:6]
         w = self.model.world
         reset(
             self.rf,

@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 
 from ..model.config import Settings
-from ..model.layout import N_LF, N_LI, N_MOVES, state_shape
+from ..model.kernel import trial_arrays
+from ..model.layout import N_MOVES, state_shape
 from ..model.learning import choose, close, credit, reset_learner
 from ..model.rng import seed_state
 from ..model.run import Model
@@ -35,9 +36,8 @@ class SMDPQLearners:
         self.shared = self.model.settings.learning.shared_table
         self.q = self.model.new_q()
         self.rng = seed_state(seed)
-        self.li = np.zeros((self.model.robots, N_LI), dtype=np.int64)
-        self.lf = np.zeros((self.model.robots, N_LF))
-        self.w = np.zeros(self.q.shape[2])
+        _, _, self.li, self.lf, _, _, _, self.w = trial_arrays(self.model.robots,
+                                                               self.q.shape[2])  # fmt: skip
         self.shape = state_shape(self.model.settings)
         sch = scheme(self.model.settings.case.name)
         self.requests = sch.message == "request"

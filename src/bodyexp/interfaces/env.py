@@ -28,14 +28,21 @@ except ImportError as e:  # pragma: no cover
     raise ImportError("bodyexp.env needs PettingZoo: pip install 'bodyexp[env]'") from e
 
 from ..model.config import LEARNING_CASES, Settings, SettingsError
-from ..model.kernel import NO_EVENT, REACHED, act, advance, decides, request_seen, reset
+from ..model.kernel import (
+    NO_EVENT,
+    REACHED,
+    act,
+    advance,
+    decides,
+    request_seen,
+    reset,
+    trial_arrays,
+)
 from ..model.layout import (
     ACTIVE,
     HEAD,
     MESSAGE,
     MESSAGE_REQUEST,
-    N_RF,
-    N_RI,
     OUTCOMES,
     PERCEIVED,
     RUNNING,
@@ -86,10 +93,9 @@ class BodyExpEnv(ParallelEnv):
             np.array(self._shape, dtype=np.int64))  # fmt: skip
         self.observation_spaces = {a: obs_space for a in self.names}
         self.action_spaces = {a: spaces.Discrete(n_actions(self.settings)) for a in self.names}
-        self.rf = np.zeros((n, N_RF))
-        self.ri = np.zeros((n, N_RI), dtype=np.int64)
-        self._reward = np.zeros(n)
-        self._event = np.zeros(n, dtype=np.int64)
+        self.rf, self.ri, _, _, self._reward, self._event, _, _ = trial_arrays(
+            n, n_actions(self.settings)
+        )
         self._state = np.zeros(n, dtype=np.int64)
         self.t = 0
         self._trails: list[list[tuple[float, float]]] = [[] for _ in range(n)]

@@ -113,6 +113,19 @@ NO_EVENT, COLLIDED, REACHED = 0, 1, 2
 
 
 @jit
+def trial_arrays(n, n_actions):
+    """The work arrays of a trial of ``n`` robots: the robot rows ``rf`` (floats) and
+    ``ri`` (ints), the learner rows ``li`` and ``lf``, the step's ``reward`` and
+    ``event``, ``tmp`` (4 x n ints of the trial loop) and the action weights ``w``
+    (``n_actions``). The one allocation of the trial loop, the env, its learners and the
+    tests."""
+    return (np.zeros((n, N_RF)), np.zeros((n, N_RI), dtype=np.int64),
+            np.zeros((n, N_LI), dtype=np.int64), np.zeros((n, N_LF)), np.zeros(n),
+            np.zeros(n, dtype=np.int64), np.zeros((4, n), dtype=np.int64),
+            np.zeros(n_actions))  # fmt: skip
+
+
+@jit
 def reset(rf, ri, segments, starts, goals, head0, p):
     """Put every robot at its start, heading ``head0``, at the initial speed."""
     for i in range(int(p[N_ROBOTS])):
@@ -439,14 +452,7 @@ def _trial_loop(robots: int):
         """See :func:`run_trials` (module level)."""
         n = robots if robots else int(p[N_ROBOTS])
         empty = np.zeros((0, traj.shape[1]))
-        rf = np.zeros((n, N_RF))
-        ri = np.zeros((n, N_RI), dtype=np.int64)
-        li = np.zeros((n, N_LI), dtype=np.int64)
-        lf = np.zeros((n, N_LF))
-        reward = np.zeros(n)
-        event = np.zeros(n, dtype=np.int64)
-        tmp = np.zeros((4, n), dtype=np.int64)
-        w = np.zeros(int(p[N_ACTIONS]))
+        rf, ri, li, lf, reward, event, tmp, w = trial_arrays(n, int(p[N_ACTIONS]))
         streak_len = int(p[STREAK])
         stop = p[STOP_AT_CONV] > 0.5
         for k in range(first, first + count):
