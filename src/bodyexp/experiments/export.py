@@ -10,18 +10,21 @@ import numpy as np
 
 from ..model.files import write_csv, write_whole
 from ..model.layout import OUTCOMES, rec_float, rec_int
+from ..model.learners import BASELINES
 from .store import RUN_COLUMNS, Store
 
 FORMATS = ("parquet", "csv")
 
 
 def _tables(store: Store) -> tuple[dict[str, list], dict[str, np.ndarray]]:
-    runs: dict[str, list] = {c: [] for c in (*RUN_COLUMNS, "sweeps", "settings")}
+    runs: dict[str, list] = {c: [] for c in (*RUN_COLUMNS, "learner", "sweeps", "settings")}
     member = store.memberships()
     for r in store.runs():
         for c in RUN_COLUMNS:
             v = r[c]
             runs[c].append(json.dumps(v) if c in ("outcomes", "request_types") else v)
+        name = r.settings.get("learning", {}).get("learner", "q-table")
+        runs["learner"].append(BASELINES.get(r["case_name"], name))
         runs["sweeps"].append(",".join(member.get(r["id"], [])))
         runs["settings"].append(json.dumps(r.settings, sort_keys=True))
     # runs of different numbers of robots: the columns of the most robots, padded with -1

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import SettingsError
+from .learners.registry import NAMES as LEARNER_NAMES
 from .schemes import NAMES as SCHEME_NAMES
 from .tomlfile import read_toml
 
@@ -41,7 +42,7 @@ STEPS_MEASURES = ("streak-mean", "all-steps", "first-goal")
 #: were written: left out of the settings hash while they hold their defaults, so that a
 #: run stored before they existed keeps its identity (and is not computed again).
 ADDED_LATER = ("robot.speed_change", "case.request_answer", "case.speaker_body", "orca",
-               "robot.decide")  # fmt: skip
+               "robot.decide", "learning.learner")  # fmt: skip
 #: Settings that choose how a stored run is summarised, not what is computed: never
 #: part of the settings hash.
 ANALYSIS_ONLY = ("run.steps_measure",)
@@ -230,8 +231,14 @@ class LearningSettings:
     shared_table: bool = False
     """One Q-table shared by all robots instead of one each (D: one each, P for two
     robots)."""
+    learner: str = "q-table"
+    """Which learner plays the communication cases (bodyexp.model.learners): 'q-table'
+    the paper's SMDP Q-learning with a table per robot (P). The ORCA baseline is its case,
+    'ORCA', and takes no learner."""
 
     def validate(self) -> None:
+        _check(self.learner in LEARNER_NAMES, "learning.learner",
+               f"one of {', '.join(LEARNER_NAMES)}", self.learner)  # fmt: skip
         _within("learning.alpha", self.alpha, 0, 1, lo_open=True)
         _within("learning.gamma", self.gamma, 0, 1)
         _within("learning.temperature", self.temperature, 0, MAX_REWARD, lo_open=True)

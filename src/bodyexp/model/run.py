@@ -4,20 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from .config import Settings, SettingsError
-from .kernel import run_trials
 from .layout import (
-    GOAL,
-    N_MOVES,
     N_TRAJ,
-    R_OUTCOME,
-    R_STEPS,
     heading_index,
     heading_tables,
     n_actions,
@@ -27,14 +21,12 @@ from .layout import (
     rec_float,
     rec_int,
 )
+from .learners import learner_of
 from .results import Records, RunResult, trajectory_table, write_records_csv
 from .rng import seed_state
 from .world import World
 
 __all__ = ["Records", "RunResult", "run", "trajectory_table", "write_records_csv"]
-
-#: Trials per call of the compiled loop between progress updates.
-CHUNK = 1000
 
 
 @dataclass
@@ -102,12 +94,6 @@ def run(
         world: a map of one's own instead of the named one (see :class:`bodyexp.World`);
             the run is then a function of settings, seed and this map.
     """
-    if isinstance(settings, Settings) and settings.case.name == "ORCA":
-        from .orca import run_orca
-
-        model = Model.build(settings, world)  # the same checks of settings, seed and map
-        seed_state(seed)
-        return run_orca(model.settings, seed, trajectory_of=trajectory_of, world=model.world)
     model = Model.build(settings, world)
     s = model.settings
     rng = seed_state(seed)
@@ -118,46 +104,10 @@ def run(
             raise SettingsError(
                 f"trajectory_of = {trajectory_of} is not allowed: a trial in 1..{s.run.trials}"
             )
-    n = model.robots
-    check_memory(s, trajectory=trajectory_of is not None, robots=n)
-    q = model.new_q()
-    budget = s.run.trials
-    ints, floats = rec_int(n), rec_float(n)
-    rec_i = np.zeros((budget, len(ints)), dtype=np.int64)
-    rec_f = np.zeros((budget, len(floats)), dtype=np.float64)
-    conv = np.zeros(2, dtype=np.int64)
-    req_types = np.zeros((N_MOVES, 3), dtype=np.int64)
-    traj_trial = -1 if trajectory_of is None else trajectory_of - 1
-    traj = np.zeros((s.run.max_steps + 1 if trajectory_of else 0, n * N_TRAJ))
-    w = model.world
-    done = 0
-    args = (w.segments, w.starts, w.goals, model.head0, model.cos_t, model.sin_t, model.p, q, rng,
-            conv, req_types, rec_i, rec_f)  # fmt: skip
-    run_trials(*args, 0, 0, traj_trial, traj)  # compiles or loads the kernel outside the timing
-    t0 = time.perf_counter()
-    while done < budget:
-        count = min(CHUNK, budget - done)
-        played = run_trials(*args, done, count, traj_trial, traj)
-        done += played
-        if progress is not None:
-            progress(done, budget, int(conv[0]))
-        if played < count:
-            break
-    seconds = time.perf_counter() - t0
-    cols = {name: rec_i[:done, k].copy() for k, name in enumerate(ints)}
-    cols.update({name: rec_f[:done, k].copy() for k, name in enumerate(floats)})
-    records = Records(cols)
-    ttc = int(conv[1]) or None
-    sac = None
-    if ttc is not None:
-        streak = s.run.convergence_streak
-        sac = float(rec_i[ttc - streak : ttc, R_STEPS].mean())
-        assert (rec_i[ttc - streak : ttc, R_OUTCOME] == GOAL).all()
-    result = RunResult(s, int(seed), records, ttc, sac, q, seconds, req_types)
-    if trajectory_of is not None:
-        rows = int(rec_i[traj_trial, R_STEPS]) + 1 if traj_trial < done else 0
-        result.trajectory = trajectory_table(traj[:rows], n)  # type: ignore[attr-defined]
-    return result
+    player = learner_of(s.case.name, s.learning.learner)
+    if player.tables:
+        check_memory(s, trajectory=trajectory_of is not None, robots=model.robots)
+    return player.run(model, int(seed), rng, trajectory_of, progress)
 
 
 def memory_needed(settings: Settings, trajectory: bool = False,

@@ -1,0 +1,37 @@
+"""The learners there are: each a module of this package with a ``LEARNER``.
+
+A new learner is a module beside these and one line of :data:`REGISTERED` (its name, its
+module); its name is then a value of ``learning.learner``. ORCA, the baseline that does not
+learn, is chosen by its case (``case.name = "ORCA"``), the way it is stored and drawn
+beside the cases. A learner's module is imported when a run needs it (its dependencies
+may be an extra's).
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from .base import Learner
+
+REGISTERED = {
+    "q-table": "tabular",
+    "orca": "orca",
+}
+#: The baselines: a case of this name is played by this learner.
+BASELINES = {"ORCA": "orca"}
+#: The values of ``learning.learner``: the learners of the communication schemes.
+NAMES: tuple[str, ...] = tuple(n for n in REGISTERED if n not in BASELINES.values())
+
+
+def learner(name: str) -> Learner:
+    """The learner called ``name`` (KeyError for another name)."""
+    found = importlib.import_module(f"{__package__}.{REGISTERED[name]}").LEARNER
+    if found.name != name:
+        raise ImportError(f"learner module {REGISTERED[name]} declares {found.name!r}, "
+                          f"registered as {name!r}")  # fmt: skip
+    return found
+
+
+def learner_of(case: str, name: str) -> Learner:
+    """The learner of a run of case ``case`` with ``learning.learner = name``."""
+    return learner(BASELINES.get(case, name))

@@ -1,0 +1,38 @@
+"""Learners behind one interface: the registry, the setting, and run's dispatch."""
+
+import pytest
+
+import bodyexp
+from bodyexp import Settings
+from bodyexp.model.config import SettingsError
+from bodyexp.model.learners import NAMES, Learner, learner, learner_of, registry
+
+
+def test_the_registered_learners_and_the_baseline():
+    assert NAMES == ("q-table",)
+    assert learner("q-table").tables and not learner("orca").tables
+    assert learner_of("A", "q-table").name == "q-table"
+    assert learner_of("ORCA", "q-table").name == "orca"  # the baseline is its case's
+    # the default learner is today's: the settings hash of the defaults is unchanged
+    assert Settings().hash == "1e0f631b5653490e"
+
+
+def test_an_unknown_learner_is_refused_naming_the_allowed_ones():
+    with pytest.raises(
+        SettingsError, match=r"learning\.learner = 'dqn' is not allowed: one of q-table"
+    ):
+        Settings().replace(**{"learning.learner": "dqn"}).validate()
+
+
+def test_run_plays_a_setting_with_its_learner(monkeypatch):
+    calls = []
+
+    def play(model, seed, rng, trajectory_of, progress):
+        calls.append((model.settings.case.name, seed, trajectory_of, len(rng)))
+        return "the learner's result"
+
+    fake = Learner("q-table", "a learner of the test", run=play, tables=False)
+    monkeypatch.setattr(registry, "learner", lambda name: fake)
+    s = Settings().replace(**{"case.name": "B", "run.trials": 50})
+    assert bodyexp.run(s, 7, trajectory_of=3) == "the learner's result"
+    assert calls == [("B", 7, 3, 6)]
