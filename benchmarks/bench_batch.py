@@ -14,8 +14,8 @@ import time
 import numpy as np
 
 from bodyexp import Settings
-from bodyexp.model.batch import BatchedWorld
-from bodyexp.model.layout import RUNNING
+from bodyexp.model.loop.batch import BatchedWorld
+from bodyexp.model.loop.layout import RUNNING
 
 
 def batched(settings: Settings, batch: int, steps: int) -> dict:

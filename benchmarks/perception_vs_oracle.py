@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 import perception_oracle as oracle
 from bodyexp import Settings
-from bodyexp.model.run import Model
+from bodyexp.model.loop.model import Model
 from test_perception_exact import COMPONENTS, mismatches
 
 WIDTHS = {"straightway": (800.0, 1500.0, 3000.0), "crossroad": (600.0, 1400.0, 2200.0)}

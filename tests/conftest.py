@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from bodyexp import Settings
-from bodyexp.model.run import Model
+from bodyexp.model.loop.model import Model
 
 
 def settings(**changes) -> Settings:
@@ -17,8 +17,8 @@ class Sim:
     """The arrays of one trial, reset, for driving the compiled step functions."""
 
     def __init__(self, s: Settings):
-        from bodyexp.model.kernel import reset, trial_arrays
-        from bodyexp.model.layout import n_actions
+        from bodyexp.model.loop.kernel import reset, trial_arrays
+        from bodyexp.model.loop.layout import n_actions
 
         self.model = Model.build(s)
         n = self.model.robots
@@ -40,20 +40,20 @@ class Sim:
         return self.model.p
 
     def place(self, i: int, x: float, y: float) -> None:
-        from bodyexp.model.kernel import _sense_wall
+        from bodyexp.model.loop.kernel import _sense_wall
 
         self.rf[i, 0] = x
         self.rf[i, 1] = y
         _sense_wall(i, self.rf, self.ri, self.model.world.segments, self.model.p)
 
     def observe(self, i: int) -> int:
-        from bodyexp.model.sensing import observe
+        from bodyexp.model.loop.sensing import observe
 
         m = self.model
         return observe(i, self.rf, self.ri, m.world.goals, m.p)
 
     def advance(self) -> int:
-        from bodyexp.model.kernel import advance
+        from bodyexp.model.loop.kernel import advance
 
         m = self.model
         return advance(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from bodyexp import Settings
-from bodyexp.model.batch import BatchedWorld
-from bodyexp.model.kernel import NO_EVENT
-from bodyexp.model.layout import RUNNING
+from bodyexp.model.loop.batch import BatchedWorld
+from bodyexp.model.loop.kernel import NO_EVENT
+from bodyexp.model.loop.layout import RUNNING
 
 pytest.importorskip("pettingzoo")
 

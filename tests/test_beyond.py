@@ -45,7 +45,8 @@ def test_the_shipped_scenes_study():
     assert {"4-robot crossroad", "doorway", "6-robot circle swap"} <= set(labels)
     robots = sorted(p.build_world().robots for s in study.scenes for p in s.spec.points()[:1]
                     if p.world.name == "straightway")  # fmt: skip
-    assert robots == [2, 3, 4] and study.runs == 16 and study.cases == ["A", "B", "C", "ORCA"]
+    assert robots == [2, 3, 4] and study.runs == 16
+    assert study.cases == ["A", "B", "C", "D", "ORCA"]  # case D beside the paper's
 
 
 @pytest.mark.parametrize("text, words", [
@@ -55,7 +56,7 @@ def test_the_shipped_scenes_study():
     (TINY.replace("[[scenes]]\nlabel = \"doorway\"", "[[scenes]]\ncolour = 1\nlabel = \"d\""),
      "colour"),
     (TINY.split("[[scenes]]")[0], "no [[scenes]]"),
-    (TINY.replace('cases = ["A", "C", "ORCA"]', 'cases = ["D"]'), "case.name"),
+    (TINY.replace('cases = ["A", "C", "ORCA"]', 'cases = ["E"]'), "case.name"),
 ])  # fmt: skip
 def test_a_bad_scenes_file_is_refused_naming_the_problem(tmp_path, text, words):
     import tomllib

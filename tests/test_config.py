@@ -4,7 +4,7 @@ import pytest
 
 from bodyexp import Settings, SettingsError, from_dict, load_toml
 from bodyexp.model.config import describe, parse_assignment
-from bodyexp.model.layout import n_actions, n_states
+from bodyexp.model.loop.layout import n_actions, n_states
 
 
 def test_defaults_are_the_model_contract():

@@ -8,7 +8,7 @@ from pettingzoo.test import parallel_api_test, parallel_seed_test
 from bodyexp import run
 from bodyexp.interfaces.agents import SMDPQLearners
 from bodyexp.interfaces.env import parallel_env
-from bodyexp.model.layout import OUTCOMES, rec_float, rec_int
+from bodyexp.model.loop.layout import OUTCOMES, rec_float, rec_int
 from conftest import settings
 
 

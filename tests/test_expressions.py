@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from bodyexp.model.errors import SettingsError
-from bodyexp.model.scenario import MAX_DEPTH, MAX_EXPRESSION, MAX_VALUE, evaluate
+from bodyexp.model.world.scenario import MAX_DEPTH, MAX_EXPRESSION, MAX_VALUE, evaluate
 
 NAMES = {"width": 1500.0, "length": 3000.0, "offset": 500.0, "robots": 2.0, "k": 1.0,
          "count": 4.0, "diameter": 300.0, "radius": 150.0, "pi": math.pi}  # fmt: skip

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from bodyexp.model.kernel import COLLIDED, NO_EVENT, REACHED, apply_action
-from bodyexp.model.layout import (
+from bodyexp.model.loop.kernel import COLLIDED, NO_EVENT, REACHED, apply_action
+from bodyexp.model.loop.layout import (
     ACTIVE,
     GOAL,
     GPOW,
@@ -19,8 +19,8 @@ from bodyexp.model.layout import (
     X,
     Y,
 )
-from bodyexp.model.learning import choose, close, credit
-from bodyexp.model.rng import seed_state
+from bodyexp.model.loop.learning import choose, close, credit
+from bodyexp.model.loop.rng import seed_state
 
 
 def test_moves_change_speed_and_heading_once_within_limits(sim_factory):

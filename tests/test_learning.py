@@ -5,9 +5,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bodyexp.model.layout import RULE_ALWAYS, RULE_BOLTZMANN, RULE_GREEDY, RULE_NEVER
-from bodyexp.model.learning import adjust, boltzmann, boltzmann_probabilities, smdp_update
-from bodyexp.model.rng import seed_state, uniform
+from bodyexp.model.loop.layout import RULE_ALWAYS, RULE_BOLTZMANN, RULE_GREEDY, RULE_NEVER
+from bodyexp.model.loop.learning import adjust, boltzmann, boltzmann_probabilities, smdp_update
+from bodyexp.model.loop.rng import seed_state, uniform
 
 
 def test_smdp_update_by_hand():

@@ -138,7 +138,7 @@ def test_the_replication_figure_is_legible(checked, tmp_path):
                           ("straightway", 3000, 4)])  # fmt: skip
 @pytest.mark.slow
 def test_animation_frames_are_legible(scenario, width, robots):
-    from bodyexp.model.replay import replay
+    from bodyexp.model.runs.replay import replay
     from bodyexp.views.animate import figure
 
     s = Settings().replace(**{"world.name": scenario, "world.width": width,

@@ -13,7 +13,7 @@ import pytest
 from bodyexp import Settings, run
 from bodyexp.experiments.store import Store
 from bodyexp.interfaces.cli import main
-from bodyexp.model.geometry import wall_distance
+from bodyexp.model.world.geometry import wall_distance
 
 pytest.importorskip("pyrvo")
 

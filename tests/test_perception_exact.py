@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import perception_oracle as oracle
-from bodyexp.model.kernel import _sense_wall
-from bodyexp.model.layout import HEAD, N_RF, N_RI, SIGNAL, SPEED, X, Y
-from bodyexp.model.run import Model
-from bodyexp.model.sensing import decode, observe
+from bodyexp.model.loop.kernel import _sense_wall
+from bodyexp.model.loop.layout import HEAD, N_RF, N_RI, SIGNAL, SPEED, X, Y
+from bodyexp.model.loop.model import Model
+from bodyexp.model.loop.sensing import decode, observe
 from conftest import settings
 
 COMPONENTS = ("size", "other", "goal", "wall", "comm", "fast")

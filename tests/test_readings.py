@@ -7,8 +7,8 @@ import pytest
 
 from bodyexp import Settings, SettingsError, run
 from bodyexp.experiments.points import solution_steps
-from bodyexp.model.kernel import apply_action
-from bodyexp.model.layout import (
+from bodyexp.model.loop.kernel import apply_action
+from bodyexp.model.loop.layout import (
     ACTIVE,
     DSTATE,
     FASTER,
@@ -189,7 +189,7 @@ def test_an_unknown_reading_is_refused_naming_it(key):
 
 @pytest.mark.parametrize("decide", ["on-change", "every-cycle"])
 def test_a_robot_decides_when_its_state_changes_or_at_every_cycle(decide):
-    from bodyexp.model.kernel import decides
+    from bodyexp.model.loop.kernel import decides
 
     sim = Sim(settings(**{"case.name": "C", "robot.decide": decide}))
     state = sim.observe(0)

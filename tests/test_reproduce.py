@@ -52,7 +52,7 @@ def test_reproduce_with_16_runs_adds_intervals(tmp_path):
 
 def test_unknown_experiment_is_refused(capsys):
     assert main(["reproduce", "sim9"]) == 2
-    assert "sensitivity, sim1, sim2" in capsys.readouterr().err
+    assert "sensitivity, sim1, sim1-d, sim2" in capsys.readouterr().err
 
 
 def test_export_parquet_and_csv(tmp_path):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from bodyexp import run
-from bodyexp.model.layout import GOAL, OUTCOMES, TIMEOUT
+from bodyexp.model.loop.layout import GOAL, OUTCOMES, TIMEOUT
 from conftest import settings
 
 # distance in mm: a run that converges within 300 trials (the defaults need thousands)

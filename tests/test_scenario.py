@@ -9,9 +9,8 @@ import pytest
 
 from bodyexp import Settings, SettingsError, World, run
 from bodyexp.interfaces.cli import main
-from bodyexp.model import scenario
-from bodyexp.model.kernel import COLLIDED, NO_EVENT, REACHED, apply_action
-from bodyexp.model.layout import (
+from bodyexp.model.loop.kernel import COLLIDED, NO_EVENT, REACHED, apply_action
+from bodyexp.model.loop.layout import (
     ACTIVE,
     GOAL,
     HEAD,
@@ -25,6 +24,7 @@ from bodyexp.model.layout import (
     X,
     Y,
 )
+from bodyexp.model.world import scenario
 from conftest import Sim, settings
 
 
@@ -249,7 +249,7 @@ def test_a_request_goes_to_the_perceived_robot_and_is_seen_by_it_only(tmp_path):
     for i in range(4):
         sim.observe(i)
     sim.ri[1, SIGNAL], sim.ri[3, SIGNAL] = 1, 4
-    from bodyexp.model.layout import TARGET
+    from bodyexp.model.loop.layout import TARGET
 
     sim.ri[1, TARGET] = sim.ri[3, TARGET] = 2
     _place(sim, 0, 3900, 100)  # robot 0 out of the way: robot 2 perceives robot 1 or 3

@@ -5,7 +5,7 @@ import pytest
 
 from bodyexp import Settings, run
 from bodyexp.model.config import CASES, LEARNING_CASES
-from bodyexp.model.layout import N_MOVES, SLOWER, n_actions, n_states, state_shape
+from bodyexp.model.loop.layout import N_MOVES, SLOWER, n_actions, n_states, state_shape
 from bodyexp.model.schemes import NAMES, SCHEMES, Scheme, scheme
 from conftest import settings
 

@@ -6,8 +6,8 @@ from hypothesis import given
 from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
-from bodyexp.model.layout import HEAD, SIGNAL, SPEED, TARGET, boundary_table, state_shape
-from bodyexp.model.sensing import decode, encode, sector
+from bodyexp.model.loop.layout import HEAD, SIGNAL, SPEED, TARGET, boundary_table, state_shape
+from bodyexp.model.loop.sensing import decode, encode, sector
 from conftest import settings
 
 
@@ -81,7 +81,7 @@ def test_diagonal_headings_put_axis_aligned_directions_on_boundaries():
 @pytest.mark.parametrize("case", ["A", "B", "C"])
 def test_encode_decode_round_trip_covers_every_state(case):
     s = settings(**{"case.name": case})
-    from bodyexp.model.layout import pack
+    from bodyexp.model.loop.layout import pack
 
     p = pack(s)
     shape = state_shape(s)

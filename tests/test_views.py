@@ -8,7 +8,7 @@ import pytest
 
 from bodyexp.experiments.store import Store
 from bodyexp.interfaces.cli import main
-from bodyexp.model.replay import replay, resolve_trial
+from bodyexp.model.runs.replay import replay, resolve_trial
 
 pytest.importorskip("matplotlib")
 

@@ -6,9 +6,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bodyexp import SettingsError, crossroad, straightway
-from bodyexp.model.geometry import wall_distance
-from bodyexp.model.layout import pack
-from bodyexp.model.sensing import sense_wall
+from bodyexp.model.loop.layout import pack
+from bodyexp.model.loop.sensing import sense_wall
+from bodyexp.model.world.geometry import wall_distance
 from conftest import settings as model_settings
 
 

@@ -6,9 +6,9 @@ actions include requests to the other robot, with an action adjustment function.
 """
 
 from .model.config import Settings, SettingsError, from_dict, load_toml
-from .model.run import RunResult, run
-from .model.scenario import crossroad, straightway
-from .model.world import World
+from .model.runs.run import RunResult, run
+from .model.world.scenario import crossroad, straightway
+from .model.world.world import World
 from .version import __version__
 
 __all__ = [

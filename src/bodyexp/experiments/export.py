@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from ..model.files import write_csv, write_whole
-from ..model.layout import OUTCOMES, rec_float, rec_int
 from ..model.learners import BASELINES
+from ..model.loop.layout import OUTCOMES, rec_float, rec_int
 from .store import RUN_COLUMNS, Store
 
 FORMATS = ("parquet", "csv")

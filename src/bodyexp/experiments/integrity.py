@@ -22,8 +22,8 @@ import numpy as np
 
 from ..model.config import ADJUSTMENT_RULES, CASES, from_dict
 from ..model.errors import SettingsError
-from ..model.layout import MOVE_NAMES, OUTCOMES, rec_float, rec_int
-from ..model.world import MAX_ROBOTS
+from ..model.loop.layout import MOVE_NAMES, OUTCOMES, rec_float, rec_int
+from ..model.world.world import MAX_ROBOTS
 
 #: Bounds of the counts a run may hold (a run's trials are at most run.trials' limit).
 MAX_TRIALS = 10**9

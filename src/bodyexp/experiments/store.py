@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.layout import OUTCOMES
+from ..model.loop.layout import OUTCOMES
 from . import integrity
 from .integrity import BadValue
 
@@ -400,7 +400,7 @@ class Store:
         return self._records(self.run(run_id))
 
     def _records(self, run: StoredRun) -> dict[str, np.ndarray]:
-        from ..model.run import available_memory
+        from ..model.runs.run import available_memory
 
         row = self.db.execute("SELECT records FROM trials WHERE run_id = ?",
                               (run["id"],)).fetchone()  # fmt: skip

@@ -46,7 +46,7 @@ from pathlib import Path
 from typing import Any
 
 from ..model.config import Settings, SettingsError, flatten, from_dict, read_toml
-from ..model.rng import MAX_SEED
+from ..model.loop.rng import MAX_SEED
 from ..model.shipped import folder
 from ..version import __version__
 from .store import Store, pack_records
@@ -252,7 +252,7 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
     size = math.prod(len(v) for v in axes.values()) * n_runs
     if size > MAX_RUNS:
         raise SettingsError(f"{source}: the sweep has {size} runs; at most {MAX_RUNS} are allowed")
-    from ..model.run import check_memory
+    from ..model.runs.run import check_memory
 
     for point in spec.points():  # validates every point's settings now, before anything runs
         check_memory(point)
@@ -285,8 +285,8 @@ def execute(settings_json: str, seed: int, settings_hash: str | None = None) -> 
     A scenario file must be the same on the worker as where the sweep was made (on a
     cluster: at the same path on every machine); ``settings_hash`` checks it.
     """
-    from ..model.run import run
-    from ..model.scenario import resolve
+    from ..model.runs.run import run
+    from ..model.world.scenario import resolve
 
     settings = from_dict(json.loads(settings_json))
     if settings_hash is not None and settings.hash != settings_hash:
@@ -321,7 +321,7 @@ def _worker_init() -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="bodyexp-watch-parent", daemon=True).start()
-    from ..model.run import run
+    from ..model.runs.run import run
 
     run(Settings().replace(**{"run.trials": 1}), 0)
 

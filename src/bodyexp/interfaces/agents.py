@@ -13,11 +13,11 @@ from typing import Any
 import numpy as np
 
 from ..model.config import Settings
-from ..model.kernel import trial_arrays
-from ..model.layout import N_MOVES, state_shape
-from ..model.learning import choose, close, credit, reset_learner
-from ..model.rng import seed_state
-from ..model.run import Model
+from ..model.loop.kernel import trial_arrays
+from ..model.loop.layout import N_MOVES, state_shape
+from ..model.loop.learning import choose, close, credit, reset_learner
+from ..model.loop.model import Model
+from ..model.loop.rng import seed_state
 from ..model.schemes import scheme
 
 

@@ -28,7 +28,7 @@ except ImportError as e:  # pragma: no cover
     raise ImportError("bodyexp.env needs PettingZoo: pip install 'bodyexp[env]'") from e
 
 from ..model.config import LEARNING_CASES, Settings, SettingsError
-from ..model.kernel import (
+from ..model.loop.kernel import (
     NO_EVENT,
     REACHED,
     act,
@@ -38,7 +38,7 @@ from ..model.kernel import (
     reset,
     trial_arrays,
 )
-from ..model.layout import (
+from ..model.loop.layout import (
     ACTIVE,
     HEAD,
     MESSAGE,
@@ -57,8 +57,8 @@ from ..model.layout import (
     n_actions,
     state_shape,
 )
-from ..model.run import Model
-from ..model.sensing import observe
+from ..model.loop.model import Model
+from ..model.loop.sensing import observe
 from .agents import agent_names
 
 

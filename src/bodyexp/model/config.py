@@ -22,7 +22,7 @@ from .schemes import NAMES as SCHEME_NAMES
 from .tomlfile import read_toml
 
 #: The paper's worlds (shipped scenarios); any other shipped scenario or a scenario file
-#: may be named too (see bodyexp.model.scenario).
+#: may be named too (see bodyexp.model.world.scenario).
 WORLDS = ("straightway", "crossroad")
 #: The learning cases: the communication schemes (bodyexp.model.schemes; the paper's A,
 #: B, C first); ORCA is the classical baseline.
@@ -396,7 +396,7 @@ class Settings:
 
     def build_world(self):
         """The world of ``world.name`` with these settings' parameters (checked)."""
-        from .scenario import build
+        from .world.scenario import build
 
         ws = self.world
         return build(ws.name, {"width": ws.width, "length": ws.length,
@@ -413,7 +413,7 @@ class Settings:
     def hash(self) -> str:
         """A stable 16-hex-digit hash of every setting and of the scenario's text (but
         those of ``ANALYSIS_ONLY``, and those of ``ADDED_LATER`` at their defaults)."""
-        from .scenario import digest
+        from .world.scenario import digest
 
         d = self.to_dict()
         for key in ANALYSIS_ONLY:

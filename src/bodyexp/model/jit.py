@@ -16,10 +16,12 @@ from pathlib import Path
 
 import numba
 
-#: Modules whose functions are compiled; their text keys the cache folder.
+#: Modules whose functions are compiled (paths in bodyexp/model); their text keys the
+#: cache folder.
 COMPILED_MODULES = (
-    "jit.py", "layout.py", "rng.py", "predicates.py", "geometry.py", "sensing.py",
-    "learning.py", "kernel.py", "batch.py",
+    "jit.py", "loop/layout.py", "loop/rng.py", "world/predicates.py",
+    "world/geometry.py", "loop/sensing.py", "loop/learning.py", "loop/kernel.py",
+    "loop/batch.py",
 )  # fmt: skip
 
 

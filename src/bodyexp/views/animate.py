@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from ..model.files import write_whole
-from ..model.layout import MOVE_NAMES, n_headings
-from ..model.replay import Replay
+from ..model.loop.layout import MOVE_NAMES, n_headings
+from ..model.runs.replay import Replay
 from .draw import RequestView, RobotView, Scene, figure_size, leave_room
 
 FORMATS = (".gif", ".mp4")

@@ -14,8 +14,8 @@ import numpy as np
 
 from ..model.config import Settings
 from ..model.files import safe_name, write_whole
-from ..model.layout import MOVE_NAMES
-from ..model.world import World
+from ..model.loop.layout import MOVE_NAMES
+from ..model.world.world import World
 
 #: One colour per robot (matplotlib's tab10 cycle; more robots repeat it).
 ROBOT_COLORS = ("tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown",

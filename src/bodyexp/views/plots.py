@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.layout import MOVE_NAMES, OUTCOMES, n_headings
+from ..model.loop.layout import MOVE_NAMES, OUTCOMES, n_headings
 from .draw import legend_outside, save_figure
 
 OUTCOME_COLORS = {"goal": "tab:green", "robot_collision": "tab:red",

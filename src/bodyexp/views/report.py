@@ -99,7 +99,7 @@ def _claims_md(claims: list[Claim]) -> list[str]:
 
 def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) -> Path | None:
     """A GIF of case A's converged solution at the narrowest width where A converged."""
-    from ..model.replay import replay
+    from ..model.runs.replay import replay
     from .animate import animate
 
     drawn = sorted((p for p in points if p.case == "A" and p.converged), key=lambda p: p.width)

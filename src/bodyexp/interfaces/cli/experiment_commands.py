@@ -68,7 +68,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from ...experiments.sweep import load_spec
 
     _check_execution(args)
-    spec = load_spec(input_file("FILE", args.file), quick=args.quick, runs=args.runs)
+    spec = load_spec(_experiment(args.file), quick=args.quick, runs=args.runs)
     if args.dry_run:
         for s, seed in spec.tasks():
             print(f"{s.hash} seed {seed}: {s.world.name} width {s.world.width:g} "
@@ -377,7 +377,8 @@ def register(sub) -> None:
         epilog=_file_format(sweep_module),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("file", metavar="FILE.toml", help="sweep file")
+    p.add_argument("file", metavar="FILE.toml",
+                   help="sweep file, or a shipped sweep by name (sim1, sim2, sim1-d)")  # fmt: skip
     _execution_args(p, "results/bodyexp.db")
     p.add_argument("--dry-run", action="store_true", help="list the runs, run nothing")
     p.set_defaults(func=cmd_sweep)

@@ -18,7 +18,7 @@ from .common import (
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from ...model.run import run
+    from ...model.runs.run import run
 
     settings = settings_from_args(args)
     if settings.case.name == "ORCA":
@@ -110,7 +110,7 @@ def cmd_settings(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from ...model.bench import benchmark
+    from ...model.runs.bench import benchmark
 
     positive("--python-trials", args.python_trials, 1, 100_000)
     settings = settings_from_args(args)

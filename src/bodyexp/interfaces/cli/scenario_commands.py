@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ...model import scenario
+from ...model.world import scenario
 from .common import output_file, require, settings_args, settings_from_args
 
 

@@ -29,7 +29,7 @@ def describe_run(stored, sweeps: list[str]) -> str:
 
 
 def _replay_of(stored, trial: str):
-    from ...model.replay import replay, resolve_trial
+    from ...model.runs.replay import replay, resolve_trial
 
     try:
         n = resolve_trial(trial, stored["trials_run"], stored["trials_to_convergence"],

@@ -1,9 +1,9 @@
 """What a learner declares: the interface every learner (or non-learning baseline)
 implements.
 
-A learner turns a built model (:class:`bodyexp.model.run.Model`: the settings, the world
+A learner turns a built model (:class:`bodyexp.model.loop.model.Model`: the settings, the world
 and the parameter vector), a seed and a random state into a
-:class:`bodyexp.model.results.RunResult`: per-trial records, convergence, the steps of the
+:class:`bodyexp.model.learners.results.RunResult`: per-trial records, convergence, the steps of the
 solution. ``bodyexp.run`` dispatches to it, so sweeps, the results database, replay and
 figures treat its runs like any run.
 """

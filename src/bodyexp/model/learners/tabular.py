@@ -6,10 +6,10 @@ import time
 
 import numpy as np
 
-from ..kernel import run_trials
-from ..layout import GOAL, N_MOVES, N_TRAJ, R_OUTCOME, R_STEPS, rec_float, rec_int
-from ..results import Records, RunResult, trajectory_table
+from ..loop.kernel import run_trials
+from ..loop.layout import GOAL, N_MOVES, N_TRAJ, R_OUTCOME, R_STEPS, rec_float, rec_int
 from .base import Learner
+from .results import Records, RunResult, trajectory_table
 
 #: Trials per call of the compiled loop between progress updates.
 CHUNK = 1000

@@ -3,7 +3,7 @@
 A scheme is a value: its name (the setting ``case.name`` and the stored column), what its
 robots may say, what a message carries and who perceives it, how a request is answered,
 and what the speaker perceives back. The compiled trial loop reads these declarations
-from the parameter vector (:func:`bodyexp.model.layout.pack`) and never a case's name, so
+from the parameter vector (:func:`bodyexp.model.loop.layout.pack`) and never a case's name, so
 a scheme that combines them anew is one module and one line in :mod:`.registry`.
 
 Message kinds (what a receiver perceives as the message feature of its state):

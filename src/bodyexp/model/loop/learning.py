@@ -3,7 +3,7 @@
 Each function works on Q-table ``q[t]`` (``q`` is tables x states x actions: one table
 per robot, or one shared by all; indexing it in place, rather than passing the view
 ``q[t]``, keeps the compiled loop free of reference counting) and draws its random
-numbers from a generator state ``rng`` (see :mod:`bodyexp.model.rng`). Robot ``i``'s
+numbers from a generator state ``rng`` (see :mod:`bodyexp.model.loop.rng`). Robot ``i``'s
 transition in progress is row ``i`` of ``li`` / ``lf``.
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from .jit import jit, jit_inline
+from ..jit import jit, jit_inline
 from .layout import (
     ALPHA,
     GAMMA,

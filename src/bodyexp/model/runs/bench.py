@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from .config import Settings
+from ..config import Settings
 from .run import run
 
 
@@ -44,7 +44,7 @@ def plain_python_package():
     name = "_bodyexp_plain_python"
     if name in sys.modules:
         return sys.modules[name]
-    here = Path(__file__).parents[1]  # the package's root folder
+    here = Path(__file__).parents[2]  # the package's root folder
     spec = importlib.util.spec_from_file_location(
         name, here / "__init__.py", submodule_search_locations=[str(here)])  # fmt: skip
     module = importlib.util.module_from_spec(spec)
@@ -53,7 +53,7 @@ def plain_python_package():
     try:
         sys.modules[name] = module
         spec.loader.exec_module(module)
-        for sub in ("model.kernel", "model.run", "model.bench"):
+        for sub in ("model.loop.kernel", "model.runs.run", "model.runs.bench"):
             importlib.import_module(f"{name}.{sub}")
     except BaseException:
         sys.modules.pop(name, None)
@@ -73,7 +73,7 @@ def benchmark(settings: Settings, trials: int = 30000, python_trials: int = 200,
     fast = measure(settings, trials, seed)
     plain = plain_python_package()
     plain_settings = plain.model.config.from_dict(settings.to_dict())
-    slow = measure(plain_settings, python_trials, seed, run_fn=plain.model.run.run)
+    slow = measure(plain_settings, python_trials, seed, run_fn=plain.model.runs.run.run)
     a = measure(settings, python_trials, seed)["result"]
     b = slow["result"]
     identical = bool(np.array_equal(a.q, b.q)) and all(

@@ -4,7 +4,7 @@ robots) stepped in one compiled call, for learners that train on many worlds at 
 A step is the environment's (:class:`bodyexp.interfaces.env.RobotEnv`) for every world:
 each robot at a decision point (active, its discrete state changed since its previous
 decision) executes its action, the world advances one cycle with the trial loop's own
-step functions (:func:`bodyexp.model.kernel.act`, ``advance``, ``observe``), and
+step functions (:func:`bodyexp.model.loop.kernel.act`, ``advance``, ``observe``), and
 every robot observes its new state. A world whose trial ended (a goal for all, a
 collision, the step limit) is not stepped again until it is reset.
 
@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .config import LEARNING_CASES
-from .jit import jit
+from ..config import LEARNING_CASES
+from ..jit import jit
 from .kernel import NO_EVENT, act, advance, decides, request_seen, reset
 from .layout import ACTIVE, N_RF, N_RI, RUNNING, TIMEOUT, n_actions
 from .sensing import observe
@@ -85,7 +85,7 @@ class BatchedWorld:
     """
 
     def __init__(self, settings, batch: int):
-        from .run import Model
+        from .model import Model
 
         if (
             isinstance(batch, bool)

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from .jit import jit, jit_inline
+from ..jit import jit, jit_inline
 from .predicates import EPS, FILTER, sign_sum4, two_prod, two_sum
 
 

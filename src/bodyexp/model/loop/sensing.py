@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import math
 
-from .geometry import nearer, segment_distance, segment_point
-from .jit import jit, jit_inline
+from ..jit import jit, jit_inline
+from ..world.geometry import nearer, segment_distance, segment_point
+from ..world.predicates import FILTER, side
 from .layout import (
     ANSWER,
     ANSWER_ONCE,
@@ -54,7 +55,6 @@ from .layout import (
     X,
     Y,
 )
-from .predicates import FILTER, side
 
 
 @jit_inline

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import SettingsError
-from .jit import jit_inline
+from ..errors import SettingsError
+from ..jit import jit_inline
 
 M1 = 4294967087
 M2 = 4294944443

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import Settings, from_dict
-from .errors import SettingsError
+from ..config import Settings, from_dict
+from ..errors import SettingsError
 from .run import run
 
 TRIAL_CHOICES = ("first-converged", "last")

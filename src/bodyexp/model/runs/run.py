@@ -2,77 +2,27 @@
 
 from __future__ import annotations
 
-import dataclasses
 import os
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
-from .config import Settings, SettingsError
-from .layout import (
+from ..config import Settings, SettingsError
+from ..learners import learner_of
+from ..learners.results import Records, RunResult, trajectory_table, write_records_csv
+from ..loop.layout import (
     N_TRAJ,
-    heading_index,
-    heading_tables,
     n_actions,
     n_states,
     n_tables,
-    pack,
     rec_float,
     rec_int,
 )
-from .learners import learner_of
-from .results import Records, RunResult, trajectory_table, write_records_csv
-from .rng import seed_state
-from .world import World
+from ..loop.model import Model
+from ..loop.rng import seed_state
+from ..world.world import World
 
 __all__ = ["Records", "RunResult", "run", "trajectory_table", "write_records_csv"]
-
-
-@dataclass
-class Model:
-    """Everything the compiled loop reads for one setting, built once."""
-
-    settings: Settings
-    world: World
-    p: np.ndarray
-    cos_t: np.ndarray
-    sin_t: np.ndarray
-    head0: np.ndarray
-
-    @classmethod
-    def build(cls, settings: Settings, world: World | None = None) -> Model:
-        """The model for ``settings``; ``world`` replaces the named map (world.name,
-        world.width) with any map of straight walls."""
-        if not isinstance(settings, Settings):
-            raise TypeError(
-                f"settings must be a bodyexp.Settings (e.g. Settings().replace(**changes) or "
-                f"bodyexp.from_dict({{...}})), not {type(settings).__name__}"
-            )
-        if world is not None and not isinstance(world, World):
-            raise TypeError(f"world must be a bodyexp.World, not {type(world).__name__}")
-        settings = settings.validate()
-        r = settings.robot.diameter / 2
-        if world is None:
-            world = settings.build_world()
-        else:
-            # the compiled loop reads plain C-contiguous float arrays
-            world = dataclasses.replace(world, **{
-                k: np.ascontiguousarray(getattr(world, k), dtype=np.float64)
-                for k in ("blocks", "segments", "starts", "goals", "headings")
-            }).check(r)  # fmt: skip
-        cos_t, sin_t = heading_tables(settings)
-        head0 = np.array([heading_index(h, settings) for h in world.headings], dtype=np.int64)
-        return cls(settings, world, pack(settings, world.robots), cos_t, sin_t, head0)
-
-    @property
-    def robots(self) -> int:
-        return self.world.robots
-
-    def new_q(self) -> np.ndarray:
-        s = self.settings
-        shape = (n_tables(s, self.robots), n_states(s), n_actions(s))
-        return np.full(shape, s.learning.q_init, dtype=np.float64)
 
 
 def run(

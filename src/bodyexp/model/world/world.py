@@ -1,7 +1,7 @@
 """Maps as data: walls, outer boundary, solid blocks, and each robot's start, goal and
 initial heading.
 
-A :class:`World` is what the kernel reads; :mod:`bodyexp.model.scenario` makes one from a
+A :class:`World` is what the kernel reads; :mod:`bodyexp.model.world.scenario` makes one from a
 scenario file (the paper's straightway and crossroad are shipped ones). Any map of
 straight walls and any number of robots (2 to ``MAX_ROBOTS``) runs without kernel changes.
 """
@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import SettingsError
+from ..errors import SettingsError
 from .geometry import wall_distance
 
 #: Most robots a world may hold.

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import distance
-from .jit import announce_compile, compiled, jit, jit_inline, unmanaged
+from ..jit import announce_compile, compiled, jit, jit_inline, unmanaged
+from ..world.geometry import distance
 from .layout import (
     ACCEL,
     ACTION,

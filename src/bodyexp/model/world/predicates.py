@@ -14,7 +14,7 @@ the difference of two points is never rounded before its sign is known.
 
 from __future__ import annotations
 
-from .jit import jit, jit_inline
+from ..jit import jit, jit_inline
 
 #: 2**-52, the spacing of doubles at 1.
 EPS = 2.220446049250313e-16

@@ -13,8 +13,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from .angles import OCTANTS, cos_sin
-from .config import (
+from ..config import (
     ADJUSTMENT_RULES,
     DECISIONS,
     PERCEPTIONS,
@@ -23,8 +22,9 @@ from .config import (
     SPEED_CHANGES,
     Settings,
 )
-from .schemes import MESSAGES, NAMES, Scheme, scheme
-from .world import MAX_ROBOTS
+from ..schemes import MESSAGES, NAMES, Scheme, scheme
+from ..world.angles import OCTANTS, cos_sin
+from ..world.world import MAX_ROBOTS
 
 # --- parameter vector p -------------------------------------------------------
 DT, RADIUS, DIAMETER, VMIN, VMAX, VSTEP, V0 = 0, 1, 2, 3, 4, 5, 6
@@ -251,7 +251,7 @@ def heading_index(degrees: float, settings: Settings) -> int:
     """Index of a heading given in degrees; it must be a multiple of the turn step."""
     k = degrees / settings.robot.turn_step
     if abs(k - round(k)) > 1e-9:
-        from .config import SettingsError
+        from ..config import SettingsError
 
         raise SettingsError(
             f"initial heading {degrees:g} deg is not a multiple of robot.turn_step "

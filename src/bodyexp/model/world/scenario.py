@@ -58,15 +58,15 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import SettingsError
+from ..files import regular_file
+from ..shipped import folder
+from ..tomlfile import read_toml
 from .angles import cos_sin_float
-from .errors import SettingsError
-from .files import regular_file
-from .shipped import folder
-from .tomlfile import read_toml
 from .world import MAX_ROBOTS, World
 
 #: The folder of the shipped scenario files.
-SHIPPED = folder("bodyexp.model", "scenarios")
+SHIPPED = folder("bodyexp.model.world", "scenarios")
 #: The settings that set a scenario parameter, by parameter.
 PARAMETER_SETTINGS = {"width": "world.width", "length": "world.length",
                       "offset": "world.start_offset", "robots": "world.robots"}  # fmt: skip

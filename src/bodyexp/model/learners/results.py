@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..version import __version__
-from .config import Settings
-from .files import write_text, write_whole
-from .layout import MOVE_NAMES, N_MOVES, N_TRAJ, OUTCOMES, TRAJ_ROBOT, rec_float, rec_int
+from ...version import __version__
+from ..config import Settings
+from ..files import write_text, write_whole
+from ..loop.layout import MOVE_NAMES, N_MOVES, N_TRAJ, OUTCOMES, TRAJ_ROBOT, rec_float, rec_int
 
 
 @dataclass

@@ -1,0 +1,86 @@
+"""Imports go one way: no module imports itself through others, the four subpackages are
+layers, and model/'s parts are layers too (every import counted, those inside functions
+as well)."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).parents[1] / "src" / "bodyexp"
+
+
+def _graph() -> dict[str, set[str]]:
+    mods = {}
+    for f in ROOT.rglob("*.py"):
+        parts = list(f.relative_to(ROOT.parent).with_suffix("").parts)
+        init = parts[-1] == "__init__"
+        mods[".".join(parts[:-1] if init else parts)] = (f, init)
+    graph = {}
+    for name, (f, init) in mods.items():
+        pkg = name if init else name.rpartition(".")[0]
+        out = set()
+        for n in ast.walk(ast.parse(f.read_text())):
+            if isinstance(n, ast.ImportFrom):
+                if n.level:
+                    base = pkg.split(".")[: len(pkg.split(".")) - (n.level - 1)]
+                    target = ".".join(base + ([n.module] if n.module else []))
+                else:
+                    target = n.module or ""
+                names = [target, *(f"{target}.{a.name}" for a in n.names)]
+            elif isinstance(n, ast.Import):
+                names = [a.name for a in n.names]
+            else:
+                continue
+            out |= {m for m in names if m in mods and m != name}
+        graph[name] = out
+    return graph
+
+
+GRAPH = _graph()
+
+
+def test_no_module_imports_itself_through_others():
+    seen, stack, cycles = set(), [], []
+
+    def visit(v):
+        if v in stack:
+            cycles.append([*stack[stack.index(v) :], v])
+            return
+        if v in seen:
+            return
+        seen.add(v)
+        stack.append(v)
+        for w in sorted(GRAPH[v]):
+            visit(w)
+        stack.pop()
+
+    for v in sorted(GRAPH):
+        visit(v)
+    assert not cycles, cycles[0]
+
+
+LAYERS = ["bodyexp.model", "bodyexp.experiments", "bodyexp.views", "bodyexp.interfaces"]
+
+
+def _layer(m: str, layers: list[str]) -> int | None:
+    return next((k for k, p in enumerate(layers) if m == p or m.startswith(p + ".")), None)
+
+
+@pytest.mark.parametrize("layers", [
+    LAYERS,
+    # inside the model: the world, the compiled loop, the learners, the runs
+    ["bodyexp.model.world", "bodyexp.model.loop", "bodyexp.model.learners",
+     "bodyexp.model.runs"],
+])  # fmt: skip
+def test_a_layer_imports_only_the_layers_below_it(layers):
+    wrong = [(a, b) for a, deps in GRAPH.items() for b in deps
+             if _layer(a, layers) is not None and _layer(b, layers) is not None
+             and _layer(b, layers) > _layer(a, layers)]  # fmt: skip
+    assert not wrong, wrong
+
+
+def test_a_scheme_declares_and_imports_nothing_of_the_model():
+    for a, deps in GRAPH.items():
+        if a.startswith("bodyexp.model.schemes"):
+            assert all(b.startswith("bodyexp.model.schemes") for b in deps), (a, deps)
