@@ -147,3 +147,19 @@ def test_a_search_begins_no_reading_once_its_time_budget_is_spent(tmp_path):
     study.minutes = 3
     with pytest.raises(AssertionError, match="begun after"):
         search(study, db, run)
+
+
+def test_the_held_out_readings_are_the_best_others_and_the_defaults():
+    import tomllib
+
+    from bodyexp.experiments.search import best
+
+    study = parse_search(tomllib.loads(TINY.replace("best = 1", "best = 2")))
+    readings = [{"lifetime_a": a, "fig8_steps": f} for a in (0, 2)
+                for f in ("streak-mean", "first-goal")]  # fmt: skip
+    scores = (0.9, 0.2, 0.5, 0.7)
+    rows = [{"number": k, "tag": study.tag(r), "reading": r, "score": scores[k]}
+            for k, r in enumerate(readings)]  # fmt: skip
+    picked = best(study, rows)
+    # the defaults score best, yet two others are held out beside them
+    assert picked == [readings[3], readings[2], study.default] and readings[0] == study.default

@@ -254,15 +254,14 @@ def search(study: SearchStudy, store_path: str | Path, run,
 
 
 def best(study: SearchStudy, rows: list[dict]) -> list[dict[str, Any]]:
-    """The held-out readings: the ``best`` distinct readings by score, and the defaults."""
-    seen, out = set(), []
+    """The held-out readings: the ``best`` distinct readings by score other than today's
+    defaults, and the defaults (held out whatever their score)."""
+    seen, out = {study.tag(study.default)}, []
     for r in sorted(rows, key=lambda r: (-r["score"], r["number"])):
         if r["tag"] not in seen and len(out) < study.best:
             seen.add(r["tag"])
             out.append(r["reading"])
-    if study.tag(study.default) not in seen:
-        out.append(study.default)
-    return out
+    return [*out, study.default]
 
 
 def heldout_specs(study: SearchStudy, readings: list[dict[str, Any]]) -> list[SweepSpec]:
