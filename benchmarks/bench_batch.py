@@ -1,6 +1,7 @@
-"""Agent-steps per second of the batched world (B worlds in one compiled call) beside the
-single-world PettingZoo env, on one core, with random actions; finished worlds are reset
-at once (their robots keep counting only while a trial runs).
+"""Agent-steps per second of the batched world (B worlds in one compiled call), bare and as
+the TorchRL env (actions in and observations out as tensors, TorchRL's step and partial
+reset), beside the single-world PettingZoo env, on one core, with random actions; finished
+worlds are reset at once (their robots keep counting only while a trial runs).
 
 Usage: python benchmarks/bench_batch.py [--batch 1024] [--steps 3000] [--scenario NAME]
        [--width MM] [--case A|B|C] [--robots N]
@@ -29,6 +30,29 @@ def batched(settings: Settings, batch: int, steps: int) -> dict:
     for k in range(steps):
         taken += world.step(actions[k])
         world.reset(world.status != RUNNING)
+    seconds = time.perf_counter() - t0
+    return {"agent_steps": taken, "seconds": seconds, "agent_steps_per_s": taken / seconds}
+
+
+def torchrl(settings: Settings, batch: int, steps: int) -> dict | None:
+    try:
+        import torch
+
+        from bodyexp.interfaces.torchrl_env import BatchedRobotEnv
+    except ImportError:
+        return None
+    torch.set_num_threads(1)
+    env = BatchedRobotEnv(settings, batch=batch)
+    gen = torch.Generator().manual_seed(0)
+    n_act = env.world.n_actions
+    actions = torch.randint(0, n_act, (steps, batch, env.robots), generator=gen)
+    td = env.reset()
+    taken = 0
+    t0 = time.perf_counter()
+    for k in range(steps):
+        taken += int(env.world.active.sum())
+        td["robot", "action"] = actions[k]
+        _, td = env.step_and_maybe_reset(td)
     seconds = time.perf_counter() - t0
     return {"agent_steps": taken, "seconds": seconds, "agent_steps_per_s": taken / seconds}
 
@@ -64,6 +88,7 @@ def main() -> None:
                               "case.name": args.case, "world.robots": args.robots})  # fmt: skip
     out = {"scenario": args.scenario, "width": args.width, "case": args.case,
            "batch": args.batch, "batched": batched(s, args.batch, args.steps),
+           "torchrl_env": torchrl(s, args.batch, args.steps),
            "single_env": single(s, 5000)}  # fmt: skip
     out["speedup"] = out["batched"]["agent_steps_per_s"] / out["single_env"]["agent_steps_per_s"]
     print(json.dumps(out, indent=1))

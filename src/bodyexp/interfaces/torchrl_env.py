@@ -1,0 +1,134 @@
+"""The batched world as a TorchRL environment: B worlds with ``batch_size=[B]``.
+
+:class:`BatchedRobotEnv` wraps :class:`bodyexp.model.loop.batch.BatchedWorld` (the trial
+loop's own step functions, B worlds in one compiled call) in TorchRL's ``EnvBase``. The
+robots are one group, ``"robot"``, as TorchRL's multi-agent convention has it: every
+per-robot entry is shaped ``[B, n, ...]``.
+
+Keys (``B`` worlds, ``n`` robots):
+
+- ``("robot", "observation")``: Table 2's discrete state, a flat index (int64, ``[B, n]``);
+- ``("robot", "decision")``: whether the robot's action takes effect at the next step
+  (its SMDP decision point; bool, ``[B, n]``); an action elsewhere is ignored;
+- ``("robot", "active")``: the robot is in a running trial and not at its goal;
+- ``("robot", "action")``: one of Table 1's moves (and, for schemes with speech, the
+  requests), int64 ``[B, n]``;
+- ``("robot", "reward")`` (float64, ``[B, n, 1]``), ``("robot", "event")`` (0 none,
+  1 collided, 2 reached its goal; int64 ``[B, n]``);
+- ``"done"``, ``"terminated"`` (every robot at its goal, or a collision) and
+  ``"truncated"`` (the step limit ``run.max_steps``), bool ``[B, 1]``.
+
+Each step's arrays are taken out of the world once (B x n numbers, so that a rollout's
+steps do not alias) and handed to torch without a further copy (``torch.from_numpy``). A
+reset with ``"_reset"`` (``[B, 1]``) resets those worlds only.
+"""
+
+from __future__ import annotations
+
+try:
+    import torch
+    from tensordict import TensorDict
+    from torchrl.data import Binary, Categorical, Composite, Unbounded
+    from torchrl.envs import EnvBase
+except ImportError as e:  # pragma: no cover - depends on the extra
+    raise ImportError("bodyexp's TorchRL env needs the extra: pip install 'bodyexp[deep]'") from e
+
+import numpy as np
+
+from ..model.config import Settings
+from ..model.loop.batch import BatchedWorld
+from ..model.loop.layout import RUNNING, TIMEOUT, n_states
+
+
+class BatchedRobotEnv(EnvBase):
+    """B independent worlds of ``settings`` (any scenario, any number of robots).
+
+    Args:
+        settings: the model (a learning case: a communication scheme).
+        batch: the number of worlds B.
+        device: where the tensors live ("cpu"; the world itself steps on the CPU).
+    """
+
+    def __init__(self, settings: Settings | None = None, batch: int = 1024,
+                 device: str = "cpu"):  # fmt: skip
+        self.world = BatchedWorld(settings or Settings(), batch)
+        b, n = self.world.batch, self.world.robots
+        super().__init__(device=device, batch_size=torch.Size([b]))
+        self.robots = n
+        states = n_states(self.world.settings)
+        shape = torch.Size([b, n])
+        self.observation_spec = Composite(
+            robot=Composite(
+                observation=Categorical(states, shape=shape, dtype=torch.int64),
+                decision=Binary(n=n, shape=shape, dtype=torch.bool),
+                active=Binary(n=n, shape=shape, dtype=torch.bool),
+                event=Categorical(3, shape=shape, dtype=torch.int64),
+                shape=shape,
+            ),
+            shape=torch.Size([b]),
+        )
+        self.action_spec = Composite(
+            robot=Composite(
+                action=Categorical(self.world.n_actions, shape=shape, dtype=torch.int64),
+                shape=shape,
+            ),
+            shape=torch.Size([b]),
+        )
+        self.reward_spec = Composite(
+            robot=Composite(reward=Unbounded(shape=(b, n, 1), dtype=torch.float64), shape=shape),
+            shape=torch.Size([b]),
+        )
+        flag = Binary(n=1, shape=(b, 1), dtype=torch.bool)
+        self.done_spec = Composite(done=flag, terminated=flag.clone(), truncated=flag.clone(),
+                                   shape=torch.Size([b]))  # fmt: skip
+
+    @property
+    def settings(self) -> Settings:
+        return self.world.settings
+
+    def _tensor(self, array: np.ndarray) -> torch.Tensor:
+        t = torch.from_numpy(array)
+        return t if self.device.type == "cpu" else t.to(self.device)
+
+    def _out(self) -> TensorDict:
+        w = self.world
+        status = w.status
+        ended = (status != RUNNING)[:, None]  # new arrays: shared with torch as they are
+        timeout = (status == TIMEOUT)[:, None]
+        b = self.batch_size
+        t = self._tensor
+        robot = TensorDict(
+            {
+                "observation": t(w.state.copy()),
+                "decision": t(w.decision),
+                "active": t(w.active),
+                "event": t(w.event.copy()),
+                "reward": t(w.reward.copy()).unsqueeze(-1),
+            },
+            batch_size=torch.Size([*b, self.robots]),
+        )
+        return TensorDict(
+            {"robot": robot, "done": t(ended), "terminated": t(ended & ~timeout),
+             "truncated": t(timeout)},
+            batch_size=b,
+            device=self.device,
+        )  # fmt: skip
+
+    def _reset(self, tensordict: TensorDict | None = None, **kwargs) -> TensorDict:
+        which = None
+        if tensordict is not None and "_reset" in tensordict.keys():
+            which = tensordict.get("_reset").reshape(-1).cpu().numpy()
+        self.world.reset(which)
+        out = self._out()
+        out.exclude(("robot", "reward"), inplace=True)
+        return out
+
+    def _step(self, tensordict: TensorDict) -> TensorDict:
+        actions = tensordict.get(("robot", "action"))
+        self.world.step(actions.cpu().numpy())
+        return self._out()
+
+    def _set_seed(self, seed: int | None) -> None:
+        """The worlds' dynamics use no random numbers; the seed is the action spec's."""
+        if seed is not None:
+            torch.manual_seed(seed)

@@ -1,0 +1,83 @@
+"""The batched world as a TorchRL env: TorchRL's own spec check, and equality with B
+single PettingZoo envs world by world and step by step (through TorchRL's step and
+partial reset)."""
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("torchrl")
+pytest.importorskip("pettingzoo")
+
+from bodyexp import Settings  # noqa: E402
+
+
+def _env(settings, batch):
+    from bodyexp.interfaces.torchrl_env import BatchedRobotEnv
+
+    return BatchedRobotEnv(settings, batch=batch)
+
+
+@pytest.mark.parametrize(("case", "scenario", "robots"),
+                         [("A", "straightway", 0), ("D", "crossroad-4", 0),
+                          ("B", "circle-6", 3)])  # fmt: skip
+def test_torchrl_checks_the_env_specs(case, scenario, robots):
+    from torchrl.envs.utils import check_env_specs
+
+    s = Settings().replace(**{"case.name": case, "world.name": scenario, "world.width": 1200,
+                              "world.robots": robots})  # fmt: skip
+    env = _env(s, 5)
+    check_env_specs(env)
+    td = env.rollout(40, break_when_any_done=False)
+    assert td["next", "robot", "observation"].shape == (5, 40, env.robots)
+    assert td["next", "robot", "reward"].shape == (5, 40, env.robots, 1)
+
+
+@pytest.mark.parametrize("case", ["A", "D"])
+def test_the_torchrl_env_equals_single_envs_with_resets(case):
+    from bodyexp.interfaces.env import parallel_env
+
+    s = Settings().replace(**{"case.name": case, "world.width": 900})
+    nb = 4
+    env = _env(s, nb)
+    singles = [parallel_env(s, flat_observation=True) for _ in range(nb)]
+    names = singles[0].possible_agents
+    td = env.reset()
+    obs = [e.reset(seed=b)[0] for b, e in enumerate(singles)]
+    rng = np.random.default_rng(3)
+    resets = 0
+    for _ in range(600):
+        for b in range(nb):
+            assert td["robot", "observation"][b].tolist() == [obs[b][a] for a in names]
+        actions = rng.integers(0, env.world.n_actions, size=(nb, env.robots))
+        td["robot", "action"] = torch.from_numpy(actions)
+        out, td = env.step_and_maybe_reset(td)
+        nxt = out["next"]
+        for b, e in enumerate(singles):
+            o, r, _, _, _ = e.step({a: int(actions[b, i]) for i, a in enumerate(names)
+                                           if a in e.agents})  # fmt: skip
+            for i, a in enumerate(names):
+                if a in o:
+                    assert nxt["robot", "observation"][b, i].item() == o[a]
+                    assert nxt["robot", "reward"][b, i, 0].item() == r[a]
+            assert bool(nxt["done"][b, 0]) == (not e.agents)
+            if not e.agents:  # TorchRL reset this world alone; so does the single env
+                obs[b] = e.reset()[0]
+                resets += 1
+            else:
+                obs[b] = {a: (o[a] if a in o else obs[b][a]) for a in names}
+    assert resets >= 2  # worlds ended and were reset on their own
+
+
+def test_a_partial_reset_resets_the_flagged_worlds_only():
+    from tensordict import TensorDict
+
+    env = _env(Settings(), 3)
+    env.reset()
+    for _ in range(5):
+        env.world.step(np.zeros((3, 2), dtype=np.int64))
+    moved = env.world.rf.copy()
+    flags = torch.tensor([[True], [False], [False]])
+    env.reset(TensorDict({"_reset": flags}, batch_size=[3]))
+    assert (env.world.steps == [0, 5, 5]).all()
+    assert (env.world.rf[1:] == moved[1:]).all() and (env.world.rf[0] != moved[0]).any()
