@@ -7,8 +7,9 @@ against N = 2 per robot-step.
 The earlier package is imported from its folder under another module name, in this
 process, with its own compiled cache; both kernels then run the same learning run
 (straightway 1500, case A, 30,000 trials, convergence ignored) in turns, and the medians
-of steps and decisions per second are compared. Without --before only the N = 8 / N = 2
-comparison is made (the circle scenario, same settings).
+of steps and decisions per second are compared; then the same for 8 robots in the
+circle. Without --before only the N = 8 / N = 2 comparison is made (the circle scenario,
+same settings).
 """
 
 from __future__ import annotations
@@ -33,6 +34,14 @@ def load_package(folder: Path, name: str = "_bodyexp_before"):
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
+    # its shipped scenarios are its own files, wherever that version kept them (package
+    # data is found by the package's name, which here is the current version's)
+    for sub in ("model.scenario", "model.world.scenario"):
+        try:
+            scen = importlib.import_module(f"{name}.{sub}")
+        except ImportError:
+            continue
+        scen.SHIPPED = Path(scen.__file__).parent / "scenarios"
     return module
 
 
@@ -72,6 +81,17 @@ def main() -> int:
                 f"{args.repeats}); ratio {ratio:.3f} (median of the pairs' ratios)"
             )
     circle = {"world.name": "circle-6", **base, "run.trials": max(1000, args.trials // 10)}
+    if args.before is not None:
+        s_new = Settings().replace(**{**circle, "world.robots": 8})
+        s_old = old.Settings().replace(**{**circle, "world.robots": 8})
+        rates(run, s_new.replace(**{"run.trials": 5}))
+        rates(old_run, s_old.replace(**{"run.trials": 5}))
+        pairs = [(rates(run, s_new)[0], rates(old_run, s_old)[0]) for _ in range(args.repeats)]
+        ratio = statistics.median(x / y for x, y in pairs)
+        print(
+            f"circle, N = 8 steps/s: now {statistics.median(x for x, _ in pairs) / 1e6:.3f} M, "
+            f"before {statistics.median(y for _, y in pairs) / 1e6:.3f} M; ratio {ratio:.3f}"
+        )
     per = {}
     for n in (2, 8):
         s = Settings().replace(**{**circle, "world.robots": n})
