@@ -81,7 +81,7 @@ def test_every_command_works_from_the_installed_wheel(installed):
 
     version = re.search(r"__version__ = \"(.+)\"", (PACKAGE / "version.py").read_text()).group(1)
     assert bodyexp("--version").stdout.strip() == f"bodyexp {version}"
-    shipped = sorted(p.stem for p in (PACKAGE / "model" / "scenarios").glob("*.toml"))
+    shipped = sorted(p.stem for p in (PACKAGE / "model" / "world" / "scenarios").glob("*.toml"))
     listing = bodyexp("scenario", "list").stdout
     for name in shipped:
         assert re.search(rf"^{re.escape(name)}\s", listing, re.M), name
