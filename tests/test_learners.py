@@ -9,7 +9,7 @@ from bodyexp.model.learners import NAMES, Learner, learner, learner_of, registry
 
 
 def test_the_registered_learners_and_the_baseline():
-    assert NAMES == ("q-table",)
+    assert NAMES == ("q-table", "dqn")
     assert learner("q-table").tables and not learner("orca").tables
     assert learner_of("A", "q-table").name == "q-table"
     assert learner_of("ORCA", "q-table").name == "orca"  # the baseline is its case's
@@ -19,9 +19,9 @@ def test_the_registered_learners_and_the_baseline():
 
 def test_an_unknown_learner_is_refused_naming_the_allowed_ones():
     with pytest.raises(
-        SettingsError, match=r"learning\.learner = 'dqn' is not allowed: one of q-table"
+        SettingsError, match=r"learning\.learner = 'ppo' is not allowed: one of q-table, dqn"
     ):
-        Settings().replace(**{"learning.learner": "dqn"}).validate()
+        Settings().replace(**{"learning.learner": "ppo"}).validate()
 
 
 def test_run_plays_a_setting_with_its_learner(monkeypatch):
@@ -36,3 +36,19 @@ def test_run_plays_a_setting_with_its_learner(monkeypatch):
     s = Settings().replace(**{"case.name": "B", "run.trials": 50})
     assert bodyexp.run(s, 7, trajectory_of=3) == "the learner's result"
     assert calls == [("B", 7, 3, 6)]
+
+
+def test_a_learner_whose_extra_is_missing_names_its_install_command(monkeypatch):
+    import importlib
+
+    real = importlib.import_module
+
+    def without_torch(name, *args):
+        if name.endswith(".dqn"):
+            raise ImportError("No module named 'torch'")
+        return real(name, *args)
+
+    monkeypatch.setattr(registry.importlib, "import_module", without_torch)
+    s = Settings().replace(**{"learning.learner": "dqn", "run.trials": 10})
+    with pytest.raises(SettingsError, match=r"pip install 'bodyexp\[deep\]'"):
+        bodyexp.run(s, 0)

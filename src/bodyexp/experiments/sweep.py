@@ -252,10 +252,15 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
     size = math.prod(len(v) for v in axes.values()) * n_runs
     if size > MAX_RUNS:
         raise SettingsError(f"{source}: the sweep has {size} runs; at most {MAX_RUNS} are allowed")
+    from ..model.learners import learner_of
     from ..model.runs.run import check_memory
 
+    players = set()
     for point in spec.points():  # validates every point's settings now, before anything runs
         check_memory(point)
+        players.add((point.case.name, point.learning.learner))
+    for case, name in players:  # a learner's missing extra is named before any run
+        learner_of(case, name)
     return spec
 
 

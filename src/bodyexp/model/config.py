@@ -42,7 +42,7 @@ STEPS_MEASURES = ("streak-mean", "all-steps", "first-goal")
 #: were written: left out of the settings hash while they hold their defaults, so that a
 #: run stored before they existed keeps its identity (and is not computed again).
 ADDED_LATER = ("robot.speed_change", "case.request_answer", "case.speaker_body", "orca",
-               "robot.decide", "learning.learner")  # fmt: skip
+               "robot.decide", "learning.learner", "deep")  # fmt: skip
 #: Settings that choose how a stored run is summarised, not what is computed: never
 #: part of the settings hash.
 ANALYSIS_ONLY = ("run.steps_measure",)
@@ -233,8 +233,9 @@ class LearningSettings:
     robots)."""
     learner: str = "q-table"
     """Which learner plays the communication cases (bodyexp.model.learners): 'q-table'
-    the paper's SMDP Q-learning with a table per robot (P). The ORCA baseline is its case,
-    'ORCA', and takes no learner."""
+    the paper's SMDP Q-learning with a table per robot (P); 'dqn' SMDP Q-learning with one
+    Q-network shared by the robots (deep.*; the extra bodyexp[deep]). The ORCA baseline is
+    its case, 'ORCA', and takes no learner."""
 
     def validate(self) -> None:
         _check(self.learner in LEARNER_NAMES, "learning.learner",
@@ -331,6 +332,42 @@ class OrcaSettings:
 
 
 @dataclass(frozen=True)
+class DeepSettings:
+    """The deep learner (``learning.learner = "dqn"``; D throughout: not in the paper)."""
+
+    worlds: int = 32
+    """Worlds trained on at once (a batched world); trials are counted as they end."""
+    hidden: int = 64
+    """Units of each of the Q-network's two hidden layers."""
+    lr: float = 1e-3
+    """Adam's learning rate."""
+    batch: int = 128
+    """Transitions per gradient step (drawn from the replay buffer)."""
+    replay: int = 50_000
+    """Transitions the replay buffer keeps (the oldest are dropped)."""
+    train_every: int = 4
+    """Steps of the batched world between gradient steps."""
+    target_every: int = 250
+    """Gradient steps between copies of the network into the target network."""
+    warmup: int = 1000
+    """Transitions stored before the first gradient step."""
+    device: str = "cpu"
+    """Where the network trains: 'cpu', or 'cuda' where a CUDA device is present."""
+
+    def validate(self) -> None:
+        for key, v, lo, hi in (("worlds", self.worlds, 1, 100_000),
+                               ("hidden", self.hidden, 1, 4096),
+                               ("batch", self.batch, 1, 1_000_000),
+                               ("replay", self.replay, 1, 100_000_000),
+                               ("train_every", self.train_every, 1, 1_000_000),
+                               ("target_every", self.target_every, 1, 100_000_000),
+                               ("warmup", self.warmup, 0, 100_000_000)):  # fmt: skip
+            _check(lo <= v <= hi, f"deep.{key}", f"an integer in [{lo}, {hi}]", v)
+        _within("deep.lr", self.lr, 0, 1, lo_open=True)
+        _check(self.device in ("cpu", "cuda"), "deep.device", "one of cpu, cuda", self.device)
+
+
+@dataclass(frozen=True)
 class RunSettings:
     """One learning run: trial budget and convergence."""
 
@@ -376,6 +413,7 @@ class Settings:
     case: CaseSettings = field(default_factory=CaseSettings)
     run: RunSettings = field(default_factory=RunSettings)
     orca: OrcaSettings = field(default_factory=OrcaSettings)
+    deep: DeepSettings = field(default_factory=DeepSettings)
 
     def validate(self, world: bool = True) -> Settings:
         """Check every section and (``world``) the geometry of the scenario; return self,

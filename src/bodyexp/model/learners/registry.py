@@ -11,12 +11,16 @@ from __future__ import annotations
 
 import importlib
 
+from ..errors import SettingsError
 from .base import Learner
 
 REGISTERED = {
     "q-table": "tabular",
     "orca": "orca",
+    "dqn": "dqn",
 }
+#: The extra each learner's dependencies come with (none: the core's).
+EXTRAS = {"orca": "orca", "dqn": "deep"}
 #: The baselines: a case of this name is played by this learner.
 BASELINES = {"ORCA": "orca"}
 #: The values of ``learning.learner``: the learners of the communication schemes.
@@ -24,8 +28,15 @@ NAMES: tuple[str, ...] = tuple(n for n in REGISTERED if n not in BASELINES.value
 
 
 def learner(name: str) -> Learner:
-    """The learner called ``name`` (KeyError for another name)."""
-    found = importlib.import_module(f"{__package__}.{REGISTERED[name]}").LEARNER
+    """The learner called ``name`` (KeyError for another name; SettingsError naming the
+    install command when its extra is missing)."""
+    try:
+        found = importlib.import_module(f"{__package__}.{REGISTERED[name]}").LEARNER
+    except ImportError as e:
+        if name not in EXTRAS:
+            raise
+        raise SettingsError(f"the learner {name!r} needs the extra: pip install "
+                            f"'bodyexp[{EXTRAS[name]}]' ({e})") from None  # fmt: skip
     if found.name != name:
         raise ImportError(f"learner module {REGISTERED[name]} declares {found.name!r}, "
                           f"registered as {name!r}")  # fmt: skip

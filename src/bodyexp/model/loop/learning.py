@@ -153,10 +153,16 @@ def credit(q, t, i, r, terminal, li, lf, p):
     """
     if li[i, L_PENDING] == 0:
         return
-    lf[i, RSUM] += lf[i, GPOW] * r
-    lf[i, GPOW] *= p[GAMMA]
+    accumulate(i, r, li, lf, p)
     if terminal:
         close(q, t, i, 0, True, li, lf, p)
+
+
+@jit_inline
+def accumulate(i, r, li, lf, p):
+    """Eq. 1: robot ``i``'s discounted sum of its option grows by gamma^N r."""
+    lf[i, RSUM] += lf[i, GPOW] * r
+    lf[i, GPOW] *= p[GAMMA]
 
 
 @jit_inline
@@ -168,3 +174,70 @@ def close(q, t, i, s_next, terminal, li, lf, p):
     smdp_update(q, t, li[i, L_STATE], li[i, L_ACTION], lf[i, RSUM], lf[i, GPOW], s_next,
                 int(p[N_ACTIONS]), p[ALPHA], terminal)  # fmt: skip
     li[i, L_PENDING] = 0
+
+
+# --- many robots at once, with Q-values from elsewhere (a network) ------------------------
+
+
+@jit
+def choose_many(qv, seen, p, rng, w, actions, selfish):
+    """The decisions of ``m`` robots from their Q-values ``qv`` (m x 1 x actions: a table
+    of one state per robot, such as a network's outputs), robot k having seen request
+    ``seen[k]`` (-1 none): Eq. 3's selfish action and the action adjustment function,
+    drawn as :func:`choose` draws them, into ``actions`` and ``selfish``."""
+    n_act = int(p[N_ACTIONS])
+    for k in range(qv.shape[0]):
+        sf = boltzmann(qv, k, 0, n_act, p[TEMP], rng, w)
+        actions[k] = adjust(qv, k, 0, sf, seen[k], int(p[RULE]), p[TEMP], rng)
+        selfish[k] = sf
+
+
+@jit
+def begin_options(decide, state, action, li, lf, out_s, out_a, out_r, out_g, out_next, out_end):
+    """Robots ``k`` with ``decide[k]`` begin an option (state, action), as :func:`choose`
+    does; the option each had pending ends, bootstrapping from its state now, and is
+    written as a transition (s, a, R, gamma^N, s', ended = False) into ``out_*``.
+    Returns the number of transitions written."""
+    m = 0
+    for k in range(decide.shape[0]):
+        if not decide[k]:
+            continue
+        if li[k, L_PENDING] == 1:
+            out_s[m] = li[k, L_STATE]
+            out_a[m] = li[k, L_ACTION]
+            out_r[m] = lf[k, RSUM]
+            out_g[m] = lf[k, GPOW]
+            out_next[m] = state[k]
+            out_end[m] = False
+            m += 1
+        li[k, L_STATE] = state[k]
+        li[k, L_ACTION] = action[k]
+        li[k, L_PENDING] = 1
+        lf[k, RSUM] = 0.0
+        lf[k, GPOW] = 1.0
+    return m
+
+
+@jit
+def credit_options(active, reward, terminal, cut, state, li, lf, p, out_s, out_a, out_r, out_g,
+                   out_next, out_end):  # fmt: skip
+    """Robots ``k`` that were ``active`` receive ``reward[k]`` (:func:`accumulate`); an
+    option ends with no bootstrap term where ``terminal[k]`` (the robot's goal or
+    collision), or bootstrapping from ``state[k]`` where ``cut[k]`` (its trial ended for
+    another reason), as :func:`credit` and :func:`close` end it. Each ended option is
+    written as a transition into ``out_*``; returns their number."""
+    m = 0
+    for k in range(active.shape[0]):
+        if not active[k] or li[k, L_PENDING] == 0:
+            continue
+        accumulate(k, reward[k], li, lf, p)
+        if terminal[k] or cut[k]:
+            out_s[m] = li[k, L_STATE]
+            out_a[m] = li[k, L_ACTION]
+            out_r[m] = lf[k, RSUM]
+            out_g[m] = lf[k, GPOW]
+            out_next[m] = state[k]
+            out_end[m] = terminal[k]
+            m += 1
+            li[k, L_PENDING] = 0
+    return m

@@ -1,0 +1,125 @@
+"""The deep learner: SMDP targets by hand, determinism, learning a trivial scene, and its
+runs as sweep runs (the results database, export)."""
+
+import math
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("torchrl")
+
+from bodyexp import Settings, run  # noqa: E402
+from bodyexp.model.learners.dqn import Options, smdp_target  # noqa: E402
+from bodyexp.model.loop.layout import pack  # noqa: E402
+
+LANES = """
+# two robots in lanes far apart: their paths never meet
+[scenario]
+name = "lanes"
+size = [3000, 3000]
+
+[[robots]]
+start = [500, 750]
+goal = [2500, 750]
+
+[[robots]]
+start = [500, 2250]
+goal = [2500, 2250]
+"""
+
+
+def test_an_option_of_three_steps_has_the_smdp_target_computed_by_hand():
+    s = Settings()
+    p = pack(s, 2)
+    g = s.learning.gamma
+    opt = Options(1)
+    yes, no = np.array([True]), np.array([False])
+    assert opt.begin(yes, np.array([5]), np.array([2]), p) is None  # nothing pending yet
+    for r in (1.0, -0.5, 2.0):  # three steps of one option
+        assert opt.credit(yes, np.array([r]), no, no, np.array([6]), p) is None
+    tr = opt.begin(yes, np.array([7]), np.array([0]), p)  # the next decision ends it
+    reward_sum = 1.0 + g * -0.5 + g * g * 2.0
+    assert tr["state"][0] == 5 and tr["action"][0] == 2 and tr["next"][0] == 7
+    assert tr["reward_sum"][0] == pytest.approx(reward_sum, abs=1e-15)
+    assert tr["gamma_n"][0] == pytest.approx(g**3, abs=1e-15) and not tr["ended"][0]
+    q_next = torch.tensor([3.0], dtype=torch.float64)
+    y = smdp_target(torch.tensor(tr["reward_sum"]), torch.tensor(tr["gamma_n"]), q_next,
+                    torch.tensor(tr["ended"]))  # fmt: skip
+    assert y.item() == pytest.approx(reward_sum + g**3 * 3.0, abs=1e-12)
+    # an option that ends with the robot's own goal or collision: no bootstrap term
+    opt.credit(yes, np.array([-5.0]), yes, no, np.array([9]), p)
+    tr = opt.begin(yes, np.array([9]), np.array([1]), p)
+    assert tr is None  # it was closed by the terminal step, not by this decision
+    ended = Options(1)
+    ended.begin(yes, np.array([1]), np.array([3]), p)
+    tr = ended.credit(yes, np.array([-5.0]), yes, no, np.array([9]), p)
+    big = torch.tensor([100.0], dtype=torch.float64)
+    y = smdp_target(torch.tensor(tr["reward_sum"]), torch.tensor(tr["gamma_n"]), big,
+                    torch.tensor(tr["ended"]))  # fmt: skip
+    assert tr["ended"][0] and y.item() == -5.0
+
+
+def _small(**changes):
+    return Settings().replace(**{"learning.learner": "dqn", "world.width": 2400,
+                                 "run.trials": 300, "deep.worlds": 8, "deep.warmup": 200,
+                                 **changes})  # fmt: skip
+
+
+def test_a_fixed_seed_gives_the_same_numbers_twice_on_the_cpu():
+    a, b = run(_small(), 3), run(_small(), 3)
+    for name in a.records.columns:
+        np.testing.assert_array_equal(a.records[name], b.records[name], err_msg=name)
+    for x, y in zip(a.network.parameters(), b.network.parameters(), strict=True):
+        assert torch.equal(x, y)
+    c = run(_small(), 4)
+    assert not np.array_equal(a.records["steps"], c.records["steps"])
+
+
+def test_the_learner_reaches_the_goals_of_a_trivial_scene(tmp_path):
+    f = tmp_path / "lanes.toml"
+    f.write_text(LANES)
+    s = Settings().replace(**{"learning.learner": "dqn", "world.name": str(f),
+                              "run.trials": 4000})  # fmt: skip
+    r = run(s, 0)
+    assert r.trials_to_convergence is not None  # 100 trials in a row with every goal
+    assert r.steps_at_convergence < 60  # the straight line at full speed is about 47
+    assert math.isfinite(r.records["return_0"][-100:].mean())
+
+
+def test_its_runs_are_sweep_runs(tmp_path):
+    pytest.importorskip("pyarrow")
+    from bodyexp.interfaces.cli import main
+
+    sweep = tmp_path / "deep.toml"
+    sweep.write_text("""
+[sweep]
+name = "deep-tiny"
+world = "straightway"
+widths = [2400]
+cases = ["A", "D"]
+runs = 2
+trials = 120
+
+[settings]
+"learning.learner" = "dqn"
+"deep.worlds" = 4
+"deep.warmup" = 50
+""")
+    db = tmp_path / "r.db"
+    assert main(["sweep", str(sweep), "--db", str(db), "--workers", "1", "--no-progress"]) == 0
+    assert main(["export", str(db), "--out", str(tmp_path / "x"), "--format", "csv"]) == 0
+    import csv
+
+    rows = list(csv.DictReader((tmp_path / "x" / "runs.csv").read_text().splitlines()))
+    assert len(rows) == 4 and {r["learner"] for r in rows} == {"dqn"}
+    assert {r["case_name"] for r in rows} == {"A", "D"}
+
+
+def test_a_missing_cuda_device_is_named():
+    if torch.cuda.is_available():
+        pytest.skip("a CUDA device is present")
+    from bodyexp.model.config import SettingsError
+
+    with pytest.raises(SettingsError, match=r"deep\.device = 'cuda'"):
+        run(_small(**{"deep.device": "cuda"}), 0)
