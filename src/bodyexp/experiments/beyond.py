@@ -10,6 +10,9 @@ A scenes file (TOML)::
     seed = 0
     trials = 30000             # the learners' budget (ORCA plays one trial)
 
+    [settings]                 # optional: for every run (e.g. another learner)
+    "learning.learner" = "dqn"
+
     [[scenes]]
     label = "4-robot crossroad"
     world = "crossroad-4"      # a shipped scenario or a scenario file
@@ -63,7 +66,10 @@ def is_scenes_file(data: dict[str, Any]) -> bool:
 
 
 def parse_beyond(data: dict[str, Any], source: str = "scenes file") -> BeyondStudy:
-    check_keys(data, ("study", "scenes"), "", source)
+    check_keys(data, ("study", "scenes", "settings"), "", source)
+    settings = data.get("settings", {})
+    if not isinstance(settings, dict):
+        raise SettingsError(f"{source}: [settings] must be a table of settings")
     st = check_keys(data.get("study", {}), STUDY_KEYS, "study.", source)
     scenes = data.get("scenes", [])
     if not isinstance(scenes, list) or not scenes:
@@ -87,7 +93,8 @@ def parse_beyond(data: dict[str, Any], source: str = "scenes file") -> BeyondStu
             sweep["widths"] = [sc["width"]]
         if "robots" in sc:
             sweep["robots"] = sc["robots"]
-        out.append(Scene(label, parse_spec({"sweep": sweep}, source=f"{source}: {label}")))
+        spec = {"sweep": sweep, "settings": settings} if settings else {"sweep": sweep}
+        out.append(Scene(label, parse_spec(spec, source=f"{source}: {label}")))
     return BeyondStudy(name, list(cases), out[0].spec.runs, out)
 
 

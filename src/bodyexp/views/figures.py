@@ -237,8 +237,11 @@ def plot_beyond(rows: list[dict[str, Any]], out: Path, name: str) -> list[Path]:
     axes[0].set_ylabel("share converged\n(ORCA: reached every goal)")
     axes[0].set_ylim(0, 1.05)
     axes[1].set_ylabel("trials to convergence")
-    axes[2].set_ylabel("steps per trial at convergence\n(log scale)")
-    axes[2].set_yscale("log")
+    if any(r["steps"] for r in rows):  # a log scale needs a positive value to show
+        axes[2].set_ylabel("steps per trial at convergence\n(log scale)")
+        axes[2].set_yscale("log")
+    else:
+        axes[2].set_ylabel("steps per trial at convergence\n(no run converged)")
     axes[2].set_xticks(x, scenes, rotation=20, ha="right", fontsize=8)
     for ax in axes:
         ax.grid(alpha=0.3, axis="y")
