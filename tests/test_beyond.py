@@ -89,3 +89,25 @@ def test_a_scenes_study_runs_and_writes_rates_with_intervals(tmp_path, capsys):
     assert (out / "tiny-beyond.png").exists()
     assert main(args) == 0  # resumes: nothing to run
     assert "(0 run now, 12 already there" in capsys.readouterr().err
+
+
+def test_a_scenes_file_sets_settings_for_every_run():
+    import tomllib
+
+    study = parse_beyond(tomllib.loads(TINY + '\n[settings]\n"learning.gamma" = 0.5\n'))
+    assert {p.learning.gamma for s in study.scenes for p in s.spec.points()} == {0.5}
+    with pytest.raises(SettingsError, match=r"learning\.bogus"):
+        parse_beyond(tomllib.loads(TINY + '\n[settings]\n"learning.bogus" = 1\n'))
+
+
+def test_the_shipped_deep_study_uses_the_deep_learner_in_the_issue_scenes():
+    pytest.importorskip("torch")
+    study = load_beyond(config_path("deep"))
+    points = [p for s in study.scenes for p in s.spec.points()]
+    assert {p.learning.learner for p in points} == {"dqn"}
+    assert study.cases == ["A", "B", "C", "D"] and study.runs >= 5
+    worlds = {(p.world.name, p.world.width, p.build_world().robots) for p in points}
+    assert {("straightway", 800.0, 2), ("straightway", 1500.0, 2), ("crossroad", 600.0, 2),
+            ("crossroad", 1200.0, 2), ("straightway", 1200.0, 3),
+            ("straightway", 1200.0, 4)} <= worlds  # fmt: skip
+    assert {"crossroad-4", "doorway", "circle-6"} <= {w for w, _, _ in worlds}
