@@ -56,7 +56,7 @@ from ..loop.layout import (
 )
 from ..loop.learning import begin_options, choose_many, credit_options, reset_learner
 from .base import Learner
-from .results import Records, RunResult
+from .results import RunResult, learned
 
 
 def smdp_target(reward_sum, gamma_n, q_next_max, ended):
@@ -261,13 +261,7 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
         if progress is not None and ended.any():
             progress(done, budget, streak)
     seconds = time.perf_counter() - t0
-    cols = {name: rec_i[:done, k].copy() for k, name in enumerate(ints)}
-    cols.update({name: rec_f[:done, k].copy() for k, name in enumerate(floats)})
-    sac = None
-    if ttc is not None:
-        sac = float(rec_i[ttc - s.run.convergence_streak : ttc, R_STEPS].mean())
-    result = RunResult(s, int(seed), Records(cols), ttc, sac, np.zeros((0, 0, 0)), seconds,
-                       req_types)  # fmt: skip
+    result = learned(s, seed, rec_i, rec_f, done, ttc, np.zeros((0, 0, 0)), seconds, req_types)
     result.network = net  # type: ignore[attr-defined]
     return result
 

@@ -11,7 +11,19 @@ import numpy as np
 from ...version import __version__
 from ..config import Settings
 from ..files import write_text, write_whole
-from ..loop.layout import MOVE_NAMES, N_MOVES, N_TRAJ, OUTCOMES, TRAJ_ROBOT, rec_float, rec_int
+from ..loop.layout import (
+    FLOAT_COLUMNS,
+    GOAL,
+    MOVE_NAMES,
+    N_MOVES,
+    N_TRAJ,
+    OUTCOMES,
+    R_OUTCOME,
+    R_STEPS,
+    TRAJ_ROBOT,
+    rec_float,
+    rec_int,
+)
 
 
 @dataclass
@@ -153,3 +165,29 @@ def trajectory_table(traj: np.ndarray, robots: int) -> dict[str, np.ndarray]:
         for i in range(robots)
         for k, name in enumerate(TRAJ_ROBOT)
     }
+
+
+def learned(
+    settings: Settings,
+    seed: int,
+    rec_i: np.ndarray,
+    rec_f: np.ndarray,
+    done: int,
+    ttc: int | None,
+    q: np.ndarray,
+    seconds: float,
+    req_types: np.ndarray,
+) -> RunResult:
+    """A learner's :class:`RunResult` from its record arrays (the first ``done`` trials
+    of ``rec_i`` / ``rec_f``, columns ``rec_int(n)`` / ``rec_float(n)``) and the trial
+    that completed the convergence streak (``ttc``, None): the steps of the solution are
+    the streak's mean trial length."""
+    n = rec_f.shape[1] // len(FLOAT_COLUMNS)
+    cols = {name: rec_i[:done, k].copy() for k, name in enumerate(rec_int(n))}
+    cols.update({name: rec_f[:done, k].copy() for k, name in enumerate(rec_float(n))})
+    sac = None
+    if ttc is not None:
+        streak = settings.run.convergence_streak
+        sac = float(rec_i[ttc - streak : ttc, R_STEPS].mean())
+        assert (rec_i[ttc - streak : ttc, R_OUTCOME] == GOAL).all()
+    return RunResult(settings, int(seed), Records(cols), ttc, sac, q, seconds, req_types)

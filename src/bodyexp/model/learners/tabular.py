@@ -7,9 +7,9 @@ import time
 import numpy as np
 
 from ..loop.kernel import run_trials
-from ..loop.layout import GOAL, N_MOVES, N_TRAJ, R_OUTCOME, R_STEPS, rec_float, rec_int
+from ..loop.layout import N_MOVES, N_TRAJ, R_STEPS, rec_float, rec_int
 from .base import Learner
-from .results import Records, RunResult, trajectory_table
+from .results import RunResult, learned, trajectory_table
 
 #: Trials per call of the compiled loop between progress updates.
 CHUNK = 1000
@@ -44,16 +44,7 @@ def run_tabular(model, seed: int, rng: np.ndarray, trajectory_of: int | None,
         if played < count:
             break
     seconds = time.perf_counter() - t0
-    cols = {name: rec_i[:done, k].copy() for k, name in enumerate(ints)}
-    cols.update({name: rec_f[:done, k].copy() for k, name in enumerate(floats)})
-    records = Records(cols)
-    ttc = int(conv[1]) or None
-    sac = None
-    if ttc is not None:
-        streak = s.run.convergence_streak
-        sac = float(rec_i[ttc - streak : ttc, R_STEPS].mean())
-        assert (rec_i[ttc - streak : ttc, R_OUTCOME] == GOAL).all()
-    result = RunResult(s, int(seed), records, ttc, sac, q, seconds, req_types)
+    result = learned(s, seed, rec_i, rec_f, done, int(conv[1]) or None, q, seconds, req_types)
     if trajectory_of is not None:
         rows = int(rec_i[traj_trial, R_STEPS]) + 1 if traj_trial < done else 0
         result.trajectory = trajectory_table(traj[:rows], n)  # type: ignore[attr-defined]
