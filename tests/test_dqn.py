@@ -87,7 +87,7 @@ def test_the_learner_reaches_the_goals_of_a_trivial_scene(tmp_path):
     assert math.isfinite(r.records["return_0"][-100:].mean())
 
 
-def test_its_runs_are_sweep_runs(tmp_path):
+def test_its_runs_are_sweep_runs(tmp_path, capsys):
     pytest.importorskip("pyarrow")
     from bodyexp.interfaces.cli import main
 
@@ -114,6 +114,13 @@ trials = 120
     rows = list(csv.DictReader((tmp_path / "x" / "runs.csv").read_text().splitlines()))
     assert len(rows) == 4 and {r["learner"] for r in rows} == {"dqn"}
     assert {r["case_name"] for r in rows} == {"A", "D"}
+    # its learning curves are drawn like any run's; it has no replay, and says so
+    pytest.importorskip("matplotlib")
+    assert main(["plot", "--db", str(db), "--run", "1", "--out", str(tmp_path / "p")]) == 0
+    capsys.readouterr()
+    gif = tmp_path / "a.gif"
+    assert main(["animate", "--db", str(db), "--run", "1", "--out", str(gif)]) == 2
+    assert "the dqn learner has no replay" in capsys.readouterr().err and not gif.exists()
 
 
 def test_a_missing_cuda_device_is_named():

@@ -99,12 +99,14 @@ def _claims_md(claims: list[Claim]) -> list[str]:
 
 def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) -> Path | None:
     """A GIF of case A's converged solution at the narrowest width where A converged."""
-    from ..model.runs.replay import replay
+    from ..model.runs.replay import replay, replayable
     from .animate import animate
 
     drawn = sorted((p for p in points if p.case == "A" and p.converged), key=lambda p: p.width)
     for p in drawn:
         s = next(s for s in spec.points() if s.case.name == "A" and s.world.width == p.width)
+        if not replayable(s):
+            return None
         runs = [r for r in store.runs({(s.hash, spec.seed + k) for k in range(spec.runs)})
                 if r["converged"]]  # fmt: skip
         if runs:

@@ -42,6 +42,8 @@ def _replay_of(stored, trial: str):
         raise CLIError(
             f"run {stored['id']} (table runs, row {stored['id']}, column settings): {e}"
         ) from None
+    except ValueError as e:  # a learner without replay
+        raise CLIError(f"run {stored['id']}: {e}") from None
 
 
 def cmd_animate(args: argparse.Namespace) -> int:

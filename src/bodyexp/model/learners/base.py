@@ -29,3 +29,6 @@ class Learner:
     tables: bool = True
     #: The extra that its dependencies come with, if any ("" none).
     extra: str = ""
+    #: Whether one of its trials can be played again, recorded step by step (replay,
+    #: animations, trajectory plots).
+    replays: bool = True

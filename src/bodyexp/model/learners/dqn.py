@@ -272,4 +272,5 @@ LEARNER = Learner(
     run=run_dqn,
     tables=False,
     extra="deep",
+    replays=False,  # its trials run in parallel worlds, one network learning from all
 )

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..config import Settings, from_dict
 from ..errors import SettingsError
+from ..learners import learner_of
 from .run import run
 
 TRIAL_CHOICES = ("first-converged", "last")
@@ -53,6 +54,11 @@ def resolve_trial(choice: str | int, trials_run: int, trials_to_convergence: int
     return n
 
 
+def replayable(settings: Settings) -> bool:
+    """Whether a run of ``settings`` can be replayed (its learner's ``replays``)."""
+    return learner_of(settings.case.name, settings.learning.learner).replays
+
+
 def replay(settings: Settings | dict, seed: int, trial: int,
            settings_hash: str | None = None) -> Replay:  # fmt: skip
     """Trial ``trial`` (1-based) of the run (settings, seed), recorded step by step.
@@ -62,6 +68,10 @@ def replay(settings: Settings | dict, seed: int, trial: int,
     settings were altered), and it is refused.
     """
     s = settings if isinstance(settings, Settings) else from_dict(settings)
+    if not replayable(s):
+        raise ValueError(f"a run of the {s.learning.learner} learner has no replay: its "
+                         "trials run in parallel worlds (animations and trajectories take "
+                         "the q-table learner's runs and ORCA's)")  # fmt: skip
     if settings_hash is not None and s.hash != settings_hash:
         raise SettingsError(
             f"the run's settings give the hash {s.hash} here, not its stored {settings_hash}: "
