@@ -336,23 +336,23 @@ class DeepSettings:
     """The deep learner (``learning.learner = "dqn"``; D throughout: not in the paper)."""
 
     worlds: int = 32
-    """Worlds trained on at once (a batched world); trials are counted as they end."""
+    """Worlds trained on at once (a batched world); trials are counted as they end. (D)"""
     hidden: int = 64
-    """Units of each of the Q-network's two hidden layers."""
+    """Units of each of the Q-network's two hidden layers. (D)"""
     lr: float = 1e-3
-    """Adam's learning rate."""
+    """Adam's learning rate. (D)"""
     batch: int = 128
-    """Transitions per gradient step (drawn from the replay buffer)."""
+    """Transitions per gradient step (drawn from the replay buffer). (D)"""
     replay: int = 50_000
-    """Transitions the replay buffer keeps (the oldest are dropped)."""
+    """Transitions the replay buffer keeps (the oldest are dropped). (D)"""
     train_every: int = 4
-    """Steps of the batched world between gradient steps."""
+    """Steps of the batched world between gradient steps. (D)"""
     target_every: int = 250
-    """Gradient steps between copies of the network into the target network."""
+    """Gradient steps between copies of the network into the target network. (D)"""
     warmup: int = 1000
-    """Transitions stored before the first gradient step."""
+    """Transitions stored before the first gradient step. (D)"""
     device: str = "cpu"
-    """Where the network trains: 'cpu', or 'cuda' where a CUDA device is present."""
+    """Where the network trains: 'cpu', or 'cuda' where a CUDA device is present. (D)"""
 
     def validate(self) -> None:
         for key, v, lo, hi in (("worlds", self.worlds, 1, 100_000),
