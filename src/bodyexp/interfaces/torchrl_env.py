@@ -39,6 +39,10 @@ from ..model.config import Settings
 from ..model.loop.batch import BatchedWorld
 from ..model.loop.layout import RUNNING, TIMEOUT, n_states
 
+#: A TensorDict without the checks of its shapes (tensordict's own fast constructor where
+#: this version has it): the env's entries have the specs' shapes by construction.
+_new = getattr(TensorDict, "_new_unsafe", TensorDict)
+
 
 class BatchedRobotEnv(EnvBase):
     """B independent worlds of ``settings`` (any scenario, any number of robots).
@@ -97,7 +101,8 @@ class BatchedRobotEnv(EnvBase):
         timeout = (status == TIMEOUT)[:, None]
         b = self.batch_size
         t = self._tensor
-        robot = TensorDict(
+        # the shapes and types are the specs' by construction: no checks
+        robot = _new(
             {
                 "observation": t(w.state.copy()),
                 "decision": t(w.decision),
@@ -106,8 +111,9 @@ class BatchedRobotEnv(EnvBase):
                 "reward": t(w.reward.copy()).unsqueeze(-1),
             },
             batch_size=torch.Size([*b, self.robots]),
+            device=self.device,
         )
-        return TensorDict(
+        return _new(
             {"robot": robot, "done": t(ended), "terminated": t(ended & ~timeout),
              "truncated": t(timeout)},
             batch_size=b,
