@@ -72,6 +72,8 @@ def test_a_fixed_seed_gives_the_same_numbers_twice_on_the_cpu():
         np.testing.assert_array_equal(a.records[name], b.records[name], err_msg=name)
     for x, y in zip(a.network.parameters(), b.network.parameters(), strict=True):
         assert torch.equal(x, y)
+    # its Q-values of every state, as one shared Q-table
+    assert a.q.shape == (1, 4320, 10) and np.array_equal(a.q, b.q)
     c = run(_small(), 4)
     assert not np.array_equal(a.records["steps"], c.records["steps"])
 

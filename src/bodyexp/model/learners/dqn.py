@@ -50,6 +50,7 @@ from ..loop.layout import (
     R_STEPS,
     RUNNING,
     SEEN,
+    n_states,
     rec_float,
     rec_int,
     state_shape,
@@ -261,7 +262,9 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
         if progress is not None and ended.any():
             progress(done, budget, streak)
     seconds = time.perf_counter() - t0
-    result = learned(s, seed, rec_i, rec_f, done, ttc, np.zeros((0, 0, 0)), seconds, req_types)
+    with torch.no_grad():  # the network's Q-values of every state: one shared Q-table
+        q = net(enc(np.arange(n_states(s)))).double().cpu().numpy()[None]
+    result = learned(s, seed, rec_i, rec_f, done, ttc, q, seconds, req_types)
     result.network = net  # type: ignore[attr-defined]
     return result
 
