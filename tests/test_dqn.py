@@ -89,6 +89,7 @@ def test_the_learner_reaches_the_goals_of_a_trivial_scene(tmp_path):
     assert math.isfinite(r.records["return_0"][-100:].mean())
 
 
+@pytest.mark.slow
 def test_its_runs_are_sweep_runs(tmp_path, capsys):
     pytest.importorskip("pyarrow")
     from bodyexp.interfaces.cli import main
