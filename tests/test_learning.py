@@ -111,3 +111,42 @@ def test_boltzmann_adjustment_accepts_with_eq3_probability():
     accepted = sum(adjust(q, 0, 0, 7, 2, RULE_BOLTZMANN, 0.2, rng) == 2 for _ in range(n))
     p = math.exp(0.1 / 0.2) / (math.exp(0.1 / 0.2) + math.exp(0.3 / 0.2))
     assert abs(accepted / n - p) < 5 * math.sqrt(p * (1 - p) / n)
+
+
+def test_move_or_speak_selection_draws_the_group_first_then_within_it():
+    import math
+
+    from bodyexp import Settings
+    from bodyexp.model.loop.layout import pack
+    from bodyexp.model.loop.learning import select
+    from bodyexp.model.loop.rng import seed_state
+
+    q = np.zeros((1, 1, 10))
+    q[0, 0, 5:] = [0.3, 0.0, 0.0, 0.0, 0.0]  # speech acts: one better than every move
+    q[0, 0, :5] = 0.2  # moves: all alike, so that together they outweigh the speech acts
+    w = np.zeros(10)
+    draws = 40000
+    for selection in ("flat", "move-or-speak"):
+        s = Settings().replace(**{"learning.selection": selection})
+        p = pack(s, 2)
+        t = s.learning.temperature
+        rng = seed_state(5)
+        counts = np.bincount([select(q, 0, 0, 10, p, rng, w) for _ in range(draws)],
+                             minlength=10) / draws  # fmt: skip
+        e = np.exp(q[0, 0] / t)
+        if selection == "flat":
+            expected = e / e.sum()
+        else:  # Boltzmann over the groups' best values, then within the group
+            g = np.array([math.exp(0.2 / t), math.exp(0.3 / t)])
+            g /= g.sum()
+            expected = np.concatenate([g[0] * e[:5] / e[:5].sum(), g[1] * e[5:] / e[5:].sum()])
+        np.testing.assert_allclose(counts, expected, atol=0.01)
+    # the readings differ where it matters: speaking is likelier when grouped
+    assert expected[5:].sum() > (e / e.sum())[5:].sum() + 0.1
+    # without speech acts both readings are Eq. 3
+    s = Settings().replace(**{"learning.selection": "move-or-speak", "case.name": "C"})
+    p = pack(s, 2)
+    a = [select(q[:, :, :5].copy(), 0, 0, 5, p, seed_state(1), w) for _ in range(50)]
+    b = [select(q[:, :, :5].copy(), 0, 0, 5, pack(Settings(), 2), seed_state(1), w)
+         for _ in range(50)]  # fmt: skip
+    assert a == b

@@ -29,6 +29,9 @@ WORLDS = ("straightway", "crossroad")
 LEARNING_CASES = SCHEME_NAMES
 CASES = (*LEARNING_CASES, "ORCA")
 ADJUSTMENT_RULES = ("boltzmann", "greedy", "always", "never")
+#: How a robot with speech acts draws its own action: from every action at once (Eq. 3), or
+#: first between moving and speaking, then within that group.
+SELECTIONS = ("flat", "move-or-speak")
 PERCEPTIONS = ("nearest", "nearest-ahead")
 SPEED_CHANGES = ("once", "every-step")
 #: When a robot decides: when its discrete state changes (an SMDP option lasts until then),
@@ -42,7 +45,7 @@ STEPS_MEASURES = ("streak-mean", "all-steps", "first-goal")
 #: were written: left out of the settings hash while they hold their defaults, so that a
 #: run stored before they existed keeps its identity (and is not computed again).
 ADDED_LATER = ("robot.speed_change", "case.request_answer", "case.speaker_body", "orca",
-               "robot.decide", "learning.learner", "deep")  # fmt: skip
+               "robot.decide", "learning.learner", "deep", "learning.selection")  # fmt: skip
 #: Settings that choose how a stored run is summarised, not what is computed: never
 #: part of the settings hash.
 ANALYSIS_ONLY = ("run.steps_measure",)
@@ -236,10 +239,17 @@ class LearningSettings:
     the paper's SMDP Q-learning with a table per robot (P); 'dqn' SMDP Q-learning with one
     Q-network shared by the robots (deep.*; the extra bodyexp[deep]). The ORCA baseline is
     its case, 'ORCA', and takes no learner."""
+    selection: str = "flat"
+    """How a robot with speech acts draws its own (selfish) action: 'flat', Eq. 3 over its
+    moves and speech acts at once (D); 'move-or-speak', first between moving and speaking
+    (Boltzmann over the best Q-value of each group), then Eq. 3 within the chosen group
+    (D: a reading of "the Q value from RL is used for two-step action selection")."""
 
     def validate(self) -> None:
         _check(self.learner in LEARNER_NAMES, "learning.learner",
                f"one of {', '.join(LEARNER_NAMES)}", self.learner)  # fmt: skip
+        _check(self.selection in SELECTIONS, "learning.selection",
+               f"one of {', '.join(SELECTIONS)}", self.selection)  # fmt: skip
         _within("learning.alpha", self.alpha, 0, 1, lo_open=True)
         _within("learning.gamma", self.gamma, 0, 1)
         _within("learning.temperature", self.temperature, 0, MAX_REWARD, lo_open=True)

@@ -18,6 +18,7 @@ from ..config import (
     DECISIONS,
     PERCEPTIONS,
     REQUEST_ANSWERS,
+    SELECTIONS,
     SPEAKER_BODIES,
     SPEED_CHANGES,
     Settings,
@@ -51,7 +52,10 @@ DECIDE = 39
 #: Values of the answer factor of the speaker's message feature: 3 (none, accepted,
 #: refused) when its scheme lets the speaker perceive the answer, else 1.
 N_ANSWER = 40
-N_PARAMS = 41
+#: How a robot draws its own action (SELECT_FLAT, SELECT_MOVE_OR_SPEAK: learning.selection).
+SELECTION = 41
+N_PARAMS = 42
+SELECT_FLAT, SELECT_MOVE_OR_SPEAK = 0, 1
 PERCEIVE_NEAREST, PERCEIVE_AHEAD = 0, 1
 SPEED_ONCE, SPEED_EVERY_STEP = 0, 1
 ANSWER_EACH, ANSWER_ONCE = 0, 1
@@ -194,6 +198,7 @@ def pack(settings: Settings, n_robots: int = 2) -> np.ndarray:
     p[ANSWER] = REQUEST_ANSWERS.index(s.case.request_answer)
     p[SPEAKER] = SPEAKER_BODIES.index(s.case.speaker_body)
     p[DECIDE] = DECISIONS.index(s.robot.decide)
+    p[SELECTION] = SELECTIONS.index(s.learning.selection)
     start = N_PARAMS
     for key, table in zip((B_OTHER, B_GOAL, B_WALL, B_HEAD), tables, strict=True):
         p[key] = start

@@ -20,11 +20,14 @@ from .layout import (
     L_PENDING,
     L_STATE,
     N_ACTIONS,
+    N_MOVES,
     RSUM,
     RULE,
     RULE_ALWAYS,
     RULE_BOLTZMANN,
     RULE_GREEDY,
+    SELECT_FLAT,
+    SELECTION,
     TEMP,
 )
 from .rng import uniform
@@ -66,6 +69,40 @@ def boltzmann(q, t, s, n, temperature, rng, w):
         if target < acc:
             return a
     return n - 1
+
+
+@jit_inline
+def select(q, t, s, n, p, rng, w):
+    """The robot's own (selfish) action in state ``s`` among its ``n`` actions:
+    :func:`boltzmann` over all of them, or (``learning.selection = move-or-speak``,
+    with speech acts) first moving or speaking, by Boltzmann selection over the best
+    Q-value of the moves and that of the speech acts, then Eq. 3 within the group."""
+    if int(p[SELECTION]) == SELECT_FLAT or n <= N_MOVES:
+        return boltzmann(q, t, s, n, p[TEMP], rng, w)
+    temperature = p[TEMP]
+    best_move = q[t, s, 0]
+    for a in range(1, N_MOVES):
+        best_move = max(best_move, q[t, s, a])
+    best_speech = q[t, s, N_MOVES]
+    for a in range(N_MOVES + 1, n):
+        best_speech = max(best_speech, q[t, s, a])
+    m = max(best_move, best_speech)
+    wm = math.exp((best_move - m) / temperature)
+    ws = math.exp((best_speech - m) / temperature)
+    lo, hi = (N_MOVES, n) if uniform(rng) * (wm + ws) < ws else (0, N_MOVES)
+    top = best_speech if lo == N_MOVES else best_move
+    total = 0.0
+    for a in range(lo, hi):
+        e = math.exp((q[t, s, a] - top) / temperature)
+        w[a] = e
+        total += e
+    target = uniform(rng) * total
+    acc = 0.0
+    for a in range(lo, hi - 1):
+        acc += w[a]
+        if target < acc:
+            return a
+    return hi - 1
 
 
 @jit_inline
@@ -132,7 +169,7 @@ def choose(q, t, i, s, seen, li, lf, p, rng, w):
     if li[i, L_PENDING] == 1:
         smdp_update(q, t, li[i, L_STATE], li[i, L_ACTION], lf[i, RSUM], lf[i, GPOW], s, n_act,
                     p[ALPHA], False)  # fmt: skip
-    selfish = boltzmann(q, t, s, n_act, p[TEMP], rng, w)
+    selfish = select(q, t, s, n_act, p, rng, w)
     a = adjust(q, t, s, selfish, seen, int(p[RULE]), p[TEMP], rng)
     li[i, L_STATE] = s
     li[i, L_ACTION] = a
@@ -187,7 +224,7 @@ def choose_many(qv, seen, p, rng, w, actions, selfish):
     drawn as :func:`choose` draws them, into ``actions`` and ``selfish``."""
     n_act = int(p[N_ACTIONS])
     for k in range(qv.shape[0]):
-        sf = boltzmann(qv, k, 0, n_act, p[TEMP], rng, w)
+        sf = select(qv, k, 0, n_act, p, rng, w)
         actions[k] = adjust(qv, k, 0, sf, seen[k], int(p[RULE]), p[TEMP], rng)
         selfish[k] = sf
 
