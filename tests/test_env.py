@@ -124,6 +124,20 @@ def test_env_and_kernel_agree_under_the_other_readings(world):
     )  # and the readings do change the run
 
 
+@pytest.mark.parametrize(("case", "world"), [("A", "straightway"), ("D", "crossroad-4")])
+def test_env_and_kernel_agree_with_the_joint_answer(case, world):
+    s = settings(**{"case.name": case, "world.name": world, "world.width": 1200,
+                    "run.trials": 25, "adjustment.rule": "joint",
+                    "learning.selection": "move-or-speak"})  # fmt: skip
+    rows, q = drive(s, 2, 25)
+    ref = run(s, 2)
+    for name in rec_int(ref.records.robots):
+        assert [r[name] for r in rows] == ref.records[name].tolist(), name
+    np.testing.assert_array_equal(q, ref.q)
+    plain = run(s.replace(**{"adjustment.rule": "boltzmann"}), 2)
+    assert plain.records["steps"].tolist() != ref.records["steps"].tolist()
+
+
 def test_infos_report_decisions_and_requests():
     env = parallel_env(settings(**{"case.name": "A"}))
     obs, infos = env.reset(seed=1)

@@ -150,3 +150,33 @@ def test_move_or_speak_selection_draws_the_group_first_then_within_it():
     b = [select(q[:, :, :5].copy(), 0, 0, 5, pack(Settings(), 2), seed_state(1), w)
          for _ in range(50)]  # fmt: skip
     assert a == b
+
+
+def test_a_joint_answer_weighs_the_request_by_the_speakers_value():
+    import math
+
+    from bodyexp import Settings
+    from bodyexp.model.loop.layout import L_ACTION, L_PENDING, L_STATE, pack
+    from bodyexp.model.loop.learning import answer, speaker_value
+    from bodyexp.model.loop.rng import seed_state
+
+    q = np.zeros((1, 1, 10))
+    q[0, 0, 7] = 1.0  # the receiver's own choice, 7, is worth 1; the requested move 2, 0
+    draws = 20000
+    for rule, bonus, accept in (("joint", 2.0, None), ("joint", 0.0, None),
+                                ("boltzmann", 2.0, None)):  # fmt: skip
+        s = Settings().replace(**{"adjustment.rule": rule})
+        p = pack(s, 2)
+        t = s.learning.temperature
+        rng = seed_state(11)
+        got = np.mean([answer(q, 0, 0, 7, 2, bonus, p, rng) == 2 for _ in range(draws)])
+        extra = bonus if rule == "joint" else 0.0  # only the joint rule reads the value
+        accept = 1 / (1 + math.exp((1.0 - (0.0 + extra)) / t))
+        assert abs(got - accept) < 0.01, (rule, bonus)
+    # the value a request carries: the speaker's Q of the option it is in (its speech act)
+    li = np.zeros((2, 3), dtype=np.int64)
+    qt = np.arange(2 * 5 * 10, dtype=np.float64).reshape(2, 5, 10)
+    li[1, L_STATE], li[1, L_ACTION], li[1, L_PENDING] = 3, 8, 1
+    assert speaker_value(qt, 1, 1, li) == qt[1, 3, 8]
+    li[1, L_PENDING] = 0
+    assert speaker_value(qt, 1, 1, li) == 0.0

@@ -28,7 +28,7 @@ WORLDS = ("straightway", "crossroad")
 #: B, C first); ORCA is the classical baseline.
 LEARNING_CASES = SCHEME_NAMES
 CASES = (*LEARNING_CASES, "ORCA")
-ADJUSTMENT_RULES = ("boltzmann", "greedy", "always", "never")
+ADJUSTMENT_RULES = ("boltzmann", "greedy", "always", "never", "joint")
 #: How a robot with speech acts draws its own action: from every action at once (Eq. 3), or
 #: first between moving and speaking, then within that group.
 SELECTIONS = ("flat", "move-or-speak")
@@ -266,7 +266,9 @@ class AdjustmentSettings:
     rule: str = "boltzmann"
     """How a robot answers a request: 'boltzmann' (Boltzmann over the selfish and the
     requested action, D), 'greedy' (accept iff Q(s, request) >= Q(s, selfish)),
-    'always' (obey every request), 'never' (ignore every request)."""
+    'always' (obey every request), 'never' (ignore every request), 'joint' (a request
+    carries the speaker's Q-value of it, which the receiver adds to its own value of the
+    requested move before the Boltzmann choice: the two robots' joint value, D)."""
 
     def validate(self) -> None:
         _check(

@@ -40,6 +40,9 @@ from ..loop.batch import BatchedWorld
 from ..loop.kernel import NO_EVENT, REACHED
 from ..loop.layout import (
     GOAL,
+    L_ACTION,
+    L_PENDING,
+    L_STATE,
     MESSAGE,
     MESSAGE_REQUEST,
     N_ACTIONS,
@@ -50,6 +53,7 @@ from ..loop.layout import (
     R_STEPS,
     RUNNING,
     SEEN,
+    SENDER,
     n_states,
     rec_float,
     rec_int,
@@ -148,6 +152,7 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
     m = nb * n
     n_act = int(p[N_ACTIONS])
     requests = int(p[MESSAGE]) == MESSAGE_REQUEST
+    joint = s.adjustment.rule == "joint"
     enc = Encoder(s, dev)
     net = network(enc.size, d.hidden, n_act).to(dev)
     target = network(enc.size, d.hidden, n_act).to(dev)
@@ -211,7 +216,19 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
                 qv = net(enc(state[idx])).double().cpu().numpy()[:, None, :]
             seen = (world.ri[:, :, SEEN].reshape(-1)[idx] if requests
                     else np.full(idx.size, -1, np.int64))  # fmt: skip
-            choose_many(qv, seen, p, rng, w, chosen[: idx.size], selfish[: idx.size])
+            bonus = np.zeros(idx.size)
+            got = np.zeros(0, np.int64)
+            if joint and (seen >= 0).any():  # the speakers' values of their requests
+                got = np.flatnonzero(seen >= 0)
+                spk = (idx[got] // n) * n + world.ri[:, :, SENDER].reshape(-1)[idx[got]]
+                pending = options.li[spk, L_PENDING] == 1  # else no value: 0, as the tables'
+                got, spk = got[pending], spk[pending]
+            if joint and got.size:
+                with torch.no_grad():
+                    vals = net(enc(options.li[spk, L_STATE]))
+                bonus[got] = vals.double().cpu().numpy()[np.arange(got.size),
+                                                         options.li[spk, L_ACTION]]  # fmt: skip
+            choose_many(qv, seen, bonus, p, rng, w, chosen[: idx.size], selfish[: idx.size])
             a = chosen[: idx.size]
             actions[idx] = a
             dec = counts["dec"].reshape(-1)

@@ -62,6 +62,8 @@ from .layout import (
     RADIUS,
     RIGHT,
     ROBOT_COLLISION,
+    RULE,
+    RULE_JOINT,
     RUNNING,
     SEEN,
     SENDER,
@@ -105,7 +107,7 @@ from .layout import (
     X,
     Y,
 )
-from .learning import choose, close, credit, reset_learner
+from .learning import choose, close, credit, reset_learner, speaker_value
 from .sensing import observe, perceive, sense_wall
 
 #: Per-robot events of a step.
@@ -382,6 +384,7 @@ def _trial_loop(robots: int):
         for i in range(n):
             rec_f[i] = 0.0
         max_steps = int(p[MAX_STEPS])
+        joint = int(p[RULE]) == RULE_JOINT
         record = traj.shape[0] > 0
         status = RUNNING
         t = 0
@@ -408,7 +411,11 @@ def _trial_loop(robots: int):
                 selfish = -1
                 if decides(i, obs[i], ri, p):
                     table = 0 if shared else i
-                    a, selfish = choose(q, table, i, obs[i], seen[i], li, lf, p, rng, w)
+                    bonus = 0.0
+                    if seen[i] >= 0 and joint:
+                        k = ri[i, SENDER]
+                        bonus = speaker_value(q, 0 if shared else k, k, li)
+                    a, selfish = choose(q, table, i, obs[i], seen[i], li, lf, p, rng, w, bonus)
                     answer = act(i, a, obs[i], seen[i], rf, ri, p)
                     rec_i[r_dec + i] += 1
                     if a >= N_MOVES:

@@ -26,6 +26,7 @@ from .layout import (
     RULE_ALWAYS,
     RULE_BOLTZMANN,
     RULE_GREEDY,
+    RULE_JOINT,
     SELECT_FLAT,
     SELECTION,
     TEMP,
@@ -129,6 +130,31 @@ def adjust(q, t, s, selfish, request, rule, temperature, rng):
 
 
 @jit_inline
+def answer(q, t, s, selfish, request, bonus, p, rng):
+    """The action adjustment of ``adjustment.rule`` (:func:`adjust`); with ``joint`` the
+    request carries the speaker's Q-value of it, ``bonus``, added to the receiver's value
+    of the requested move before the Boltzmann choice between the two."""
+    rule = int(p[RULE])
+    if rule != RULE_JOINT or request < 0 or request == selfish:
+        return adjust(q, t, s, selfish, request, rule, p[TEMP], rng)
+    qs = q[t, s, selfish]
+    qr = q[t, s, request] + bonus
+    m = qs if qs > qr else qr
+    ws = math.exp((qs - m) / p[TEMP])
+    wr = math.exp((qr - m) / p[TEMP])
+    return request if uniform(rng) * (ws + wr) < wr else selfish
+
+
+@jit_inline
+def speaker_value(q, t, k, li):
+    """Robot ``k``'s Q-value (table ``t``) of its option in progress: of its standing
+    request, the speech act it decided (0 when it has none pending)."""
+    if li[k, L_PENDING] == 0:
+        return 0.0
+    return q[t, li[k, L_STATE], li[k, L_ACTION]]
+
+
+@jit_inline
 def smdp_update(q, t, s, a, rsum, gpow, s_next, n, alpha, terminal):
     """Eq. 2: Q(s,a) <- (1-alpha) Q(s,a) + alpha (R + gamma^N max_a' Q(s',a')).
 
@@ -156,9 +182,10 @@ def reset_learner(i, li, lf):
 
 
 @jit_inline
-def choose(q, t, i, s, seen, li, lf, p, rng, w):
+def choose(q, t, i, s, seen, li, lf, p, rng, w, bonus=0.0):
     """Robot ``i``'s decision with Q-table ``t`` in its new state ``s``, having seen
-    request ``seen``.
+    request ``seen`` (carrying the speaker's value ``bonus``, for ``adjustment.rule =
+    joint``: :func:`speaker_value`).
 
     Closes the pending SMDP transition with ``s`` as s' (Eq. 2), draws the selfish
     action (Eq. 3), and lets the action adjustment answer the request (-1: none). The
@@ -170,7 +197,7 @@ def choose(q, t, i, s, seen, li, lf, p, rng, w):
         smdp_update(q, t, li[i, L_STATE], li[i, L_ACTION], lf[i, RSUM], lf[i, GPOW], s, n_act,
                     p[ALPHA], False)  # fmt: skip
     selfish = select(q, t, s, n_act, p, rng, w)
-    a = adjust(q, t, s, selfish, seen, int(p[RULE]), p[TEMP], rng)
+    a = answer(q, t, s, selfish, seen, bonus, p, rng)
     li[i, L_STATE] = s
     li[i, L_ACTION] = a
     li[i, L_PENDING] = 1
@@ -217,15 +244,16 @@ def close(q, t, i, s_next, terminal, li, lf, p):
 
 
 @jit
-def choose_many(qv, seen, p, rng, w, actions, selfish):
+def choose_many(qv, seen, bonus, p, rng, w, actions, selfish):
     """The decisions of ``m`` robots from their Q-values ``qv`` (m x 1 x actions: a table
     of one state per robot, such as a network's outputs), robot k having seen request
-    ``seen[k]`` (-1 none): Eq. 3's selfish action and the action adjustment function,
-    drawn as :func:`choose` draws them, into ``actions`` and ``selfish``."""
+    ``seen[k]`` (-1 none) carrying the speaker's value ``bonus[k]``: Eq. 3's selfish
+    action and the action adjustment function, drawn as :func:`choose` draws them, into
+    ``actions`` and ``selfish``."""
     n_act = int(p[N_ACTIONS])
     for k in range(qv.shape[0]):
         sf = select(qv, k, 0, n_act, p, rng, w)
-        actions[k] = adjust(qv, k, 0, sf, seen[k], int(p[RULE]), p[TEMP], rng)
+        actions[k] = answer(qv, k, 0, sf, seen[k], bonus[k], p, rng)
         selfish[k] = sf
 
 
