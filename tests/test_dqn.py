@@ -66,6 +66,7 @@ def _small(**changes):
                                  **changes})  # fmt: skip
 
 
+@pytest.mark.slow  # it compiles the batched world's step
 def test_a_fixed_seed_gives_the_same_numbers_twice_on_the_cpu():
     a, b = run(_small(), 3), run(_small(), 3)
     for name in a.records.columns:
@@ -78,6 +79,7 @@ def test_a_fixed_seed_gives_the_same_numbers_twice_on_the_cpu():
     assert not np.array_equal(a.records["steps"], c.records["steps"])
 
 
+@pytest.mark.slow
 def test_the_learner_reaches_the_goals_of_a_trivial_scene(tmp_path):
     f = tmp_path / "lanes.toml"
     f.write_text(LANES)

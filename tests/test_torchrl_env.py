@@ -11,6 +11,9 @@ pytest.importorskip("pettingzoo")
 
 from bodyexp import Settings  # noqa: E402
 
+# each test compiles the batched world's step (tens of seconds with an empty cache)
+pytestmark = pytest.mark.slow
+
 
 def _env(settings, batch):
     from bodyexp.interfaces.torchrl_env import BatchedRobotEnv

@@ -75,12 +75,18 @@ def boltzmann(q, t, s, n, temperature, rng, w):
 @jit_inline
 def select(q, t, s, n, p, rng, w):
     """The robot's own (selfish) action in state ``s`` among its ``n`` actions:
-    :func:`boltzmann` over all of them, or (``learning.selection = move-or-speak``,
-    with speech acts) first moving or speaking, by Boltzmann selection over the best
-    Q-value of the moves and that of the speech acts, then Eq. 3 within the group."""
+    :func:`boltzmann` over all of them, or (``learning.selection = move-or-speak``, with
+    speech acts) :func:`select_grouped`."""
     if int(p[SELECTION]) == SELECT_FLAT or n <= N_MOVES:
         return boltzmann(q, t, s, n, p[TEMP], rng, w)
-    temperature = p[TEMP]
+    return select_grouped(q, t, s, n, p[TEMP], rng, w)
+
+
+@jit
+def select_grouped(q, t, s, n, temperature, rng, w):
+    """First moving or speaking, by Boltzmann selection over the best Q-value of the
+    moves and that of the speech acts, then Eq. 3 within the group (a call of its own:
+    the trial loop stays small where the reading is not chosen)."""
     best_move = q[t, s, 0]
     for a in range(1, N_MOVES):
         best_move = max(best_move, q[t, s, a])
@@ -131,17 +137,24 @@ def adjust(q, t, s, selfish, request, rule, temperature, rng):
 
 @jit_inline
 def answer(q, t, s, selfish, request, bonus, p, rng):
-    """The action adjustment of ``adjustment.rule`` (:func:`adjust`); with ``joint`` the
-    request carries the speaker's Q-value of it, ``bonus``, added to the receiver's value
-    of the requested move before the Boltzmann choice between the two."""
+    """The action adjustment of ``adjustment.rule`` (:func:`adjust`, or
+    :func:`answer_joint`)."""
     rule = int(p[RULE])
     if rule != RULE_JOINT or request < 0 or request == selfish:
         return adjust(q, t, s, selfish, request, rule, p[TEMP], rng)
+    return answer_joint(q, t, s, selfish, request, bonus, p[TEMP], rng)
+
+
+@jit
+def answer_joint(q, t, s, selfish, request, bonus, temperature, rng):
+    """``adjustment.rule = joint``: the request carries the speaker's Q-value of it,
+    ``bonus``, added to the receiver's value of the requested move before the Boltzmann
+    choice between the two (a call of its own, as :func:`select_grouped`)."""
     qs = q[t, s, selfish]
     qr = q[t, s, request] + bonus
     m = qs if qs > qr else qr
-    ws = math.exp((qs - m) / p[TEMP])
-    wr = math.exp((qr - m) / p[TEMP])
+    ws = math.exp((qs - m) / temperature)
+    wr = math.exp((qr - m) / temperature)
     return request if uniform(rng) * (ws + wr) < wr else selfish
 
 
