@@ -35,19 +35,38 @@ from .rng import uniform
 
 
 @jit_inline
-def boltzmann_weights(q, t, s, n, temperature, w):
-    """exp((Q(s,a) - max Q(s,.)) / T) for the first ``n`` actions, into ``w``; returns
-    their sum. Subtracting the maximum keeps every value finite (Eq. 3)."""
-    m = q[t, s, 0]
-    for a in range(1, n):
+def weights_within(q, t, s, lo, hi, temperature, w):
+    """exp((Q(s,a) - max Q(s,.)) / T) for actions ``lo`` .. ``hi - 1``, into ``w``;
+    returns their sum. Subtracting the maximum keeps every value finite (Eq. 3)."""
+    m = q[t, s, lo]
+    for a in range(lo + 1, hi):
         if q[t, s, a] > m:
             m = q[t, s, a]
     total = 0.0
-    for a in range(n):
+    for a in range(lo, hi):
         e = math.exp((q[t, s, a] - m) / temperature)
         w[a] = e
         total += e
     return total
+
+
+@jit_inline
+def boltzmann_within(q, t, s, lo, hi, temperature, rng, w):
+    """An action drawn from Eq. 3 over actions ``lo`` .. ``hi - 1`` of state ``s``."""
+    total = weights_within(q, t, s, lo, hi, temperature, w)
+    target = uniform(rng) * total
+    acc = 0.0
+    for a in range(lo, hi - 1):
+        acc += w[a]
+        if target < acc:
+            return a
+    return hi - 1
+
+
+@jit_inline
+def boltzmann_weights(q, t, s, n, temperature, w):
+    """:func:`weights_within` for the first ``n`` actions."""
+    return weights_within(q, t, s, 0, n, temperature, w)
 
 
 @jit
@@ -62,14 +81,7 @@ def boltzmann_probabilities(q, t, s, n, temperature, out):
 def boltzmann(q, t, s, n, temperature, rng, w):
     """An action drawn from Eq. 3 over the first ``n`` actions of state ``s``;
     ``w`` is scratch space of length >= n."""
-    total = boltzmann_weights(q, t, s, n, temperature, w)
-    target = uniform(rng) * total
-    acc = 0.0
-    for a in range(n - 1):
-        acc += w[a]
-        if target < acc:
-            return a
-    return n - 1
+    return boltzmann_within(q, t, s, 0, n, temperature, rng, w)
 
 
 @jit_inline
@@ -97,19 +109,7 @@ def select_grouped(q, t, s, n, temperature, rng, w):
     wm = math.exp((best_move - m) / temperature)
     ws = math.exp((best_speech - m) / temperature)
     lo, hi = (N_MOVES, n) if uniform(rng) * (wm + ws) < ws else (0, N_MOVES)
-    top = best_speech if lo == N_MOVES else best_move
-    total = 0.0
-    for a in range(lo, hi):
-        e = math.exp((q[t, s, a] - top) / temperature)
-        w[a] = e
-        total += e
-    target = uniform(rng) * total
-    acc = 0.0
-    for a in range(lo, hi - 1):
-        acc += w[a]
-        if target < acc:
-            return a
-    return hi - 1
+    return boltzmann_within(q, t, s, lo, hi, temperature, rng, w)
 
 
 @jit_inline
