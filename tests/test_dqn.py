@@ -35,10 +35,10 @@ def test_an_option_of_three_steps_has_the_smdp_target_computed_by_hand():
     g = s.learning.gamma
     opt = Options(1)
     yes, no = np.array([True]), np.array([False])
-    assert opt.begin(yes, np.array([5]), np.array([2]), p) is None  # nothing pending yet
+    assert opt.begin(yes, np.array([5]), np.array([2])) is None  # nothing pending yet
     for r in (1.0, -0.5, 2.0):  # three steps of one option
         assert opt.credit(yes, np.array([r]), no, no, np.array([6]), p) is None
-    tr = opt.begin(yes, np.array([7]), np.array([0]), p)  # the next decision ends it
+    tr = opt.begin(yes, np.array([7]), np.array([0]))  # the next decision ends it
     reward_sum = 1.0 + g * -0.5 + g * g * 2.0
     assert tr["state"][0] == 5 and tr["action"][0] == 2 and tr["next"][0] == 7
     assert tr["reward_sum"][0] == pytest.approx(reward_sum, abs=1e-15)
@@ -49,10 +49,10 @@ def test_an_option_of_three_steps_has_the_smdp_target_computed_by_hand():
     assert y.item() == pytest.approx(reward_sum + g**3 * 3.0, abs=1e-12)
     # an option that ends with the robot's own goal or collision: no bootstrap term
     opt.credit(yes, np.array([-5.0]), yes, no, np.array([9]), p)
-    tr = opt.begin(yes, np.array([9]), np.array([1]), p)
+    tr = opt.begin(yes, np.array([9]), np.array([1]))
     assert tr is None  # it was closed by the terminal step, not by this decision
     ended = Options(1)
-    ended.begin(yes, np.array([1]), np.array([3]), p)
+    ended.begin(yes, np.array([1]), np.array([3]))
     tr = ended.credit(yes, np.array([-5.0]), yes, no, np.array([9]), p)
     big = torch.tensor([100.0], dtype=torch.float64)
     y = smdp_target(torch.tensor(tr["reward_sum"]), torch.tensor(tr["gamma_n"]), big,

@@ -111,7 +111,7 @@ class Options:
         s, a, r, g, nxt, end = (x[:count].copy() for x in self.out)
         return {"state": s, "action": a, "reward_sum": r, "gamma_n": g, "next": nxt, "ended": end}
 
-    def begin(self, decide, state, action, p):
+    def begin(self, decide, state, action):
         return self._take(begin_options(decide, state, action, self.li, self.lf, *self.out))
 
     def credit(self, active, reward, terminal, cut, state, p):
@@ -242,7 +242,7 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
             counts["ref"].reshape(-1)[idx[got & ~ok]] += 1
             np.add.at(req_types[:, 1], seen[got], 1)
             np.add.at(req_types[:, 2], seen[ok], 1)
-        store(options.begin(decide, state, actions, p))
+        store(options.begin(decide, state, actions))
         active = world.active.reshape(-1).copy()
         world.step(actions.reshape(nb, n))
         steps += 1
