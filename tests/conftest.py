@@ -63,3 +63,19 @@ class Sim:
 @pytest.fixture
 def sim_factory():
     return lambda **changes: Sim(settings(**changes))
+
+
+#: Modules whose tests take longest (a fresh venv built from a wheel; a property test of
+#: 200 commands): they are collected first, so that under pytest-xdist (``-n``, set in
+#: pyproject.toml) they start at once and the workers finish together.
+FIRST = ("test_install.py", "test_hostile_db.py")
+
+
+def pytest_collection_modifyitems(session, config, items):
+    def rank(item):
+        name = item.path.name
+        if name in FIRST:
+            return FIRST.index(name)
+        return len(FIRST) + (0 if item.get_closest_marker("slow") else 1)
+
+    items.sort(key=rank)  # stable: the order within a rank is the files' own

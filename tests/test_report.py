@@ -63,7 +63,7 @@ def test_report_markdown_and_self_contained_html(tmp_path):
     out = tmp_path / "report"
     # without Simulation 2 the report says so, and how to add it
     argv = ["report", str(db), "--out", str(out), "--notes", str(notes)]
-    assert main(argv) == 0
+    assert main([*argv, "--no-animations"]) == 0  # the animations are drawn below
     md = (out / "reproduction.md").read_text()
     assert "Simulation 2: not in this database (`bodyexp reproduce sim2 --db r.db`" in md
     argv += ["--sim2", "none"]
