@@ -53,6 +53,17 @@ def rates(run_fn, settings, seed: int = 0) -> tuple[float, float, float]:
             result.seconds / (sm["env_steps"] * robots))  # fmt: skip
 
 
+def pair(now, before, k: int):
+    """(now(), before()), run in turns: now first in even repeats, before first in odd ones,
+    so that what the second run of a pair gains from the first (memory it freed, caches it
+    warmed) falls on both kernels alike."""
+    if k % 2 == 0:
+        a = now()
+        return a, before()
+    b = before()
+    return now(), b
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--before", type=Path, help="a checkout of the kernel to compare against")
@@ -68,9 +79,10 @@ def main() -> int:
         new, before = [], []
         rates(run, s_new.replace(**{"run.trials": 5}))  # compile or load both kernels
         rates(old_run, s_old.replace(**{"run.trials": 5}))
-        for _ in range(args.repeats):
-            new.append(rates(run, s_new))
-            before.append(rates(old_run, s_old))
+        for k in range(args.repeats):
+            a, b = pair(lambda: rates(run, s_new), lambda: rates(old_run, s_old), k)
+            new.append(a)
+            before.append(b)
         for k, what in ((0, "steps/s"), (1, "decisions/s")):
             a = statistics.median(r[k] for r in new)
             b = statistics.median(r[k] for r in before)
@@ -86,7 +98,8 @@ def main() -> int:
         s_old = old.Settings().replace(**{**circle, "world.robots": 8})
         rates(run, s_new.replace(**{"run.trials": 5}))
         rates(old_run, s_old.replace(**{"run.trials": 5}))
-        pairs = [(rates(run, s_new)[0], rates(old_run, s_old)[0]) for _ in range(args.repeats)]
+        pairs = [pair(lambda: rates(run, s_new)[0], lambda: rates(old_run, s_old)[0], k)
+                 for k in range(args.repeats)]  # fmt: skip
         ratio = statistics.median(x / y for x, y in pairs)
         print(
             f"circle, N = 8 steps/s: now {statistics.median(x for x, _ in pairs) / 1e6:.3f} M, "
