@@ -163,3 +163,50 @@ def test_the_held_out_readings_are_the_best_others_and_the_defaults():
     picked = best(study, rows)
     # the defaults score best, yet two others are held out beside them
     assert picked == [readings[3], readings[2], study.default] and readings[0] == study.default
+
+
+def test_a_search_whose_space_grew_reads_its_earlier_readings_with_the_new_default(tmp_path):
+    optuna = pytest.importorskip("optuna")
+    import tomllib
+
+    from bodyexp.experiments.search import search
+
+    study = parse_search(tomllib.loads(TINY.replace("trials = 3\n", "trials = 2\n", 1)))
+    db = tmp_path / "r.db"
+    opt = optuna.create_study(study_name=study.name, storage=f"sqlite:///{db}.search.sqlite",
+                              direction="maximize")  # fmt: skip
+    # two readings stored while the space had only lifetime_a
+    dist = {"lifetime_a": optuna.distributions.CategoricalDistribution([0, 1])}
+    for k in (1, 0):
+        scores = {"score": 0.5 - k / 10, "all": 0.0}
+        opt.add_trial(optuna.trial.create_trial(
+            params={"lifetime_a": k}, distributions=dist, value=scores["score"],
+            user_attrs={"seconds": 1.0, "scores": scores}))  # fmt: skip
+
+    def run(specs):
+        raise AssertionError("nothing is to run: the study has its two readings")
+
+    code, rows = search(study, db, run)
+    assert code == 0
+    assert [r["reading"] for r in rows] == [
+        {"lifetime_a": 2, "fig8_steps": "streak-mean"},
+        {"lifetime_a": 0, "fig8_steps": "streak-mean"},
+    ]
+    assert rows[1]["tag"] == study.tag(study.default)
+
+
+@pytest.mark.parametrize("entry, message", [
+    ('[space.x]\nsetting = "case.request_lifetime"\nvalues = [2, 0]\n',
+     "space.x.values = [2, 0] is not allowed: the first value must be today's default of "
+     "case.request_lifetime, 0"),
+    ('[space.x]\nsetting = "sensing.sectors_centred"\nvalues = [1, 0]\n',
+     "the first value must be today's default of sensing.sectors_centred, True"),
+    ('[space.x]\nsetting = "world.name"\nvalues = ["crossroad", "crossroad-arms"]\n',
+     "the first value must be today's default of world.name, 'straightway'"),
+])  # fmt: skip
+def test_an_entry_whose_first_value_is_not_the_default_is_refused(entry, message):
+    import tomllib
+
+    with pytest.raises(SettingsError) as e:
+        parse_search(tomllib.loads(TINY + entry))
+    assert message in str(e.value)

@@ -38,6 +38,12 @@ with the number of readings done), so an interrupted search suggests what an
 uninterrupted one would have. The held-out stage runs the best readings and today's
 defaults on the full paper sweeps with every held-out seed set; a statement counts for a
 reading only where every set agrees.
+
+The first value of every entry is today's default (a file that says otherwise is
+refused), so the space of a search can grow between sessions: a reading evaluated before
+an entry was added ran with that entry's first value, and is read so; the sampler then
+proposes the new entry's values for the readings to come. (Its value indices must stay
+those of its values: add a value at the end of a list, never before.)
 """
 
 from __future__ import annotations
@@ -247,7 +253,9 @@ def search(study: SearchStudy, store_path: str | Path, run,
     for t in sorted(opt.trials, key=lambda t: t.number):
         if t.state != optuna.trial.TrialState.COMPLETE:
             continue
-        reading = {n: names[n].values[int(t.params[n])] for n in names}
+        # an entry the space did not have when the reading ran: its first value, today's
+        # default, which the reading ran with
+        reading = {n: names[n].values[int(t.params.get(n, 0))] for n in names}
         rows.append({"number": t.number, "tag": study.tag(reading), "reading": reading,
                      "label": study.label(reading), **t.user_attrs["scores"]})  # fmt: skip
     return 0, rows

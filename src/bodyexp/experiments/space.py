@@ -24,6 +24,21 @@ class Entry:
     paper: str = ""
 
 
+def _default(setting: str, worlds: tuple[str, ...]) -> Any:
+    """Today's default of ``setting`` (for ``world.name``: the study's world itself, which
+    must then be one)."""
+    if setting == "world.name":
+        if len(worlds) != 1:
+            raise SettingsError(f"a reading of world.name names exactly one world (worlds = "
+                                f"[...]), not {list(worlds)}")  # fmt: skip
+        return worlds[0]
+    section, _, key = setting.partition(".")
+    try:
+        return from_dict({}).to_dict()[section][key]
+    except KeyError:
+        raise SettingsError(f"{setting} is not a setting (bodyexp settings lists them)") from None
+
+
 def parse_entry(section: str, name: str, e: Any, cases: list[str],
                 worlds: dict[str, dict[str, Any]], source: str,
                 two: bool = False) -> Entry:  # fmt: skip
@@ -47,6 +62,11 @@ def parse_entry(section: str, name: str, e: Any, cases: list[str],
         if w not in worlds:
             raise SettingsError(f"{where}.worlds: {w!r} is not allowed: one of "
                                 f"{', '.join(worlds)}")  # fmt: skip
+    default = _default(setting, e_worlds)
+    if values[0] != default or isinstance(values[0], bool) != isinstance(default, bool):
+        raise SettingsError(f"{where}.values = {values!r} is not allowed: the first value "
+                            f"must be today's default of {setting}, {default!r} (a reading "
+                            "evaluated before the entry existed ran with it)")  # fmt: skip
     for v in values:
         try:
             if setting == "world.name":
