@@ -393,7 +393,9 @@ def _trial_loop(robots: int):
             # every robot perceives the world as it stands; then the robots whose state
             # changed decide, simultaneously, in the order of their numbers
             for i in range(n):
-                if ri[i, ACTIVE]:
+                # once the trial has ended, only the robots whose transitions it cut short
+                # perceive (and every robot where the trajectory records what it perceived)
+                if ri[i, ACTIVE] and (not ended or truncated[i] or record):
                     obs[i] = observe(i, rf, ri, goals, p)
                     seen[i] = request_seen(i, ri, p)
                 else:  # at its goal: it perceives nothing any more
