@@ -199,7 +199,7 @@ def test_a_search_whose_space_grew_reads_its_earlier_readings_with_the_new_defau
     ('[space.x]\nsetting = "case.request_lifetime"\nvalues = [2, 0]\n',
      "space.x.values = [2, 0] is not allowed: the first value must be today's default of "
      "case.request_lifetime, 0"),
-    ('[space.x]\nsetting = "sensing.sectors_centred"\nvalues = [1, 0]\n',
+    ('[space.x]\nsetting = "sensing.sectors_centred"\nvalues = [false, true]\n',
      "the first value must be today's default of sensing.sectors_centred, True"),
     ('[space.x]\nsetting = "world.name"\nvalues = ["crossroad", "crossroad-arms"]\n',
      "the first value must be today's default of world.name, 'straightway'"),

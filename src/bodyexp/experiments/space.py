@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from ..model.config import ANALYSIS_ONLY, SettingsError, from_dict
+from ..model.config import ANALYSIS_ONLY, Settings, SettingsError, from_dict
 from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec
 
 ENTRY_KEYS = ("setting", "values", "cases", "worlds", "paper")
@@ -25,18 +25,15 @@ class Entry:
 
 
 def _default(setting: str, worlds: tuple[str, ...]) -> Any:
-    """Today's default of ``setting`` (for ``world.name``: the study's world itself, which
-    must then be one)."""
+    """Today's default of ``setting``, a known setting (for ``world.name``: the study's
+    world itself, which must then be one)."""
     if setting == "world.name":
         if len(worlds) != 1:
             raise SettingsError(f"a reading of world.name names exactly one world (worlds = "
                                 f"[...]), not {list(worlds)}")  # fmt: skip
         return worlds[0]
     section, _, key = setting.partition(".")
-    try:
-        return from_dict({}).to_dict()[section][key]
-    except KeyError:
-        raise SettingsError(f"{setting} is not a setting (bodyexp settings lists them)") from None
+    return Settings().to_dict()[section][key]
 
 
 def parse_entry(section: str, name: str, e: Any, cases: list[str],
@@ -62,11 +59,6 @@ def parse_entry(section: str, name: str, e: Any, cases: list[str],
         if w not in worlds:
             raise SettingsError(f"{where}.worlds: {w!r} is not allowed: one of "
                                 f"{', '.join(worlds)}")  # fmt: skip
-    default = _default(setting, e_worlds)
-    if values[0] != default or isinstance(values[0], bool) != isinstance(default, bool):
-        raise SettingsError(f"{where}.values = {values!r} is not allowed: the first value "
-                            f"must be today's default of {setting}, {default!r} (a reading "
-                            "evaluated before the entry existed ran with it)")  # fmt: skip
     for v in values:
         try:
             if setting == "world.name":
@@ -76,6 +68,11 @@ def parse_entry(section: str, name: str, e: Any, cases: list[str],
                 from_dict({setting: v})
         except SettingsError as err:
             raise SettingsError(f"{where}: {err}") from None
+    default = _default(setting, e_worlds)  # every value is a valid setting by now
+    if values[0] != default or isinstance(values[0], bool) != isinstance(default, bool):
+        raise SettingsError(f"{where}.values = {values!r} is not allowed: the first value "
+                            f"must be today's default of {setting}, {default!r} (a reading "
+                            "evaluated before the entry existed ran with it)")  # fmt: skip
     return Entry(name, setting, tuple(values), e_cases, e_worlds, str(e.get("paper", "")))
 
 

@@ -362,9 +362,8 @@ def observe(i, rf, ri, goals, p):
         # robot's own latest request where its scheme perceives it
         n_a = int(p[N_ANSWER])
         sig = ri[i, SEEN]
+        comm = sig if sig >= 0 else n_c // n_a - 1
         if n_a > 1:
-            comm = (sig if sig >= 0 else n_c // n_a - 1) * n_a + ri[i, HEARD]
-        else:  # no division by 1 at every step
-            comm = sig if sig >= 0 else n_c - 1
+            comm = comm * n_a + ri[i, HEARD]
     fast = 1 if rf[i, SPEED] >= p[FAST] else 0
     return encode(size, other, goal, wall, comm, fast, p)
