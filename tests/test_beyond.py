@@ -111,3 +111,16 @@ def test_the_shipped_deep_study_uses_the_deep_learner_in_the_issue_scenes():
             ("crossroad", 1200.0, 2), ("straightway", 1200.0, 3),
             ("straightway", 1200.0, 4)} <= worlds  # fmt: skip
     assert {"crossroad-4", "doorway", "circle-6"} <= {w for w, _, _ in worlds}
+
+
+def test_the_straight_line_bound_is_the_last_robot_s_straight_drive_at_full_speed():
+    from bodyexp.experiments.baseline import straight_line_bound
+    from bodyexp.model.config import from_dict
+
+    # the straightway's robots start 2000 mm apart and arrive within 150 mm: 1850 mm at
+    # 40 mm per step is 46.25 steps, so the 47th step is the first within the tolerance
+    assert straight_line_bound(from_dict({})) == 47
+    slow = from_dict({"robot": {"speed_max": 20.0, "initial_speed": 20.0}})
+    assert straight_line_bound(slow) == 93  # 1850 / 20 = 92.5
+    near = from_dict({"sensing": {"goal_tolerance": 250.0}, "robot": {"dt": 2.0}})
+    assert straight_line_bound(near) == 22  # 1750 mm at 80 mm per step

@@ -27,6 +27,8 @@ widths = [800, 1200]
 cases = ["A", "C"]
 runs = 2
 trials = 200
+[settings]
+"run.evaluation_trials" = 10
 """
 
 
@@ -125,6 +127,12 @@ MUTATIONS = {
             lambda b: _records_like(b, steps=np.full(3, 1, dtype=np.uint8)),
         ],
         "run_id": [999],
+    },
+    "evaluations": {
+        "run_id": [999],
+        "trials": [*INT_BAD, 0, 11],
+        "goals": [*INT_BAD, 11],
+        "steps": [-1, "x", float("inf"), 0, 1e9],
     },
     "sweeps": {
         "name": ["other", "", "../x"],

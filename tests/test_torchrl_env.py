@@ -84,3 +84,34 @@ def test_a_partial_reset_resets_the_flagged_worlds_only():
     env.reset(TensorDict({"_reset": flags}, batch_size=[3]))
     assert (env.world.steps == [0, 5, 5]).all()
     assert (env.world.rf[1:] == moved[1:]).all() and (env.world.rf[0] != moved[0]).any()
+
+
+@pytest.mark.parametrize("case", ["A", "B"])
+def test_the_env_s_partial_reset_equals_torchrl_s_generic_one(case):
+    """``BatchedRobotEnv.maybe_reset`` (the reset's output replaces the input whole) gives
+    what TorchRL's ``EnvBase.maybe_reset`` (the entries merged under the reset mask) gives,
+    step after step of a rollout in which worlds end at different steps."""
+    from tensordict import assert_close
+    from torchrl.envs import EnvBase
+    from torchrl.envs.utils import step_mdp
+
+    s = Settings().replace(**{"case.name": case, "world.width": 900})
+    ours, generic = _env(s, 6), _env(s, 6)
+    a, b = ours.reset(), generic.reset()
+    rng = np.random.default_rng(1)
+    resets = 0
+    for _ in range(300):
+        actions = torch.from_numpy(rng.integers(0, ours.world.n_actions, size=(6, ours.robots)))
+        a["robot", "action"] = actions
+        b["robot", "action"] = actions.clone()
+        a = step_mdp(ours.step(a))
+        b = step_mdp(generic.step(b))
+        resets += int(a["done"].sum())
+        a = ours.maybe_reset(a)
+        b = EnvBase.maybe_reset(generic, b)
+        # entries the reset does not write (the step's action and reward) stay in the
+        # input; TorchRL's merge zeroes them where it reset
+        stale = (("robot", "action"), ("robot", "reward"))
+        assert_close(a.exclude(*stale), b.exclude(*stale))
+        assert not a["done"].any()
+    assert resets >= 6

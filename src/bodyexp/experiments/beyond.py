@@ -33,6 +33,7 @@ import numpy as np
 
 from ..model.config import SettingsError, read_toml
 from ..model.files import safe_name, write_csv, write_text
+from .baseline import straight_line_bound
 from .points import _bootstrap
 from .store import Store
 from .sweep import SweepSpec, check_keys, parse_spec, study_variant
@@ -118,7 +119,10 @@ def wilson(k: int, n: int) -> tuple[float, float]:
 def summarise(store: Store, study: BeyondStudy) -> list[dict[str, Any]]:
     """A row per (scene, case): robots, runs, share converged (ORCA: reached every goal)
     with its 95% interval, trials to convergence and steps (means over the converged runs,
-    95% bootstrap intervals)."""
+    95% bootstrap intervals); where runs were evaluated (``run.evaluation_trials``), the
+    mean share of evaluation trials in which every robot reached its goal (95% bootstrap
+    interval over the runs) and their mean length; the scene's straight-line bound
+    (:func:`bodyexp.experiments.baseline.straight_line_bound`)."""
     rows = []
     for k, scene in enumerate(study.scenes):
         for j, settings in enumerate(scene.spec.points()):
@@ -140,6 +144,16 @@ def summarise(store: Store, study: BeyondStudy) -> list[dict[str, Any]]:
                 row[f"{key}_low"], row[f"{key}_high"] = ci
             if settings.case.name == "ORCA":
                 row["trials"] = row["trials_low"] = row["trials_high"] = None  # no learning
+            evaluated = [r for r in runs if r["eval_trials"] is not None]
+            rates = np.array([r["eval_goals"] / r["eval_trials"] for r in evaluated])
+            row["greedy_runs"] = len(evaluated)
+            row["greedy"] = float(rates.mean()) if len(evaluated) else None
+            row["greedy_low"], row["greedy_high"] = (
+                _bootstrap(rates, 100 * k + j + 50) if len(evaluated) >= 2 else (None, None)
+            )
+            lengths = [r["eval_steps"] for r in evaluated if r["eval_steps"] is not None]
+            row["greedy_steps"] = float(np.mean(lengths)) if lengths else None
+            row["bound"] = straight_line_bound(settings)
             rows.append(row)
     return rows
 
@@ -158,11 +172,19 @@ def write_tables(rows: list[dict[str, Any]], out: Path, name: str) -> list[Path]
             text += f" [{format(r[f'{key}_low'], fmt)}, {format(r[f'{key}_high'], fmt)}]"
         return text
 
-    md = ["| scene | robots | case | converged / runs | share [95%] | trials to convergence "
-          "[95%] | steps [95%] |", "|---|---:|---|---:|---:|---:|---:|"]  # fmt: skip
+    greedy = any(r["greedy_runs"] for r in rows)
+    head = ("| scene | robots | case | converged / runs | share [95%] | trials to convergence "
+            "[95%] | steps [95%] |")  # fmt: skip
+    if greedy:
+        head += " greedy success [95%] | greedy steps |"
+    md = [head + " straight-line bound |", "|---|---:|---|" + "---:|" * (head.count("|") - 3)]
     for r in rows:
-        md.append(f"| {r['scene']} | {r['robots']} | {r['case']} | {r['converged']} / {r['runs']} "
-                  f"| {r['rate']:.2f} [{r['rate_low']:.2f}, {r['rate_high']:.2f}] | "
-                  f"{ci(r, 'trials', '.0f')} | {ci(r, 'steps', '.1f')} |")  # fmt: skip
+        line = (f"| {r['scene']} | {r['robots']} | {r['case']} | {r['converged']} / {r['runs']} "
+                f"| {r['rate']:.2f} [{r['rate_low']:.2f}, {r['rate_high']:.2f}] | "
+                f"{ci(r, 'trials', '.0f')} | {ci(r, 'steps', '.1f')} |")  # fmt: skip
+        if greedy:
+            steps = "–" if r["greedy_steps"] is None else f"{r['greedy_steps']:.1f}"
+            line += f" {ci(r, 'greedy', '.2f')} | {steps} |"
+        md.append(line + f" {r['bound']} |")
     md_path = write_text(out / f"{name}.md", "\n".join(md) + "\n")
     return [csv_path, md_path]

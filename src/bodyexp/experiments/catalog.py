@@ -49,6 +49,7 @@ def runs(store: Store, *, sweep: str | None = None, world: str | None = None,
             "converged": bool(r["converged"]), "trials_to_convergence": r["trials_to_convergence"],
             "steps_at_convergence": r["steps_at_convergence"], "trials_run": r["trials_run"],
             "changed": non_defaults(r.settings, COLUMNS), "settings_hash": r["settings_hash"],
-            "version": r["version"],
+            "version": r["version"], "eval_trials": r["eval_trials"],
+            "eval_goals": r["eval_goals"], "eval_steps": r["eval_steps"],
         })  # fmt: skip
     return rows

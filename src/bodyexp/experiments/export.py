@@ -11,16 +11,17 @@ import numpy as np
 from ..model.files import write_csv, write_whole
 from ..model.learners import BASELINES
 from ..model.loop.layout import OUTCOMES, rec_float, rec_int
-from .store import RUN_COLUMNS, Store
+from .store import EVALUATION_COLUMNS, RUN_COLUMNS, Store
 
 FORMATS = ("parquet", "csv")
 
 
 def _tables(store: Store) -> tuple[dict[str, list], dict[str, np.ndarray]]:
-    runs: dict[str, list] = {c: [] for c in (*RUN_COLUMNS, "learner", "sweeps", "settings")}
+    columns = (*RUN_COLUMNS, *EVALUATION_COLUMNS, "learner", "sweeps", "settings")
+    runs: dict[str, list] = {c: [] for c in columns}
     member = store.memberships()
     for r in store.runs():
-        for c in RUN_COLUMNS:
+        for c in (*RUN_COLUMNS, *EVALUATION_COLUMNS):
             v = r[c]
             runs[c].append(json.dumps(v) if c in ("outcomes", "request_types") else v)
         name = r.settings.get("learning", {}).get("learner", "q-table")

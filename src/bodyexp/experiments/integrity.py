@@ -20,8 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from ..model.config import ADJUSTMENT_RULES, CASES, from_dict
+from ..model.config import ADJUSTMENT_RULES, CASES, RunSettings, from_dict
 from ..model.errors import SettingsError
+from ..model.learners import BASELINES
 from ..model.loop.layout import MOVE_NAMES, OUTCOMES, rec_float, rec_int
 from ..model.world.world import MAX_ROBOTS
 
@@ -126,9 +127,11 @@ def run_row(row: dict[str, Any], settings_text: Any) -> tuple[dict[str, Any], di
     for column, value in (("world", s.world.name), ("width", s.world.width),
                           ("case_name", s.case.name), ("rule", s.adjustment.rule)):  # fmt: skip
         if row[column] != value:
-            raise _bad(t, r, column, row[column], f"the run's setting ({value!r})")
+            raise _bad(t, r, column, row[column],
+                       f"the run's setting ({value!r} in column settings)")  # fmt: skip
     if trials > s.run.trials:
-        raise _bad(t, r, "trials_run", trials, f"at most the run's budget ({s.run.trials})")
+        raise _bad(t, r, "trials_run", trials,
+                   f"at most the run's budget ({s.run.trials} in column settings)")  # fmt: skip
     ttc, sac = row["trials_to_convergence"], row["steps_at_convergence"]
     if row["converged"]:
         integer(t, r, "trials_to_convergence", ttc, 1, trials)
@@ -160,6 +163,34 @@ def run_row(row: dict[str, Any], settings_text: Any) -> tuple[dict[str, Any], di
             f"counts sent/seen/accepted per requested move ({', '.join(MOVE_NAMES)})",
         )
     return {**row, "outcomes": outcomes, "request_types": types}, settings
+
+
+def evaluation(
+    run_id: int, settings: dict[str, Any], case: str, trials: Any, goals: Any, steps: Any
+) -> dict[str, Any]:
+    """A run's row of the evaluations table (all None: there is none), checked against
+    the run's settings: a run has one iff its ``run.evaluation_trials`` is not 0 and its
+    learner evaluates (not the ORCA baseline). Returned as the run's ``eval_*`` columns."""
+    t = "evaluations"
+    run = settings.get("run", {})
+    want = 0 if case in BASELINES else run.get("evaluation_trials", 0)
+    if trials is None and goals is None and steps is None:
+        if want:
+            raise BadValue(f"table {t} has no row for run {run_id}, whose run.evaluation_trials is "
+                           f"{want}")  # fmt: skip
+        return {"eval_trials": None, "eval_goals": None, "eval_steps": None}
+    if isinstance(trials, bool) or trials != want or not want:
+        raise _bad(t, run_id, "trials", trials,
+                   f"the run's run.evaluation_trials ({want})" if want
+                   else "empty (the run has no evaluation)")  # fmt: skip
+    integer(t, run_id, "goals", goals, 0, trials)
+    if goals == 0:
+        if steps is not None:
+            raise _bad(t, run_id, "steps", steps, "empty (no trial reached every goal)")
+    else:
+        number(t, run_id, "steps", steps, 1.0, float(run.get("max_steps", RunSettings().max_steps)))
+    return {"eval_trials": trials, "eval_goals": goals,
+            "eval_steps": None if steps is None else float(steps)}  # fmt: skip
 
 
 def records(blob: Any, run_id: int, trials: int, robots: int,

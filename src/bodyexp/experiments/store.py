@@ -28,7 +28,11 @@ from . import integrity
 from .integrity import BadValue
 
 APP = "bodyexp"
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
+#: Older schemas this bodyexp reads: 3 is 4 without the evaluations table (a file of
+#: schema 3 is read as one whose runs have no evaluation, and gains the empty table, and
+#: schema 4, when it is opened for writing).
+UPGRADES = {"3": "evaluations"}
 SQLITE_HEADER = b"SQLite format 3\x00"
 
 SCHEMA = """
@@ -62,6 +66,12 @@ CREATE TABLE runs (
     UNIQUE (settings_hash, seed)
 );
 CREATE TABLE trials (run_id INTEGER PRIMARY KEY REFERENCES runs(id), records BLOB NOT NULL);
+CREATE TABLE evaluations (
+    run_id INTEGER PRIMARY KEY REFERENCES runs(id),
+    trials INTEGER NOT NULL,
+    goals INTEGER NOT NULL,
+    steps REAL
+);
 CREATE TABLE sweeps (name TEXT PRIMARY KEY, spec TEXT NOT NULL, created TEXT NOT NULL);
 CREATE TABLE sweep_runs (
     sweep TEXT NOT NULL REFERENCES sweeps(name),
@@ -86,6 +96,9 @@ RUN_COLUMNS = (
     "steps_at_convergence", "trials_run", "env_steps", "decisions", "requests_sent",
     "requests_accepted", "outcomes", "request_types", "seconds", "robots",
 )  # fmt: skip
+#: The evaluation of a run (``run.evaluation_trials``), as the columns of its row: None
+#: where the run has none.
+EVALUATION_COLUMNS = ("eval_trials", "eval_goals", "eval_steps")
 #: Seconds a writer waits for another one to finish its transaction.
 BUSY_TIMEOUT = 30.0
 
@@ -161,6 +174,7 @@ class Store:
         existed = _check_path(self.path, readonly)
         beside = {p for p in _siblings(self.path) if p.exists()}
         self.db: sqlite3.Connection | None = None
+        self.schema = str(SCHEMA_VERSION)
         try:
             if existed:
                 # look before touching: read-only, so a foreign file stays byte-identical
@@ -191,6 +205,8 @@ class Store:
                     self._create()
             if exists and not existed:  # made by another process a moment ago
                 self._check()
+            if self.schema in UPGRADES:
+                self._upgrade()
         except (sqlite3.DatabaseError, StoreError) as e:
             self._abandon(beside)
             if isinstance(e, StoreError):
@@ -218,6 +234,27 @@ class Store:
                 self.db.execute(stmt)
         self.db.execute("INSERT INTO meta VALUES ('app', ?), ('schema', ?)",
                         (APP, str(SCHEMA_VERSION)))  # fmt: skip
+        self.schema = str(SCHEMA_VERSION)
+
+    def _upgrade(self) -> None:
+        """An older schema's file brought to this one (in one transaction: another
+        process may be doing the same at this moment)."""
+        with self.transaction():
+            schema = self.db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone()[0]
+            if schema in UPGRADES:
+                create = f"CREATE TABLE {UPGRADES[schema]} "
+                if not self._evaluations:
+                    self.db.execute(next(s for s in SCHEMA.split(";")
+                                         if s.strip().startswith(create)))  # fmt: skip
+                self.db.execute("UPDATE meta SET value = ? WHERE key = 'schema'",
+                                (str(SCHEMA_VERSION),))  # fmt: skip
+        self.schema = str(SCHEMA_VERSION)
+
+    @property
+    def _evaluations(self) -> bool:
+        """Whether the file has the evaluations table (not one of schema 3 read only)."""
+        return self.db.execute("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND "
+                               "name = 'evaluations'").fetchone()[0] > 0  # fmt: skip
 
     def _blank(self) -> bool:
         """Whether the database has no table, index or view at all."""
@@ -235,7 +272,8 @@ class Store:
                 f"{self.path} is an SQLite database but not a bodyexp results database; "
                 "refusing to touch it (give a new --db path)"
             )
-        if meta.get("schema") != str(SCHEMA_VERSION):
+        self.schema = meta.get("schema")
+        if self.schema != str(SCHEMA_VERSION) and self.schema not in UPGRADES:
             raise StoreError(
                 f"{self.path} has schema {meta.get('schema')} (an older bodyexp, whose runs "
                 f"differ); this bodyexp reads schema {SCHEMA_VERSION}: give a new --db"
@@ -245,6 +283,8 @@ class Store:
             raise StoreError(f"{self.path} failed its integrity check: {ok}")
         for table, columns in EXPECTED.items():
             have = [(c[1], c[2], c[3]) for c in self.db.execute(f"PRAGMA table_info({table})")]
+            if not have and table == UPGRADES.get(self.schema):
+                continue  # added by a later schema
             if not have:
                 raise StoreError(f"{self.path}: table {table} is missing (a damaged or altered "
                                  "database)")  # fmt: skip
@@ -301,6 +341,10 @@ class Store:
                 return False
             self.db.execute("INSERT INTO trials VALUES (?, ?)",
                             (cur.lastrowid, payload["records"]))  # fmt: skip
+            ev = s.get("evaluation")
+            if ev is not None:
+                row = (cur.lastrowid, ev["trials"], ev["goals"], ev["steps"])
+                self.db.execute("INSERT INTO evaluations VALUES (?, ?, ?, ?)", row)
         return True
 
     def add_sweep(self, name: str, spec: dict, created: str,
@@ -363,15 +407,14 @@ class Store:
     def runs(self, keys: Iterable[tuple[str, int]] | None = None) -> list[StoredRun]:
         """Stored runs: all (in the order they were stored), or those with the given
         (settings hash, seed) keys, ordered by settings hash, then seed."""
-        cols = ", ".join(RUN_COLUMNS)
-        sql = f"SELECT {cols}, settings FROM runs"
+        sql = self._select()
         want = set(keys) if keys is not None else None
         params: list = []
         if want is not None:
             hashes = sorted({h for h, _ in want})
-            sql += f" WHERE settings_hash IN ({', '.join('?' * len(hashes))})"
+            sql += f" WHERE runs.settings_hash IN ({', '.join('?' * len(hashes))})"
             params = hashes
-        rows = self.db.execute(sql + " ORDER BY id", params).fetchall()
+        rows = self.db.execute(sql + " ORDER BY runs.id", params).fetchall()
         runs = [self._checked(_stored, r) for r in rows]
         if want is None:
             return runs
@@ -380,9 +423,17 @@ class Store:
         return sorted((r for r in runs if (r["settings_hash"], r["seed"]) in want),
                       key=lambda r: (r["settings_hash"], r["seed"]))  # fmt: skip
 
+    def _select(self) -> str:
+        """SELECT of the runs' rows: RUN_COLUMNS, settings, EVALUATION_COLUMNS."""
+        cols = ", ".join(f"runs.{c}" for c in (*RUN_COLUMNS, "settings"))
+        if not self._evaluations:
+            return f"SELECT {cols}, NULL, NULL, NULL FROM runs"
+        return (f"SELECT {cols}, e.trials, e.goals, e.steps FROM runs "
+                "LEFT JOIN evaluations e ON e.rowid = "
+                "(SELECT min(rowid) FROM evaluations WHERE run_id = runs.id)")  # fmt: skip
+
     def run(self, run_id: int) -> StoredRun:
-        cols = ", ".join(RUN_COLUMNS)
-        r = self.db.execute(f"SELECT {cols}, settings FROM runs WHERE id = ?", (run_id,)).fetchone()
+        r = self.db.execute(self._select() + " WHERE runs.id = ?", (run_id,)).fetchone()
         if r is None:
             raise StoreError(f"no run with id {run_id} in {self.path}")
         return self._checked(_stored, r)
@@ -452,9 +503,12 @@ class Store:
 
 
 def _stored(r: tuple) -> StoredRun:
-    """A runs-table row (RUN_COLUMNS, then settings) as a StoredRun, checked."""
-    row = dict(zip(RUN_COLUMNS, r[:-1], strict=True))
-    row, settings = integrity.run_row(row, r[-1])
+    """A runs-table row (RUN_COLUMNS, settings, then EVALUATION_COLUMNS) as a StoredRun,
+    checked."""
+    k = len(RUN_COLUMNS)
+    row = dict(zip(RUN_COLUMNS, r[:k], strict=True))
+    row, settings = integrity.run_row(row, r[k])
+    row.update(integrity.evaluation(row["id"], settings, row["case_name"], *r[k + 1 :]))
     return StoredRun(row, settings)
 
 

@@ -59,6 +59,7 @@ class BatchedRobotEnv(EnvBase):
         b, n = self.world.batch, self.world.robots
         super().__init__(device=device, batch_size=torch.Size([b]))
         self.robots = n
+        self._cpu = self.device.type == "cpu"
         states = n_states(self.world.settings)
         shape = torch.Size([b, n])
         self.observation_spec = Composite(
@@ -92,27 +93,22 @@ class BatchedRobotEnv(EnvBase):
 
     def _tensor(self, array: np.ndarray) -> torch.Tensor:
         t = torch.from_numpy(array)
-        return t if self.device.type == "cpu" else t.to(self.device)
+        return t if self._cpu else t.to(self.device)
 
-    def _out(self) -> TensorDict:
+    def _out(self, reward: bool = True) -> TensorDict:
         w = self.world
         status = w.status
         ended = (status != RUNNING)[:, None]  # new arrays: shared with torch as they are
         timeout = (status == TIMEOUT)[:, None]
+        decision, active = w.flags()
         b = self.batch_size
         t = self._tensor
+        entries = {"observation": t(w.state.copy()), "decision": t(decision),
+                   "active": t(active), "event": t(w.event.copy())}  # fmt: skip
+        if reward:
+            entries["reward"] = t(w.reward.copy()).unsqueeze(-1)
         # the shapes and types are the specs' by construction: no checks
-        robot = _new(
-            {
-                "observation": t(w.state.copy()),
-                "decision": t(w.decision),
-                "active": t(w.active),
-                "event": t(w.event.copy()),
-                "reward": t(w.reward.copy()).unsqueeze(-1),
-            },
-            batch_size=torch.Size([*b, self.robots]),
-            device=self.device,
-        )
+        robot = _new(entries, batch_size=torch.Size([*b, self.robots]), device=self.device)
         return _new(
             {"robot": robot, "done": t(ended), "terminated": t(ended & ~timeout),
              "truncated": t(timeout)},
@@ -125,9 +121,25 @@ class BatchedRobotEnv(EnvBase):
         if tensordict is not None and "_reset" in tensordict.keys():
             which = tensordict.get("_reset").reshape(-1).cpu().numpy()
         self.world.reset(which)
-        out = self._out()
-        out.exclude(("robot", "reward"), inplace=True)
-        return out
+        return self._out(reward=False)
+
+    def maybe_reset(self, tensordict: TensorDict) -> TensorDict:
+        """TorchRL's partial reset (``step_and_maybe_reset``, rollouts, collectors): the
+        worlds whose trial ended are reset, and the input takes the new observations.
+
+        The same result as ``EnvBase.maybe_reset``, by a shorter way: a reset of some
+        worlds leaves every other world's entries as they were, so the reset's output
+        replaces the input's entries whole, where TorchRL's generic path merges them
+        world by world under the reset mask (which cost more than stepping the worlds).
+        One difference: an entry that the reset does not write (the step's action) is
+        kept, where the generic merge sets it to 0 in the worlds it reset; the policy
+        writes the next action either way.
+        """
+        done = tensordict.get("done")
+        if not done.any():
+            return tensordict
+        self.world.reset(done.reshape(-1).cpu().numpy())
+        return tensordict.update(self._out(reward=False))
 
     def _step(self, tensordict: TensorDict) -> TensorDict:
         actions = tensordict.get(("robot", "action"))

@@ -45,7 +45,8 @@ STEPS_MEASURES = ("streak-mean", "all-steps", "first-goal")
 #: were written: left out of the settings hash while they hold their defaults, so that a
 #: run stored before they existed keeps its identity (and is not computed again).
 ADDED_LATER = ("robot.speed_change", "case.request_answer", "case.speaker_body", "orca",
-               "robot.decide", "learning.learner", "deep", "learning.selection")  # fmt: skip
+               "robot.decide", "learning.learner", "deep", "learning.selection",
+               "run.evaluation_trials", "run.evaluation_temperature")  # fmt: skip
 #: Settings that choose how a stored run is summarised, not what is computed: never
 #: part of the settings hash.
 ANALYSIS_ONLY = ("run.steps_measure",)
@@ -397,6 +398,16 @@ class RunSettings:
     every environment step of every trial until convergence; 'first-goal' the steps of
     the run's first trial in which every robot reached its goal. Not in the settings
     hash: a stored run has them all."""
+    evaluation_trials: int = 0
+    """Trials the learned Q-values are played after learning, with no learning (alpha 0)
+    and the choices of ``run.evaluation_temperature``: the share of them in which every
+    robot reached its goal is the run's success rate (D: not in the paper, whose
+    convergence test judges the learning policy; 0 = no evaluation). ORCA, which does not
+    learn, takes none: its run is its evaluation."""
+    evaluation_temperature: float = 0.0
+    """Boltzmann temperature of the evaluation's selection and action adjustment; 0 = the
+    greedy policy: the action of the highest Q-value, ties broken at random, and a request
+    obeyed iff its value is higher (D)."""
 
     def validate(self) -> None:
         _check(self.steps_measure in STEPS_MEASURES, "run.steps_measure",
@@ -405,6 +416,10 @@ class RunSettings:
                self.trials)  # fmt: skip
         _check(1 <= self.max_steps <= MAX_STEPS, "run.max_steps",
                f"an integer in [1, {MAX_STEPS}]", self.max_steps)  # fmt: skip
+        _check(0 <= self.evaluation_trials <= MAX_INT, "run.evaluation_trials",
+               f"an integer in [0, {MAX_INT}] (0 = no evaluation)",
+               self.evaluation_trials)  # fmt: skip
+        _within("run.evaluation_temperature", self.evaluation_temperature, 0, MAX_REWARD)
         _check(
             1 <= self.convergence_streak <= MAX_INT,
             "run.convergence_streak",

@@ -52,9 +52,11 @@ def cmd_runs(args: argparse.Namespace) -> int:
         r["changed"] = " ".join(f"{k}={v}" for k, v in r["changed"].items()) or "–"
         r["trials"] = r["trials_to_convergence"] if r["converged"] else r["trials_run"]
         r["converged"] = "yes" if r["converged"] else "no"
+        r["greedy"] = "–" if r["eval_trials"] is None else f"{r['eval_goals']}/{r['eval_trials']}"
+    evaluated = any(r["eval_trials"] is not None for r in shown)
     if shown:
         print(_table(shown, ["id", "sweeps", "world", "width", "case", "seed", "converged",
-                             "trials", "changed"]))  # fmt: skip
+                             "trials", *(["greedy"] if evaluated else []), "changed"]))  # fmt: skip
     return 0
 
 

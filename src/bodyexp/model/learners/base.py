@@ -32,3 +32,6 @@ class Learner:
     #: Whether one of its trials can be played again, recorded step by step (replay,
     #: animations, trajectory plots).
     replays: bool = True
+    #: Whether its run ends with Q-values (``RunResult.q``) that ``run.evaluation_trials``
+    #: can play (:mod:`bodyexp.model.runs.evaluate`).
+    evaluates: bool = True

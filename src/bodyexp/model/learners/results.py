@@ -56,6 +56,25 @@ class Records:
         return int(sum(self.columns[f"{column}_{i}"].sum() for i in range(self.robots)))
 
 
+@dataclass(frozen=True)
+class Evaluation:
+    """What playing a run's learned values gave."""
+
+    #: Trials played.
+    trials: int
+    #: Trials in which every robot reached its goal.
+    goals: int
+    #: Mean length, in steps, of those trials (None without one).
+    steps: float | None
+
+    @property
+    def rate(self) -> float:
+        return self.goals / self.trials
+
+    def to_dict(self) -> dict:
+        return {"trials": self.trials, "goals": self.goals, "steps": self.steps}
+
+
 @dataclass
 class RunResult:
     """What one learning run returns.
@@ -83,6 +102,8 @@ class RunResult:
     seconds: float
     request_types: np.ndarray = field(default_factory=lambda: np.zeros((N_MOVES, 3), np.int64))
     version: str = field(default=__version__)
+    #: The learned values played without learning (``run.evaluation_trials``), or None.
+    evaluation: Evaluation | None = None
 
     @property
     def converged(self) -> bool:
@@ -121,6 +142,7 @@ class RunResult:
             "width": self.settings.world.width,
             "case": self.settings.case.name,
             "version": self.version,
+            "evaluation": None if self.evaluation is None else self.evaluation.to_dict(),
         }
 
     def save(self, out: str | Path) -> Path:

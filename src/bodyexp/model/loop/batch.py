@@ -70,10 +70,12 @@ def _step(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, even
 
 
 @jit
-def _decisions(ri, state, status, p, out):
+def _flags(ri, state, status, p, decision, active):
     for b in range(ri.shape[0]):
         for i in range(ri.shape[1]):
-            out[b, i] = status[b] == RUNNING and decides(i, state[b, i], ri[b], p)
+            running = status[b] == RUNNING
+            decision[b, i] = running and decides(i, state[b, i], ri[b], p)
+            active[b, i] = running and ri[b, i, ACTIVE] == 1
 
 
 class BatchedWorld:
@@ -123,17 +125,22 @@ class BatchedWorld:
                self.state, self.reward, self.event, self.status, self.steps)  # fmt: skip
         return self.state
 
+    def flags(self) -> tuple[np.ndarray, np.ndarray]:
+        """:attr:`decision` and :attr:`active` (new arrays), in one pass."""
+        decision = np.empty((self.batch, self.robots), dtype=np.bool_)
+        active = np.empty((self.batch, self.robots), dtype=np.bool_)
+        _flags(self.ri, self.state, self.status, self.model.p, decision, active)
+        return decision, active
+
     @property
     def decision(self) -> np.ndarray:
         """(B, n) booleans: does the robot's action take effect at the next step?"""
-        out = np.zeros((self.batch, self.robots), dtype=np.bool_)
-        _decisions(self.ri, self.state, self.status, self.model.p, out)
-        return out
+        return self.flags()[0]
 
     @property
     def active(self) -> np.ndarray:
         """(B, n) booleans: the robot is in a running trial and not at its goal."""
-        return (self.ri[:, :, ACTIVE] == 1) & (self.status[:, None] == RUNNING)
+        return self.flags()[1]
 
     def step(self, actions: np.ndarray) -> int:
         """One cycle of every running world with ``actions`` (B x n integers; used only

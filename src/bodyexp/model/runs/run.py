@@ -21,6 +21,7 @@ from ..loop.layout import (
 from ..loop.model import Model
 from ..loop.rng import seed_state
 from ..world.world import World
+from .evaluate import evaluate
 
 __all__ = ["Records", "RunResult", "run", "trajectory_table", "write_records_csv"]
 
@@ -57,7 +58,10 @@ def run(
     player = learner_of(s.case.name, s.learning.learner)
     if player.tables:
         check_memory(s, trajectory=trajectory_of is not None, robots=model.robots)
-    return player.run(model, int(seed), rng, trajectory_of, progress)
+    result = player.run(model, int(seed), rng, trajectory_of, progress)
+    if s.run.evaluation_trials and player.evaluates:
+        result.evaluation = evaluate(model, result.q, rng)
+    return result
 
 
 def memory_needed(settings: Settings, trajectory: bool = False,
