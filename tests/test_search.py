@@ -41,8 +41,11 @@ def test_the_shipped_search_covers_the_open_readings():
     settings = {d.setting for d in s.space}
     for key in ("case.request_lifetime", "robot.decide", "adjustment.rule", "run.steps_measure",
                 "learning.distance_unit", "robot.initial_speed", "case.request_answer",
-                "robot.speed_change", "case.speaker_body", "world.name"):  # fmt: skip
+                "robot.speed_change", "case.speaker_body", "world.name",
+                "learning.selection"):  # fmt: skip
         assert key in settings, key
+    rules = next(d for d in s.space if d.setting == "adjustment.rule").values
+    assert {"boltzmann", "greedy", "joint"} <= set(rules)  # the variants of the adjustment
     life = [d for d in s.space if d.setting == "case.request_lifetime"]
     assert {d.cases for d in life} == {("A",), ("B",)}  # separately for A and B
     assert all(len(d.values) >= 2 for d in s.space)
@@ -210,3 +213,45 @@ def test_an_entry_whose_first_value_is_not_the_default_is_refused(entry, message
     with pytest.raises(SettingsError) as e:
         parse_search(tomllib.loads(TINY + entry))
     assert message in str(e.value)
+
+
+def test_the_held_out_stage_runs_the_defaults_first_and_begins_nothing_after_its_budget(
+        tmp_path):  # fmt: skip
+    pytest.importorskip("optuna")
+    import tomllib
+
+    from bodyexp.experiments.search import _state, heldout, heldout_seconds
+
+    study = parse_search(tomllib.loads(TINY.replace("best = 1", "best = 2\nheldout_minutes = 2")))
+    db = tmp_path / "r.db"
+    others = [{"lifetime_a": 2, "fig8_steps": "first-goal"},
+              {"lifetime_a": 2, "fig8_steps": "streak-mean"}]  # fmt: skip
+    picked = [*others, study.default]
+    ran = []
+
+    def run(specs):
+        ran.append({s.name.split("/")[2] for s in specs})
+        return 0
+
+    code, done = heldout(study, db, picked, run)  # no time spent yet: every reading runs
+    assert code == 0 and done == [study.default, *others]
+    assert ran == [{study.tag(r)} for r in done]
+    # the stage has taken 100 s: under the 2 minutes, so a resumed stage goes on; after
+    # 130 s it begins no reading it has not finished, and keeps those it has
+    opt = _state(study, db, 0)
+    for reading, seconds in ((study.default, 60.0), (others[0], 40.0), (others[1], 0.0)):
+        complete = reading is not others[1]
+        opt.set_user_attr(f"heldout:{study.tag(reading)}",
+                          {"seconds": seconds, "complete": complete})  # fmt: skip
+    ran.clear()
+    code, done = heldout(study, db, picked, run)
+    assert done == [study.default, *others] and len(ran) == 3
+    opt.set_user_attr(f"heldout:{study.tag(others[0])}", {"seconds": 70.0, "complete": True})
+    opt.set_user_attr(f"heldout:{study.tag(others[1])}", {"seconds": 0.0, "complete": False})
+    ran.clear()
+    code, done = heldout(study, db, picked, run)
+    assert code == 0 and done == [study.default, others[0]] and len(ran) == 2
+    assert heldout_seconds(study, db) >= 130.0
+    # a run that fails ends the stage with its code, keeping what was held out before it
+    code, done = heldout(study, db, picked, lambda specs: 130)
+    assert code == 130 and done == []

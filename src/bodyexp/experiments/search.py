@@ -16,6 +16,7 @@ held-out stage::
     best = 5                 # readings carried to the held-out stage, besides the defaults
     heldout_seeds = [16, 32] # each a set of heldout_runs seeds, on the full paper sweeps
     heldout_runs = 16
+    heldout_minutes = 45     # no held-out reading begun after this (0: no limit)
 
     [study.worlds.straightway]
     widths = [800, 900, 1000, 1500, 2400]   # screening widths
@@ -35,9 +36,9 @@ is Optuna's TPE sampler, its study stored in SQLite beside the results database
 (``<db>.search.sqlite``), so a search stopped at any point resumes where it stopped;
 each suggestion is a function of the readings evaluated before it (the sampler is seeded
 with the number of readings done), so an interrupted search suggests what an
-uninterrupted one would have. The held-out stage runs the best readings and today's
-defaults on the full paper sweeps with every held-out seed set; a statement counts for a
-reading only where every set agrees.
+uninterrupted one would have. The held-out stage runs today's defaults and then the best
+readings on the full paper sweeps with every held-out seed set, within its own time
+budget (:func:`heldout`); a statement counts for a reading only where every set agrees.
 
 The first value of every entry is today's default (a file that says otherwise is
 refused), so the space of a search can grow between sessions: a reading evaluated before
@@ -61,7 +62,8 @@ from .store import Store
 from .sweep import SweepSpec, check_keys
 
 STUDY_KEYS = ("name", "cases", "runs", "seed", "trials", "minutes", "sampler_seed", "need",
-              "best", "heldout_seeds", "heldout_runs", "worlds", "heldout_quick")  # fmt: skip
+              "best", "heldout_seeds", "heldout_runs", "worlds", "heldout_quick",
+              "heldout_minutes")  # fmt: skip
 #: Readings drawn at random before the sampler's model proposes them.
 STARTUP = 6
 #: A statement is seen in a held-out set when its replication probability is above this.
@@ -84,6 +86,7 @@ class SearchStudy:
     heldout_runs: int
     minutes: int = 0
     heldout_quick: bool = False
+    heldout_minutes: int = 0
     seconds: float = 0.0  # the screening's wall time, once searched
 
     def label(self, reading: dict[str, Any]) -> str:
@@ -132,7 +135,8 @@ def parse_search(data: dict[str, Any], source: str = "search file") -> SearchStu
                                  ("trials", 40, 1, 10_000), ("minutes", 0, 0, 10**6),
                                  ("sampler_seed", 0, 0, 2**31),
                                  ("need", 3, 1, 4), ("best", 5, 0, 100),
-                                 ("heldout_runs", 16, 4, 10_000)):  # fmt: skip
+                                 ("heldout_runs", 16, 4, 10_000),
+                                 ("heldout_minutes", 0, 0, 10**6)):  # fmt: skip
         v = st.get(key, default)
         if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
             raise SettingsError(f"study.{key} = {v!r} is not allowed: an integer in [{lo}, {hi}]")
@@ -195,6 +199,25 @@ def spent(trials) -> float:
     return total
 
 
+def _state(study: SearchStudy, store_path: str | Path, seed: int):
+    """The search's Optuna study (``<db>.search.sqlite``), its sampler seeded with ``seed``."""
+    optuna = _optuna()
+    state = Path(f"{store_path}.search.sqlite").resolve()
+    try:
+        state.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise SettingsError(f"the search's state {state} cannot be made: {e.strerror}") from None
+    sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(STARTUP, study.trials))
+    try:
+        return optuna.create_study(study_name=study.name, storage=f"sqlite:///{state}",
+                                   sampler=sampler, direction="maximize",
+                                   load_if_exists=True)  # fmt: skip
+    except Exception as e:  # a damaged or foreign state file: SQLAlchemy's, Optuna's errors
+        raise SettingsError(f"the search's state {state} cannot be used ({type(e).__name__}"
+                            "): remove it to start the search afresh, or give another "
+                            "--db") from None  # fmt: skip
+
+
 def search(study: SearchStudy, store_path: str | Path, run,
            progress=None) -> tuple[int, list[dict]]:  # fmt: skip
     """Evaluate readings until the study has ``study.trials`` of them or the screening has
@@ -205,23 +228,10 @@ def search(study: SearchStudy, store_path: str | Path, run,
     import time
 
     optuna = _optuna()
-    state = Path(f"{store_path}.search.sqlite").resolve()
-    try:
-        state.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise SettingsError(f"the search's state {state} cannot be made: {e.strerror}") from None
-    storage = f"sqlite:///{state}"
     names = {d.name: d for d in study.space}
 
     def load(seed: int):
-        sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(STARTUP, study.trials))
-        try:
-            return optuna.create_study(study_name=study.name, storage=storage, sampler=sampler,
-                                       direction="maximize", load_if_exists=True)  # fmt: skip
-        except Exception as e:  # a damaged or foreign state file: SQLAlchemy's, Optuna's errors
-            raise SettingsError(f"the search's state {state} cannot be used ({type(e).__name__}"
-                                "): remove it to start the search afresh, or give another "
-                                "--db") from None  # fmt: skip
+        return _state(study, store_path, seed)
 
     opt = load(study.sampler_seed)
     if not any(t.state == optuna.trial.TrialState.COMPLETE for t in opt.trials):
@@ -272,6 +282,46 @@ def best(study: SearchStudy, rows: list[dict]) -> list[dict[str, Any]]:
     return [*out, study.default]
 
 
+def heldout(study: SearchStudy, store_path: str | Path, picked: list[dict[str, Any]], run,
+            progress=None) -> tuple[int, list[dict[str, Any]]]:  # fmt: skip
+    """The held-out stage: ``picked`` (:func:`best`) one reading at a time, today's defaults
+    first (the reference of every comparison), then by screening score; none begun once
+    the stage has taken ``study.heldout_minutes`` (0: no limit; a reading begun is
+    finished; the time is counted over every session in the search's state, so a resumed
+    stage keeps its budget). ``run(specs)`` is as for :func:`search`. Returns (0 or
+    ``run``'s code, the readings held out in full, in that order)."""
+    import time
+
+    opt = _state(study, store_path, study.sampler_seed)
+    order = [picked[-1], *picked[:-1]]
+    held = []
+    for k, reading in enumerate(order):
+        key = f"heldout:{study.tag(reading)}"
+        record = opt.user_attrs.get(key, {"seconds": 0.0, "complete": False})
+        spent_s = sum(float(v["seconds"]) for n, v in opt.user_attrs.items()
+                      if n.startswith("heldout:"))  # fmt: skip
+        if (not record["complete"] and study.heldout_minutes
+                and spent_s >= 60 * study.heldout_minutes):  # fmt: skip
+            break
+        if progress is not None:
+            progress(k + 1, len(order), study.label(reading))
+        t0 = time.perf_counter()
+        code = run(heldout_specs(study, [reading]))
+        record = {"seconds": float(record["seconds"]) + time.perf_counter() - t0,
+                  "complete": record["complete"] or code == 0}  # fmt: skip
+        opt.set_user_attr(key, record)
+        if code != 0:
+            return code, held
+        held.append(reading)
+    return 0, held
+
+
+def heldout_seconds(study: SearchStudy, store_path: str | Path) -> float:
+    """Wall time the held-out stage has taken, over every session."""
+    opt = _state(study, store_path, study.sampler_seed)
+    return sum(float(v["seconds"]) for n, v in opt.user_attrs.items() if n.startswith("heldout:"))
+
+
 def heldout_specs(study: SearchStudy, readings: list[dict[str, Any]]) -> list[SweepSpec]:
     out = {}
     for r in readings:
@@ -296,8 +346,10 @@ def heldout_rows(store: Store, study: SearchStudy, readings: list[dict[str, Any]
     return sorted(rows, key=lambda r: -r["score"])
 
 
-def write_tables(study: SearchStudy, rows: list[dict], held: list[dict], out: Path) -> list[Path]:
-    """search.csv (every reading evaluated), heldout.csv and search.md."""
+def write_tables(study: SearchStudy, rows: list[dict], held: list[dict], out: Path,
+                 left: list[dict[str, Any]] | None = None) -> list[Path]:  # fmt: skip
+    """search.csv (every reading evaluated), heldout.csv and search.md; ``left``: the
+    readings picked that the held-out budget left out."""
     from ..model.files import write_csv, write_text
 
     names = list(STATEMENTS)
@@ -344,5 +396,9 @@ def write_tables(study: SearchStudy, rows: list[dict], held: list[dict], out: Pa
            "| reading | score | statements seen in every set |", "|---|---:|---|"]  # fmt: skip
     for h in held:
         md.append(f"| {h['label']} | {f(h['score'])} | {', '.join(h['agreed']) or 'none'} |")
+    if left:
+        md += ["", f"Not held out: {len(left)} of the readings picked, the held-out stage "
+               f"having taken its {study.heldout_minutes} min (`study.heldout_minutes`): "
+               + "; ".join(study.label(r) for r in left) + "."]  # fmt: skip
     files.append(write_text(out / "search.md", "\n".join(md) + "\n"))
     return files

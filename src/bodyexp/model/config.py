@@ -407,7 +407,8 @@ class RunSettings:
     evaluation_temperature: float = 0.0
     """Boltzmann temperature of the evaluation's selection and action adjustment; 0 = the
     greedy policy: the action of the highest Q-value, ties broken at random, and a request
-    obeyed iff its value is higher (D)."""
+    answered by adjustment.rule at that temperature ('boltzmann': obeyed when its value is
+    the higher) (D)."""
 
     def validate(self) -> None:
         _check(self.steps_measure in STEPS_MEASURES, "run.steps_measure",

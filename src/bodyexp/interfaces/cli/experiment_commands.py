@@ -249,22 +249,29 @@ def _search(data: dict, path: Path, args: argparse.Namespace) -> int:
         return code
     t1 = time.perf_counter()
     picked = sr.best(study, rows)
-    code = _execute_sweep(sr.heldout_specs(study, picked), args, name=f"{study.name} held out")
+
+    def said(k: int, n: int, label: str) -> None:
+        print(f"{study.name}: held out {k} of {n}: {label}", file=sys.stderr)
+
+    code, done = sr.heldout(study, args.db, picked, lambda specs: _execute_sweep(
+        specs, args, name=f"{study.name} held out"), progress=said)  # fmt: skip
     if code != 0:
         return code
     store = open_store(args.db, readonly=True)
     try:
-        held = sr.heldout_rows(store, study, picked)
+        held = sr.heldout_rows(store, study, done)
     finally:
         store.close()
     from ...views.figures import plot_replication
 
-    files = sr.write_tables(study, rows, held, out)
+    left = [r for r in picked if r not in done]
+    files = sr.write_tables(study, rows, held, out, left)
     files = [*files[:-1], *plot_replication(held, out, study.name), files[-1]]
     for f in files:
         print(f"wrote {f}", file=sys.stderr)
     print(files[-1].read_text())
-    print(f"search {t1 - t0:.0f} s, held out {time.perf_counter() - t1:.0f} s of wall time",
+    print(f"search {t1 - t0:.0f} s, held out {time.perf_counter() - t1:.0f} s of wall time "
+          f"this session ({sr.heldout_seconds(study, args.db):.0f} s in all)",
           file=sys.stderr)  # fmt: skip
     return 0
 
