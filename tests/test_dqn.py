@@ -29,16 +29,20 @@ goal = [2500, 2250]
 """
 
 
+#: No rich observation: an empty row per robot.
+NONE = np.zeros((1, 0))
+
+
 def test_an_option_of_three_steps_has_the_smdp_target_computed_by_hand():
     s = Settings()
     p = pack(s, 2)
     g = s.learning.gamma
     opt = Options(1)
     yes, no = np.array([True]), np.array([False])
-    assert opt.begin(yes, np.array([5]), np.array([2])) is None  # nothing pending yet
+    assert opt.begin(yes, np.array([5]), np.array([2]), NONE) is None  # nothing pending yet
     for r in (1.0, -0.5, 2.0):  # three steps of one option
-        assert opt.credit(yes, np.array([r]), no, no, np.array([6]), p) is None
-    tr = opt.begin(yes, np.array([7]), np.array([0]))  # the next decision ends it
+        assert opt.credit(yes, np.array([r]), no, no, np.array([6]), p, NONE) is None
+    tr = opt.begin(yes, np.array([7]), np.array([0]), NONE)  # the next decision ends it
     reward_sum = 1.0 + g * -0.5 + g * g * 2.0
     assert tr["state"][0] == 5 and tr["action"][0] == 2 and tr["next"][0] == 7
     assert tr["reward_sum"][0] == pytest.approx(reward_sum, abs=1e-15)
@@ -48,16 +52,36 @@ def test_an_option_of_three_steps_has_the_smdp_target_computed_by_hand():
                     torch.tensor(tr["ended"]))  # fmt: skip
     assert y.item() == pytest.approx(reward_sum + g**3 * 3.0, abs=1e-12)
     # an option that ends with the robot's own goal or collision: no bootstrap term
-    opt.credit(yes, np.array([-5.0]), yes, no, np.array([9]), p)
-    tr = opt.begin(yes, np.array([9]), np.array([1]))
+    opt.credit(yes, np.array([-5.0]), yes, no, np.array([9]), p, NONE)
+    tr = opt.begin(yes, np.array([9]), np.array([1]), NONE)
     assert tr is None  # it was closed by the terminal step, not by this decision
     ended = Options(1)
-    ended.begin(yes, np.array([1]), np.array([3]))
-    tr = ended.credit(yes, np.array([-5.0]), yes, no, np.array([9]), p)
+    ended.begin(yes, np.array([1]), np.array([3]), NONE)
+    tr = ended.credit(yes, np.array([-5.0]), yes, no, np.array([9]), p, NONE)
     big = torch.tensor([100.0], dtype=torch.float64)
     y = smdp_target(torch.tensor(tr["reward_sum"]), torch.tensor(tr["gamma_n"]), big,
                     torch.tensor(tr["ended"]))  # fmt: skip
     assert tr["ended"][0] and y.item() == -5.0
+
+
+def test_a_transition_carries_the_rich_observations_of_its_option_s_start_and_end():
+    p = pack(Settings(), 2)
+    opt = Options(2, width=3)
+    yes, no = np.array([True, True]), np.array([False, False])
+    first = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]])
+    opt.begin(yes, np.array([5, 6]), np.array([1, 2]), first)
+    mid = np.full((2, 3), 9.0)
+    opt.credit(yes, np.array([0.5, 0.5]), no, no, np.array([7, 8]), p, mid)
+    later = np.array([[7.0, 8.0, 9.0], [0.0, -1.0, -2.0]])
+    # robot 1 decides again: its option (begun with `first[1]`) ends where it is now
+    tr = opt.begin(np.array([False, True]), np.array([7, 3]), np.array([0, 4]), later)
+    assert tr["state"].tolist() == [6] and tr["next"].tolist() == [3]
+    assert tr["obs"].tolist() == [[4.0, 5.0, 6.0]] and tr["next_obs"].tolist() == [[0, -1, -2]]
+    # robot 0 reaches its goal: the option it began with `first[0]` ends, terminal
+    tr = opt.credit(yes, np.array([1.0, 0.0]), np.array([True, False]), no, np.array([2, 3]),
+                    p, mid)  # fmt: skip
+    assert tr["obs"].tolist() == [[1.0, 2.0, 3.0]] and tr["next_obs"].tolist() == [[9, 9, 9]]
+    assert tr["ended"].tolist() == [True]
 
 
 def _small(**changes):
@@ -89,6 +113,23 @@ def test_the_learner_reaches_the_goals_of_a_trivial_scene(tmp_path):
     assert r.trials_to_convergence is not None  # 100 trials in a row with every goal
     assert r.steps_at_convergence < 60  # the straight line at full speed is about 47
     assert math.isfinite(r.records["return_0"][-100:].mean())
+
+
+@pytest.mark.slow
+def test_the_rich_observation_learns_a_trivial_scene_and_its_greedy_policy_is_evaluated(
+        tmp_path):  # fmt: skip
+    f = tmp_path / "lanes.toml"
+    f.write_text(LANES)
+    s = Settings().replace(**{"learning.learner": "dqn", "world.name": str(f),
+                              "run.trials": 3000, "deep.observation": "rich",
+                              "run.evaluation_trials": 40})  # fmt: skip
+    r = run(s, 0)
+    assert r.q.shape[1] == 0  # its values depend on more than Table 2's state: no table
+    ev = r.evaluation
+    assert ev.trials == 40 and ev.goals >= 36  # the greedy policy drives to both goals
+    assert ev.steps < 60
+    again = run(s, 0)
+    assert again.evaluation == ev and np.array_equal(again.records["steps"], r.records["steps"])
 
 
 @pytest.mark.slow

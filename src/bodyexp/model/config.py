@@ -40,6 +40,7 @@ DECISIONS = ("on-change", "every-cycle")
 REQUEST_ANSWERS = ("each-decision", "once")
 SPEAKER_BODIES = ("keep-motion", "last-move")
 STEPS_MEASURES = ("streak-mean", "all-steps", "first-goal")
+OBSERVATIONS = ("table-2", "rich")
 
 #: Settings (a dotted key, or a whole section) added after results databases of schema 3
 #: were written: left out of the settings hash while they hold their defaults, so that a
@@ -366,6 +367,15 @@ class DeepSettings:
     """Transitions stored before the first gradient step. (D)"""
     device: str = "cpu"
     """Where the network trains: 'cpu', or 'cuda' where a CUDA device is present. (D)"""
+    observation: str = "table-2"
+    """The network's input: 'table-2', Table 2's state one-hot per component (D: the
+    paper's state); 'rich', that and, in the robot's frame, the vector to its goal, its
+    speed, the nearest deep.neighbours robots (vector and relative velocity) and the
+    nearest points of the deep.walls nearest walls (bodyexp.model.loop.features). (D)"""
+    neighbours: int = 2
+    """Other robots in a rich observation, nearest first. (D)"""
+    walls: int = 2
+    """Walls in a rich observation, nearest first. (D)"""
 
     def validate(self) -> None:
         for key, v, lo, hi in (("worlds", self.worlds, 1, 100_000),
@@ -374,10 +384,14 @@ class DeepSettings:
                                ("replay", self.replay, 1, 100_000_000),
                                ("train_every", self.train_every, 1, 1_000_000),
                                ("target_every", self.target_every, 1, 100_000_000),
-                               ("warmup", self.warmup, 0, 100_000_000)):  # fmt: skip
+                               ("warmup", self.warmup, 0, 100_000_000),
+                               ("neighbours", self.neighbours, 0, 64),
+                               ("walls", self.walls, 0, 64)):  # fmt: skip
             _check(lo <= v <= hi, f"deep.{key}", f"an integer in [{lo}, {hi}]", v)
         _within("deep.lr", self.lr, 0, 1, lo_open=True)
         _check(self.device in ("cpu", "cuda"), "deep.device", "one of cpu, cuda", self.device)
+        _check(self.observation in OBSERVATIONS, "deep.observation",
+               f"one of {', '.join(OBSERVATIONS)}", self.observation)  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ class Learner:
     #: Whether one of its trials can be played again, recorded step by step (replay,
     #: animations, trajectory plots).
     replays: bool = True
-    #: Whether its run ends with Q-values (``RunResult.q``) that ``run.evaluation_trials``
-    #: can play (:mod:`bodyexp.model.runs.evaluate`).
-    evaluates: bool = True
+    #: ``evaluate(model, result, rng) -> Evaluation``: the learned policy played for
+    #: ``run.evaluation_trials`` trials without learning (None: it has no learned policy
+    #: to play apart from its run, as ORCA).
+    evaluate: Callable[..., Any] | None = None

@@ -37,6 +37,7 @@ except ImportError as e:  # the extra is named by the learner registry
 
 from ..config import SettingsError
 from ..loop.batch import BatchedWorld
+from ..loop.features import batch_features, feature_size
 from ..loop.kernel import NO_EVENT, REACHED
 from ..loop.layout import (
     GOAL,
@@ -54,6 +55,7 @@ from ..loop.layout import (
     RUNNING,
     SEEN,
     SENDER,
+    TEMP,
     n_states,
     rec_float,
     rec_int,
@@ -61,7 +63,8 @@ from ..loop.layout import (
 )
 from ..loop.learning import begin_options, choose_many, credit_options, reset_learner
 from .base import Learner
-from .results import RunResult, learned
+from .results import Evaluation, RunResult, learned
+from .tabular import GREEDY, evaluate_table
 
 
 def smdp_target(reward_sum, gamma_n, q_next_max, ended):
@@ -71,19 +74,48 @@ def smdp_target(reward_sum, gamma_n, q_next_max, ended):
 
 
 class Encoder:
-    """Table 2's flat state index -> one-hot features per component."""
+    """A robot's input to the network: Table 2's flat state index as one-hot features per
+    component, then (``deep.observation = "rich"``) its rich observation
+    (:mod:`bodyexp.model.loop.features`)."""
 
     def __init__(self, settings, device):
+        d = settings.deep
         self.shape = state_shape(settings)
-        self.size = int(sum(self.shape))
+        self.onehot = int(sum(self.shape))
+        self.features = (feature_size(d.neighbours, d.walls) if d.observation == "rich"
+                         else 0)  # fmt: skip
+        self.size = self.onehot + self.features
         self.offsets = np.concatenate([[0], np.cumsum(self.shape)[:-1]]).astype(np.int64)
         self.device = device
 
-    def __call__(self, states: np.ndarray) -> torch.Tensor:
+    def __call__(self, states: np.ndarray, feats: np.ndarray | None = None) -> torch.Tensor:
         comps = np.stack(np.unravel_index(states, self.shape), axis=1) + self.offsets
         idx = torch.from_numpy(comps).to(self.device)
         out = torch.zeros((len(states), self.size), device=self.device)
-        return out.scatter_(1, idx, 1.0)
+        out.scatter_(1, idx, 1.0)
+        if self.features:
+            out[:, self.onehot :] = torch.from_numpy(feats).to(self.device, torch.float32)
+        return out
+
+
+class Observer:
+    """The rich observations of every robot of a batched world, kept up to date (none,
+    an array of width 0, for Table 2's state alone)."""
+
+    def __init__(self, world: BatchedWorld, enc: Encoder):
+        d = world.settings.deep
+        self.world = world
+        self.k, self.walls = d.neighbours, d.walls
+        self.feats = np.zeros((world.batch, world.robots, enc.features))
+
+    def update(self) -> np.ndarray:
+        """The observations now, flat (B * n, size); a new array."""
+        if self.feats.shape[2]:
+            w, m = self.world, self.world.model
+            batch_features(w.rf, w.ri, m.world.goals, m.world.segments, m.cos_t, m.sin_t, m.p,
+                           self.k, self.walls, self.feats)  # fmt: skip
+        w = self.world
+        return self.feats.reshape(w.batch * w.robots, self.feats.shape[2]).copy()
 
 
 def network(inputs: int, hidden: int, actions: int) -> torch.nn.Module:
@@ -95,28 +127,41 @@ def network(inputs: int, hidden: int, actions: int) -> torch.nn.Module:
 
 
 class Options:
-    """The options in progress of ``m`` robots and the transitions they end in."""
+    """The options in progress of ``m`` robots and the transitions they end in (with the
+    robots' rich observations at an option's start and end, ``width`` numbers each)."""
 
-    def __init__(self, m: int):
+    def __init__(self, m: int, width: int = 0):
         self.li = np.zeros((m, N_LI), dtype=np.int64)
         self.lf = np.zeros((m, N_LF))
         for k in range(m):
             reset_learner(k, self.li, self.lf)
         self.out = (np.zeros(m, np.int64), np.zeros(m, np.int64), np.zeros(m), np.zeros(m),
                     np.zeros(m, np.int64), np.zeros(m, np.bool_))  # fmt: skip
+        self.width = width
+        self.start = np.zeros((m, width))
 
-    def _take(self, count: int) -> dict[str, np.ndarray] | None:
+    def _take(self, count: int, robots: np.ndarray, feats: np.ndarray) -> dict | None:
         if count == 0:
             return None
         s, a, r, g, nxt, end = (x[:count].copy() for x in self.out)
-        return {"state": s, "action": a, "reward_sum": r, "gamma_n": g, "next": nxt, "ended": end}
+        tr = {"state": s, "action": a, "reward_sum": r, "gamma_n": g, "next": nxt, "ended": end}
+        if self.width:
+            tr["obs"] = self.start[robots].astype(np.float32)
+            tr["next_obs"] = feats[robots].astype(np.float32)
+        return tr
 
-    def begin(self, decide, state, action):
-        return self._take(begin_options(decide, state, action, self.li, self.lf, *self.out))
+    def begin(self, decide, state, action, feats):
+        robots = np.flatnonzero(decide & (self.li[:, L_PENDING] == 1))  # the transitions' order
+        tr = self._take(begin_options(decide, state, action, self.li, self.lf, *self.out),
+                        robots, feats)  # fmt: skip
+        if self.width:
+            self.start[decide] = feats[decide]
+        return tr
 
-    def credit(self, active, reward, terminal, cut, state, p):
+    def credit(self, active, reward, terminal, cut, state, p, feats):
+        robots = np.flatnonzero(active & (self.li[:, L_PENDING] == 1) & (terminal | cut))
         return self._take(credit_options(active, reward, terminal, cut, state, self.li, self.lf,
-                                         p, *self.out))  # fmt: skip
+                                         p, *self.out), robots, feats)  # fmt: skip
 
 
 def _device(name: str) -> torch.device:
@@ -138,6 +183,46 @@ def run_dqn(model, seed: int, rng: np.ndarray, trajectory_of: int | None,
         torch.set_num_threads(threads)
 
 
+class Policy:
+    """The network's decisions in a batched world: the paper's Boltzmann selection and
+    action adjustment over its Q-values (:func:`~bodyexp.model.loop.learning.choose_many`),
+    at the temperature of ``p``."""
+
+    def __init__(self, world: BatchedWorld, net, enc: Encoder, options: Options, p: np.ndarray):
+        self.world, self.net, self.enc, self.options, self.p = world, net, enc, options, p
+        m = world.batch * world.robots
+        self.n = world.robots
+        self.requests = int(p[MESSAGE]) == MESSAGE_REQUEST
+        self.joint = world.settings.adjustment.rule == "joint"
+        self.w = np.zeros(int(p[N_ACTIONS]))
+        self.chosen = np.zeros(m, np.int64)
+        self.selfish = np.zeros(m, np.int64)
+
+    def __call__(self, idx, state, feats, rng):
+        """The actions of robots ``idx`` (flat indices; their states and observations
+        now), and the requests they saw (-1 none)."""
+        world, n, options = self.world, self.n, self.options
+        with torch.no_grad():
+            qv = self.net(self.enc(state[idx], feats[idx])).double().cpu().numpy()[:, None, :]
+        seen = (world.ri[:, :, SEEN].reshape(-1)[idx] if self.requests
+                else np.full(idx.size, -1, np.int64))  # fmt: skip
+        bonus = np.zeros(idx.size)
+        got = np.zeros(0, np.int64)
+        if self.joint and (seen >= 0).any():  # the speakers' values of their requests
+            got = np.flatnonzero(seen >= 0)
+            spk = (idx[got] // n) * n + world.ri[:, :, SENDER].reshape(-1)[idx[got]]
+            pending = options.li[spk, L_PENDING] == 1  # else no value: 0, as the tables'
+            got, spk = got[pending], spk[pending]
+        if self.joint and got.size:
+            with torch.no_grad():
+                vals = self.net(self.enc(options.li[spk, L_STATE], options.start[spk]))
+            bonus[got] = vals.double().cpu().numpy()[np.arange(got.size),
+                                                     options.li[spk, L_ACTION]]  # fmt: skip
+        choose_many(qv, seen, bonus, self.p, rng, self.w, self.chosen[: idx.size],
+                    self.selfish[: idx.size])  # fmt: skip
+        return self.chosen[: idx.size].copy(), seen
+
+
 def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
     if trajectory_of is not None:
         raise SettingsError("trajectory_of is not allowed with learning.learner = 'dqn': "
@@ -151,8 +236,6 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
     nb, n = world.batch, world.robots
     m = nb * n
     n_act = int(p[N_ACTIONS])
-    requests = int(p[MESSAGE]) == MESSAGE_REQUEST
-    joint = s.adjustment.rule == "joint"
     enc = Encoder(s, dev)
     net = network(enc.size, d.hidden, n_act).to(dev)
     target = network(enc.size, d.hidden, n_act).to(dev)
@@ -161,10 +244,9 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
     logging.getLogger("torchrl").setLevel(logging.WARNING)  # not a line per run
     buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(d.replay, device=dev),
                                     batch_size=d.batch)  # fmt: skip
-    options = Options(m)
-    w = np.zeros(n_act)
-    chosen = np.zeros(m, np.int64)
-    selfish = np.zeros(m, np.int64)
+    options = Options(m, enc.features)
+    observer = Observer(world, enc)
+    policy = Policy(world, net, enc, options, p)
     budget = s.run.trials
     ints, floats = rec_int(n), rec_float(n)
     rec_i = np.zeros((budget, len(ints)), dtype=np.int64)
@@ -188,14 +270,18 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
         buffer.extend(td)
         stored += len(tr["state"])
 
+    def features(batch, key):
+        return batch[key].cpu().numpy() if enc.features else None
+
     def learn():
         nonlocal updates
         batch = buffer.sample()
-        q = net(enc(batch["state"].cpu().numpy())).gather(1, batch["action"].unsqueeze(1))
+        q = net(enc(batch["state"].cpu().numpy(), features(batch, "obs")))
+        q = q.gather(1, batch["action"].unsqueeze(1))
         with torch.no_grad():
-            q_next = target(enc(batch["next"].cpu().numpy())).max(dim=1).values
-            y = smdp_target(batch["reward_sum"].float(), batch["gamma_n"].float(), q_next,
-                            batch["ended"])  # fmt: skip
+            q_next = target(enc(batch["next"].cpu().numpy(), features(batch, "next_obs")))
+            y = smdp_target(batch["reward_sum"].float(), batch["gamma_n"].float(),
+                            q_next.max(dim=1).values, batch["ended"])  # fmt: skip
         loss = torch.nn.functional.smooth_l1_loss(q.squeeze(1), y)
         opt.zero_grad()
         loss.backward()
@@ -206,30 +292,14 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
 
     t0 = time.perf_counter()
     stop = False
+    feats = observer.update()
     while done < budget and not stop:
         state = world.state.reshape(-1).copy()
         decide = world.decision.reshape(-1)
         idx = np.flatnonzero(decide)
         actions = np.zeros(m, np.int64)
         if idx.size:
-            with torch.no_grad():
-                qv = net(enc(state[idx])).double().cpu().numpy()[:, None, :]
-            seen = (world.ri[:, :, SEEN].reshape(-1)[idx] if requests
-                    else np.full(idx.size, -1, np.int64))  # fmt: skip
-            bonus = np.zeros(idx.size)
-            got = np.zeros(0, np.int64)
-            if joint and (seen >= 0).any():  # the speakers' values of their requests
-                got = np.flatnonzero(seen >= 0)
-                spk = (idx[got] // n) * n + world.ri[:, :, SENDER].reshape(-1)[idx[got]]
-                pending = options.li[spk, L_PENDING] == 1  # else no value: 0, as the tables'
-                got, spk = got[pending], spk[pending]
-            if joint and got.size:
-                with torch.no_grad():
-                    vals = net(enc(options.li[spk, L_STATE]))
-                bonus[got] = vals.double().cpu().numpy()[np.arange(got.size),
-                                                         options.li[spk, L_ACTION]]  # fmt: skip
-            choose_many(qv, seen, bonus, p, rng, w, chosen[: idx.size], selfish[: idx.size])
-            a = chosen[: idx.size]
+            a, seen = policy(idx, state, feats, rng)
             actions[idx] = a
             dec = counts["dec"].reshape(-1)
             dec[idx] += 1
@@ -242,7 +312,7 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
             counts["ref"].reshape(-1)[idx[got & ~ok]] += 1
             np.add.at(req_types[:, 1], seen[got], 1)
             np.add.at(req_types[:, 2], seen[ok], 1)
-        store(options.begin(decide, state, actions))
+        store(options.begin(decide, state, actions, feats))
         active = world.active.reshape(-1).copy()
         world.step(actions.reshape(nb, n))
         steps += 1
@@ -250,8 +320,9 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
         event = world.event.reshape(-1)
         terminal = active & (event != NO_EVENT)
         cut = active & np.repeat(ended, n) & (event == NO_EVENT)
+        feats = observer.update()
         store(options.credit(active, world.reward.reshape(-1), terminal, cut,
-                             world.state.reshape(-1), p))  # fmt: skip
+                             world.state.reshape(-1), p, feats))  # fmt: skip
         returns += world.reward * active.reshape(nb, n)
         counts["reached"] |= (world.event == REACHED).astype(np.int64)
         for b in np.flatnonzero(ended):
@@ -274,16 +345,82 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
             counts[key][ended] = 0
         returns[ended] = 0.0
         world.reset(ended)
+        if ended.any():
+            feats = observer.update()
         if stored >= max(d.warmup, d.batch) and steps % d.train_every == 0:
             learn()
         if progress is not None and ended.any():
             progress(done, budget, streak)
     seconds = time.perf_counter() - t0
-    with torch.no_grad():  # the network's Q-values of every state: one shared Q-table
-        q = net(enc(np.arange(n_states(s)))).double().cpu().numpy()[None]
+    if enc.features:  # the values depend on more than Table 2's state: no table of them
+        q = np.zeros((0, 0, n_act))
+    else:
+        with torch.no_grad():  # the network's Q-values of every state: one shared Q-table
+            q = net(enc(np.arange(n_states(s)))).double().cpu().numpy()[None]
     result = learned(s, seed, rec_i, rec_f, done, ttc, q, seconds, req_types)
     result.network = net  # type: ignore[attr-defined]
     return result
+
+
+def evaluate_dqn(model, result: RunResult, rng: np.ndarray) -> Evaluation:
+    """The learner interface's ``evaluate``. With Table 2's state as input the network's
+    policy is a table (``result.q``), played by the trial loop as the tabular learner's
+    (:func:`~bodyexp.model.learners.tabular.evaluate_table`); with the rich observation it
+    is played in a batched world: ``run.evaluation_trials`` trials shared out among at
+    most ``deep.worlds`` worlds (a world's next trial begins only while its share is not
+    played, so that short trials are not counted first), no learning, the evaluation's
+    temperature."""
+    s = model.settings
+    if s.deep.observation != "rich":
+        return evaluate_table(model, result, rng)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        return _evaluate_network(s, result.network, rng)  # type: ignore[attr-defined]
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _evaluate_network(s, net, rng) -> Evaluation:
+    trials = s.run.evaluation_trials
+    world = BatchedWorld(s, min(s.deep.worlds, trials))
+    nb, n = world.batch, world.robots
+    share = np.full(nb, trials // nb) + (np.arange(nb) < trials % nb)
+    p = world.model.p.copy()
+    p[TEMP] = s.run.evaluation_temperature or GREEDY
+    enc = Encoder(s, next(net.parameters()).device)
+    options = Options(nb * n, enc.features)
+    observer = Observer(world, enc)
+    policy = Policy(world, net, enc, options, p)
+    rec_i = np.zeros((trials, len(rec_int(n))), dtype=np.int64)
+    played = 0
+    feats = observer.update()
+    while played < trials:
+        state = world.state.reshape(-1).copy()
+        decide = world.decision.reshape(-1)
+        idx = np.flatnonzero(decide)
+        actions = np.zeros(nb * n, np.int64)
+        if idx.size:
+            actions[idx] = policy(idx, state, feats, rng)[0]
+        options.begin(decide, state, actions, feats)
+        active = world.active.reshape(-1).copy()
+        world.step(actions.reshape(nb, n))
+        event = world.event.reshape(-1)
+        ended = (world.status != RUNNING) & (share > 0)
+        feats = observer.update()
+        options.credit(active, world.reward.reshape(-1), active & (event != NO_EVENT),
+                       active & np.repeat(ended, n) & (event == NO_EVENT),
+                       world.state.reshape(-1), p, feats)  # fmt: skip
+        for b in np.flatnonzero(ended):
+            rec_i[played, R_OUTCOME] = world.status[b]
+            rec_i[played, R_STEPS] = world.steps[b]
+            played += 1
+        share[ended] -= 1
+        again = ended & (share > 0)
+        if again.any():
+            world.reset(again)
+            feats = observer.update()
+    return Evaluation.of(rec_i)
 
 
 LEARNER = Learner(
@@ -293,4 +430,5 @@ LEARNER = Learner(
     tables=False,
     extra="deep",
     replays=False,  # its trials run in parallel worlds, one network learning from all
+    evaluate=evaluate_dqn,
 )

@@ -183,5 +183,4 @@ LEARNER = Learner(
     run=run_orca_model,
     tables=False,
     extra="orca",
-    evaluates=False,  # it does not learn: its run is its evaluation
 )

@@ -74,6 +74,13 @@ class Evaluation:
     def to_dict(self) -> dict:
         return {"trials": self.trials, "goals": self.goals, "steps": self.steps}
 
+    @classmethod
+    def of(cls, rec_i: np.ndarray) -> Evaluation:
+        """The evaluation of trials with these integer records (``rec_int`` columns)."""
+        goal = rec_i[:, R_OUTCOME] == GOAL
+        steps = float(rec_i[goal, R_STEPS].mean()) if goal.any() else None
+        return cls(len(rec_i), int(goal.sum()), steps)
+
 
 @dataclass
 class RunResult:

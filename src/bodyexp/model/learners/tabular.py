@@ -1,4 +1,6 @@
-"""SMDP Q-learning with tables (the paper's learner), in the compiled trial loop."""
+"""SMDP Q-learning with tables (the paper's learner), in the compiled trial loop; and
+the evaluation of any policy that is a table of Table 2's states: the values played by
+the same loop with no learning (``run.evaluation_trials``)."""
 
 from __future__ import annotations
 
@@ -7,9 +9,19 @@ import time
 import numpy as np
 
 from ..loop.kernel import run_trials
-from ..loop.layout import N_MOVES, N_TRAJ, R_STEPS, rec_float, rec_int
+from ..loop.layout import (
+    ALPHA,
+    N_MOVES,
+    N_TRAJ,
+    R_STEPS,
+    STOP_AT_CONV,
+    TEMP,
+    n_tables,
+    rec_float,
+    rec_int,
+)
 from .base import Learner
-from .results import RunResult, learned, trajectory_table
+from .results import Evaluation, RunResult, learned, trajectory_table
 
 #: Trials per call of the compiled loop between progress updates.
 CHUNK = 1000
@@ -51,8 +63,46 @@ def run_tabular(model, seed: int, rng: np.ndarray, trajectory_of: int | None,
     return result
 
 
+#: The temperature that stands for 0 in the compiled code: exp((Q - max Q) / T) is then 1
+#: for the highest values and 0 for every lower one, so Eq. 3 draws among the best.
+GREEDY = 1e-300
+
+
+def evaluate_table(model, result: RunResult, rng: np.ndarray) -> Evaluation:
+    """The learner interface's ``evaluate``: ``run.evaluation_trials`` trials of
+    :func:`play_table` with the run's final Q-values (``result.q``), summed up."""
+    rec_i, _ = play_table(model, result.q, rng, model.settings.run.evaluation_trials)
+    return Evaluation.of(rec_i)
+
+
+def play_table(model, q: np.ndarray, rng: np.ndarray,
+                trials: int) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """``trials`` trials of the compiled loop with the Q-values ``q`` (copied: they stay
+    as learned), no learning, and the temperature ``run.evaluation_temperature``;
+    ``rng`` is the run's generator state (advanced). Returns the trials' records
+    (``rec_int`` and ``rec_float`` columns)."""
+    s = model.settings
+    n = model.robots
+    tables = n_tables(s, n)
+    q = np.array(q, dtype=np.float64, order="C")
+    if q.shape[0] == 1 and tables > 1:  # one set of values for every robot (a shared network)
+        q = np.ascontiguousarray(np.repeat(q, tables, axis=0))
+    p = model.p.copy()
+    p[ALPHA] = 0.0
+    p[TEMP] = s.run.evaluation_temperature or GREEDY
+    p[STOP_AT_CONV] = 0.0
+    rec_i = np.zeros((trials, len(rec_int(n))), dtype=np.int64)
+    rec_f = np.zeros((trials, len(rec_float(n))))
+    w = model.world
+    run_trials(w.segments, w.starts, w.goals, model.head0, model.cos_t, model.sin_t, p, q, rng,
+               np.zeros(2, np.int64), np.zeros((N_MOVES, 3), np.int64), rec_i, rec_f, 0, trials,
+               -1, np.zeros((0, n * N_TRAJ)))  # fmt: skip
+    return rec_i, rec_f
+
+
 LEARNER = Learner(
     name="q-table",
     title="SMDP Q-learning with a table of Table 2's states (Eqs. 1-2), Boltzmann selection",
     run=run_tabular,
+    evaluate=evaluate_table,
 )

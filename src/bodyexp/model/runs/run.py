@@ -21,7 +21,6 @@ from ..loop.layout import (
 from ..loop.model import Model
 from ..loop.rng import seed_state
 from ..world.world import World
-from .evaluate import evaluate
 
 __all__ = ["Records", "RunResult", "run", "trajectory_table", "write_records_csv"]
 
@@ -59,8 +58,8 @@ def run(
     if player.tables:
         check_memory(s, trajectory=trajectory_of is not None, robots=model.robots)
     result = player.run(model, int(seed), rng, trajectory_of, progress)
-    if s.run.evaluation_trials and player.evaluates:
-        result.evaluation = evaluate(model, result.q, rng)
+    if s.run.evaluation_trials and player.evaluate is not None:
+        result.evaluation = player.evaluate(model, result, rng)
     return result
 
 
