@@ -100,11 +100,14 @@ def test_a_scenes_file_sets_settings_for_every_run():
         parse_beyond(tomllib.loads(TINY + '\n[settings]\n"learning.bogus" = 1\n'))
 
 
-def test_the_shipped_deep_study_uses_the_deep_learner_in_the_issue_scenes():
+@pytest.mark.parametrize(("name", "observation"), [("deep", "table-2"), ("deep-rich", "rich")])
+def test_the_shipped_deep_study_uses_the_deep_learner_in_the_issue_scenes(name, observation):
     pytest.importorskip("torch")
-    study = load_beyond(config_path("deep"))
+    study = load_beyond(config_path(name))
     points = [p for s in study.scenes for p in s.spec.points()]
     assert {p.learning.learner for p in points} == {"dqn"}
+    assert {p.deep.observation for p in points} == {observation}
+    assert {p.run.evaluation_trials for p in points} == {100}  # the greedy policy's success
     assert study.cases == ["A", "B", "C", "D"] and study.runs >= 5
     worlds = {(p.world.name, p.world.width, p.build_world().robots) for p in points}
     assert {("straightway", 800.0, 2), ("straightway", 1500.0, 2), ("crossroad", 600.0, 2),
