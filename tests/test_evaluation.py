@@ -3,6 +3,7 @@ leaving the values as learned, a function of settings and seed, stored with the 
 read from databases of the schema before it."""
 
 import json
+import shutil
 import sqlite3
 from dataclasses import replace
 
@@ -30,7 +31,7 @@ def test_a_greedy_evaluation_draws_nothing_where_no_two_values_tie(case):
     same trials; at the learning temperature they do not."""
     for temperature, same in ((0.0, True), (0.2, False)):
         s = from_dict({"world": {"width": 1500}, "case": {"name": case},
-                       "run": {"evaluation_trials": 30,
+                       "run": {"evaluation_trials": 30, "max_steps": 300,
                                "evaluation_temperature": temperature}})  # fmt: skip
         model = Model.build(s)
         q = np.random.default_rng(7).normal(size=model.new_q().shape)
@@ -82,11 +83,20 @@ SWEEP = {"sweep": {"name": "ev", "world": "straightway", "widths": [1500], "case
          "settings": {"run.evaluation_trials": 20}}  # fmt: skip
 
 
-@pytest.fixture
-def evaluated_db(tmp_path):
-    db = tmp_path / "ev.db"
+@pytest.fixture(scope="module")
+def evaluated_source(tmp_path_factory):
+    db = tmp_path_factory.mktemp("evaluated") / "ev.db"
     with Store(db) as st:
         run_sweep(parse_spec(SWEEP), st, workers=1, progress=False)
+    with sqlite3.connect(db) as con:
+        con.execute("PRAGMA journal_mode=DELETE")  # one file to copy
+    return db
+
+
+@pytest.fixture
+def evaluated_db(evaluated_source, tmp_path):
+    db = tmp_path / "ev.db"
+    shutil.copy(evaluated_source, db)
     return db
 
 
@@ -120,11 +130,8 @@ def _as_schema_3(db):
         con.execute("UPDATE runs SET settings = json_remove(settings, '$.run.evaluation_trials')")
 
 
-def test_a_schema_3_database_is_read_as_it_is_and_upgraded_when_written(tmp_path):
-    db = tmp_path / "old.db"
-    spec = {**SWEEP, "settings": {}}
-    with Store(db) as st:
-        run_sweep(parse_spec(spec), st, workers=1, progress=False)
+def test_a_schema_3_database_is_read_as_it_is_and_upgraded_when_written(evaluated_db):
+    db = evaluated_db  # made a file of schema 3: no evaluations, nor their setting
     _as_schema_3(db)
     before = db.read_bytes()
     with Store(db, readonly=True) as st:
@@ -134,7 +141,8 @@ def test_a_schema_3_database_is_read_as_it_is_and_upgraded_when_written(tmp_path
     with Store(db) as st:
         assert st.schema == str(SCHEMA_VERSION)
         assert len(st.runs()) == 2
-        run_sweep(parse_spec(SWEEP), st, workers=1, progress=False)  # evaluated runs join
+        later = {**SWEEP, "sweep": {**SWEEP["sweep"], "seed": 2}}
+        run_sweep(parse_spec(later), st, workers=1, progress=False)  # evaluated runs join
         assert sorted(r["eval_trials"] is None for r in st.runs()) == [False, False, True, True]
     with sqlite3.connect(db) as con:
         assert con.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone() == ("4",)
