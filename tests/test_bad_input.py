@@ -74,6 +74,10 @@ def paths(tmp_path_factory):
         (["run", "--seed", str(2**64)], ("seed", "2**63")),
         (["run", "--seed", "-1"], ("seed",)),
         (["run", "--trials", "1000000000"], ("run.trials", "GiB")),
+        (["run", "--set", "run.evaluation_trials=1000000000"], ("run.evaluation_trials", "GiB")),
+        (["run", "--set", "run.evaluation_trials=-3"], ("run.evaluation_trials", "0 =")),
+        (["run", "--set", "run.evaluation_temperature=-1"], ("run.evaluation_temperature",)),
+        (["run", "--set", "deep.observation=pixels"], ("deep.observation", "table-2, rich")),
         (
             [
                 "run",

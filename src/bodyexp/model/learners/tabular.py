@@ -76,7 +76,7 @@ def evaluate_table(model, result: RunResult, rng: np.ndarray) -> Evaluation:
 
 
 def play_table(model, q: np.ndarray, rng: np.ndarray,
-                trials: int) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+               trials: int) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """``trials`` trials of the compiled loop with the Q-values ``q`` (copied: they stay
     as learned), no learning, and the temperature ``run.evaluation_temperature``;
     ``rng`` is the run's generator state (advanced). Returns the trials' records

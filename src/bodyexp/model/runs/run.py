@@ -70,6 +70,9 @@ def memory_needed(settings: Settings, trajectory: bool = False,
     s = settings
     need = {
         "run.trials": s.run.trials * (len(rec_int(robots)) + len(rec_float(robots))) * 8,
+        "run.evaluation_trials": (
+            s.run.evaluation_trials * (len(rec_int(robots)) + len(rec_float(robots))) * 8
+        ),
         "sensing.*_sectors": n_tables(s, robots) * n_states(s) * n_actions(s) * 8,
     }
     if trajectory:
@@ -166,6 +169,8 @@ def check_memory(settings: Settings, trajectory: bool = False, robots: int = 2) 
         key, most = max(need.items(), key=lambda kv: kv[1])
         what = {
             "run.trials": f"run.trials = {settings.run.trials}: the per-trial records",
+            "run.evaluation_trials": f"run.evaluation_trials = "
+            f"{settings.run.evaluation_trials}: the evaluation's records",
             "sensing.*_sectors": f"the state space ({n_states(settings)} states): the Q-tables",
             "run.max_steps": f"run.max_steps = {settings.run.max_steps}: the trajectory",
         }[key]
