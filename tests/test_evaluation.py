@@ -167,3 +167,14 @@ def test_a_database_of_an_unknown_schema_is_still_refused(evaluated_db):
         con.execute("UPDATE meta SET value = '2' WHERE key = 'schema'")
     with pytest.raises(StoreError, match="schema 2"):
         Store(evaluated_db, readonly=True)
+
+
+def test_bodyexp_run_says_how_the_learned_policy_plays(capsys):
+    argv = ["run", "--width", "1500", "--set", "run.evaluation_trials=20"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    ev = bodyexp.run(_settings(evaluation_trials=20), 0).evaluation
+    assert (f"learned policy played without learning: every robot at its goal in {ev.goals} "
+            f"of 20 trials") in out  # fmt: skip
+    assert main(["run", "--width", "1500"]) == 0
+    assert "learned policy" not in capsys.readouterr().out

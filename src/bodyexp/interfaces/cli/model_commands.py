@@ -87,6 +87,11 @@ def readable(s: dict, settings=None) -> str:
             )
             + ")"
         )
+    ev = s.get("evaluation")
+    if ev is not None:
+        length = f", {ev['steps']:.1f} steps on average" if ev["steps"] is not None else ""
+        lines.append(f"  learned policy played without learning: every robot at its goal in "
+                     f"{ev['goals']} of {ev['trials']} trials{length}")  # fmt: skip
     rate = s["env_steps"] / s["seconds"] / 1e6 if s["seconds"] > 0 else float("nan")
     lines.append(f"  {s['seconds']:.2f} s ({rate:.2f} M steps/s), settings {s['settings_hash']}")
     if "out" in s:
