@@ -13,19 +13,20 @@ from bodyexp.model.world.scenario import MAX_DEPTH, MAX_EXPRESSION, MAX_VALUE, e
 
 NAMES = {"width": 1500.0, "length": 3000.0, "offset": 500.0, "robots": 2.0, "k": 1.0,
          "count": 4.0, "diameter": 300.0, "radius": 150.0, "pi": math.pi}  # fmt: skip
-#: Seconds one evaluation may take, parse included, on a slow machine.
+#: Seconds of this process's CPU one evaluation may take, parse included, on a slow
+#: machine (CPU time: other processes on a loaded machine do not count against it).
 BOUND = 0.5
 
 
 def _check(expr: str) -> None:
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     try:
         value = evaluate(expr, NAMES, "walls[0].segment[1]")
     except SettingsError as e:
         assert str(e).startswith("walls[0].segment[1] = "), str(e)
     else:
         assert isinstance(value, float) and math.isfinite(value) and abs(value) <= MAX_VALUE
-    assert time.perf_counter() - t0 < BOUND, expr
+    assert time.process_time() - t0 < BOUND, expr
 
 
 numbers = st.one_of(
@@ -99,10 +100,10 @@ def test_any_text_is_a_number_or_a_clean_refusal(expr):
 def test_hostile_expressions_are_refused_naming_why(expr, reason):
     import re
 
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     with pytest.raises(SettingsError, match=reason) as e:
         evaluate(expr, NAMES, "walls[0].segment[1]")
-    assert time.perf_counter() - t0 < BOUND
+    assert time.process_time() - t0 < BOUND
     assert str(e.value).startswith("walls[0].segment[1] = ")
     assert re.search(reason, str(e.value))
 
@@ -128,8 +129,8 @@ def test_a_scenario_file_with_a_hostile_expression_is_exit_2_naming_file_and_key
     f.write_text('[scenario]\nsize = [3000, "round(1, -10**9)"]\n[[robots]]\n'
                  'start = [500, 100]\ngoal = [2500, 100]\n[[robots]]\nstart = [2500, 100]\n'
                  'goal = [500, 100]\n')  # fmt: skip
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     assert main(["run", "--scenario", str(f), "--trials", "5"]) == 2
-    assert time.perf_counter() - t0 < 5
+    assert time.process_time() - t0 < 5
     err = capsys.readouterr().err
     assert f"scenario {f}: scenario.size[1]" in err and "round's digits" in err
