@@ -298,10 +298,8 @@ def heldout(study: SearchStudy, store_path: str | Path, picked: list[dict[str, A
     for k, reading in enumerate(order):
         key = f"heldout:{study.tag(reading)}"
         record = opt.user_attrs.get(key, {"seconds": 0.0, "complete": False})
-        spent_s = sum(float(v["seconds"]) for n, v in opt.user_attrs.items()
-                      if n.startswith("heldout:"))  # fmt: skip
         if (not record["complete"] and study.heldout_minutes
-                and spent_s >= 60 * study.heldout_minutes):  # fmt: skip
+                and _heldout_spent(opt) >= 60 * study.heldout_minutes):  # fmt: skip
             break
         if progress is not None:
             progress(k + 1, len(order), study.label(reading))
@@ -316,10 +314,14 @@ def heldout(study: SearchStudy, store_path: str | Path, picked: list[dict[str, A
     return 0, held
 
 
+def _heldout_spent(opt) -> float:
+    """Seconds of the held-out readings recorded in the search's state."""
+    return sum(float(v["seconds"]) for n, v in opt.user_attrs.items() if n.startswith("heldout:"))
+
+
 def heldout_seconds(study: SearchStudy, store_path: str | Path) -> float:
     """Wall time the held-out stage has taken, over every session."""
-    opt = _state(study, store_path, study.sampler_seed)
-    return sum(float(v["seconds"]) for n, v in opt.user_attrs.items() if n.startswith("heldout:"))
+    return _heldout_spent(_state(study, store_path, study.sampler_seed))
 
 
 def heldout_specs(study: SearchStudy, readings: list[dict[str, Any]]) -> list[SweepSpec]:
