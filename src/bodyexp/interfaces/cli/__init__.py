@@ -74,7 +74,9 @@ def main(argv: Sequence[str] | None = None) -> int:
               "--help`)", file=sys.stderr)  # fmt: skip
         return EXIT_USAGE
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()  # a reader gone away is seen here (buffered output), not at exit
+        return code
     except (SettingsError, CLIError, StoreError) as e:
         print(f"bodyexp: error: {e}", file=sys.stderr)
         return EXIT_USAGE
