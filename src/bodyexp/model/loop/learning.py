@@ -105,11 +105,21 @@ def select_grouped(q, t, s, n, temperature, rng, w):
     best_speech = q[t, s, N_MOVES]
     for a in range(N_MOVES + 1, n):
         best_speech = max(best_speech, q[t, s, a])
-    m = max(best_move, best_speech)
-    wm = math.exp((best_move - m) / temperature)
-    ws = math.exp((best_speech - m) / temperature)
-    lo, hi = (N_MOVES, n) if uniform(rng) * (wm + ws) < ws else (0, N_MOVES)
+    lo, hi = (N_MOVES, n) if _pair_draw(best_move, best_speech, temperature, rng) else (0, N_MOVES)
     return boltzmann_within(q, t, s, lo, hi, temperature, rng, w)
+
+
+@jit_inline
+def _pair_draw(qs, qr, temperature, rng):
+    """Eq. 3 between two actions of values ``qs`` and ``qr``: whether the second is drawn.
+    The larger value's weight is exp(0) = 1, the other's exp(difference / T)."""
+    if qs > qr:
+        ws = 1.0
+        wr = math.exp((qr - qs) / temperature)
+    else:
+        ws = math.exp((qs - qr) / temperature)
+        wr = 1.0
+    return uniform(rng) * (ws + wr) < wr
 
 
 @jit_inline
@@ -128,10 +138,7 @@ def adjust(q, t, s, selfish, request, rule, temperature, rng):
     if rule == RULE_GREEDY:
         return request if qr >= qs else selfish
     if rule == RULE_BOLTZMANN:
-        m = qs if qs > qr else qr
-        ws = math.exp((qs - m) / temperature)
-        wr = math.exp((qr - m) / temperature)
-        return request if uniform(rng) * (ws + wr) < wr else selfish
+        return request if _pair_draw(qs, qr, temperature, rng) else selfish
     return selfish
 
 
@@ -152,10 +159,7 @@ def answer_joint(q, t, s, selfish, request, bonus, temperature, rng):
     choice between the two (a call of its own, as :func:`select_grouped`)."""
     qs = q[t, s, selfish]
     qr = q[t, s, request] + bonus
-    m = qs if qs > qr else qr
-    ws = math.exp((qs - m) / temperature)
-    wr = math.exp((qr - m) / temperature)
-    return request if uniform(rng) * (ws + wr) < wr else selfish
+    return request if _pair_draw(qs, qr, temperature, rng) else selfish
 
 
 @jit_inline
