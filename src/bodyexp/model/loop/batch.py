@@ -18,16 +18,25 @@ from __future__ import annotations
 import numpy as np
 
 from ..config import LEARNING_CASES
-from ..jit import jit
+from ..jit import jit, jit_inline, unmanaged
 from .kernel import NO_EVENT, act, advance, decides, request_seen, reset
 from .layout import ACTIVE, N_RF, N_RI, RUNNING, TIMEOUT, n_actions
 from .sensing import observe
+
+
+@jit_inline
+def _views5(a, b, c, d, e):
+    return unmanaged(a), unmanaged(b), unmanaged(c), unmanaged(d), unmanaged(e)
 
 
 @jit
 def _reset(rf, ri, segments, starts, goals, head0, p, which, state, reward, event, status,
            steps):  # fmt: skip
     """Reset the worlds ``b`` with ``which[b]``: robots at their starts, their states."""
+    # views that numba does not reference-count (bodyexp.model.jit.unmanaged): a world's
+    # rows go to the step functions at every call; the caller holds the arrays
+    rf, ri, segments, starts, goals = _views5(rf, ri, segments, starts, goals)
+    head0, p, state = unmanaged(head0), unmanaged(p), unmanaged(state)
     n = rf.shape[1]
     for b in range(rf.shape[0]):
         if not which[b]:
@@ -43,11 +52,13 @@ def _reset(rf, ri, segments, starts, goals, head0, p, which, state, reward, even
 
 @jit
 def _step(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, event, status,
-          steps, max_steps):  # fmt: skip
-    """One cycle of every running world; returns the number of robot-steps taken."""
+          steps, max_steps, rw, ev):  # fmt: skip
+    """One cycle of every running world; returns the number of robot-steps taken. ``rw``
+    and ``ev`` (n numbers each) are work space."""
     nb, n = actions.shape
-    rw = np.zeros(n)
-    ev = np.zeros(n, dtype=np.int64)
+    rf, ri, segments, goals, p = _views5(rf, ri, segments, goals, p)
+    cos_t, sin_t, actions, state, rw = _views5(cos_t, sin_t, actions, state, rw)
+    ev = unmanaged(ev)
     taken = 0
     for b in range(nb):
         if status[b] != RUNNING:
@@ -71,6 +82,7 @@ def _step(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, even
 
 @jit
 def _flags(ri, state, status, p, decision, active):
+    ri, state, p = unmanaged(ri), unmanaged(state), unmanaged(p)
     for b in range(ri.shape[0]):
         for i in range(ri.shape[1]):
             running = status[b] == RUNNING
@@ -111,6 +123,7 @@ class BatchedWorld:
         self.status = np.full(b, RUNNING, dtype=np.int64)
         self.steps = np.zeros(b, dtype=np.int64)
         self.max_steps = int(self.settings.run.max_steps)
+        self._rw, self._ev = np.zeros(n), np.zeros(n, dtype=np.int64)  # a step's work space
         self.reset()
 
     def reset(self, which: np.ndarray | None = None) -> np.ndarray:
@@ -154,4 +167,4 @@ class BatchedWorld:
         m = self.model
         return int(_step(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,
                          m.sin_t, actions, self.state, self.reward, self.event, self.status,
-                         self.steps, self.max_steps))  # fmt: skip
+                         self.steps, self.max_steps, self._rw, self._ev))  # fmt: skip

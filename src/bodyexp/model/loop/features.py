@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from ..jit import jit, jit_inline
+from ..jit import jit, jit_inline, unmanaged
 from ..world.geometry import segment_distance, segment_point
 from .layout import HEAD, SPEED, VMAX, X, Y
 
@@ -148,6 +148,10 @@ def batch_features(rf, ri, goals, segments, cos_t, sin_t, p, neighbours, walls, 
     """Every robot's rich observation in B worlds: ``rf``, ``ri`` (B, n, ...) -> ``out``
     (B, n, :func:`feature_size`)."""
     nb, n = rf.shape[0], rf.shape[1]
+    # views that numba does not reference-count (bodyexp.model.jit.unmanaged): each robot's
+    # call is passed them; the caller holds the arrays
+    rf, ri, goals, segments = unmanaged(rf), unmanaged(ri), unmanaged(goals), unmanaged(segments)
+    cos_t, sin_t, p, out = unmanaged(cos_t), unmanaged(sin_t), unmanaged(p), unmanaged(out)
     size = max(n, segments.shape[0]) + 1
     order = np.zeros(size, dtype=np.int64)
     dist = np.zeros(size)

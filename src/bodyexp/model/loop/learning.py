@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from ..jit import jit, jit_inline
+from ..jit import jit, jit_inline, unmanaged
 from .layout import (
     ALPHA,
     GAMMA,
@@ -268,6 +268,11 @@ def choose_many(qv, seen, bonus, p, rng, w, actions, selfish):
     action and the action adjustment function, drawn as :func:`choose` draws them, into
     ``actions`` and ``selfish``."""
     n_act = int(p[N_ACTIONS])
+    # views that numba does not reference-count (bodyexp.model.jit.unmanaged), as in the
+    # trial loop; the caller holds the arrays
+    qv, seen, bonus, p, rng = unmanaged(qv), unmanaged(seen), unmanaged(bonus), unmanaged(p), \
+        unmanaged(rng)  # fmt: skip
+    w, actions, selfish = unmanaged(w), unmanaged(actions), unmanaged(selfish)
     for k in range(qv.shape[0]):
         sf = select(qv, k, 0, n_act, p, rng, w)
         actions[k] = answer(qv, k, 0, sf, seen[k], bonus[k], p, rng)
@@ -308,6 +313,7 @@ def credit_options(active, reward, terminal, cut, state, li, lf, p, out_s, out_a
     collision), or bootstrapping from ``state[k]`` where ``cut[k]`` (its trial ended for
     another reason), as :func:`credit` and :func:`close` end it. Each ended option is
     written as a transition into ``out_*``; returns their number."""
+    li, lf, p = unmanaged(li), unmanaged(lf), unmanaged(p)
     m = 0
     for k in range(active.shape[0]):
         if not active[k] or li[k, L_PENDING] == 0:
