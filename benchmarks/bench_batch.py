@@ -1,7 +1,8 @@
-"""Agent-steps per second of the batched world (B worlds in one compiled call), bare and as
-the TorchRL env (actions in and observations out as tensors, TorchRL's step and partial
-reset), beside the single-world PettingZoo env, on one core, with random actions; finished
-worlds are reset at once (their robots keep counting only while a trial runs).
+"""Agent-steps per second of the batched world (B worlds in one compiled call): bare (numpy
+arrays in and out), with its results as torch tensors, and as the TorchRL env (TensorDicts,
+TorchRL's step and partial reset), beside the single-world PettingZoo env, on one core,
+with random actions; finished worlds are reset at once (their robots keep counting only
+while a trial runs).
 
 Usage: python benchmarks/bench_batch.py [--batch 1024] [--steps 3000] [--scenario NAME]
        [--width MM] [--case A|B|C] [--robots N]
@@ -30,6 +31,34 @@ def batched(settings: Settings, batch: int, steps: int) -> dict:
     for k in range(steps):
         taken += world.step(actions[k])
         world.reset(world.status != RUNNING)
+    seconds = time.perf_counter() - t0
+    return {"agent_steps": taken, "seconds": seconds, "agent_steps_per_s": taken / seconds}
+
+
+def tensors(settings: Settings, batch: int, steps: int) -> dict | None:
+    """The batched world with actions in and every result out as torch tensors (one
+    compiled pass writes the results into new arrays, shared with torch without a copy),
+    without TorchRL's TensorDicts: what a training loop of its own pays."""
+    try:
+        import torch
+    except ImportError:
+        return None
+    torch.set_num_threads(1)
+    world = BatchedWorld(settings, batch)
+    gen = torch.Generator().manual_seed(0)
+    actions = torch.randint(0, world.n_actions, (steps, batch, world.robots), generator=gen)
+    world.step(actions[0].numpy())  # compiles or loads the step outside the timing
+    world.outputs()
+    world.reset()
+    taken = 0
+    t0 = time.perf_counter()
+    for k in range(steps):
+        taken += world.step(actions[k].numpy())
+        results, ended = world.outputs()
+        out = [torch.from_numpy(a) for a in results]  # the step's results
+        if ended:  # and the reset worlds' new observations
+            world.reset(world.status != RUNNING)
+            out += [torch.from_numpy(a) for a in world.outputs(reward=False)[0] if a is not None]
     seconds = time.perf_counter() - t0
     return {"agent_steps": taken, "seconds": seconds, "agent_steps_per_s": taken / seconds}
 
@@ -88,6 +117,7 @@ def main() -> None:
                               "case.name": args.case, "world.robots": args.robots})  # fmt: skip
     out = {"scenario": args.scenario, "width": args.width, "case": args.case,
            "batch": args.batch, "batched": batched(s, args.batch, args.steps),
+           "batched_tensors": tensors(s, args.batch, args.steps),
            "torchrl_env": torchrl(s, args.batch, args.steps),
            "single_env": single(s, 5000)}  # fmt: skip
     out["speedup"] = out["batched"]["agent_steps_per_s"] / out["single_env"]["agent_steps_per_s"]

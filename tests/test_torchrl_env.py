@@ -115,3 +115,41 @@ def test_the_env_s_partial_reset_equals_torchrl_s_generic_one(case):
         assert_close(a.exclude(*stale), b.exclude(*stale))
         assert not a["done"].any()
     assert resets >= 6
+
+
+@pytest.mark.parametrize("case", ["A", "C"])
+def test_the_env_s_step_and_reset_in_one_equals_torchrl_s_generic_one(case):
+    """``BatchedRobotEnv.step_and_maybe_reset`` (one pass over the world's results, the next
+    root built from them) gives both results TorchRL's ``EnvBase.step_and_maybe_reset``
+    (``step``, ``step_mdp``, ``maybe_reset``) gives, entries of the policy's own included,
+    step after step of a rollout in which worlds end at different steps; and an input it
+    does not cover (a partial step) takes TorchRL's path."""
+    from tensordict import assert_close
+    from torchrl.envs import EnvBase
+
+    s = Settings().replace(**{"case.name": case, "world.width": 900})
+    ours, generic = _env(s, 6), _env(s, 6)
+    a, b = ours.reset(), generic.reset()
+    rng = np.random.default_rng(2)
+    resets = 0
+    for k in range(300):
+        actions = torch.from_numpy(rng.integers(0, ours.world.n_actions, size=(6, ours.robots)))
+        for td in (a, b):
+            td["robot", "action"] = actions.clone()
+            td["robot", "logits"] = torch.full((6, ours.robots), float(k))
+            td["policy_step"] = torch.full((6,), k)
+        out_a, a = ours.step_and_maybe_reset(a)
+        out_b, b = EnvBase.step_and_maybe_reset(generic, b)
+        resets += int(out_a["next", "done"].sum())
+        assert_close(out_a, out_b)
+        assert set(a.keys(True, True)) == set(b.keys(True, True))
+        # the action stays where a world was reset; TorchRL's merge zeroes it there
+        assert_close(a.exclude(("robot", "action")), b.exclude(("robot", "action")))
+        assert not a["done"].any()
+    assert resets >= 6
+    for td in (a, b):
+        td["_step"] = torch.tensor([True, False, True, True, True, True])
+    out_a, a = ours.step_and_maybe_reset(a)
+    out_b, b = EnvBase.step_and_maybe_reset(generic, b)
+    assert_close(out_a, out_b)
+    assert_close(a, b)

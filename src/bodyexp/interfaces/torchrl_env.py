@@ -37,7 +37,7 @@ import numpy as np
 
 from ..model.config import Settings
 from ..model.loop.batch import BatchedWorld
-from ..model.loop.layout import RUNNING, TIMEOUT, n_states
+from ..model.loop.layout import RUNNING, n_states
 
 #: A TensorDict without the checks of its shapes (tensordict's own fast constructor where
 #: this version has it): the env's entries have the specs' shapes by construction.
@@ -95,33 +95,61 @@ class BatchedRobotEnv(EnvBase):
         t = torch.from_numpy(array)
         return t if self._cpu else t.to(self.device)
 
-    def _out(self, reward: bool = True) -> TensorDict:
-        w = self.world
-        status = w.status
-        ended = (status != RUNNING)[:, None]  # new arrays: shared with torch as they are
-        timeout = (status == TIMEOUT)[:, None]
-        decision, active = w.flags()
-        b = self.batch_size
+    def _out(self, reward: bool = True) -> tuple[TensorDict, bool]:
+        """The world's results as a TensorDict of new tensors (shared with torch as
+        they are), and whether any trial ended."""
+        (obs, event, decision, active, rew, done, term, trunc), ended = self.world.outputs(reward)
         t = self._tensor
-        entries = {"observation": t(w.state.copy()), "decision": t(decision),
-                   "active": t(active), "event": t(w.event.copy())}  # fmt: skip
+        entries = {"observation": t(obs), "decision": t(decision), "active": t(active),
+                   "event": t(event)}  # fmt: skip
         if reward:
-            entries["reward"] = t(w.reward.copy()).unsqueeze(-1)
+            entries["reward"] = t(rew)
         # the shapes and types are the specs' by construction: no checks
+        b = self.batch_size
         robot = _new(entries, batch_size=torch.Size([*b, self.robots]), device=self.device)
-        return _new(
-            {"robot": robot, "done": t(ended), "terminated": t(ended & ~timeout),
-             "truncated": t(timeout)},
-            batch_size=b,
-            device=self.device,
-        )  # fmt: skip
+        out = _new({"robot": robot, "done": t(done), "terminated": t(term), "truncated": t(trunc)},
+                   batch_size=b, device=self.device)  # fmt: skip
+        return out, ended
 
     def _reset(self, tensordict: TensorDict | None = None, **kwargs) -> TensorDict:
         which = None
         if tensordict is not None and "_reset" in tensordict.keys():
             which = tensordict.get("_reset").reshape(-1).cpu().numpy()
         self.world.reset(which)
-        return self._out(reward=False)
+        return self._out(reward=False)[0]
+
+    def step_and_maybe_reset(self, tensordict: TensorDict) -> tuple[TensorDict, TensorDict]:
+        """TorchRL's step and partial reset in one (rollouts, collectors): the same two
+        results as ``EnvBase.step_and_maybe_reset``, the step's input with ``"next"`` and
+        the root of the next step, by a shorter way.
+
+        The step's output is complete by construction (every done key, the reward in its
+        spec's shape), so TorchRL's generic completion and ``step_mdp``'s key-by-key
+        search are not needed: the next root is the input without ``"next"`` and the
+        reward, updated with the step's observations and done flags, then
+        :meth:`maybe_reset`. Inputs the short way does not cover (a partial step
+        ``"_step"``, a preset ``"next"``, another device, a compiled step or hooks after
+        ``step_mdp``) take TorchRL's own path.
+        """
+        keys = tensordict.keys()
+        if ("_step" in keys or "next" in keys or tensordict.device != self.device
+                or self.__dict__.get("_compiled_step_and_maybe_reset") is not None
+                or getattr(self, "_post_step_mdp_hooks", None) is not None):  # fmt: skip
+            return super().step_and_maybe_reset(tensordict)
+        self._assert_tensordict_shape(tensordict)
+        nxt, ended = self._step_out(tensordict)
+        tensordict.set("next", nxt)
+        if ended:  # the worlds whose trial ended start again: the root sees their reset
+            self.world.reset(self.world.status != RUNNING)
+            fresh = self._out(reward=False)[0]
+        else:  # the step's observations are the next root's, as step_mdp shares them
+            fresh = nxt
+        robot = {k: v for k, v in tensordict.get("robot").items() if k != "reward"}
+        robot.update((k, v) for k, v in fresh.get("robot").items() if k != "reward")
+        root = {k: v for k, v in tensordict.items() if k not in ("next", "robot")}
+        root.update({k: fresh.get(k) for k in ("done", "terminated", "truncated")})
+        root["robot"] = _new(robot, batch_size=fresh.get("robot").batch_size, device=self.device)
+        return tensordict, _new(root, batch_size=self.batch_size, device=self.device)
 
     def maybe_reset(self, tensordict: TensorDict) -> TensorDict:
         """TorchRL's partial reset (``step_and_maybe_reset``, rollouts, collectors): the
@@ -139,9 +167,12 @@ class BatchedRobotEnv(EnvBase):
         if not done.any():
             return tensordict
         self.world.reset(done.reshape(-1).cpu().numpy())
-        return tensordict.update(self._out(reward=False))
+        return tensordict.update(self._out(reward=False)[0])
 
     def _step(self, tensordict: TensorDict) -> TensorDict:
+        return self._step_out(tensordict)[0]
+
+    def _step_out(self, tensordict: TensorDict) -> tuple[TensorDict, bool]:
         actions = tensordict.get(("robot", "action"))
         self.world.step(actions.cpu().numpy())
         return self._out()

@@ -80,14 +80,43 @@ def _step(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, even
     return taken
 
 
+@jit_inline
+def _flag_pair(ri, state, status, p, b, i):
+    """Robot i of world b: (its action takes effect at the next step, it is active)."""
+    running = status[b] == RUNNING
+    return (running and decides(i, state[b, i], ri[b], p)), (running and ri[b, i, ACTIVE] == 1)
+
+
 @jit
 def _flags(ri, state, status, p, decision, active):
     ri, state, p = unmanaged(ri), unmanaged(state), unmanaged(p)
     for b in range(ri.shape[0]):
         for i in range(ri.shape[1]):
-            running = status[b] == RUNNING
-            decision[b, i] = running and decides(i, state[b, i], ri[b], p)
-            active[b, i] = running and ri[b, i, ACTIVE] == 1
+            decision[b, i], active[b, i] = _flag_pair(ri, state, status, p, b, i)
+
+
+@jit
+def _outputs(ri, state, status, reward, event, p, ints, bools, flags, reals):
+    """A step's results in one pass, into new arrays: ``ints`` (2, B, n) the states and
+    events, ``bools`` (2, B, n) the decision and activity flags (as :func:`_flags`),
+    ``flags`` (3, B, 1) done, terminated (done before the step limit) and truncated,
+    ``reals`` (B, n, 1) the rewards (not written when it has no rows). Returns whether
+    any world's trial ended."""
+    ri, state, p = unmanaged(ri), unmanaged(state), unmanaged(p)
+    ended = False
+    for b in range(ri.shape[0]):
+        running = status[b] == RUNNING
+        for i in range(ri.shape[1]):
+            ints[0, b, i] = state[b, i]
+            ints[1, b, i] = event[b, i]
+            bools[0, b, i], bools[1, b, i] = _flag_pair(ri, state, status, p, b, i)
+            if reals.shape[0] > 0:
+                reals[b, i, 0] = reward[b, i]
+        flags[0, b, 0] = not running
+        flags[1, b, 0] = not running and status[b] != TIMEOUT
+        flags[2, b, 0] = status[b] == TIMEOUT
+        ended = ended or not running
+    return ended
 
 
 class BatchedWorld:
@@ -144,6 +173,20 @@ class BatchedWorld:
         active = np.empty((self.batch, self.robots), dtype=np.bool_)
         _flags(self.ri, self.state, self.status, self.model.p, decision, active)
         return decision, active
+
+    def outputs(self, reward: bool = True):
+        """The step's results as new arrays, in one compiled pass: (observation, event,
+        decision, active, reward or None, done, terminated, truncated), per robot (B, n)
+        (the reward (B, n, 1)) and per world (B, 1); and whether any trial ended."""
+        b, n = self.batch, self.robots
+        ints = np.empty((2, b, n), dtype=np.int64)
+        bools = np.empty((2, b, n), dtype=np.bool_)
+        flags = np.empty((3, b, 1), dtype=np.bool_)
+        reals = np.empty((b, n, 1) if reward else (0, n, 1))
+        ended = _outputs(self.ri, self.state, self.status, self.reward, self.event,
+                         self.model.p, ints, bools, flags, reals)  # fmt: skip
+        return (ints[0], ints[1], bools[0], bools[1], reals if reward else None, flags[0],
+                flags[1], flags[2]), bool(ended)  # fmt: skip
 
     @property
     def decision(self) -> np.ndarray:
