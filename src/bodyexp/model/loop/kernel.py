@@ -457,11 +457,20 @@ def _trial_loop(robots: int):
 
     @jit
     def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, req_types,
-                   rec_i, rec_f, first, count, traj_trial, traj):  # fmt: skip
-        """See :func:`run_trials` (module level)."""
-        n = robots if robots else int(p[N_ROBOTS])
-        empty = np.zeros((0, traj.shape[1]))
-        rf, ri, li, lf, reward, event, tmp, w = trial_arrays(n, int(p[N_ACTIONS]))
+                   rec_i, rec_f, first, count, traj_trial, traj, empty, rf, ri, li, lf, reward,
+                   event, tmp, w):  # fmt: skip
+        """See :func:`run_trials` (module level); ``empty`` (no rows) and the trial's work
+        arrays (``rf`` .. ``w``: :func:`trial_arrays`) are the caller's, which holds them,
+        so that they are passed to each trial as views that numba does not
+        reference-count (see ``play_trial``: otherwise two atomic operations per array and
+        trial)."""
+        segments, starts, goals = unmanaged(segments), unmanaged(starts), unmanaged(goals)
+        head0, cos_t, sin_t, p = unmanaged(head0), unmanaged(cos_t), unmanaged(sin_t), unmanaged(p)
+        q, rng, req_types = unmanaged(q), unmanaged(rng), unmanaged(req_types)
+        rec_i, rec_f, traj, empty = unmanaged(rec_i), unmanaged(rec_f), unmanaged(traj), \
+            unmanaged(empty)  # fmt: skip
+        rf, ri, li, lf = unmanaged(rf), unmanaged(ri), unmanaged(li), unmanaged(lf)
+        reward, event, tmp, w = unmanaged(reward), unmanaged(event), unmanaged(tmp), unmanaged(w)
         streak_len = int(p[STREAK])
         stop = p[STOP_AT_CONV] > 0.5
         for k in range(first, first + count):
@@ -501,8 +510,11 @@ def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, re
     if fresh:
         announce_compile(key, "the trial loop" + ("" if two else " for more than two robots"),
                          30 if two else 25)  # fmt: skip
+    n = int(p[N_ROBOTS])
+    work = trial_arrays(n, int(p[N_ACTIONS]))
     played = loop(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, req_types,
-                  rec_i, rec_f, first, count, traj_trial, traj)  # fmt: skip
+                  rec_i, rec_f, first, count, traj_trial, traj, np.zeros((0, traj.shape[1])),
+                  *work)  # fmt: skip
     if fresh:
         compiled(key)
     return played
