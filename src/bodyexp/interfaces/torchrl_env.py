@@ -125,11 +125,12 @@ class BatchedRobotEnv(EnvBase):
 
         The step's output is complete by construction (every done key, the reward in its
         spec's shape), so TorchRL's generic completion and ``step_mdp``'s key-by-key
-        search are not needed: the next root is the input without ``"next"`` and the
-        reward, updated with the step's observations and done flags, then
-        :meth:`maybe_reset`. Inputs the short way does not cover (a partial step
-        ``"_step"``, a preset ``"next"``, another device, a compiled step or hooks after
-        ``step_mdp``) take TorchRL's own path.
+        search are not needed: the worlds whose trial ended are reset at once, and the
+        next root is the input's entries (the policy's own included) but ``"next"`` and
+        the reward, with the observations and done flags of the step, or of the reset
+        where there was one (as :meth:`maybe_reset` gives them). Inputs the short way
+        does not cover (a partial step ``"_step"``, a preset ``"next"``, another device,
+        a compiled step or hooks after ``step_mdp``) take TorchRL's own path.
         """
         keys = tensordict.keys()
         if ("_step" in keys or "next" in keys or tensordict.device != self.device
