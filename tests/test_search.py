@@ -141,7 +141,8 @@ def test_a_search_begins_no_reading_once_its_time_budget_is_spent(tmp_path):
             user_attrs={"seconds": seconds, "scores": scores}))  # fmt: skip
     assert spent(opt.trials) == 125.0
 
-    def run(specs):
+    def run(specs, seconds):
+        assert seconds == pytest.approx(180.0 - 125.0)  # what is left of the budget
         raise AssertionError("a reading was begun after the budget")
 
     code, rows = search(study, db, run)
@@ -186,7 +187,7 @@ def test_a_search_whose_space_grew_reads_its_earlier_readings_with_the_new_defau
             params={"lifetime_a": k}, distributions=dist, value=scores["score"],
             user_attrs={"seconds": 1.0, "scores": scores}))  # fmt: skip
 
-    def run(specs):
+    def run(specs, seconds):
         raise AssertionError("nothing is to run: the study has its two readings")
 
     code, rows = search(study, db, run)
@@ -229,7 +230,7 @@ def test_the_held_out_stage_runs_the_defaults_first_and_begins_nothing_after_its
     picked = [*others, study.default]
     ran = []
 
-    def run(specs):
+    def run(specs, seconds):
         ran.append({s.name.split("/")[2] for s in specs})
         return 0
 
@@ -253,5 +254,78 @@ def test_the_held_out_stage_runs_the_defaults_first_and_begins_nothing_after_its
     assert code == 0 and done == [study.default, others[0]] and len(ran) == 2
     assert heldout_seconds(study, db) >= 130.0
     # a run that fails ends the stage with its code, keeping what was held out before it
-    code, done = heldout(study, db, picked, lambda specs: 130)
+    code, done = heldout(study, db, picked, lambda specs, seconds: 130)
     assert code == 130 and done == []
+
+
+def test_the_held_out_reading_running_when_the_budget_is_spent_is_stopped_and_named(
+        tmp_path):  # fmt: skip
+    pytest.importorskip("optuna")
+    import tomllib
+
+    from bodyexp.experiments.search import _state, heldout, write_tables
+
+    study = parse_search(tomllib.loads(TINY.replace("best = 1", "best = 2\nheldout_minutes = 2")))
+    db = tmp_path / "r.db"
+    others = [{"lifetime_a": 2, "fig8_steps": "first-goal"},
+              {"lifetime_a": 2, "fig8_steps": "streak-mean"}]  # fmt: skip
+    picked = [*others, study.default]
+    opt = _state(study, db, 0)
+    opt.set_user_attr(f"heldout:{study.tag(study.default)}", {"seconds": 100.0, "complete": True})
+    budgets = []
+
+    def run(specs, seconds):
+        budgets.append(seconds)
+        return 124 if len(budgets) == 2 else 0  # the second reading outlasts the budget
+
+    code, done = heldout(study, db, picked, run, timed_out=124)
+    # the defaults, complete, run without a budget; the next gets the 20 s left, is
+    # stopped, and no reading is begun after it
+    assert code == 0 and done == [study.default] and study.stopped == others[0]
+    assert budgets[0] is None and budgets[1] == pytest.approx(20.0, abs=1.0) and len(budgets) == 2
+    record = _state(study, db, 0).user_attrs[f"heldout:{study.tag(others[0])}"]
+    assert record["complete"] is False and record["seconds"] >= 0
+    study.seconds = 60.0
+    md = write_tables(study, [], [], tmp_path, left=others)[-1].read_text()
+    assert "stopped at the budget" in md and md.count("stopped at the budget") == 1
+    # without `timed_out` the code is an error that ends the stage
+    budgets.clear()
+    code, done = heldout(study, db, picked, run)
+    assert code == 124 and study.stopped is None
+
+
+def test_a_screening_reading_stopped_at_the_budget_is_not_counted(tmp_path):
+    optuna = pytest.importorskip("optuna")
+    import tomllib
+
+    from bodyexp.experiments.search import search
+
+    study = parse_search(
+        tomllib.loads(TINY.replace("trials = 3\n", "trials = 3\nminutes = 2\n", 1))
+    )
+    db = tmp_path / "r.db"
+    budgets = []
+
+    def run(specs, seconds):
+        budgets.append(seconds)
+        return 124
+
+    code, rows = search(study, db, run, timed_out=124)
+    assert code == 0 and rows == [] and budgets == [120.0]
+    opt = optuna.load_study(study_name=study.name, storage=f"sqlite:///{db}.search.sqlite")
+    assert [t.state for t in opt.trials] == [optuna.trial.TrialState.FAIL]
+
+
+def test_a_sweep_of_the_command_line_stopped_at_its_budget_exits_with_124(tmp_path, capsys):
+    import argparse
+
+    from bodyexp.experiments.sweep import parse_spec
+    from bodyexp.interfaces.cli.experiment_commands import TIMED_OUT, _execute_sweep
+
+    spec = parse_spec({"sweep": {"name": "b", "world": "straightway", "widths": [800],
+                                 "cases": ["C"], "runs": 1, "trials": 50}})  # fmt: skip
+    args = argparse.Namespace(db=str(tmp_path / "b.db"), workers=1, scheduler=None,
+                              no_progress=True)  # fmt: skip
+    assert _execute_sweep(spec, args, seconds=0) == TIMED_OUT == 124
+    assert "stopped at its time budget; 0 finished runs are kept" in capsys.readouterr().err
+    assert _execute_sweep(spec, args, seconds=None) == 0

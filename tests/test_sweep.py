@@ -436,3 +436,28 @@ def test_numbers_from_a_database_do_not_depend_on_the_order_runs_were_stored(tmp
     with Store(db, readonly=True) as a, Store(other, readonly=True) as b:
         assert [r["seed"] for r in a.runs()] != [r["seed"] for r in b.runs()]
         assert sweep_points(a, spec) == sweep_points(b, spec)
+
+
+@pytest.mark.slow
+def test_a_sweep_stops_at_its_time_budget_keeps_its_finished_runs_and_resumes(tmp_path):
+    short = SLOW.replace("trials = 100000", "trials = 30000")
+    spec = load_spec(write(tmp_path, short.format(runs=1), "one.toml"))
+    with Store(tmp_path / "one.db") as st:
+        one = run_sweep(spec, st, workers=1, progress=False).seconds  # a run, the pool's start
+    spec = load_spec(write(tmp_path, short.format(runs=6)))
+    db = tmp_path / "budget.db"
+    with Store(db) as st:
+        t0 = time.perf_counter()
+        rep = run_sweep(spec, st, workers=1, progress=False, seconds=1.5 * one)
+        took = time.perf_counter() - t0
+        assert rep.timed_out and not rep.interrupted and 1 <= rep.ran < 6
+        assert took < 1.5 * one + 5  # the run in flight is abandoned, not waited for
+        assert len(st.runs()) == rep.ran
+        # nothing left of the budget: nothing runs
+        rep0 = run_sweep(spec, st, workers=1, progress=False, seconds=0)
+        assert rep0.timed_out and rep0.ran == 0 and len(st.runs()) == rep.ran
+        rest = run_sweep(spec, st, workers=1, progress=False)
+    assert not rest.timed_out and rest.already == rep.ran and rest.ran == 6 - rep.ran
+    with Store(tmp_path / "whole.db") as st:
+        run_sweep(spec, st, workers=1, progress=False)
+    assert content(db) == content(tmp_path / "whole.db")

@@ -10,13 +10,13 @@ held-out stage::
     runs = 8                 # screening seeds: seed .. seed + runs - 1
     seed = 0
     trials = 40              # at most this many readings (Optuna trials)
-    minutes = 60             # and no new reading once the screening has taken this long
+    minutes = 60             # the screening's time budget (the reading running is stopped)
     sampler_seed = 0
     need = 3                 # a point is drawn at `need` of 4 converged runs
     best = 5                 # readings carried to the held-out stage, besides the defaults
     heldout_seeds = [16, 32] # each a set of heldout_runs seeds, on the full paper sweeps
     heldout_runs = 16
-    heldout_minutes = 45     # no held-out reading begun after this (0: no limit)
+    heldout_minutes = 45     # the held-out stage's time budget (0: no limit)
 
     [study.worlds.straightway]
     widths = [800, 900, 1000, 1500, 2400]   # screening widths
@@ -88,6 +88,7 @@ class SearchStudy:
     heldout_quick: bool = False
     heldout_minutes: int = 0
     seconds: float = 0.0  # the screening's wall time, once searched
+    stopped: dict[str, Any] | None = None  # the held-out reading its budget stopped
 
     def label(self, reading: dict[str, Any]) -> str:
         changed = [f"{d.name}={reading[d.name]}" for d in self.space
@@ -218,13 +219,14 @@ def _state(study: SearchStudy, store_path: str | Path, seed: int):
                             "--db") from None  # fmt: skip
 
 
-def search(study: SearchStudy, store_path: str | Path, run,
-           progress=None) -> tuple[int, list[dict]]:  # fmt: skip
+def search(study: SearchStudy, store_path: str | Path, run, progress=None,
+           timed_out: int | None = None) -> tuple[int, list[dict]]:  # fmt: skip
     """Evaluate readings until the study has ``study.trials`` of them or the screening has
-    taken ``study.minutes`` (0: no limit; a reading begun is finished); ``run(specs)``
-    runs (or resumes) sweeps into the results database and returns 0, or an exit code
-    to stop with. Returns (0 or that code, every reading evaluated: its values, tag and
-    scores)."""
+    taken ``study.minutes`` (0: no limit). ``run(specs, seconds)`` runs (or resumes) sweeps
+    into the results database within ``seconds`` (None: no limit) and returns 0, or
+    ``timed_out`` when the budget stopped it (the reading is not counted; its finished runs
+    are stored, and a longer budget resumes it), or another exit code to stop with.
+    Returns (0 or that code, every reading evaluated: its values, tag and scores)."""
     import time
 
     optuna = _optuna()
@@ -246,11 +248,14 @@ def search(study: SearchStudy, store_path: str | Path, run,
         trial = opt.ask()
         reading = {n: d.values[trial.suggest_categorical(n, list(range(len(d.values))))]
                    for n, d in names.items()}  # fmt: skip
+        left = 60 * study.minutes - spent(opt.trials) if study.minutes else None
         t0 = time.perf_counter()
-        code = run([study.spec(reading, w) for w in study.worlds])
+        code = run([study.spec(reading, w) for w in study.worlds], left)
         trial.set_user_attr("seconds", time.perf_counter() - t0)
         if code != 0:
             opt.tell(trial, state=optuna.trial.TrialState.FAIL)
+            if code == timed_out:
+                break
             return code, []
         with Store(store_path, readonly=True) as st:
             probs = score(st, study, reading)
@@ -283,31 +288,40 @@ def best(study: SearchStudy, rows: list[dict]) -> list[dict[str, Any]]:
 
 
 def heldout(study: SearchStudy, store_path: str | Path, picked: list[dict[str, Any]], run,
-            progress=None) -> tuple[int, list[dict[str, Any]]]:  # fmt: skip
+            progress=None, timed_out: int | None = None,
+            ) -> tuple[int, list[dict[str, Any]]]:  # fmt: skip
     """The held-out stage: ``picked`` (:func:`best`) one reading at a time, today's defaults
-    first (the reference of every comparison), then by screening score; none begun once
-    the stage has taken ``study.heldout_minutes`` (0: no limit; a reading begun is
-    finished; the time is counted over every session in the search's state, so a resumed
-    stage keeps its budget). ``run(specs)`` is as for :func:`search`. Returns (0 or
-    ``run``'s code, the readings held out in full, in that order)."""
+    first (the reference of every comparison), then by screening score, within
+    ``study.heldout_minutes`` (0: no limit), counted over every session in the search's
+    state, so a resumed stage keeps its budget. The reading running when the budget is
+    spent is stopped (``study.stopped``; its finished runs are stored, and a longer budget
+    resumes it) and none is begun after it. ``run(specs, seconds)`` and ``timed_out`` are
+    as for :func:`search`. Returns (0 or ``run``'s code, the readings held out in full, in
+    that order)."""
     import time
 
     opt = _state(study, store_path, study.sampler_seed)
     order = [picked[-1], *picked[:-1]]
     held = []
+    study.stopped = None
     for k, reading in enumerate(order):
         key = f"heldout:{study.tag(reading)}"
         record = opt.user_attrs.get(key, {"seconds": 0.0, "complete": False})
-        if (not record["complete"] and study.heldout_minutes
-                and _heldout_spent(opt) >= 60 * study.heldout_minutes):  # fmt: skip
-            break
+        left = None
+        if not record["complete"] and study.heldout_minutes:
+            left = 60 * study.heldout_minutes - _heldout_spent(opt)
+            if left <= 0:
+                break
         if progress is not None:
             progress(k + 1, len(order), study.label(reading))
         t0 = time.perf_counter()
-        code = run(heldout_specs(study, [reading]))
+        code = run(heldout_specs(study, [reading]), left)
         record = {"seconds": float(record["seconds"]) + time.perf_counter() - t0,
                   "complete": record["complete"] or code == 0}  # fmt: skip
         opt.set_user_attr(key, record)
+        if code == timed_out and code is not None:
+            study.stopped = reading
+            break
         if code != 0:
             return code, held
         held.append(reading)
@@ -401,6 +415,9 @@ def write_tables(study: SearchStudy, rows: list[dict], held: list[dict], out: Pa
     if left:
         md += ["", f"Not held out: {len(left)} of the readings picked, the held-out stage "
                f"having taken its {study.heldout_minutes} min (`study.heldout_minutes`): "
-               + "; ".join(study.label(r) for r in left) + "."]  # fmt: skip
+               + "; ".join(study.label(r) + (" (stopped at the budget, its finished runs "
+                                             "stored: a longer budget resumes it)"
+                                             if r == study.stopped else "")
+                           for r in left) + "."]  # fmt: skip
     files.append(write_text(out / "search.md", "\n".join(md) + "\n"))
     return files

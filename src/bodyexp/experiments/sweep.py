@@ -341,6 +341,7 @@ class SweepReport:
     converged: int = 0
     seconds: float = 0.0
     interrupted: bool = False
+    timed_out: bool = False  # stopped at its deadline, the runs in flight abandoned
 
 
 class Executors:
@@ -396,6 +397,10 @@ class Executors:
             self.client = None
 
 
+class _Deadline(Exception):
+    """A sweep's time budget is spent."""
+
+
 class _FirstInterrupt:
     """A SIGINT handler: the first Ctrl-C interrupts; later ones, which would arrive
     while the sweep stops its workers, are ignored so that stopping always completes."""
@@ -411,9 +416,13 @@ class _FirstInterrupt:
 
 def run_sweep(spec: SweepSpec | list[SweepSpec], store: Store, *, workers: int | None = None,
               scheduler: str | None = None, executors: Executors | None = None,
-              progress: bool = True) -> SweepReport:  # fmt: skip
+              progress: bool = True, seconds: float | None = None) -> SweepReport:  # fmt: skip
     """Run what of ``spec`` (one sweep or several) is not in ``store`` yet, storing each
     run as it finishes; a run shared by several sweeps runs once.
+
+    ``seconds``: a time budget; once the sweep has taken it, it stops as after Ctrl-C
+    (``report.timed_out``: the runs in flight are abandoned, every finished run is kept,
+    the same call resumes).
 
     Ctrl-C stops at once (the runs in flight are abandoned) and keeps every finished
     run; so does a crashed worker, whose pool is restarted and the missing runs
@@ -437,6 +446,8 @@ def run_sweep(spec: SweepSpec | list[SweepSpec], store: Store, *, workers: int |
     t0 = time.perf_counter()
     bar = None
     try:
+        if seconds is not None and seconds <= 0:
+            raise _Deadline
         store.claim(f"bodyexp sweep {names}")
         claimed = True
         tasks = list({(s.hash, seed): (s, seed) for sp in specs for s, seed in sp.tasks()}.values())
@@ -465,7 +476,8 @@ def run_sweep(spec: SweepSpec | list[SweepSpec], store: Store, *, workers: int |
             try:
                 futures = {ex.submit(execute, s.to_json(), seed, key[0]): key
                            for key, (s, seed) in todo.items()}  # fmt: skip
-                for fut in cf.as_completed(futures):
+                left = None if seconds is None else seconds - (time.perf_counter() - t0)
+                for fut in cf.as_completed(futures, timeout=left):
                     payload = fut.result()
                     if store.add_run(payload):
                         report.ran += 1
@@ -480,12 +492,17 @@ def run_sweep(spec: SweepSpec | list[SweepSpec], store: Store, *, workers: int |
                 if restarts > MAX_RESTARTS:
                     raise
                 continue
+            except cf.TimeoutError:
+                executors.stop(ex, kill=True)
+                raise _Deadline from None
             except BaseException:
                 executors.stop(ex, kill=True)
                 raise
             executors.stop(ex, kill=False)
     except KeyboardInterrupt:
         report.interrupted = True
+    except _Deadline:
+        report.timed_out = True
     finally:
         handler.hit = True  # from here on, Ctrl-C is ignored until the handler is restored
         if bar is not None:

@@ -19,8 +19,13 @@ from .common import (
     require,
 )
 
+#: The exit code of a sweep stopped at its time budget (as timeout(1)'s).
+TIMED_OUT = 124
 
-def _execute_sweep(spec, args, name: str | None = None) -> int:
+
+def _execute_sweep(spec, args, name: str | None = None, seconds: float | None = None) -> int:
+    """Run (or resume) ``spec`` into --db: 0 when complete, 130 after Ctrl-C, and
+    :data:`TIMED_OUT` when ``seconds`` (a time budget) ran out first."""
     from ...experiments.sweep import Executors, run_sweep
 
     name = name or spec.name
@@ -31,7 +36,8 @@ def _execute_sweep(spec, args, name: str | None = None) -> int:
     try:
         store = open_store(args.db)
         try:
-            report = run_sweep(spec, store, executors=executors, progress=not args.no_progress)
+            report = run_sweep(spec, store, executors=executors, progress=not args.no_progress,
+                               seconds=seconds)  # fmt: skip
         finally:
             store.close()
     finally:
@@ -51,6 +57,10 @@ def _execute_sweep(spec, args, name: str | None = None) -> int:
         print(f"bodyexp: interrupted; {stored} finished runs are kept, run the same "
               "command again to resume", file=sys.stderr)  # fmt: skip
         return 130
+    if report.timed_out:
+        print(f"{name}: stopped at its time budget; {stored} finished runs are kept",
+              file=sys.stderr)  # fmt: skip
+        return TIMED_OUT
     return 0
 
 
@@ -243,8 +253,9 @@ def _search(data: dict, path: Path, args: argparse.Namespace) -> int:
     def say(k: int, n: int, label: str, value: float) -> None:
         print(f"{study.name}: reading {k} of {n}: score {value:.3f} ({label})", file=sys.stderr)
 
-    code, rows = sr.search(study, args.db, lambda specs: _execute_sweep(
-        specs, args, name=f"{study.name} reading"), progress=say)  # fmt: skip
+    code, rows = sr.search(study, args.db, lambda specs, seconds: _execute_sweep(
+        specs, args, name=f"{study.name} reading", seconds=seconds), progress=say,
+        timed_out=TIMED_OUT)  # fmt: skip
     if code != 0:
         return code
     t1 = time.perf_counter()
@@ -253,8 +264,9 @@ def _search(data: dict, path: Path, args: argparse.Namespace) -> int:
     def said(k: int, n: int, label: str) -> None:
         print(f"{study.name}: held out {k} of {n}: {label}", file=sys.stderr)
 
-    code, done = sr.heldout(study, args.db, picked, lambda specs: _execute_sweep(
-        specs, args, name=f"{study.name} held out"), progress=said)  # fmt: skip
+    code, done = sr.heldout(study, args.db, picked, lambda specs, seconds: _execute_sweep(
+        specs, args, name=f"{study.name} held out", seconds=seconds), progress=said,
+        timed_out=TIMED_OUT)  # fmt: skip
     if code != 0:
         return code
     store = open_store(args.db, readonly=True)
