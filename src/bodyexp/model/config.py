@@ -7,6 +7,7 @@ Every field documents its unit and its source: **P** = stated by the paper,
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import itertools
 import json
@@ -520,6 +521,7 @@ SECTIONS: dict[str, type] = {f.name: f.default_factory for f in fields(Settings)
 _DEFAULTS = Settings()
 
 
+@functools.cache
 def _field_types(cls: type) -> dict[str, type]:
     hints = typing.get_type_hints(cls)
     return {f.name: hints[f.name] for f in fields(cls)}
