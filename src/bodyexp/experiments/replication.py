@@ -10,6 +10,7 @@ setting of the test.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -48,6 +49,11 @@ class PointRuns:
     def runs(self) -> int:
         return len(self.converged)
 
+    @functools.cached_property
+    def lists(self) -> tuple[list[bool], list[float], list[float]]:
+        """The three arrays as Python lists (a 4-run experiment reads a few of each)."""
+        return self.converged.tolist(), self.trials.tolist(), self.steps.tolist()
+
 
 def point_probability(runs: int, converged: int, need: int = 3, draw: int = DRAW) -> float:
     """P(at least ``need`` of ``draw`` runs drawn without replacement from ``runs``, of
@@ -83,13 +89,23 @@ def experiment(points: list[PointRuns], rng: np.random.Generator, need: int = 3,
     """One experiment of ``draw`` runs per point: the points as the paper would draw them."""
     out = []
     for p in points:
-        pick = rng.choice(p.runs, size=draw, replace=False)
-        conv = p.converged[pick]
-        k = int(conv.sum())
-        trials = float(p.trials[pick][conv].mean()) if k else None
-        steps = float(p.steps[pick][conv].mean()) if k else None
-        out.append(Point(p.case, p.case, p.width, draw, k, trials, steps, None, None, k >= need))
+        conv, trials, steps = p.lists
+        pick = [i for i in rng.choice(p.runs, size=draw, replace=False).tolist() if conv[i]]
+        k = len(pick)
+        out.append(Point(p.case, p.case, p.width, draw, k, _mean(trials, pick),
+                         _mean(steps, pick), None, None, k >= need))  # fmt: skip
     return out
+
+
+def _mean(values: list[float], pick: list[int]) -> float | None:
+    """The mean of ``values`` at ``pick`` (None if empty), summed in order as NumPy's mean
+    of fewer than 8 numbers is: the same float."""
+    if not pick:
+        return None
+    total = 0.0
+    for i in pick:
+        total += values[i]
+    return total / len(pick)
 
 
 def _holds(fn, pts: list[Point] | None) -> bool | None:
