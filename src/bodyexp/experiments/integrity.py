@@ -10,6 +10,7 @@ table, the row and the column: never a traceback, never a wrong value shown as r
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import math
@@ -96,6 +97,13 @@ def _no_constant(name: str):
     raise ValueError(name)
 
 
+@functools.lru_cache(maxsize=4096)
+def _settings_of(settings_text: str):
+    """The settings a stored text holds, checked (SettingsError if not): the runs of a
+    point share one text, which is checked once."""
+    return from_dict(json.loads(settings_text), world=False)
+
+
 def run_row(row: dict[str, Any], settings_text: Any) -> tuple[dict[str, Any], dict[str, Any]]:
     """A row of the runs table (columns by name) and its settings, checked; returns them
     with ``outcomes`` and ``request_types`` parsed."""
@@ -121,7 +129,11 @@ def run_row(row: dict[str, Any], settings_text: Any) -> tuple[dict[str, Any], di
     integer(t, r, "robots", row["robots"], 2, MAX_ROBOTS)
     settings = json_value(t, r, "settings", settings_text)
     try:
-        s = from_dict(settings, world=False)
+        s = (
+            _settings_of(settings_text)
+            if isinstance(settings, dict)
+            else from_dict(settings, world=False)
+        )
     except SettingsError as e:
         raise BadValue(f"{where(t, r, 'settings')}: {e}") from None
     for column, value in (("world", s.world.name), ("width", s.world.width),

@@ -485,22 +485,25 @@ class Settings:
                      self.robot.diameter, self.robot.turn_step)  # fmt: skip
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
-        return dataclasses.asdict(self)
+        # every setting is a bool, int, float or str (immutable): no deep copy is needed
+        return {f.name: {g.name: getattr(section, g.name) for g in fields(section)}
+                for f in fields(self) for section in (getattr(self, f.name),)}  # fmt: skip
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
 
-    @property
+    @functools.cached_property
     def hash(self) -> str:
         """A stable 16-hex-digit hash of every setting and of the scenario's text (but
-        those of ``ANALYSIS_ONLY``, and those of ``ADDED_LATER`` at their defaults)."""
+        those of ``ANALYSIS_ONLY``, and those of ``ADDED_LATER`` at their defaults);
+        computed once per value (its scenario is read once per process)."""
         from .world.scenario import digest
 
         d = self.to_dict()
         for key in ANALYSIS_ONLY:
             section, _, name = key.partition(".")
             del d[section][name]
-        default = _DEFAULTS.to_dict()
+        default = _defaults_dict()
         for key in ADDED_LATER:
             section, _, name = key.partition(".")
             for k in [name] if name else list(d[section]):
@@ -519,6 +522,11 @@ class Settings:
 SECTIONS: dict[str, type] = {f.name: f.default_factory for f in fields(Settings)}  # type: ignore[misc]
 #: The defaults, for the settings hash.
 _DEFAULTS = Settings()
+
+
+@functools.cache
+def _defaults_dict() -> dict[str, dict[str, Any]]:
+    return _DEFAULTS.to_dict()
 
 
 @functools.cache
