@@ -70,7 +70,8 @@ INT_BAD = [-1, "maybe", 1.5, 2**62 * 3 // 2, float("inf")]
 MUTATIONS = {
     "runs": {
         "settings_hash": ["zz", "ABCDEF0123456789", *TEXT_BAD],
-        "seed": INT_BAD,
+        # a seed may be any integer in [0, 2**63): the large one of INT_BAD is a seed
+        "seed": [v for v in INT_BAD if v != 2**62 * 3 // 2] + [2.0**63],
         "settings": [
             "{",
             "[]",

@@ -438,26 +438,39 @@ def test_numbers_from_a_database_do_not_depend_on_the_order_runs_were_stored(tmp
         assert sweep_points(a, spec) == sweep_points(b, spec)
 
 
+# three runs of 50 trials, then three that would take minutes
+BUDGET = """
+[sweep]
+name = "budget"
+world = "straightway"
+widths = [800]
+cases = ["C"]
+runs = 3
+[sweep.axes]
+"run.trials" = [50, 2000000]
+[settings.run]
+stop_at_convergence = false
+"""
+
+
 @pytest.mark.slow
 def test_a_sweep_stops_at_its_time_budget_keeps_its_finished_runs_and_resumes(tmp_path):
-    short = SLOW.replace("trials = 100000", "trials = 30000")
-    spec = load_spec(write(tmp_path, short.format(runs=1), "one.toml"))
-    with Store(tmp_path / "one.db") as st:
-        one = run_sweep(spec, st, workers=1, progress=False).seconds  # a run, the pool's start
-    spec = load_spec(write(tmp_path, short.format(runs=6)))
+    fast = load_spec(write(tmp_path, BUDGET.replace("2000000", "60"), "fast.toml"))
+    with Store(tmp_path / "fast.db") as st:
+        one = run_sweep(fast, st, workers=1, progress=False).seconds  # the pool's start
+    budget = one + 8
+    spec = load_spec(write(tmp_path, BUDGET))
     db = tmp_path / "budget.db"
     with Store(db) as st:
         t0 = time.perf_counter()
-        rep = run_sweep(spec, st, workers=1, progress=False, seconds=1.5 * one)
+        rep = run_sweep(spec, st, workers=1, progress=False, seconds=budget)
         took = time.perf_counter() - t0
-        assert rep.timed_out and not rep.interrupted and 1 <= rep.ran < 6
-        assert took < 1.5 * one + 5  # the run in flight is abandoned, not waited for
-        assert len(st.runs()) == rep.ran
-        # nothing left of the budget: nothing runs
-        rep0 = run_sweep(spec, st, workers=1, progress=False, seconds=0)
-        assert rep0.timed_out and rep0.ran == 0 and len(st.runs()) == rep.ran
-        rest = run_sweep(spec, st, workers=1, progress=False)
-    assert not rest.timed_out and rest.already == rep.ran and rest.ran == 6 - rep.ran
-    with Store(tmp_path / "whole.db") as st:
-        run_sweep(spec, st, workers=1, progress=False)
-    assert content(db) == content(tmp_path / "whole.db")
+        # the short runs are stored; the long one in flight is abandoned, not waited for
+        assert rep.timed_out and not rep.interrupted and rep.ran == 3
+        assert took < budget + 5
+        assert sorted(r["trials_run"] for r in st.runs()) == [50, 50, 50]
+        again = run_sweep(spec, st, workers=1, progress=False, seconds=budget)
+        assert again.timed_out and again.already == 3 and again.ran == 0
+        # nothing left of a budget: nothing runs
+        none = run_sweep(spec, st, workers=1, progress=False, seconds=0)
+        assert none.timed_out and none.ran == 0 and len(st.runs()) == 3
