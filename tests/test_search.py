@@ -216,18 +216,24 @@ def test_an_entry_whose_first_value_is_not_the_default_is_refused(entry, message
     assert message in str(e.value)
 
 
-def test_the_held_out_stage_runs_the_defaults_first_and_begins_nothing_after_its_budget(
-        tmp_path):  # fmt: skip
-    pytest.importorskip("optuna")
+def _two_minute_heldout(tmp_path):
+    """A search with a 2-minute held-out budget: (study, db, two readings, all picked)."""
     import tomllib
-
-    from bodyexp.experiments.search import _state, heldout, heldout_seconds
 
     study = parse_search(tomllib.loads(TINY.replace("best = 1", "best = 2\nheldout_minutes = 2")))
     db = tmp_path / "r.db"
     others = [{"lifetime_a": 2, "fig8_steps": "first-goal"},
               {"lifetime_a": 2, "fig8_steps": "streak-mean"}]  # fmt: skip
     picked = [*others, study.default]
+    return study, db, others, picked
+
+
+def test_the_held_out_stage_runs_the_defaults_first_and_begins_nothing_after_its_budget(
+        tmp_path):  # fmt: skip
+    pytest.importorskip("optuna")
+    from bodyexp.experiments.search import _state, heldout, heldout_seconds
+
+    study, db, others, picked = _two_minute_heldout(tmp_path)
     ran = []
 
     def run(specs, seconds):
@@ -261,15 +267,9 @@ def test_the_held_out_stage_runs_the_defaults_first_and_begins_nothing_after_its
 def test_the_held_out_reading_running_when_the_budget_is_spent_is_stopped_and_named(
         tmp_path):  # fmt: skip
     pytest.importorskip("optuna")
-    import tomllib
-
     from bodyexp.experiments.search import _state, heldout, write_tables
 
-    study = parse_search(tomllib.loads(TINY.replace("best = 1", "best = 2\nheldout_minutes = 2")))
-    db = tmp_path / "r.db"
-    others = [{"lifetime_a": 2, "fig8_steps": "first-goal"},
-              {"lifetime_a": 2, "fig8_steps": "streak-mean"}]  # fmt: skip
-    picked = [*others, study.default]
+    study, db, others, picked = _two_minute_heldout(tmp_path)
     opt = _state(study, db, 0)
     opt.set_user_attr(f"heldout:{study.tag(study.default)}", {"seconds": 100.0, "complete": True})
     budgets = []
