@@ -71,6 +71,7 @@ def test_a_collision_is_bodyexps_own_test(monkeypatch):
         assert (gap >= s.robot.diameter).all()
 
 
+@pytest.mark.slow
 def test_a_baseline_run_stored_and_read_back_equals_the_one_computed(tmp_path, capsys):
     db = tmp_path / "o.db"
     args = ["baseline", "orca", "--scenario", "doorway", "--runs", "2", "--db", str(db),

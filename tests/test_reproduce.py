@@ -16,6 +16,7 @@ trials = 300
 """
 
 
+@pytest.mark.slow
 def test_reproduce_writes_figures_and_tables(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     f = tmp_path / "tiny.toml"
@@ -35,6 +36,7 @@ def test_reproduce_writes_figures_and_tables(tmp_path, capsys):
     assert "| series | width (mm)" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_reproduce_with_16_runs_adds_intervals(tmp_path):
     pytest.importorskip("matplotlib")
     f = tmp_path / "tiny.toml"
@@ -55,6 +57,7 @@ def test_unknown_experiment_is_refused(capsys):
     assert "sensitivity, sim1, sim1-d, sim2" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_export_parquet_and_csv(tmp_path):
     pq = pytest.importorskip("pyarrow.parquet")
     f = tmp_path / "tiny.toml"

@@ -73,6 +73,7 @@ def _in_new_process(trials: int, disable_jit: bool) -> str:
     return out.stdout.strip().splitlines()[-1]
 
 
+@pytest.mark.slow
 def test_bit_identical_in_a_new_process():
     assert _in_new_process(300, False) == fingerprint(run(GOLDEN, SEED))
 

@@ -316,6 +316,7 @@ def test_a_screening_reading_stopped_at_the_budget_is_not_counted(tmp_path):
     assert [t.state for t in opt.trials] == [optuna.trial.TrialState.FAIL]
 
 
+@pytest.mark.slow
 def test_a_sweep_of_the_command_line_stopped_at_its_budget_exits_with_124(tmp_path, capsys):
     import argparse
 

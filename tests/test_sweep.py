@@ -148,6 +148,7 @@ def test_one_and_two_workers_give_identical_databases_and_resume_runs_nothing(tm
         assert len(st.runs()) == 8
 
 
+@pytest.mark.slow
 def test_runs_of_another_version_are_not_mixed_in(tmp_path, capsys):
     from bodyexp.interfaces.cli import main
 
@@ -393,6 +394,7 @@ def test_corrupt_or_foreign_databases_are_refused_untouched(tmp_path, capsys):
         Store(good)
 
 
+@pytest.mark.slow
 def test_sweep_axes_over_scenarios_and_numbers_of_robots(tmp_path):
     f = write(tmp_path, '[sweep]\nname = "beyond"\nworld = ["straightway", "circle-6"]\n'
                         'robots = [2, 3]\ncases = ["A"]\nruns = 1\ntrials = 20\n')  # fmt: skip
