@@ -129,11 +129,7 @@ def run_row(row: dict[str, Any], settings_text: Any) -> tuple[dict[str, Any], di
     integer(t, r, "robots", row["robots"], 2, MAX_ROBOTS)
     settings = json_value(t, r, "settings", settings_text)
     try:
-        s = (
-            _settings_of(settings_text)
-            if isinstance(settings, dict)
-            else from_dict(settings, world=False)
-        )
+        s = _settings_of(settings_text)  # the text is valid JSON (checked above)
     except SettingsError as e:
         raise BadValue(f"{where(t, r, 'settings')}: {e}") from None
     for column, value in (("world", s.world.name), ("width", s.world.width),

@@ -319,7 +319,7 @@ def heldout(study: SearchStudy, store_path: str | Path, picked: list[dict[str, A
         record = {"seconds": float(record["seconds"]) + time.perf_counter() - t0,
                   "complete": record["complete"] or code == 0}  # fmt: skip
         opt.set_user_attr(key, record)
-        if code == timed_out and code is not None:
+        if code == timed_out:
             study.stopped = reading
             break
         if code != 0:
