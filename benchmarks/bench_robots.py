@@ -45,12 +45,20 @@ def load_package(folder: Path, name: str = "_bodyexp_before"):
     return module
 
 
-def rates(run_fn, settings, seed: int = 0) -> tuple[float, float, float]:
+#: Decisions weigh this many steps in the work rate (a decision's cost in steps, measured
+#: on the paper's run), which compares kernels whose runs take different paths.
+DECISION_WEIGHT = 7.7
+
+
+def rates(run_fn, settings, seed: int = 0) -> tuple[float, float, float, float]:
+    """Steps per second, decisions per second, seconds per robot-step and the work rate
+    (steps + DECISION_WEIGHT decisions per second) of one run."""
     result = run_fn(settings, seed)
     sm = result.summary()
     robots = sm.get("robots", 2)
     return (sm["env_steps"] / result.seconds, sm["decisions"] / result.seconds,
-            result.seconds / (sm["env_steps"] * robots))  # fmt: skip
+            result.seconds / (sm["env_steps"] * robots),
+            (sm["env_steps"] + DECISION_WEIGHT * sm["decisions"]) / result.seconds)  # fmt: skip
 
 
 def pair(now, before, k: int):
@@ -83,7 +91,7 @@ def main() -> int:
             a, b = pair(lambda: rates(run, s_new), lambda: rates(old_run, s_old), k)
             new.append(a)
             before.append(b)
-        for k, what in ((0, "steps/s"), (1, "decisions/s")):
+        for k, what in ((0, "steps/s"), (1, "decisions/s"), (3, "work rate")):
             a = statistics.median(r[k] for r in new)
             b = statistics.median(r[k] for r in before)
             # each pair ran back to back: the median of their ratios is the least noisy
@@ -95,7 +103,12 @@ def main() -> int:
     circle = {"world.name": "circle-6", **base, "run.trials": max(1000, args.trials // 10)}
     if args.before is not None:
         s_new = Settings().replace(**{**circle, "world.robots": 8})
-        s_old = old.Settings().replace(**{**circle, "world.robots": 8})
+        try:
+            s_old = old.Settings().replace(**{**circle, "world.robots": 8})
+        except Exception as e:  # a version before N robots refuses the setting
+            print(f"circle, N = 8: not compared (the earlier version: {e})")
+            args.before = None
+    if args.before is not None:
         rates(run, s_new.replace(**{"run.trials": 5}))
         rates(old_run, s_old.replace(**{"run.trials": 5}))
         pairs = [pair(lambda: rates(run, s_new)[0], lambda: rates(old_run, s_old)[0], k)

@@ -7,7 +7,7 @@ from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
 from bodyexp.model.loop.layout import HEAD, SIGNAL, SPEED, TARGET, boundary_table, state_shape
-from bodyexp.model.loop.sensing import decode, encode, sector
+from bodyexp.model.loop.sensing import decode, encode, sector, sector_from
 from conftest import settings
 
 
@@ -63,6 +63,28 @@ def test_sector_boundaries_and_orientation():
     # two sectors: left half-plane 0, right 1; on the boundary line, ahead is 0, behind 1
     assert sec(0, 1, 2, centred=False) == 0 and sec(0, -1, 2, centred=False) == 1
     assert sec(1, 0, 2, centred=False) == 0 and sec(-1, 0, 2, centred=False) == 1
+
+
+@hsettings(deadline=None)
+@given(
+    dx=st.floats(-2, 2) | st.sampled_from([0.0, 1.0, -1.0, 1e-17, 0.5]),
+    dy=st.floats(-2, 2) | st.sampled_from([0.0, 1.0, -1.0, 1e-17, 0.5]),
+    heading=st.integers(0, 7),
+    n=st.sampled_from([1, 2, 3, 4, 6, 8, 12]),
+    centred=st.booleans(),
+)
+def test_the_guessed_sector_is_only_a_hint(dx, dy, heading, n, centred):
+    """The sector found testing a guessed one first is the sector, whatever the guess:
+    on boundaries, within rounding of them, and for the zero vector too."""
+    table = boundary_table(n, centred, 8)
+    want = sector(dx, 0.0, dy, 0.0, heading, table, 0, n)
+    for guess in range(n):
+        assert sector_from(dx, 0.0, dy, 0.0, heading, table, 0, n, guess) == want
+    # a difference of two points that rounds onto a diagonal
+    for q, s in ((0.0, 1e-17), (1e-17, 0.0)):
+        want = sector(1.0, q, 1.0, s, heading, table, 0, n)
+        assert [sector_from(1.0, q, 1.0, s, heading, table, 0, n, g) for g in range(n)] == \
+            [want] * n  # fmt: skip
 
 
 def test_diagonal_headings_put_axis_aligned_directions_on_boundaries():

@@ -33,6 +33,9 @@ from .layout import (
     FASTER,
     GOAL,
     GOAL_TOL,
+    GUESS_GOAL,
+    GUESS_OTHER,
+    GUESS_WALL,
     HEAD,
     HEARD,
     HEARD_ACCEPTED,
@@ -147,6 +150,9 @@ def reset(rf, ri, segments, starts, goals, head0, p):
         ri[i, LAST_MOVE] = -1
         ri[i, SPOKEN] = 0
         ri[i, HEARD] = HEARD_NONE
+        ri[i, GUESS_OTHER] = 0
+        ri[i, GUESS_GOAL] = 0
+        ri[i, GUESS_WALL] = 0
         for j in range(int(p[N_ROBOTS])):
             ri[i, ANSWERED + j] = -1
     for i in range(int(p[N_ROBOTS])):  # with every robot in place: whom each perceives

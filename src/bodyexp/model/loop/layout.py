@@ -90,9 +90,12 @@ N_RF = 9
 #: a block of one column per possible sender j: the count of j's request this robot last
 #: answered (-1 none; ``case.request_answer = once``). HEARD: the answer to the robot's
 #: latest request (HEARD_NONE, HEARD_ACCEPTED, HEARD_REFUSED), kept in every scheme and
-#: perceived where the scheme says so.
+#: perceived where the scheme says so. GUESS_OTHER, GUESS_GOAL, GUESS_WALL: the sectors
+#: the robot last perceived the other robot, its goal and the wall in, tested first at
+#: its next observation (a hint for speed: the sector perceived does not depend on it).
 HEAD, ACTIVE, SIGNAL, SIG_AGE, DSTATE, ACTION, TARGET, PERCEIVED, SEEN, SENDER = range(10)
-ACCEL, LAST_MOVE, SPOKEN, HEARD, ANSWERED = 10, 11, 12, 13, 14
+ACCEL, LAST_MOVE, SPOKEN, HEARD = 10, 11, 12, 13
+GUESS_OTHER, GUESS_GOAL, GUESS_WALL, ANSWERED = 14, 15, 16, 17
 N_RI = ANSWERED + MAX_ROBOTS
 
 # --- learner rows (one per robot; the SMDP transition in progress) ---------------

@@ -25,6 +25,9 @@ from .layout import (
     B_WALL,
     DIR_STRIDE,
     FAST,
+    GUESS_GOAL,
+    GUESS_OTHER,
+    GUESS_WALL,
     HEAD,
     HEARD,
     MESSAGE,
@@ -94,6 +97,25 @@ def sector(p, q, r, s, h, table, base, n):
             return k
         prev = nxt
     return 0
+
+
+@jit_inline
+def sector_from(p, q, r, s, h, table, base, n, guess):
+    """:func:`sector`, testing sector ``guess`` (0..n-1) first: the vector is in it when
+    it is on the left of its first boundary and on the right of the next, both decided by
+    the float filter (with n > 2 sectors each is narrower than 180 degrees, so these two
+    tests alone place it). Otherwise the whole :func:`sector`; the result never depends
+    on the guess."""
+    if n > 2:
+        wx = p - q
+        wy = r - s
+        bound = FILTER * (abs(wx) + abs(wy))
+        j = base + (h * n + guess) * DIR_STRIDE
+        if table[j] * wy - table[j + 1] * wx > bound:
+            j = j + DIR_STRIDE if guess + 1 < n else base + h * n * DIR_STRIDE
+            if table[j] * wy - table[j + 1] * wx < -bound:
+                return guess
+    return sector(p, q, r, s, h, table, base, n)
 
 
 @jit
@@ -348,13 +370,18 @@ def observe(i, rf, ri, goals, p):
     ox = rf[j, X] - x
     oy = rf[j, Y] - y
     size = 1 if ox * ox + oy * oy < p[NEAR] * p[NEAR] else 0
-    other = sector(rf[j, X], x, rf[j, Y], y, h, p, int(p[B_OTHER]), int(p[N_OTHER]))
-    goal = sector(goals[i, 0], x, goals[i, 1], y, h, p, int(p[B_GOAL]), int(p[N_GOAL]))
+    other = sector_from(rf[j, X], x, rf[j, Y], y, h, p, int(p[B_OTHER]), int(p[N_OTHER]),
+                        ri[i, GUESS_OTHER])  # fmt: skip
+    ri[i, GUESS_OTHER] = other
+    goal = sector_from(goals[i, 0], x, goals[i, 1], y, h, p, int(p[B_GOAL]), int(p[N_GOAL]),
+                       ri[i, GUESS_GOAL])  # fmt: skip
+    ri[i, GUESS_GOAL] = goal
     n_w = int(p[N_WALL])
     wall = n_w
     if rf[i, WALL_D] <= p[WALL_RANGE]:
-        wall = sector(rf[i, WALL_P], rf[i, WALL_Q], rf[i, WALL_R], rf[i, WALL_S], h, p,
-                      int(p[B_WALL]), n_w)  # fmt: skip
+        wall = sector_from(rf[i, WALL_P], rf[i, WALL_Q], rf[i, WALL_R], rf[i, WALL_S], h, p,
+                           int(p[B_WALL]), n_w, ri[i, GUESS_WALL])  # fmt: skip
+        ri[i, GUESS_WALL] = wall
     comm = 0
     n_c = int(p[N_COMM])
     if n_c > 1:
