@@ -46,8 +46,11 @@ def installed(tmp_path_factory):
     missing = [f for f in _data_files() if f not in names]
     assert not missing, f"the wheel lacks {missing}"
     venv = base / "venv"
-    _run([sys.executable, "-m", "venv", str(venv)])
-    _run([str(venv / "bin" / "python"), "-m", "pip", "install", "-q", f"{wheel}[report,env]"])
+    # as a user's shell runs them: none of this process's Python, numba or bodyexp settings
+    clean = _env(Path.home(), Path(sys.executable).parent)
+    _run([sys.executable, "-m", "venv", str(venv)], env=clean)
+    _run([str(venv / "bin" / "python"), "-m", "pip", "install", "-q", f"{wheel}[report,env]"],
+         env=clean)  # fmt: skip
     home, work = base / "home", base / "work"
     home.mkdir()
     work.mkdir()

@@ -78,6 +78,25 @@ def test_bit_identical_in_a_new_process():
     assert _in_new_process(300, False) == fingerprint(run(GOLDEN, SEED))
 
 
+LOADS = """
+from bodyexp import Settings, run
+from bodyexp.model.loop.kernel import _LOOPS
+run(Settings().replace(**{"run.trials": 5}), 0)
+stats = _LOOPS[2].stats
+print(sum(stats.cache_hits.values()), sum(stats.cache_misses.values()))
+"""
+
+
+def test_a_new_process_loads_the_trial_loop_from_the_cache_without_compiling():
+    """Once compiled, the loop is loaded by every later process (none compiles it again,
+    none adds an entry to the cache)."""
+    run(settings(**{"run.trials": 5}), 0)  # compiled (and cached) by now
+    out = subprocess.run([sys.executable, "-c", LOADS], capture_output=True, text=True,
+                         check=True)  # fmt: skip
+    hits, misses = map(int, out.stdout.split())
+    assert (hits, misses) == (1, 0)
+
+
 def test_bit_identical_as_plain_python():
     """NUMBA_DISABLE_JIT=1 runs the very same functions as Python: same bits."""
     short = GOLDEN.replace(**{"run.trials": 40})

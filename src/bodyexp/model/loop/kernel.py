@@ -8,6 +8,8 @@ with actions from outside.
 
 from __future__ import annotations
 
+import types
+
 import numpy as np
 
 from ..jit import announce_compile, compiled, jit, jit_inline, unmanaged
@@ -461,7 +463,6 @@ def _trial_loop(robots: int):
         rec_i[R_STEPS] = t
         return t
 
-    @jit
     def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, req_types,
                    rec_i, rec_f, first, count, traj_trial, traj, empty, rf, ri, li, lf, reward,
                    event, tmp, w):  # fmt: skip
@@ -481,8 +482,8 @@ def _trial_loop(robots: int):
         stop = p[STOP_AT_CONV] > 0.5
         for k in range(first, first + count):
             tr = traj if k == traj_trial else empty
-            play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i[k],
-                       rec_f[k], tr, req_types, rf, ri, li, lf, reward, event, tmp, w)  # fmt: skip
+            _play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i[k],  # noqa: F821 (a global of its own, below)
+                        rec_f[k], tr, req_types, rf, ri, li, lf, reward, event, tmp, w)  # fmt: skip
             if rec_i[k, R_OUTCOME] == GOAL:
                 conv[0] += 1
             else:
@@ -493,7 +494,14 @@ def _trial_loop(robots: int):
                     return k + 1 - first
         return count
 
-    return run_trials
+    # numba keys a cached function by the values it closes over, and a compiled function
+    # pickles differently in every process: run_trials reads play_trial as a global of its
+    # own instead, under a name of its own for each number of robots
+    fn = types.FunctionType(run_trials.__code__, {**globals(), "_play_trial": play_trial},
+                            f"run_trials_{robots or 'n'}")  # fmt: skip
+    fn.__qualname__ = f"{run_trials.__qualname__}_{robots or 'n'}"
+    fn.__doc__ = run_trials.__doc__
+    return jit(fn)
 
 
 _LOOPS = {2: _trial_loop(2), 0: _trial_loop(0)}
@@ -515,7 +523,7 @@ def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, re
     fresh = not getattr(loop, "signatures", True)  # the first call in this process
     if fresh:
         announce_compile(key, "the trial loop" + ("" if two else " for more than two robots"),
-                         30 if two else 25)  # fmt: skip
+                         70 if two else 55)  # fmt: skip
     n = int(p[N_ROBOTS])
     work = trial_arrays(n, int(p[N_ACTIONS]))
     played = loop(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, req_types,
