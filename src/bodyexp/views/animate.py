@@ -129,11 +129,19 @@ def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = 
     if frames[-1] != n - 1:
         frames.append(n - 1)
     fig, draw = figure(rep, note)
-    anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
     writer = (
         animation.PillowWriter(fps=fps) if out.suffix == ".gif" else animation.FFMpegWriter(fps=fps)
     )
+
+    def save(tmp: Path) -> None:
+        # each frame drawn once, by the writer's grab (an animation object would draw it
+        # a second time for a screen there is none of)
+        with writer.saving(fig, str(tmp), dpi):
+            for t in frames:
+                draw(t)
+                writer.grab_frame()
+
     try:
-        return write_whole(out, lambda tmp: anim.save(tmp, writer=writer, dpi=dpi))
+        return write_whole(out, save)
     finally:
         plt.close(fig)
