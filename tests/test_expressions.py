@@ -1,6 +1,8 @@
 """The scenario expression language from files of anyone: every expression is a finite
 number or a clean refusal, in bounded time."""
 
+import contextlib
+import gc
 import math
 import time
 
@@ -13,20 +15,36 @@ from bodyexp.model.world.scenario import MAX_DEPTH, MAX_EXPRESSION, MAX_VALUE, e
 
 NAMES = {"width": 1500.0, "length": 3000.0, "offset": 500.0, "robots": 2.0, "k": 1.0,
          "count": 4.0, "diameter": 300.0, "radius": 150.0, "pi": math.pi}  # fmt: skip
-#: Seconds of this process's CPU one evaluation may take, parse included, on a slow
-#: machine (CPU time: other processes on a loaded machine do not count against it).
+#: Seconds of CPU one evaluation may take, parse included, on a slow machine: the CPU of
+#: the thread that evaluates, with the garbage collector paused (as timeit does), so that
+#: neither other processes, nor other threads of this one, nor collecting what earlier
+#: tests left count against it.
 BOUND = 0.5
 
 
-def _check(expr: str) -> None:
-    t0 = time.process_time()
+@contextlib.contextmanager
+def _cpu_within(seconds: float, what: str):
+    """Assert that the block takes less than ``seconds`` of this thread's CPU."""
+    was = gc.isenabled()
+    gc.disable()
+    t0 = time.thread_time()
     try:
-        value = evaluate(expr, NAMES, "walls[0].segment[1]")
-    except SettingsError as e:
-        assert str(e).startswith("walls[0].segment[1] = "), str(e)
-    else:
-        assert isinstance(value, float) and math.isfinite(value) and abs(value) <= MAX_VALUE
-    assert time.process_time() - t0 < BOUND, expr
+        yield
+    finally:
+        spent = time.thread_time() - t0
+        if was:
+            gc.enable()
+    assert spent < seconds, (what, spent)
+
+
+def _check(expr: str) -> None:
+    with _cpu_within(BOUND, expr):
+        try:
+            value = evaluate(expr, NAMES, "walls[0].segment[1]")
+        except SettingsError as e:
+            assert str(e).startswith("walls[0].segment[1] = "), str(e)
+        else:
+            assert isinstance(value, float) and math.isfinite(value) and abs(value) <= MAX_VALUE
 
 
 numbers = st.one_of(
@@ -100,10 +118,8 @@ def test_any_text_is_a_number_or_a_clean_refusal(expr):
 def test_hostile_expressions_are_refused_naming_why(expr, reason):
     import re
 
-    t0 = time.process_time()
-    with pytest.raises(SettingsError, match=reason) as e:
+    with _cpu_within(BOUND, expr), pytest.raises(SettingsError, match=reason) as e:
         evaluate(expr, NAMES, "walls[0].segment[1]")
-    assert time.process_time() - t0 < BOUND
     assert str(e.value).startswith("walls[0].segment[1] = ")
     assert re.search(reason, str(e.value))
 
@@ -129,8 +145,7 @@ def test_a_scenario_file_with_a_hostile_expression_is_exit_2_naming_file_and_key
     f.write_text('[scenario]\nsize = [3000, "round(1, -10**9)"]\n[[robots]]\n'
                  'start = [500, 100]\ngoal = [2500, 100]\n[[robots]]\nstart = [2500, 100]\n'
                  'goal = [500, 100]\n')  # fmt: skip
-    t0 = time.process_time()
-    assert main(["run", "--scenario", str(f), "--trials", "5"]) == 2
-    assert time.process_time() - t0 < 5
+    with _cpu_within(5, "the run"):
+        assert main(["run", "--scenario", str(f), "--trials", "5"]) == 2
     err = capsys.readouterr().err
     assert f"scenario {f}: scenario.size[1]" in err and "round's digits" in err
