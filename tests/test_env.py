@@ -182,6 +182,17 @@ def test_render_rgb_array():
     assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
     assert frame.std() > 0
     assert parallel_env().render() is None
+    # each frame is the whole figure as a draw of all of it gives (the robots moved, a
+    # request drawn, the step in the text)
+    import io
+
+    for actions in ({"robot_0": 1, "robot_1": 6}, {"robot_0": 0, "robot_1": 0}):
+        env.step(actions)
+        frame = env.render()
+        buf = io.BytesIO()
+        env._fig.savefig(buf, format="rgba", dpi=env._fig.dpi)
+        whole = np.frombuffer(buf.getvalue(), np.uint8).reshape(*frame.shape[:2], 4)
+        assert (frame == whole[..., :3]).all()
 
 
 @pytest.mark.slow

@@ -89,6 +89,72 @@ def test_animate_refuses_bad_input_and_leaves_nothing(db, tmp_path, capsys):
     assert list(tmp_path.iterdir()) == []
 
 
+def _whole_draw(fig) -> np.ndarray:
+    """The figure drawn whole, as an animation writer grabs it (savefig to raw RGBA)."""
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="rgba", dpi=fig.dpi)
+    w, h = fig.canvas.get_width_height()
+    return np.frombuffer(buf.getvalue(), np.uint8).reshape(h, w, 4)
+
+
+# two robots and N, requests with every answer, a note under the title, solid walls
+@pytest.mark.parametrize(("changes", "seed", "trial"), [
+    ({"case.name": "A", "world.width": 1000}, 1, 611),  # both arrive
+    ({"case.name": "D", "world.width": 900}, 3, 500),
+    ({"case.name": "A", "world.name": "circle-6"}, 1, 40),
+    ({"case.name": "B", "world.name": "doorway"}, 1, 5),
+])  # fmt: skip
+def test_a_frame_over_its_drawn_once_background_equals_the_whole_figure(changes, seed, trial):
+    import matplotlib.pyplot as plt
+
+    from bodyexp import Settings
+    from bodyexp.views.animate import figure, requests_at
+
+    rep = replay(Settings().replace(**changes), seed, trial)
+    fig, draw = figure(rep, note="run 1 (a note under the title)")
+    answers = set()
+    try:
+        for t in range(rep.steps + 1):
+            answers |= {r.accepted for r in requests_at(rep.trajectory, t)}
+        for t in [*range(0, rep.steps + 1, 5), rep.steps, 0]:  # and back to the start
+            fast = np.array(draw(t).frame_rgba())
+            assert (fast == _whole_draw(fig)).all(), t
+        assert answers == ({None, True, False} if changes["case.name"] in "AD" else set())
+        fig.set_dpi(60)  # a new size: a new background
+        assert (np.array(draw(1).frame_rgba()) == _whole_draw(fig)).all()
+    finally:
+        plt.close(fig)
+
+
+@pytest.mark.parametrize("scenario", ["straightway", "circle-6"])
+def test_what_reaches_past_the_map_is_drawn_as_in_the_whole_figure(scenario):
+    import matplotlib.pyplot as plt
+
+    from bodyexp import Settings
+    from bodyexp.views.draw import RequestView, RobotView, Scene, figure_size, leave_room
+
+    s = Settings().replace(**{"world.name": scenario})
+    world = s.build_world()
+    fig, ax = plt.subplots(figsize=figure_size(world))
+    try:
+        leave_room(fig)
+        scene = Scene(ax, world, s, title="a title")
+        w, h = world.size
+        # long headings out of the map's right edge at the legend's height, and requests'
+        # words there: the legend is drawn once, under them, as a whole draw has them
+        robots = [RobotView(w, (0.5 + 0.5 * i / world.robots) * h, 5.0 * i, 400.0)
+                  for i in range(world.robots)]  # fmt: skip
+        asks = [RequestView(i, 2 + i % 3, (None, True, False)[i % 3], (i + 1) % world.robots)
+                for i in range(world.robots)]  # fmt: skip
+        for moved in (robots, [RobotView(r.x - 1, r.y, r.heading, r.speed) for r in robots]):
+            scene.update(moved, asks, "robot  mm/s  decision")
+            assert (np.array(scene.frame_rgba()) == _whole_draw(fig)).all()
+    finally:
+        plt.close(fig)
+
+
 def test_requests_drawn_with_their_answers():
     from bodyexp.views.animate import requests_at
 

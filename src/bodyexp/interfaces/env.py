@@ -213,14 +213,7 @@ class BodyExpEnv(ParallelEnv):
         """An RGB frame (``render_mode="rgb_array"``) drawn by :class:`bodyexp.draw.Scene`."""
         if self.render_mode is None:
             return None
-        from ..views.draw import (
-            RequestView,
-            RobotView,
-            Scene,
-            figure_rgb,
-            figure_size,
-            leave_room,
-        )
+        from ..views.draw import RequestView, RobotView, Scene, figure_size, leave_room
 
         if self._fig is None:
             from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -249,7 +242,7 @@ class BodyExpEnv(ParallelEnv):
                     accepted = answer[1] if answer and answer[0] == move else None
                     reqs.append(RequestView(k, move, accepted, to))
         self._scene.update(robots, reqs, f"step {self.t}")
-        return figure_rgb(self._fig)
+        return self._scene.frame_rgba()[..., :3].copy()
 
     def close(self) -> None:
         self._fig = None

@@ -85,8 +85,9 @@ def check_writer(out: str | Path) -> None:
 
 
 def figure(rep: Replay, note: str = ""):
-    """The figure of a replayed trial and ``draw(t)``, which shows it at step ``t``; every
-    frame of :func:`animate` is this figure. ``note`` is printed under the title."""
+    """The figure of a replayed trial and ``draw(t)``, which shows it at step ``t`` and
+    returns its :class:`Scene`; every frame of :func:`animate` is this figure. ``note`` is
+    printed under the title."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -107,7 +108,7 @@ def figure(rep: Replay, note: str = ""):
     def draw(t: int):
         scene.update(robot_views(traj, t, n_head), requests_at(traj, t),
                      frame_text(traj, t, steps))  # fmt: skip
-        return []
+        return scene
 
     return fig, draw
 
@@ -129,19 +130,29 @@ def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = 
     if frames[-1] != n - 1:
         frames.append(n - 1)
     fig, draw = figure(rep, note)
-    writer = (
-        animation.PillowWriter(fps=fps) if out.suffix == ".gif" else animation.FFMpegWriter(fps=fps)
-    )
 
-    def save(tmp: Path) -> None:
-        # each frame drawn once, by the writer's grab (an animation object would draw it
-        # a second time for a screen there is none of)
+    def save_gif(tmp: Path) -> None:
+        # the scene's frames (what never changes drawn once), as matplotlib's Pillow
+        # writer stores them: opaque frames as RGB, one duration, looping
+        from PIL import Image
+
+        fig.set_dpi(dpi)
+        images = []
+        for t in frames:
+            im = Image.fromarray(np.array(draw(t).frame_rgba()), "RGBA")
+            images.append(im if im.getextrema()[3][0] < 255 else im.convert("RGB"))
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                       duration=int(1000 / fps), loop=0)  # fmt: skip
+
+    def save_mp4(tmp: Path) -> None:
+        # each frame drawn whole, by the writer's grab (it pipes the figure to ffmpeg)
+        writer = animation.FFMpegWriter(fps=fps)
         with writer.saving(fig, str(tmp), dpi):
             for t in frames:
                 draw(t)
                 writer.grab_frame()
 
     try:
-        return write_whole(out, save)
+        return write_whole(out, save_gif if out.suffix == ".gif" else save_mp4)
     finally:
         plt.close(fig)

@@ -17,6 +17,9 @@ from ..model.files import safe_name, write_whole
 from ..model.loop.layout import MOVE_NAMES
 from ..model.world.world import World
 
+#: matplotlib's zorder of a legend.
+LEGEND_ZORDER = 5
+
 #: One colour per robot (matplotlib's tab10 cycle; more robots repeat it).
 ROBOT_COLORS = ("tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown",
                 "tab:pink", "tab:olive", "tab:cyan", "tab:gray")  # fmt: skip
@@ -80,6 +83,7 @@ class Scene:
     def __init__(self, ax, world: World, settings: Settings, title: str = "",
                  legend: bool = True):  # fmt: skip
         from matplotlib.patches import Circle, Polygon, Rectangle
+        from matplotlib.transforms import Bbox, TransformedBbox
 
         self.ax = ax
         self.world = world
@@ -102,6 +106,7 @@ class Scene:
         ax.set_xlim(-pad, w + pad)
         ax.set_ylim(-pad, h + pad)
         ax.set_aspect("equal")
+        ax.set_axisbelow(True)  # the ticks under the map's patches: drawn once (frame_rgba)
         ax.set_xlabel("x [mm]")
         ax.set_ylabel("y [mm]")
         if title:
@@ -113,8 +118,11 @@ class Scene:
             ring = Circle((0, 0), settings.sensing.wall_range, fill=False, ls="--", lw=0.6, color=c)
             self.sense.append(ax.add_patch(ring))
             self.bodies.append(ax.add_patch(Circle((0, 0), self.radius, color=c, alpha=0.8)))
-            self.arrows.append(ax.annotate("", xy=(0, 0), xytext=(0, 0),
-                                           arrowprops={"arrowstyle": "->", "lw": 1.5}))  # fmt: skip
+            # drawn wherever its tip is, cut at the map's edge
+            heading = ax.annotate("", xy=(0, 0), xytext=(0, 0), annotation_clip=False,
+                                  arrowprops={"arrowstyle": "->", "lw": 1.5})  # fmt: skip
+            heading.arrow_patch.set_clip_box(ax.bbox)
+            self.arrows.append(heading)
         self.request_arrows, self.request_texts = [], []
         for i in range(self.n):
             self.request_arrows.append(
@@ -129,14 +137,28 @@ class Scene:
         # beside the map: the legend at the top of the figure, the running text at its
         # bottom (placed on the figure: an equal-aspect map may be much lower than it)
         text = {"va": "bottom", "ha": "left", "fontsize": 7, "family": "monospace"}
+        self._moving = [*self.trails, *self.sense, *self.bodies, *self.arrows,
+                        *self.request_arrows, *self.request_texts]  # fmt: skip
         if legend:
             fig = ax.figure
             x = 1 - (SIDE - 0.05) / fig.get_size_inches()[0]
-            self.info = fig.text(x, 0.02, "", **text)
+            # drawn after the legend (they never overlap: figure_size leaves room for both)
+            self.info = fig.text(x, 0.02, "", zorder=LEGEND_ZORDER + 1, **text)
             fig.legend(handles=legend_handles(self.n), loc="upper left", bbox_to_anchor=(x, 0.98),
                        fontsize=7, borderaxespad=0, frameon=False)  # fmt: skip
+            # what moves on the map stays left of the legend's column (the words of a
+            # request may reach past the map's edge), so that the legend can be drawn once
+            # under every frame (see frame_rgba)
+            left = TransformedBbox(Bbox([[0, 0], [x, 1]]), fig.transFigure)
+            for arrow, words in zip(self.request_arrows, self.request_texts, strict=True):
+                arrow.arrow_patch.set_clip_box(left)
+                words.set_clip_path(None)
+                words.set_clip_box(left)
+                words.set_clip_on(True)
         else:
             self.info = ax.text(1.03, 0.0, "", transform=ax.transAxes, clip_on=False, **text)
+        self._moving.append(self.info)
+        self._background = None
 
     def update(self, robots: list[RobotView], requests: list[RequestView] = (),
                text: str = "") -> None:  # fmt: skip
@@ -169,6 +191,46 @@ class Scene:
             label.set_position(((s.x + t.x) / 2, (s.y + t.y) / 2 + offset))
             label.set_text(f"{k}\u2192{to}: please {MOVE_NAMES[req.move]}{answer}")
         self.info.set_text(text)
+
+    def frame_rgba(self) -> np.ndarray:
+        """The figure as it stands, as the canvas's (height, width, 4) uint8 buffer (valid
+        until the next frame): the same pixels as a whole draw of it, for a fraction of
+        the time. What never changes (the axes, ticks, labels, what lies under every
+        moving artist, the legend) is drawn once and restored under each frame; the moving
+        artists and everything a whole draw puts above the first of them are drawn on it
+        in a whole draw's order."""
+        fig = self.ax.figure
+        canvas = fig.canvas
+        key = (canvas.get_width_height(), fig.dpi)
+        if self._background is None or self._background[0] != key:
+            above = self._drawn_above()
+            for artist in above:
+                artist.set_animated(True)  # a draw of the canvas leaves them out
+            try:
+                canvas.draw()
+            finally:
+                for artist in above:  # a later whole draw (savefig) draws them again
+                    artist.set_animated(False)
+            self._background = (key, canvas.copy_from_bbox(fig.bbox), above)
+        _, background, above = self._background
+        canvas.restore_region(background)
+        renderer = canvas.get_renderer()
+        for artist in above:
+            artist.draw(renderer)
+        return np.asarray(canvas.buffer_rgba())
+
+    def _drawn_above(self) -> list:
+        """The artists a whole draw of the map's axes draws from the first moving one on
+        (matplotlib's order: by zorder, then by the order they were added), then the
+        running text when it stands on the figure (drawn last there)."""
+        from operator import attrgetter
+
+        moving = {id(a) for a in self._moving}
+        children = sorted((a for a in self.ax.get_children() if a is not self.ax.patch),
+                          key=attrgetter("zorder"))  # fmt: skip
+        first = next(i for i, a in enumerate(children) if id(a) in moving)
+        above = children[first:]
+        return above if self.info in above else [*above, self.info]
 
 
 def legend_handles(n: int) -> list:
@@ -231,9 +293,3 @@ def legend_outside(ax, *args, fontsize: float = 8, **kw):
     """The legend of ``ax`` right of it, top-aligned, where it covers no data."""
     return ax.legend(*args, fontsize=fontsize, loc="upper left", bbox_to_anchor=(1.01, 1),
                      borderaxespad=0, **kw)  # fmt: skip
-
-
-def figure_rgb(fig) -> np.ndarray:
-    """The figure as an (height, width, 3) uint8 array."""
-    fig.canvas.draw()
-    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
