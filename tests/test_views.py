@@ -65,7 +65,7 @@ def test_animate_writes_a_gif_with_a_frame_per_step(db, tmp_path, capsys):
 
     out = tmp_path / "a.gif"
     assert main(["animate", "--db", str(db), "--run", "1", "--trial", "first-converged",
-                 "--out", str(out)]) == 0  # fmt: skip
+                 "--out", str(out), "--no-progress"]) == 0  # fmt: skip
     msg = capsys.readouterr().out
     # which run it drew, from which sweep, with which settings
     assert "run 1 (sweep views, seed 1; settings changed: run.trials=3000)" in msg
@@ -77,6 +77,17 @@ def test_animate_writes_a_gif_with_a_frame_per_step(db, tmp_path, capsys):
         last = np.asarray(im.convert("RGB"))
     assert first.shape[2] == 3 and (first != last).any()
     assert not list(tmp_path.glob(".*"))  # no temporary file left behind
+
+
+def test_animate_says_its_progress_frame_by_frame(tmp_path):
+    from bodyexp import Settings
+    from bodyexp.views.animate import animate
+
+    rep = replay(Settings().replace(**{"world.width": 1200}), 1, 3)
+    calls = []
+    animate(rep, tmp_path / "a.gif", every=2, progress=lambda *done_of: calls.append(done_of))
+    frames = len(range(0, rep.steps + 1, 2)) + (rep.steps % 2 == 1)
+    assert calls == [(k, frames) for k in range(1, frames + 1)]
 
 
 def test_animate_refuses_bad_input_and_leaves_nothing(db, tmp_path, capsys):

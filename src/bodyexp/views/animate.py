@@ -6,6 +6,7 @@ beside the map."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -114,9 +115,11 @@ def figure(rep: Replay, note: str = ""):
 
 
 def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = None,
-            max_frames: int = 400, dpi: int = 100, note: str = "") -> Path:  # fmt: skip
+            max_frames: int = 400, dpi: int = 100, note: str = "",
+            progress: Callable[[int, int], None] | None = None) -> Path:  # fmt: skip
     """Write the trial as a GIF (Pillow) or MP4 (ffmpeg); returns the path. ``note`` (e.g.
-    which stored run this is) is printed under the title."""
+    which stored run this is) is printed under the title; ``progress(done, total)`` is
+    called after each frame."""
     import matplotlib.pyplot as plt
     from matplotlib import animation
 
@@ -131,16 +134,24 @@ def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = 
         frames.append(n - 1)
     fig, draw = figure(rep, note)
 
+    def done(k: int) -> None:
+        if progress is not None:
+            progress(k + 1, len(frames))
+
     def save_gif(tmp: Path) -> None:
         # the scene's frames (what never changes drawn once), as matplotlib's Pillow
-        # writer stores them: opaque frames as RGB, one duration, looping
+        # writer stores them (opaque frames as RGB, one duration, looping), each given
+        # the palette Pillow's GIF writer would give it (adaptive) as it is drawn
         from PIL import Image
 
         fig.set_dpi(dpi)
         images = []
-        for t in frames:
+        for k, t in enumerate(frames):
             im = Image.fromarray(np.array(draw(t).frame_rgba()), "RGBA")
-            images.append(im if im.getextrema()[3][0] < 255 else im.convert("RGB"))
+            if im.getextrema()[3][0] == 255:
+                im = im.convert("RGB").convert("P", palette=Image.Palette.ADAPTIVE)
+            images.append(im)
+            done(k)
         images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
                        duration=int(1000 / fps), loop=0)  # fmt: skip
 
@@ -148,9 +159,10 @@ def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = 
         # each frame drawn whole, by the writer's grab (it pipes the figure to ffmpeg)
         writer = animation.FFMpegWriter(fps=fps)
         with writer.saving(fig, str(tmp), dpi):
-            for t in frames:
+            for k, t in enumerate(frames):
                 draw(t)
                 writer.grab_frame()
+                done(k)
 
     try:
         return write_whole(out, save_gif if out.suffix == ".gif" else save_mp4)

@@ -5,7 +5,15 @@ from __future__ import annotations
 import argparse
 
 from ...model.config import LEARNING_CASES, WORLDS, SettingsError, non_defaults
-from .common import CLIError, open_store, output_dir, output_file, positive, require
+from .common import (
+    CLIError,
+    open_store,
+    output_dir,
+    output_file,
+    positive,
+    progress_bar,
+    require,
+)
 
 #: Settings a run's description leaves out: they are in its title already.
 SHOWN = ("world.name", "world.width", "case.name")
@@ -66,7 +74,19 @@ def cmd_animate(args: argparse.Namespace) -> int:
         store.close()
     rep = _replay_of(stored, args.trial)
     about = describe_run(stored, sweeps)
-    path = animate(rep, out, fps=args.fps, every=args.every, note=about)
+    bar = None
+
+    def progress(done: int, total: int) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = progress_bar(total, "frames", not args.no_progress, unit="frame")
+        bar.update(done - bar.n)
+
+    try:
+        path = animate(rep, out, fps=args.fps, every=args.every, note=about, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
     print(f"wrote {path}: {about}, trial {rep.trial} ({rep.steps} steps)")
     return 0
 
@@ -145,6 +165,7 @@ def register(sub) -> None:
     p.add_argument("--fps", type=int, default=10, help="frames per second, 1..100 (default 10)")
     p.add_argument("--every", type=int, default=None, metavar="K",
                    help="draw every K-th step (default: at most 400 frames)")  # fmt: skip
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_animate)
 
     p = sub.add_parser(
