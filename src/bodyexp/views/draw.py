@@ -71,7 +71,9 @@ def leave_room(fig) -> None:
 
 
 class Scene:
-    """Artists for a world and its robots, updated frame by frame.
+    """Artists for a world and its robots, updated frame by frame (:meth:`update`);
+    :meth:`frame_rgba` renders a frame over a background drawn once, the same pixels as
+    drawing the whole figure.
 
     Args:
         ax: the axes of the map.
