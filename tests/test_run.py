@@ -97,6 +97,41 @@ def test_a_new_process_loads_the_trial_loop_from_the_cache_without_compiling():
     assert (hits, misses) == (1, 0)
 
 
+def test_each_variant_of_the_trial_loop_has_machine_code_names_of_its_own():
+    """numba names machine code by qualified name, argument types and a number counted
+    per process: two variants of one function under one name, cached by two processes,
+    could be linked into each other in a process that loads both."""
+    from bodyexp.model.loop.kernel import _LOOPS
+
+    names = [f.py_func.__qualname__ for loop in _LOOPS.values()
+             for f in (loop, loop.py_func.__globals__["_play_trial"])]  # fmt: skip
+    assert len(set(names)) == len(names) == 2 * len(_LOOPS)
+
+
+ORDER = """
+import sys
+sys.path.insert(0, {tests!r})
+from test_run import GOLDEN, SEED, fingerprint
+from bodyexp import run
+many = GOLDEN.replace(**{{"world.name": "circle-6", "run.trials": 20}})
+for which in {order!r}:
+    print(which, fingerprint(run(GOLDEN.replace(**{{"run.trials": 50}}) if which == 2 else many,
+                                 SEED)))
+"""
+
+
+@pytest.mark.slow
+def test_the_two_loops_give_the_same_numbers_whichever_a_process_ran_first():
+    def in_new_process(order):
+        code = ORDER.format(tests=os.path.dirname(__file__), order=order)
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             check=True)  # fmt: skip
+        return dict(line.split() for line in out.stdout.splitlines())
+
+    # each loop's numbers as the first a process ran, and as the second
+    assert in_new_process([2, 0]) == in_new_process([0, 2])
+
+
 def test_bit_identical_as_plain_python():
     """NUMBA_DISABLE_JIT=1 runs the very same functions as Python: same bits."""
     short = GOLDEN.replace(**{"run.trials": 40})

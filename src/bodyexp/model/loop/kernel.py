@@ -352,12 +352,28 @@ def _record(traj, t, i, rf, ri, decided, selfish, seen):
     traj[t, o + T_PERCEIVED] = ri[i, PERCEIVED]
 
 
+def _named(fn, suffix: str, **names):
+    """``fn`` compiled as a function of its own, named ``<name>_<suffix>``, reading
+    ``names`` as globals.
+
+    numba names machine code by a function's qualified name, its argument types and a
+    number counted per process; two loops cached by different processes can carry the
+    same number, and a process that loads both would then link one loop's trial function
+    into the other. A name of its own per variant rules that out.
+    """
+    out = types.FunctionType(fn.__code__, {**fn.__globals__, **names}, f"{fn.__name__}_{suffix}",
+                             fn.__defaults__, fn.__closure__)  # fmt: skip
+    out.__qualname__ = f"{fn.__qualname__}_{suffix}"
+    out.__doc__ = fn.__doc__
+    return jit(out)
+
+
 def _trial_loop(robots: int):
     """The trial loop compiled for ``robots`` robots, or for any number (0: read from
     ``p``). One source; with the number a constant (the paper's two) the compiler unrolls
     the loops over robots."""
+    suffix = str(robots or "n")
 
-    @jit
     def play_trial(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, rec_i, rec_f, traj,
                    req_types, rf, ri, li, lf, reward, event, tmp, w):  # fmt: skip
         """One trial with learning; per-trial counts into ``rec_i`` / ``rec_f`` (one row).
@@ -496,12 +512,8 @@ def _trial_loop(robots: int):
 
     # numba keys a cached function by the values it closes over, and a compiled function
     # pickles differently in every process: run_trials reads play_trial as a global of its
-    # own instead, under a name of its own for each number of robots
-    fn = types.FunctionType(run_trials.__code__, {**globals(), "_play_trial": play_trial},
-                            f"run_trials_{robots or 'n'}")  # fmt: skip
-    fn.__qualname__ = f"{run_trials.__qualname__}_{robots or 'n'}"
-    fn.__doc__ = run_trials.__doc__
-    return jit(fn)
+    # own instead
+    return _named(run_trials, suffix, _play_trial=_named(play_trial, suffix))
 
 
 _LOOPS = {2: _trial_loop(2), 0: _trial_loop(0)}
