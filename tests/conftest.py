@@ -8,6 +8,19 @@ from bodyexp import Settings
 from bodyexp.model.loop.model import Model
 
 
+def whole_draw(fig):
+    """The figure drawn whole, as an animation writer grabs it (savefig to raw RGBA), as
+    an (height, width, 4) uint8 array."""
+    import io
+
+    import numpy as np
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="rgba", dpi=fig.dpi)
+    w, h = fig.canvas.get_width_height()
+    return np.frombuffer(buf.getvalue(), np.uint8).reshape(h, w, 4)
+
+
 def settings(**changes) -> Settings:
     """Default settings with dotted-key changes."""
     return Settings().replace(**changes)

@@ -9,7 +9,7 @@ from bodyexp import run
 from bodyexp.interfaces.agents import SMDPQLearners
 from bodyexp.interfaces.env import parallel_env
 from bodyexp.model.loop.layout import OUTCOMES, rec_float, rec_int
-from conftest import settings
+from conftest import settings, whole_draw
 
 
 @pytest.mark.parametrize(
@@ -184,15 +184,10 @@ def test_render_rgb_array():
     assert parallel_env().render() is None
     # each frame is the whole figure as a draw of all of it gives (the robots moved, a
     # request drawn, the step in the text)
-    import io
-
     for actions in ({"robot_0": 1, "robot_1": 6}, {"robot_0": 0, "robot_1": 0}):
         env.step(actions)
         frame = env.render()
-        buf = io.BytesIO()
-        env._fig.savefig(buf, format="rgba", dpi=env._fig.dpi)
-        whole = np.frombuffer(buf.getvalue(), np.uint8).reshape(*frame.shape[:2], 4)
-        assert (frame == whole[..., :3]).all()
+        assert (frame == whole_draw(env._fig)[..., :3]).all()
 
 
 @pytest.mark.slow

@@ -9,6 +9,7 @@ import pytest
 from bodyexp.experiments.store import Store
 from bodyexp.interfaces.cli import main
 from bodyexp.model.runs.replay import replay, resolve_trial
+from conftest import whole_draw
 
 pytest.importorskip("matplotlib")
 
@@ -100,16 +101,6 @@ def test_animate_refuses_bad_input_and_leaves_nothing(db, tmp_path, capsys):
     assert list(tmp_path.iterdir()) == []
 
 
-def _whole_draw(fig) -> np.ndarray:
-    """The figure drawn whole, as an animation writer grabs it (savefig to raw RGBA)."""
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="rgba", dpi=fig.dpi)
-    w, h = fig.canvas.get_width_height()
-    return np.frombuffer(buf.getvalue(), np.uint8).reshape(h, w, 4)
-
-
 # two robots and N, requests with every answer, a note under the title, solid walls
 @pytest.mark.parametrize(("changes", "seed", "trial"), [
     ({"case.name": "A", "world.width": 1000}, 1, 611),  # both arrive
@@ -131,10 +122,10 @@ def test_a_frame_over_its_drawn_once_background_equals_the_whole_figure(changes,
             answers |= {r.accepted for r in requests_at(rep.trajectory, t)}
         for t in [*range(0, rep.steps + 1, 5), rep.steps, 0]:  # and back to the start
             fast = np.array(draw(t).frame_rgba())
-            assert (fast == _whole_draw(fig)).all(), t
+            assert (fast == whole_draw(fig)).all(), t
         assert answers == ({None, True, False} if changes["case.name"] in "AD" else set())
         fig.set_dpi(60)  # a new size: a new background
-        assert (np.array(draw(1).frame_rgba()) == _whole_draw(fig)).all()
+        assert (np.array(draw(1).frame_rgba()) == whole_draw(fig)).all()
     finally:
         plt.close(fig)
 
@@ -161,7 +152,7 @@ def test_what_reaches_past_the_map_is_drawn_as_in_the_whole_figure(scenario):
                 for i in range(world.robots)]  # fmt: skip
         for moved in (robots, [RobotView(r.x - 1, r.y, r.heading, r.speed) for r in robots]):
             scene.update(moved, asks, "robot  mm/s  decision")
-            assert (np.array(scene.frame_rgba()) == _whole_draw(fig)).all()
+            assert (np.array(scene.frame_rgba()) == whole_draw(fig)).all()
     finally:
         plt.close(fig)
 

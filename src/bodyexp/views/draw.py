@@ -17,9 +17,6 @@ from ..model.files import safe_name, write_whole
 from ..model.loop.layout import MOVE_NAMES
 from ..model.world.world import World
 
-#: matplotlib's zorder of a legend.
-LEGEND_ZORDER = 5
-
 #: One colour per robot (matplotlib's tab10 cycle; more robots repeat it).
 ROBOT_COLORS = ("tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown",
                 "tab:pink", "tab:olive", "tab:cyan", "tab:gray")  # fmt: skip
@@ -84,6 +81,7 @@ class Scene:
 
     def __init__(self, ax, world: World, settings: Settings, title: str = "",
                  legend: bool = True):  # fmt: skip
+        from matplotlib.legend import Legend
         from matplotlib.patches import Circle, Polygon, Rectangle
         from matplotlib.transforms import Bbox, TransformedBbox
 
@@ -145,7 +143,7 @@ class Scene:
             fig = ax.figure
             x = 1 - (SIDE - 0.05) / fig.get_size_inches()[0]
             # drawn after the legend (they never overlap: figure_size leaves room for both)
-            self.info = fig.text(x, 0.02, "", zorder=LEGEND_ZORDER + 1, **text)
+            self.info = fig.text(x, 0.02, "", zorder=Legend.zorder + 1, **text)
             fig.legend(handles=legend_handles(self.n), loc="upper left", bbox_to_anchor=(x, 0.98),
                        fontsize=7, borderaxespad=0, frameon=False)  # fmt: skip
             # what moves on the map stays left of the legend's column (the words of a
