@@ -132,6 +132,17 @@ def test_the_two_loops_give_the_same_numbers_whichever_a_process_ran_first():
     assert in_new_process([2, 0]) == in_new_process([0, 2])
 
 
+@pytest.mark.slow
+def test_the_loop_for_any_number_of_robots_gives_the_two_robot_loops_numbers(monkeypatch):
+    """The two-robot loop is the loop for any number with the number a constant: the
+    same numbers, bit for bit."""
+    import bodyexp.model.loop.kernel as kernel
+
+    want = fingerprint(run(GOLDEN, SEED))
+    monkeypatch.setitem(kernel._LOOPS, 2, kernel._LOOPS[0])
+    assert fingerprint(run(GOLDEN, SEED)) == want
+
+
 def test_bit_identical_as_plain_python():
     """NUMBA_DISABLE_JIT=1 runs the very same functions as Python: same bits."""
     short = GOLDEN.replace(**{"run.trials": 40})
