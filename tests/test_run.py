@@ -120,7 +120,6 @@ for which in {order!r}:
 """
 
 
-@pytest.mark.slow
 def test_the_two_loops_give_the_same_numbers_whichever_a_process_ran_first():
     def in_new_process(order):
         code = ORDER.format(tests=os.path.dirname(__file__), order=order)
@@ -132,7 +131,6 @@ def test_the_two_loops_give_the_same_numbers_whichever_a_process_ran_first():
     assert in_new_process([2, 0]) == in_new_process([0, 2])
 
 
-@pytest.mark.slow
 def test_the_loop_for_any_number_of_robots_gives_the_two_robot_loops_numbers(monkeypatch):
     """The two-robot loop is the loop for any number with the number a constant: the
     same numbers, bit for bit."""
