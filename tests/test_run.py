@@ -127,6 +127,10 @@ def test_the_two_loops_give_the_same_numbers_whichever_a_process_ran_first():
                              check=True)  # fmt: skip
         return dict(line.split() for line in out.stdout.splitlines())
 
+    # both loops compiled (and cached) here first: the new processes load them, as the
+    # processes that meet the name clash do, instead of compiling them again
+    run(GOLDEN.replace(**{"run.trials": 5}), SEED)
+    run(GOLDEN.replace(**{"world.name": "circle-6", "run.trials": 5}), SEED)
     # each loop's numbers as the first a process ran, and as the second
     assert in_new_process([2, 0]) == in_new_process([0, 2])
 
