@@ -15,25 +15,63 @@ from bodyexp import Settings  # noqa: E402
 pytestmark = pytest.mark.slow
 
 
-def _env(settings, batch):
+def _env(settings, batch, **kwargs):
     from bodyexp.interfaces.torchrl_env import BatchedRobotEnv
 
-    return BatchedRobotEnv(settings, batch=batch)
+    return BatchedRobotEnv(settings, batch=batch, **kwargs)
 
 
-@pytest.mark.parametrize(("case", "scenario", "robots"),
-                         [("A", "straightway", 0), ("D", "crossroad-4", 0),
-                          ("B", "circle-6", 3)])  # fmt: skip
-def test_torchrl_checks_the_env_specs(case, scenario, robots):
+@pytest.mark.parametrize(("case", "scenario", "robots", "steps"),
+                         [("A", "straightway", 0, "cycle"), ("D", "crossroad-4", 0, "epoch"),
+                          ("B", "circle-6", 3, "cycle"), ("C", "circle-6", 4, "epoch")])  # fmt: skip
+def test_torchrl_checks_the_env_specs(case, scenario, robots, steps):
     from torchrl.envs.utils import check_env_specs
 
     s = Settings().replace(**{"case.name": case, "world.name": scenario, "world.width": 1200,
                               "world.robots": robots})  # fmt: skip
-    env = _env(s, 5)
+    env = _env(s, 5, steps=steps, features=True)
     check_env_specs(env)
     td = env.rollout(40, break_when_any_done=False)
     assert td["next", "robot", "observation"].shape == (5, 40, env.robots)
     assert td["next", "robot", "reward"].shape == (5, 40, env.robots, 1)
+    assert td["next", "robot", "reward"].dtype == torch.float32
+    # the one-hot state is the flat index's components
+    from bodyexp.model.loop.layout import state_shape
+
+    shape = state_shape(env.settings)
+    idx = td["robot", "observation"].reshape(-1).numpy()
+    comps = np.stack(np.unravel_index(idx, shape), 1) + np.cumsum((0, *shape[:-1]))
+    hot = td["robot", "onehot"].reshape(idx.size, -1).numpy()
+    assert (hot.sum(1) == len(shape)).all()
+    assert (np.take_along_axis(hot, comps, 1) == 1).all()
+    assert (td["robot", "features"][..., : hot.shape[1]] == td["robot", "onehot"]).all()
+    # every action where the robot decides, action 0 alone where it does not
+    mask, decision = td["robot", "action_mask"], td["robot", "decision"]
+    assert (mask[..., 0]).all() and (mask[..., 1:].all(-1) == decision).all()
+    assert (mask[..., 1:].any(-1) == decision).all()
+    if steps == "epoch":  # options' rewards only where an option ended
+        ended = td["next", "robot", "option_ended"]
+        assert (td["next", "robot", "reward"][..., 0][~ended] == 0).all()
+        assert (td["next", "robot", "duration"][ended] >= 1).all()
+
+
+@pytest.mark.parametrize("steps", ["cycle", "epoch"])
+def test_a_finished_world_stepped_without_a_reset_stays_done_with_no_reward(steps):
+    env = _env(Settings().replace(**{"world.width": 800}), 3, steps=steps)
+    td = env.reset()
+    td["robot", "action"] = torch.zeros((3, env.robots), dtype=torch.int64)
+    for _ in range(400):  # straight at each other: each world's trial ends in a collision
+        td = env.step(td)
+        if td["next", "done"].all():
+            break
+        td = td["next"].clone()
+        td["robot", "action"] = torch.zeros((3, env.robots), dtype=torch.int64)
+    assert td["next", "done"].all()
+    again = td["next"].clone()
+    again["robot", "action"] = torch.zeros((3, env.robots), dtype=torch.int64)
+    out = env.step(again)["next"]
+    assert out["done"].all() and out["terminated"].all()
+    assert (out["robot", "reward"] == 0).all()
 
 
 @pytest.mark.parametrize("case", ["A", "D"])
@@ -62,7 +100,7 @@ def test_the_torchrl_env_equals_single_envs_with_resets(case):
             for i, a in enumerate(names):
                 if a in o:
                     assert nxt["robot", "observation"][b, i].item() == o[a]
-                    assert nxt["robot", "reward"][b, i, 0].item() == r[a]
+                    assert nxt["robot", "reward"][b, i, 0].item() == np.float32(r[a])
             assert bool(nxt["done"][b, 0]) == (not e.agents)
             if not e.agents:  # TorchRL reset this world alone; so does the single env
                 obs[b] = e.reset()[0]
@@ -117,8 +155,8 @@ def test_the_env_s_partial_reset_equals_torchrl_s_generic_one(case):
     assert resets >= 6
 
 
-@pytest.mark.parametrize("case", ["A", "C"])
-def test_the_env_s_step_and_reset_in_one_equals_torchrl_s_generic_one(case):
+@pytest.mark.parametrize(("case", "steps"), [("A", "cycle"), ("C", "cycle"), ("A", "epoch")])
+def test_the_env_s_step_and_reset_in_one_equals_torchrl_s_generic_one(case, steps):
     """``BatchedRobotEnv.step_and_maybe_reset`` (one pass over the world's results, the next
     root built from them) gives both results TorchRL's ``EnvBase.step_and_maybe_reset``
     (``step``, ``step_mdp``, ``maybe_reset``) gives, entries of the policy's own included,
@@ -128,7 +166,7 @@ def test_the_env_s_step_and_reset_in_one_equals_torchrl_s_generic_one(case):
     from torchrl.envs import EnvBase
 
     s = Settings().replace(**{"case.name": case, "world.width": 900})
-    ours, generic = _env(s, 6), _env(s, 6)
+    ours, generic = _env(s, 6, steps=steps), _env(s, 6, steps=steps)
     a, b = ours.reset(), generic.reset()
     rng = np.random.default_rng(2)
     resets = 0

@@ -20,7 +20,7 @@ import numpy as np
 from ..config import LEARNING_CASES
 from ..jit import jit, jit_inline, unmanaged
 from .kernel import NO_EVENT, act, advance, decides, request_seen, reset
-from .layout import ACTIVE, N_RF, N_RI, RUNNING, TIMEOUT, n_actions
+from .layout import ACTIVE, N_RF, N_RI, RUNNING, TIMEOUT, n_actions, state_shape
 from .sensing import observe
 
 
@@ -61,7 +61,10 @@ def _step(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, even
     ev = unmanaged(ev)
     taken = 0
     for b in range(nb):
-        if status[b] != RUNNING:
+        if status[b] != RUNNING:  # ended: not stepped again, nothing gained, until reset
+            for i in range(n):
+                reward[b, i] = 0.0
+                event[b, i] = NO_EVENT
             continue
         rfb, rib = rf[b], ri[b]
         for i in range(n):
@@ -96,22 +99,40 @@ def _flags(ri, state, status, p, decision, active):
 
 
 @jit
-def _outputs(ri, state, status, reward, event, p, ints, bools, flags, reals):
+def _outputs(ri, state, status, reward, event, p, ints, bools, flags, reals, sizes, onehot,
+             mask):  # fmt: skip
     """A step's results in one pass, into new arrays: ``ints`` (2, B, n) the states and
     events, ``bools`` (2, B, n) the decision and activity flags (as :func:`_flags`),
     ``flags`` (3, B, 1) done, terminated (done before the step limit) and truncated,
-    ``reals`` (B, n, 1) the rewards (not written when it has no rows). Returns whether
-    any world's trial ended."""
+    ``reals`` (B, n, 1) the rewards, ``onehot`` (B, n, sum of ``sizes``) each state
+    one-hot per component (of sizes ``sizes``, the last varying fastest), ``mask`` (B, n,
+    actions) the actions available: every action at a decision point, else action 0
+    alone (the robot's action is not read). An array with no rows is not written.
+    Returns whether any world's trial ended."""
     ri, state, p = unmanaged(ri), unmanaged(state), unmanaged(p)
     ended = False
+    width = onehot.shape[2]
     for b in range(ri.shape[0]):
         running = status[b] == RUNNING
         for i in range(ri.shape[1]):
             ints[0, b, i] = state[b, i]
             ints[1, b, i] = event[b, i]
-            bools[0, b, i], bools[1, b, i] = _flag_pair(ri, state, status, p, b, i)
+            decision, active = _flag_pair(ri, state, status, p, b, i)
+            bools[0, b, i], bools[1, b, i] = decision, active
             if reals.shape[0] > 0:
                 reals[b, i, 0] = reward[b, i]
+            if onehot.shape[0] > 0:
+                onehot[b, i, :] = 0.0
+                rest = state[b, i]
+                end = width
+                for c in range(sizes.shape[0] - 1, -1, -1):
+                    end -= sizes[c]
+                    onehot[b, i, end + rest % sizes[c]] = 1.0
+                    rest //= sizes[c]
+            if mask.shape[0] > 0:
+                mask[b, i, 0] = True
+                for a in range(1, mask.shape[2]):
+                    mask[b, i, a] = decision
         flags[0, b, 0] = not running
         flags[1, b, 0] = not running and status[b] != TIMEOUT
         flags[2, b, 0] = status[b] == TIMEOUT
@@ -144,6 +165,9 @@ class BatchedWorld:
         b, n = int(batch), self.model.robots
         self.batch, self.robots = b, n
         self.n_actions = n_actions(self.settings)
+        #: The sizes of the state's components (size, other robot, goal, wall, message,
+        #: speed: :func:`~bodyexp.model.loop.layout.state_shape`).
+        self.sizes = np.array(state_shape(self.settings), dtype=np.int64)
         self.rf = np.zeros((b, n, N_RF))
         self.ri = np.zeros((b, n, N_RI), dtype=np.int64)
         self.state = np.zeros((b, n), dtype=np.int64)
@@ -174,19 +198,26 @@ class BatchedWorld:
         _flags(self.ri, self.state, self.status, self.model.p, decision, active)
         return decision, active
 
-    def outputs(self, reward: bool = True):
+    def outputs(self, reward: bool = True, dtype=np.float64, onehot: bool = False,
+                mask: bool = False):  # fmt: skip
         """The step's results as new arrays, in one compiled pass: (observation, event,
-        decision, active, reward or None, done, terminated, truncated), per robot (B, n)
-        (the reward (B, n, 1)) and per world (B, 1); and whether any trial ended."""
+        decision, active, reward or None, done, terminated, truncated, one-hot or None,
+        action mask or None), per robot (B, n) (the reward (B, n, 1) of ``dtype``, the
+        one-hot state (B, n, sum of :func:`~bodyexp.model.loop.layout.state_shape`)
+        float32, the mask (B, n, actions): see :func:`_outputs`) and per world (B, 1);
+        and whether any trial ended."""
         b, n = self.batch, self.robots
         ints = np.empty((2, b, n), dtype=np.int64)
         bools = np.empty((2, b, n), dtype=np.bool_)
         flags = np.empty((3, b, 1), dtype=np.bool_)
-        reals = np.empty((b, n, 1) if reward else (0, n, 1))
-        ended = _outputs(self.ri, self.state, self.status, self.reward, self.event,
-                         self.model.p, ints, bools, flags, reals)  # fmt: skip
+        reals = np.empty((b, n, 1) if reward else (0, n, 1), dtype=dtype)
+        hot = np.empty((b if onehot else 0, n, int(self.sizes.sum())), dtype=np.float32)
+        avail = np.empty((b if mask else 0, n, self.n_actions), dtype=np.bool_)
+        ended = _outputs(self.ri, self.state, self.status, self.reward, self.event, self.model.p,
+                         ints, bools, flags, reals, self.sizes, hot, avail)  # fmt: skip
         return (ints[0], ints[1], bools[0], bools[1], reals if reward else None, flags[0],
-                flags[1], flags[2]), bool(ended)  # fmt: skip
+                flags[1], flags[2], hot if onehot else None, avail if mask else None), \
+            bool(ended)  # fmt: skip
 
     @property
     def decision(self) -> np.ndarray:
@@ -198,15 +229,21 @@ class BatchedWorld:
         """(B, n) booleans: the robot is in a running trial and not at its goal."""
         return self.flags()[1]
 
-    def step(self, actions: np.ndarray) -> int:
-        """One cycle of every running world with ``actions`` (B x n integers; used only
-        where :attr:`decision`); returns the robot-steps taken. Read ``state``,
-        ``reward``, ``event``, ``status`` and ``steps`` after it."""
+    def checked_actions(self, actions: np.ndarray) -> np.ndarray:
+        """``actions`` as B x n int64 integers in 0..n_actions - 1 (ValueError else)."""
         actions = np.ascontiguousarray(actions, dtype=np.int64)
         if actions.shape != (self.batch, self.robots):
             raise ValueError(f"actions: {actions.shape} is not ({self.batch}, {self.robots})")
         if ((actions < 0) | (actions >= self.n_actions)).any():
             raise ValueError(f"actions must be in 0..{self.n_actions - 1}")
+        return actions
+
+    def step(self, actions: np.ndarray) -> int:
+        """One cycle of every running world with ``actions`` (B x n integers; used only
+        where :attr:`decision`); returns the robot-steps taken. Read ``state``,
+        ``reward``, ``event``, ``status`` and ``steps`` after it (a world whose trial
+        ended is not stepped: its rewards 0, no events, its status kept)."""
+        actions = self.checked_actions(actions)
         m = self.model
         return int(_step(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,
                          m.sin_t, actions, self.state, self.reward, self.event, self.status,
