@@ -2,7 +2,9 @@
 arrays in and out), with its results as torch tensors, and as the TorchRL env (TensorDicts,
 TorchRL's step and partial reset), beside the single-world PettingZoo env, on one core,
 with random actions; finished worlds are reset at once (their robots keep counting only
-while a trial runs).
+while a trial runs). The TorchRL env is measured bare, under the transforms of TorchRL's
+multi-agent tutorials (RewardSum, StepCounter), and with a step a decision epoch (its
+agent-steps are the cycles the robots moved).
 
 Usage: python benchmarks/bench_batch.py [--batch 1024] [--steps 3000] [--scenario NAME]
        [--width MM] [--case A|B|C] [--robots N]
@@ -55,7 +57,7 @@ def tensors(settings: Settings, batch: int, steps: int) -> dict | None:
     for k in range(steps):
         taken += world.step(actions[k].numpy())
         results, ended = world.outputs()
-        out = [torch.from_numpy(a) for a in results]  # the step's results
+        out = [torch.from_numpy(a) for a in results if a is not None]  # the step's results
         if ended:  # and the reset worlds' new observations
             world.reset(world.status != RUNNING)
             out += [torch.from_numpy(a) for a in world.outputs(reward=False)[0] if a is not None]
@@ -63,25 +65,34 @@ def tensors(settings: Settings, batch: int, steps: int) -> dict | None:
     return {"agent_steps": taken, "seconds": seconds, "agent_steps_per_s": taken / seconds}
 
 
-def torchrl(settings: Settings, batch: int, steps: int) -> dict | None:
+def torchrl(settings: Settings, batch: int, steps: int, view: str = "cycle",
+            transforms: bool = False) -> dict | None:  # fmt: skip
+    """The TorchRL env (a step a cycle, or a step a decision epoch), bare or under the
+    transforms of TorchRL's multi-agent tutorials (``RewardSum``, ``StepCounter``)."""
     try:
         import torch
+        from torchrl.envs import RewardSum, StepCounter, TransformedEnv
 
         from bodyexp.interfaces.torchrl_env import BatchedRobotEnv
     except ImportError:
         return None
     torch.set_num_threads(1)
-    env = BatchedRobotEnv(settings, batch=batch)
+    base = BatchedRobotEnv(settings, batch=batch, steps=view)
+    env = base
+    if transforms:
+        env = TransformedEnv(base, RewardSum(in_keys=[base.reward_key],
+                                             out_keys=[("robot", "episode_reward")]))  # fmt: skip
+        env.append_transform(StepCounter())
     gen = torch.Generator().manual_seed(0)
-    n_act = env.world.n_actions
-    actions = torch.randint(0, n_act, (steps, batch, env.robots), generator=gen)
+    n_act = base.world.n_actions
+    actions = torch.randint(0, n_act, (steps, batch, base.robots), generator=gen)
     td = env.reset()
     taken = 0
     t0 = time.perf_counter()
     for k in range(steps):
-        taken += int(env.world.active.sum())
         td["robot", "action"] = actions[k]
         _, td = env.step_and_maybe_reset(td)
+        taken += base.taken
     seconds = time.perf_counter() - t0
     return {"agent_steps": taken, "seconds": seconds, "agent_steps_per_s": taken / seconds}
 
@@ -119,6 +130,8 @@ def main() -> None:
            "batch": args.batch, "batched": batched(s, args.batch, args.steps),
            "batched_tensors": tensors(s, args.batch, args.steps),
            "torchrl_env": torchrl(s, args.batch, args.steps),
+           "torchrl_env_transforms": torchrl(s, args.batch, args.steps, transforms=True),
+           "torchrl_env_epochs": torchrl(s, args.batch, args.steps // 3, view="epoch"),
            "single_env": single(s, 5000)}  # fmt: skip
     out["speedup"] = out["batched"]["agent_steps_per_s"] / out["single_env"]["agent_steps_per_s"]
     print(json.dumps(out, indent=1))

@@ -123,3 +123,20 @@ def test_the_report_keeps_only_safe_links(href, ok):
     from bodyexp.views.page import safe_link
 
     assert safe_link(href) is ok
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o027, 0o077])
+def test_an_output_gets_the_mode_of_any_new_file(tmp_path, umask):
+    """Outputs are created through a temporary file (mode 0600) and get the mode the
+    umask gives a new file, as the folders and the database do."""
+    old = os.umask(umask)
+    try:
+        text = write_text(tmp_path / "a.md", "one")
+        table = write_csv(tmp_path / "t.csv", ["x"], [[1]])
+        plain = tmp_path / "plain"
+        plain.write_text("")
+    finally:
+        os.umask(old)
+    want = plain.stat().st_mode & 0o777
+    assert want == 0o666 & ~umask
+    assert text.stat().st_mode & 0o777 == want and table.stat().st_mode & 0o777 == want

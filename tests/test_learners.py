@@ -52,3 +52,14 @@ def test_a_learner_whose_extra_is_missing_names_its_install_command(monkeypatch)
     s = Settings().replace(**{"learning.learner": "dqn", "run.trials": 10})
     with pytest.raises(SettingsError, match=r"pip install 'bodyexp\[deep\]'"):
         bodyexp.run(s, 0)
+
+
+def test_a_setting_that_changed_a_learner_keys_its_runs_even_at_its_default():
+    """``deep.temperature`` changed what the dqn learner computes at its defaults: a dqn
+    run's hash holds it (a run stored before it existed is not taken for a new one), a
+    tabular run's does not (its hash is unchanged)."""
+    dqn = Settings().replace(**{"learning.learner": "dqn"})
+    assert dqn.hashed()["deep"] == {"temperature": 0.05}
+    assert "deep" not in Settings().hashed()
+    assert Settings().replace(**{"deep.temperature": 0.05}).hash == Settings().hash
+    assert dqn.replace(**{"deep.temperature": 0.2}).hash != dqn.hash

@@ -62,7 +62,7 @@ def test_the_multi_agent_ppo_recipe_runs_an_iteration(steps, case, observation):
 
     frames = 16 * 20
     collector = Collector(env, policy, frames_per_batch=frames, total_frames=frames,
-                          auto_register_policy_transforms=False)
+                          auto_register_policy_transforms=False)  # fmt: skip
     buffer = ReplayBuffer(storage=LazyTensorStorage(frames), sampler=SamplerWithoutReplacement(),
                           batch_size=64)  # fmt: skip
     loss = ClipPPOLoss(actor_network=policy, critic_network=critic, clip_epsilon=0.2,

@@ -49,6 +49,11 @@ OBSERVATIONS = ("table-2", "rich")
 ADDED_LATER = ("robot.speed_change", "case.request_answer", "case.speaker_body", "orca",
                "robot.decide", "learning.learner", "deep", "learning.selection",
                "run.evaluation_trials", "run.evaluation_temperature")  # fmt: skip
+#: Settings added after runs of one learner were stored, that change what that learner
+#: computes at their defaults: part of the hash of that learner's runs even at their
+#: defaults (so that its earlier runs are not taken for new ones), left out of the others'
+#: as ``ADDED_LATER`` says.
+CHANGES_LEARNER = {"deep.temperature": "dqn"}
 #: Settings that choose how a stored run is summarised, not what is computed: never
 #: part of the settings hash.
 ANALYSIS_ONLY = ("run.steps_measure",)
@@ -377,6 +382,15 @@ class DeepSettings:
     """Other robots in a rich observation, nearest first. (D)"""
     walls: int = 2
     """Walls in a rich observation, nearest first. (D)"""
+    double: bool = False
+    """Double DQN: the target's next action chosen by the network, valued by the target
+    network (Eq. 2's max otherwise). (D)"""
+    temperature: float = 0.05
+    """Boltzmann temperature of the network's selection and action adjustment while it
+    learns, > 0. (D: the paper's T = 0.2 is a table's, whose values grow from 0 and
+    part early; the network's values are near their true level from the first updates,
+    where most actions differ by a tenth or two, so that at T = 0.2 it explores almost
+    at random: docs/deep.md.)"""
 
     def validate(self) -> None:
         for key, v, lo, hi in (("worlds", self.worlds, 1, 100_000),
@@ -390,6 +404,7 @@ class DeepSettings:
                                ("walls", self.walls, 0, 64)):  # fmt: skip
             _check(lo <= v <= hi, f"deep.{key}", f"an integer in [{lo}, {hi}]", v)
         _within("deep.lr", self.lr, 0, 1, lo_open=True)
+        _within("deep.temperature", self.temperature, 0, MAX_REWARD, lo_open=True)
         _check(self.device in ("cpu", "cuda"), "deep.device", "one of cpu, cuda", self.device)
         _check(self.observation in OBSERVATIONS, "deep.observation",
                f"one of {', '.join(OBSERVATIONS)}", self.observation)  # fmt: skip
@@ -495,24 +510,35 @@ class Settings:
     @functools.cached_property
     def hash(self) -> str:
         """A stable 16-hex-digit hash of every setting and of the scenario's text (but
-        those of ``ANALYSIS_ONLY``, and those of ``ADDED_LATER`` at their defaults);
-        computed once per value (its scenario is read once per process)."""
+        those of ``ANALYSIS_ONLY``, and those of ``ADDED_LATER`` at their defaults, as
+        :meth:`hashed` gives them); computed once per value (its scenario is read once
+        per process)."""
         from .world.scenario import digest
 
+        text = json.dumps(self.hashed(), sort_keys=True, separators=(",", ":"))
+        text += digest(self.world.name)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def hashed(self) -> dict:
+        """The settings the hash is taken of: all but those of ``ANALYSIS_ONLY``, and
+        but those of ``ADDED_LATER`` at their defaults unless ``CHANGES_LEARNER`` names
+        them for this run's learner."""
         d = self.to_dict()
         for key in ANALYSIS_ONLY:
             section, _, name = key.partition(".")
             del d[section][name]
         default = _defaults_dict()
+        learner = self.learning.learner
         for key in ADDED_LATER:
             section, _, name = key.partition(".")
             for k in [name] if name else list(d[section]):
+                if CHANGES_LEARNER.get(f"{section}.{k}") == learner:
+                    continue
                 if d[section][k] == default[section][k]:
                     del d[section][k]
             if not d[section]:
                 del d[section]
-        text = json.dumps(d, sort_keys=True, separators=(",", ":")) + digest(self.world.name)
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        return d
 
     def replace(self, **changes: Any) -> Settings:
         """A copy with dotted keys changed, e.g. ``replace(**{"world.width": 900})``."""

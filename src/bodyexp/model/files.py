@@ -44,10 +44,26 @@ def check_output(out: Path) -> Path:
     return out
 
 
+def _umask() -> int:
+    """The process's file mode creation mask (read without changing it where Linux
+    shows it; else set and restored at once)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def write_whole(out: str | os.PathLike, write: Callable[[Path], object]) -> Path:
     """``write(tmp)`` into a fresh temporary file beside ``out`` (created exclusively, a
     name no one can predict), then renamed to ``out``; the temporary file is removed if
-    ``write`` fails. Refuses an ``out`` that is a symbolic link."""
+    ``write`` fails. Refuses an ``out`` that is a symbolic link. The file gets the mode
+    of any new file (0666 less the umask), not the temporary file's 0600."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     check_output(out)
@@ -57,6 +73,7 @@ def write_whole(out: str | os.PathLike, write: Callable[[Path], object]) -> Path
     tmp = Path(name)
     try:
         write(tmp)
+        os.chmod(tmp, 0o666 & ~_umask())
         check_output(out)
         os.replace(tmp, out)
     finally:

@@ -4,8 +4,9 @@ The paper's learner with the table replaced by a network: the robots of ``deep.w
 worlds (a :class:`bodyexp.model.loop.batch.BatchedWorld`, the trial loop's own step
 functions) decide at the same points as the tabular learner (their discrete state
 changed), with the same Boltzmann selection and action adjustment function, now over the
-network's Q-values (:func:`bodyexp.model.loop.learning.choose_many`); a request is weighed
-against the receiver's own action by those values, as in the paper. An option (the steps
+network's Q-values (:func:`bodyexp.model.loop.learning.choose_many`) at the network's own
+temperature ``deep.temperature``; a request is weighed against the receiver's own action
+by those values, as in the paper. An option (the steps
 from a decision to the next) is one transition (s, a, R, gamma^N, s') with R the
 discounted sum of its rewards (Eq. 1; :func:`~bodyexp.model.loop.learning.begin_options`,
 :func:`~bodyexp.model.loop.learning.credit_options`), and the network learns the SMDP
@@ -38,9 +39,8 @@ except ImportError as e:  # the extra is named by the learner registry
 from ..config import SettingsError
 from ..loop.batch import BatchedWorld
 from ..loop.features import batch_features, feature_size
-from ..loop.kernel import NO_EVENT, REACHED
+from ..loop.kernel import NO_EVENT
 from ..loop.layout import (
-    GOAL,
     L_ACTION,
     L_PENDING,
     L_STATE,
@@ -49,7 +49,6 @@ from ..loop.layout import (
     N_ACTIONS,
     N_LF,
     N_LI,
-    N_MOVES,
     R_OUTCOME,
     R_STEPS,
     RUNNING,
@@ -57,14 +56,14 @@ from ..loop.layout import (
     SENDER,
     TEMP,
     n_states,
-    rec_float,
     rec_int,
     state_shape,
 )
 from ..loop.learning import begin_options, choose_many, credit_options, reset_learner
 from .base import Learner
-from .results import Evaluation, RunResult, learned
+from .results import Evaluation, RunResult
 from .tabular import GREEDY, evaluate_table
+from .trials import TrialBook
 
 
 def smdp_target(reward_sum, gamma_n, q_next_max, ended):
@@ -246,17 +245,10 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
                                     batch_size=d.batch)  # fmt: skip
     options = Options(m, enc.features)
     observer = Observer(world, enc)
-    policy = Policy(world, net, enc, options, p)
-    budget = s.run.trials
-    ints, floats = rec_int(n), rec_float(n)
-    rec_i = np.zeros((budget, len(ints)), dtype=np.int64)
-    rec_f = np.zeros((budget, len(floats)))
-    req_types = np.zeros((N_MOVES, 3), dtype=np.int64)
-    counts = {k: np.zeros((nb, n), np.int64) for k in ("dec", "sent", "acc", "ref", "reached")}
-    returns = np.zeros((nb, n))
-    done = 0
-    streak = 0
-    ttc = None
+    explore = p.copy()  # the selection's temperature is the network's own
+    explore[TEMP] = d.temperature
+    policy = Policy(world, net, enc, options, explore)
+    book = TrialBook(s, nb, n)
     steps = 0
     updates = 0
     stored = 0
@@ -279,9 +271,14 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
         q = net(enc(batch["state"].cpu().numpy(), features(batch, "obs")))
         q = q.gather(1, batch["action"].unsqueeze(1))
         with torch.no_grad():
-            q_next = target(enc(batch["next"].cpu().numpy(), features(batch, "next_obs")))
-            y = smdp_target(batch["reward_sum"].float(), batch["gamma_n"].float(),
-                            q_next.max(dim=1).values, batch["ended"])  # fmt: skip
+            x_next = enc(batch["next"].cpu().numpy(), features(batch, "next_obs"))
+            q_next = target(x_next)
+            if d.double:  # the next action the network's, its value the target's
+                best = q_next.gather(1, net(x_next).argmax(dim=1, keepdim=True)).squeeze(1)
+            else:
+                best = q_next.max(dim=1).values
+            y = smdp_target(batch["reward_sum"].float(), batch["gamma_n"].float(), best,
+                            batch["ended"])  # fmt: skip
         loss = torch.nn.functional.smooth_l1_loss(q.squeeze(1), y)
         opt.zero_grad()
         loss.backward()
@@ -291,9 +288,8 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
             target.load_state_dict(net.state_dict())
 
     t0 = time.perf_counter()
-    stop = False
     feats = observer.update()
-    while done < budget and not stop:
+    while not book.finished:
         state = world.state.reshape(-1).copy()
         decide = world.decision.reshape(-1)
         idx = np.flatnonzero(decide)
@@ -301,17 +297,7 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
         if idx.size:
             a, seen = policy(idx, state, feats, rng)
             actions[idx] = a
-            dec = counts["dec"].reshape(-1)
-            dec[idx] += 1
-            spoke = a >= N_MOVES
-            counts["sent"].reshape(-1)[idx[spoke]] += 1
-            np.add.at(req_types[:, 0], a[spoke] - N_MOVES, 1)
-            got = seen >= 0
-            ok = got & (a == seen)
-            counts["acc"].reshape(-1)[idx[ok]] += 1
-            counts["ref"].reshape(-1)[idx[got & ~ok]] += 1
-            np.add.at(req_types[:, 1], seen[got], 1)
-            np.add.at(req_types[:, 2], seen[ok], 1)
+            book.decided(idx, a, seen)
         store(options.begin(decide, state, actions, feats))
         active = world.active.reshape(-1).copy()
         world.step(actions.reshape(nb, n))
@@ -323,41 +309,22 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
         feats = observer.update()
         store(options.credit(active, world.reward.reshape(-1), terminal, cut,
                              world.state.reshape(-1), p, feats))  # fmt: skip
-        returns += world.reward * active.reshape(nb, n)
-        counts["reached"] |= (world.event == REACHED).astype(np.int64)
-        for b in np.flatnonzero(ended):
-            if done >= budget:
-                break
-            row = rec_i[done]
-            row[R_OUTCOME] = world.status[b]
-            row[R_STEPS] = world.steps[b]
-            for block, key in enumerate(("dec", "sent", "acc", "ref", "reached")):
-                row[2 + block * n : 2 + (block + 1) * n] = counts[key][b]
-            rec_f[done, :n] = returns[b]
-            done += 1
-            streak = streak + 1 if world.status[b] == GOAL else 0
-            if ttc is None and streak >= s.run.convergence_streak:
-                ttc = done
-                stop = s.run.stop_at_convergence
-            if stop:
-                break
-        for key in counts:
-            counts[key][ended] = 0
-        returns[ended] = 0.0
+        book.rewarded(world.reward, active.reshape(nb, n), world.event)
+        book.ended(ended, world.status, world.steps)
         world.reset(ended)
         if ended.any():
             feats = observer.update()
         if stored >= max(d.warmup, d.batch) and steps % d.train_every == 0:
             learn()
         if progress is not None and ended.any():
-            progress(done, budget, streak)
+            progress(book.done, book.budget, book.streak)
     seconds = time.perf_counter() - t0
     if enc.features:  # the values depend on more than Table 2's state: no table of them
         q = np.zeros((0, 0, n_act))
     else:
         with torch.no_grad():  # the network's Q-values of every state: one shared Q-table
             q = net(enc(np.arange(n_states(s)))).double().cpu().numpy()[None]
-    result = learned(s, seed, rec_i, rec_f, done, ttc, q, seconds, req_types)
+    result = book.result(seed, q, seconds)
     result.network = net  # type: ignore[attr-defined]
     return result
 
