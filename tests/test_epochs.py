@@ -27,6 +27,8 @@ def _options_by_cycles(s, nb, table, trials):
     dur = np.zeros((nb, n), np.int64)
     out = [[[] for _ in range(n)] for _ in range(nb)]
     done = np.zeros(nb, np.int64)
+    ret, t = np.zeros((nb, n)), np.zeros(nb, np.int64)
+    returns = [[] for _ in range(nb)]  # each trial's discounted return per robot
     while (done < trials).any():
         dec = w.decision
         actions = np.zeros((nb, n), np.int64)
@@ -35,6 +37,8 @@ def _options_by_cycles(s, nb, table, trials):
             k[b, i] += 1
             open_[b, i], acc[b, i], g[b, i], dur[b, i] = True, 0.0, 1.0, 0
         w.step(actions)
+        ret += gamma ** t[:, None] * w.reward
+        t += 1
         now = w.decision
         for b in range(nb):
             if done[b] >= trials:
@@ -51,10 +55,13 @@ def _options_by_cycles(s, nb, table, trials):
                                       int(w.steps[b])))  # fmt: skip
                     open_[b, i] = False
         ended = w.status != RUNNING
+        for b in np.flatnonzero(ended):
+            returns[b].append(ret[b].copy())
+        ret[ended], t[ended] = 0.0, 0
         done += ended
         w.reset(ended)
         open_[ended] = False
-    return out
+    return out, returns
 
 
 def _options_by_epochs(s, nb, table, trials):
@@ -64,6 +71,8 @@ def _options_by_epochs(s, nb, table, trials):
     out = [[[] for _ in range(n)] for _ in range(nb)]
     done = np.zeros(nb, np.int64)
     epochs = cycles = 0
+    ret, disc = np.zeros((nb, n)), np.ones(nb)
+    returns = [[] for _ in range(nb)]
     while (done < trials).any():
         dec = e.decision
         actions = np.zeros((nb, n), np.int64)
@@ -71,6 +80,8 @@ def _options_by_epochs(s, nb, table, trials):
             actions[b, i] = table[b, i, k[b, i] % table.shape[2]]
             k[b, i] += 1
         taken = e.step(actions)
+        ret += disc[:, None] * e.gained  # Eq. 1 over the epochs, by their discounts
+        disc *= e.passed
         epochs += 1
         cycles += int(e.cycles.sum())
         assert taken >= e.cycles.sum()  # robot-steps: at least one robot per cycle
@@ -85,9 +96,12 @@ def _options_by_epochs(s, nb, table, trials):
                 out[b][i].append((e.reward[b, i], e.duration[b, i], e.discount[b, i],
                                   e.event[b, i], e.state[b, i], int(e.world.steps[b])))  # fmt: skip
         ended = e.status != RUNNING
+        for b in np.flatnonzero(ended):
+            returns[b].append(ret[b].copy())
+        ret[ended], disc[ended] = 0.0, 1.0
         done += ended
         e.reset(ended)
-    return out, epochs, cycles
+    return out, returns, epochs, cycles
 
 
 @pytest.mark.parametrize(("case", "scenario", "width", "robots"),
@@ -99,10 +113,16 @@ def test_the_epoch_view_equals_the_cycles_summed_over_each_option(case, scenario
     nb, trials = 5, 4
     n_act = BatchedWorld(s, 1).n_actions
     # mostly keep (long options), some turns and requests: each robot's k-th decision
-    table = np.random.default_rng(11).choice(n_act, size=(nb, 8, 64),
-                                             p=[0.6] + [0.4 / (n_act - 1)] * (n_act - 1))  # fmt: skip
-    by_cycles = _options_by_cycles(s, nb, table, trials)
-    by_epochs, epochs, cycles = _options_by_epochs(s, nb, table, trials)
+    weights = [0.6] + [0.4 / (n_act - 1)] * (n_act - 1)
+    table = np.random.default_rng(11).choice(n_act, size=(nb, 8, 64), p=weights)
+    by_cycles, ret_cycles = _options_by_cycles(s, nb, table, trials)
+    by_epochs, ret_epochs, epochs, cycles = _options_by_epochs(s, nb, table, trials)
+    # each trial's discounted return, from the cycles and from the epochs' sums
+    for b in range(nb):
+        n_trials = min(len(ret_cycles[b]), len(ret_epochs[b]))
+        assert n_trials >= trials
+        np.testing.assert_allclose(ret_epochs[b][:n_trials], ret_cycles[b][:n_trials],
+                                   rtol=1e-12, atol=1e-12)  # fmt: skip
     options = 0
     for b in range(nb):
         for i in range(len(by_cycles[b])):

@@ -9,7 +9,7 @@ from bodyexp.model.learners import NAMES, Learner, learner, learner_of, registry
 
 
 def test_the_registered_learners_and_the_baseline():
-    assert NAMES == ("q-table", "dqn")
+    assert NAMES == ("q-table", "dqn", "ppo")
     assert learner("q-table").tables and not learner("orca").tables
     assert learner_of("A", "q-table").name == "q-table"
     assert learner_of("ORCA", "q-table").name == "orca"  # the baseline is its case's
@@ -19,9 +19,10 @@ def test_the_registered_learners_and_the_baseline():
 
 def test_an_unknown_learner_is_refused_naming_the_allowed_ones():
     with pytest.raises(
-        SettingsError, match=r"learning\.learner = 'ppo' is not allowed: one of q-table, dqn"
+        SettingsError,
+        match=r"learning\.learner = 'sarsa' is not allowed: one of q-table, dqn, ppo",
     ):
-        Settings().replace(**{"learning.learner": "ppo"}).validate()
+        Settings().replace(**{"learning.learner": "sarsa"}).validate()
 
 
 def test_run_plays_a_setting_with_its_learner(monkeypatch):
@@ -59,7 +60,7 @@ def test_a_setting_that_changed_a_learner_keys_its_runs_even_at_its_default():
     run's hash holds it (a run stored before it existed is not taken for a new one), a
     tabular run's does not (its hash is unchanged)."""
     dqn = Settings().replace(**{"learning.learner": "dqn"})
-    assert dqn.hashed()["deep"] == {"temperature": 0.05}
+    assert dqn.hashed()["deep"] == {"temperature": 0.02}
     assert "deep" not in Settings().hashed()
-    assert Settings().replace(**{"deep.temperature": 0.05}).hash == Settings().hash
+    assert Settings().replace(**{"deep.temperature": 0.02}).hash == Settings().hash
     assert dqn.replace(**{"deep.temperature": 0.2}).hash != dqn.hash

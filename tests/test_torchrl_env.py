@@ -23,7 +23,8 @@ def _env(settings, batch, **kwargs):
 
 @pytest.mark.parametrize(("case", "scenario", "robots", "steps"),
                          [("A", "straightway", 0, "cycle"), ("D", "crossroad-4", 0, "epoch"),
-                          ("B", "circle-6", 3, "cycle"), ("C", "circle-6", 4, "epoch")])  # fmt: skip
+                          ("B", "circle-6", 3, "cycle"),
+                          ("C", "circle-6", 4, "epoch")])  # fmt: skip
 def test_torchrl_checks_the_env_specs(case, scenario, robots, steps):
     from torchrl.envs.utils import check_env_specs
 

@@ -47,7 +47,7 @@ OBSERVATIONS = ("table-2", "rich")
 #: were written: left out of the settings hash while they hold their defaults, so that a
 #: run stored before they existed keeps its identity (and is not computed again).
 ADDED_LATER = ("robot.speed_change", "case.request_answer", "case.speaker_body", "orca",
-               "robot.decide", "learning.learner", "deep", "learning.selection",
+               "robot.decide", "learning.learner", "deep", "learning.selection", "ppo",
                "run.evaluation_trials", "run.evaluation_temperature")  # fmt: skip
 #: Settings added after runs of one learner were stored, that change what that learner
 #: computes at their defaults: part of the hash of that learner's runs even at their
@@ -385,7 +385,7 @@ class DeepSettings:
     double: bool = False
     """Double DQN: the target's next action chosen by the network, valued by the target
     network (Eq. 2's max otherwise). (D)"""
-    temperature: float = 0.05
+    temperature: float = 0.02
     """Boltzmann temperature of the network's selection and action adjustment while it
     learns, > 0. (D: the paper's T = 0.2 is a table's, whose values grow from 0 and
     part early; the network's values are near their true level from the first updates,
@@ -408,6 +408,56 @@ class DeepSettings:
         _check(self.device in ("cpu", "cuda"), "deep.device", "one of cpu, cuda", self.device)
         _check(self.observation in OBSERVATIONS, "deep.observation",
                f"one of {', '.join(OBSERVATIONS)}", self.observation)  # fmt: skip
+
+
+#: Critics of the policy-gradient learner: each robot's value of its own observation
+#: (IPPO), or of every robot's (MAPPO).
+CRITICS = ("local", "central")
+
+
+@dataclass(frozen=True)
+class PolicySettings:
+    """The policy-gradient learner (``learning.learner = "ppo"``; D throughout: not in
+    the paper): TorchRL's PPO losses on the batched world's decision epochs."""
+
+    worlds: int = 64
+    """Worlds trained on at once; trials are counted as they end. (D)"""
+    horizon: int = 16
+    """Decision epochs of every world collected between updates. (D)"""
+    passes: int = 4
+    """Passes of PPO over each collected batch. (D)"""
+    minibatch: int = 1024
+    """Robot decisions per gradient step. (D)"""
+    lr: float = 3e-4
+    """Adam's learning rate. (D)"""
+    hidden: int = 64
+    """Units of each of the two hidden layers of the policy and of the critic. (D)"""
+    clip: float = 0.2
+    """PPO's clipping of the probability ratio. (D)"""
+    entropy: float = 0.01
+    """Weight of the policy's entropy in the loss. (D)"""
+    lmbda: float = 0.95
+    """GAE's lambda; its discount per epoch is gamma to the power of the epoch's cycles
+    (learning.gamma, P). (D)"""
+    critic: str = "local"
+    """'local': each robot's value of its own observation (IPPO); 'central': of every
+    robot's observation, its own first (MAPPO). (D)"""
+    device: str = "cpu"
+    """Where the networks train: 'cpu', or 'cuda' where a CUDA device is present. (D)"""
+
+    def validate(self) -> None:
+        for key, v, lo, hi in (("worlds", self.worlds, 1, 100_000),
+                               ("horizon", self.horizon, 1, 100_000),
+                               ("passes", self.passes, 1, 1000),
+                               ("minibatch", self.minibatch, 1, 10_000_000),
+                               ("hidden", self.hidden, 1, 4096)):  # fmt: skip
+            _check(lo <= v <= hi, f"ppo.{key}", f"an integer in [{lo}, {hi}]", v)
+        _within("ppo.lr", self.lr, 0, 1, lo_open=True)
+        _within("ppo.clip", self.clip, 0, 1, lo_open=True)
+        _within("ppo.entropy", self.entropy, 0, MAX_REWARD)
+        _within("ppo.lmbda", self.lmbda, 0, 1)
+        _check(self.critic in CRITICS, "ppo.critic", f"one of {', '.join(CRITICS)}", self.critic)
+        _check(self.device in ("cpu", "cuda"), "ppo.device", "one of cpu, cuda", self.device)
 
 
 @dataclass(frozen=True)
@@ -472,6 +522,7 @@ class Settings:
     run: RunSettings = field(default_factory=RunSettings)
     orca: OrcaSettings = field(default_factory=OrcaSettings)
     deep: DeepSettings = field(default_factory=DeepSettings)
+    ppo: PolicySettings = field(default_factory=PolicySettings)
 
     def validate(self, world: bool = True) -> Settings:
         """Check every section and (``world``) the geometry of the scenario; return self,

@@ -18,9 +18,10 @@ REGISTERED = {
     "q-table": "tabular",
     "orca": "orca",
     "dqn": "dqn",
+    "ppo": "ppo",
 }
 #: The extra each learner's dependencies come with (none: the core's).
-EXTRAS = {"orca": "orca", "dqn": "deep"}
+EXTRAS = {"orca": "orca", "dqn": "deep", "ppo": "deep"}
 #: The baselines: a case of this name is played by this learner.
 BASELINES = {"ORCA": "orca"}
 #: The values of ``learning.learner``: the learners of the communication schemes.

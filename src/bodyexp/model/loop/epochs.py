@@ -40,11 +40,13 @@ from .sensing import observe
 @jit
 def _epoch(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, event, status,
            steps, max_steps, rw, ev, pending, rsum, gpow, count, duration, discount,
-           ended, cycles):  # fmt: skip
+           ended, cycles, gained, summed, passed):  # fmt: skip
     """One decision epoch of every running world (see the module's doc); returns the
     robot-steps taken. ``pending``, ``rsum``, ``gpow`` and ``count`` (B x n) are the
-    options in progress (Eq. 1's sum, gamma^N, N); ``rw`` and ``ev`` (n numbers) work
-    space."""
+    options in progress (Eq. 1's sum, gamma^N, N); ``gained`` (B x n) receives each
+    robot's rewards of this epoch discounted to its start, ``summed`` (B x n) the same
+    undiscounted, ``passed`` (B) gamma to the
+    power of the epoch's cycles; ``rw`` and ``ev`` (n numbers) work space."""
     nb, n = actions.shape
     rf, ri, segments, goals, p = unmanaged(rf), unmanaged(ri), unmanaged(segments), \
         unmanaged(goals), unmanaged(p)  # fmt: skip
@@ -55,7 +57,10 @@ def _epoch(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, eve
     taken = 0
     for b in range(nb):
         cycles[b] = 0
+        passed[b] = 1.0
         for i in range(n):
+            gained[b, i] = 0.0
+            summed[b, i] = 0.0
             reward[b, i] = 0.0
             event[b, i] = NO_EVENT
             duration[b, i] = 0
@@ -82,6 +87,8 @@ def _epoch(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, eve
             status[b] = st
             stop = st != RUNNING
             for i in range(n):
+                gained[b, i] += passed[b] * rw[i]
+                summed[b, i] += rw[i]
                 state[b, i] = observe(i, rfb, rib, goals, p)
                 if not pending[b, i]:
                     continue
@@ -96,6 +103,7 @@ def _epoch(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, eve
                     discount[b, i] = gpow[b, i]
                     event[b, i] = ev[i]
                     stop = True
+            passed[b] *= gamma
             if stop:
                 break
     return taken
@@ -124,6 +132,14 @@ class EpochWorld:
         self.discount = np.ones((b, n))
         self.ended = np.zeros((b, n), dtype=np.bool_)
         self.cycles = np.zeros(b, dtype=np.int64)
+        #: (B, n): each robot's rewards of the last step discounted to its start
+        #: (sum over its cycles k of gamma^k r); (B,): gamma to the power of its cycles.
+        #: A learner that sees every step (a policy gradient with a discount per step)
+        #: sums these: Eq. 1 over any run of steps.
+        self.gained = np.zeros((b, n))
+        #: (B, n): the same rewards, undiscounted (a trial's return, as the records count it).
+        self.summed = np.zeros((b, n))
+        self.passed = np.ones(b)
 
     @property
     def state(self) -> np.ndarray:
@@ -160,6 +176,9 @@ class EpochWorld:
         self.discount[sel] = 1.0
         self.ended[sel] = False
         self.cycles[sel] = 0
+        self.gained[sel] = 0.0
+        self.summed[sel] = 0.0
+        self.passed[sel] = 1.0
         return out
 
     def step(self, actions: np.ndarray) -> int:
@@ -171,4 +190,5 @@ class EpochWorld:
         return int(_epoch(w.rf, w.ri, m.world.segments, m.world.goals, m.p, m.cos_t, m.sin_t,
                           actions, w.state, w.reward, w.event, w.status, w.steps, w.max_steps,
                           w._rw, w._ev, self.pending, self.rsum, self.gpow, self.count,
-                          self.duration, self.discount, self.ended, self.cycles))  # fmt: skip
+                          self.duration, self.discount, self.ended, self.cycles, self.gained,
+                          self.summed, self.passed))  # fmt: skip

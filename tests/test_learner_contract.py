@@ -1,0 +1,92 @@
+"""What every registered learner does, checked by the same tests (parametrized from the
+registry, so that a new learner is tested without editing a test): it reaches both goals
+of two robots whose paths never meet, a fixed seed gives the same numbers twice on the
+CPU, and its runs are sweep runs (stored, exported with their learner, figured)."""
+
+import csv
+
+import numpy as np
+import pytest
+
+from bodyexp import Settings, run
+from bodyexp.model.errors import SettingsError
+from bodyexp.model.learners import NAMES, learner
+
+LANES = """
+# two robots in lanes far apart: their paths never meet
+[scenario]
+name = "lanes"
+size = [3000, 3000]
+
+[[robots]]
+start = [500, 750]
+goal = [2500, 750]
+
+[[robots]]
+start = [500, 2250]
+goal = [2500, 2250]
+"""
+
+
+def _available(name):
+    try:
+        learner(name)
+    except SettingsError as e:  # its extra is not installed
+        pytest.skip(str(e))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", NAMES)
+def test_every_learner_reaches_both_goals_of_lanes_that_never_meet(name, tmp_path):
+    _available(name)
+    f = tmp_path / "lanes.toml"
+    f.write_text(LANES)
+    s = Settings().replace(**{"learning.learner": name, "world.name": str(f), "case.name": "C",
+                              "run.trials": 3000, "run.evaluation_trials": 20})  # fmt: skip
+    r = run(s, 0)
+    ev = r.evaluation
+    assert ev.trials == 20 and ev.goals >= 18  # its learned policy drives to both goals
+    assert ev.steps < 60  # the straight line at full speed is about 47 steps
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", NAMES)
+def test_every_learner_gives_the_same_numbers_twice_for_a_seed(name):
+    _available(name)
+    s = Settings().replace(**{"learning.learner": name, "case.name": "A", "world.width": 2400,
+                              "run.trials": 150, "run.evaluation_trials": 10})  # fmt: skip
+    a, b, c = run(s, 3), run(s, 3), run(s, 4)
+    for col in a.records.columns:
+        np.testing.assert_array_equal(a.records[col], b.records[col], err_msg=col)
+    assert a.evaluation == b.evaluation
+    assert not np.array_equal(a.records["steps"], c.records["steps"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", NAMES)
+def test_every_learner_s_runs_are_sweep_runs(name, tmp_path, capsys):
+    _available(name)
+    pytest.importorskip("matplotlib")
+    from bodyexp.interfaces.cli import main
+
+    sweep = tmp_path / "tiny.toml"
+    sweep.write_text(f"""
+[sweep]
+name = "tiny-{name}"
+world = "straightway"
+widths = [2400]
+cases = ["A", "C"]
+runs = 2
+trials = 100
+
+[settings]
+"learning.learner" = "{name}"
+""")
+    db = tmp_path / "r.db"
+    assert main(["sweep", str(sweep), "--db", str(db), "--workers", "1", "--no-progress"]) == 0
+    assert main(["export", str(db), "--out", str(tmp_path / "x"), "--format", "csv"]) == 0
+    rows = list(csv.DictReader((tmp_path / "x" / "runs.csv").read_text().splitlines()))
+    assert len(rows) == 4 and {r["learner"] for r in rows} == {name}
+    assert main(["plot", "--db", str(db), "--run", "1", "--out", str(tmp_path / "p")]) == 0
+    assert any((tmp_path / "p").rglob("*.png"))
+    capsys.readouterr()
