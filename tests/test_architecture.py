@@ -1,4 +1,4 @@
-"""Imports go one way: no module imports itself through others, the four subpackages are
+"""Imports go one way: no module imports itself through others, the five subpackages are
 layers, and model/'s parts are layers too (every import counted, those inside functions
 as well)."""
 
@@ -60,7 +60,13 @@ def test_no_module_imports_itself_through_others():
     assert not cycles, cycles[0]
 
 
-LAYERS = ["bodyexp.model", "bodyexp.experiments", "bodyexp.views", "bodyexp.interfaces"]
+LAYERS = [
+    "bodyexp.model",
+    "bodyexp.experiments",
+    "bodyexp.views",
+    "bodyexp.studies",
+    "bodyexp.interfaces",
+]
 
 
 def _layer(m: str, layers: list[str]) -> int | None:

@@ -7,12 +7,13 @@ import csv
 import pytest
 
 from bodyexp import SettingsError
-from bodyexp.experiments.beyond import load_beyond, parse_beyond, wilson
+from bodyexp.experiments.scenes import load_beyond, parse_beyond, wilson
 from bodyexp.experiments.sweep import config_path
 from bodyexp.interfaces.cli import main
 
 TINY = """
 [study]
+kind = "scenes"
 name = "tiny-beyond"
 cases = ["A", "C", "ORCA"]
 runs = 2

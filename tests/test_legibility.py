@@ -67,7 +67,7 @@ def test_paper_figures_keep_legends_off_the_data(checked, tmp_path, with_ci):
 
 
 def test_study_scenes_and_learning_figures_are_legible(checked, tmp_path):
-    from bodyexp.experiments.study import parse_study
+    from bodyexp.experiments.sensitivity import parse_study
     from bodyexp.views.figures import plot_beyond, plot_study
     from bodyexp.views.plots import learning_curves, request_types
 

@@ -117,6 +117,7 @@ def test_a_bad_study_file_is_refused_naming_the_problem(change, words):
 
 TINY = """
 [study]
+kind = "readings"
 name = "tiny"
 runs = 1
 heldout_runs = 1
@@ -145,7 +146,8 @@ values = ["streak-mean", "all-steps"]
 
 def test_a_bad_study_file_on_the_cli_exits_2_and_writes_nothing(tmp_path, capsys):
     f = tmp_path / "bad.toml"
-    f.write_text('[study]\nname = "x"\n[study.worlds.straightway]\nwidths = [800]\n'
+    f.write_text('[study]\nkind = "readings"\nname = "x"\n'
+                 '[study.worlds.straightway]\nwidths = [800]\n'
                  'paper = "sim1"\n[readings.a]\nsetting = "case.request_answer"\n'
                  'values = ["each-decision", "always"]\n')  # fmt: skip
     db = tmp_path / "x.db"

@@ -10,6 +10,7 @@ from bodyexp.model.tomlfile import read_toml
 
 TINY = """
 [study]
+kind = "search"
 name = "tiny-search"
 cases = ["A", "C"]
 runs = 4

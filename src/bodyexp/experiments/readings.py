@@ -5,6 +5,7 @@ paper sweeps with seeds held out from the screening.
 A readings file (TOML)::
 
     [study]
+    kind = "readings"
     name = "readings"
     cases = ["A", "B", "C"]
     design = "fractional"      # "full", or the smallest resolution-V fraction
@@ -54,7 +55,7 @@ from .space import flag, parse_entry, parse_worlds, simulations, sweep_of
 from .store import Store
 from .sweep import SweepSpec, check_keys, study_variant
 
-STUDY_KEYS = ("name", "cases", "design", "runs", "seed", "heldout_runs", "heldout_seed",
+STUDY_KEYS = ("kind", "name", "cases", "design", "runs", "seed", "heldout_runs", "heldout_seed",
               "best", "worlds", "heldout_quick")  # fmt: skip
 DESIGNS = ("full", "fractional")
 #: Runs per point from which the replication probabilities are computed (a 4-run
@@ -203,10 +204,6 @@ def load_readings(path: str | Path, quick: bool = False) -> ReadingsStudy:
     """A readings file, or (``quick``) its ``[quick]`` variant."""
     data = study_variant(read_toml(path, "readings file"), quick, str(path))
     return parse_readings(data, str(path))
-
-
-def is_readings_file(data: dict[str, Any]) -> bool:
-    return "readings" in data
 
 
 # --- reading the results ---------------------------------------------------------------

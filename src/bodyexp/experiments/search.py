@@ -5,6 +5,7 @@ sense, for some cases or worlds), the screening (seeds and a subset of widths) a
 held-out stage::
 
     [study]
+    kind = "search"
     name = "search"
     cases = ["A", "B", "C"]
     runs = 8                 # screening seeds: seed .. seed + runs - 1
@@ -61,8 +62,8 @@ from .space import Entry, flag, parse_entry, parse_worlds, simulations, sweep_of
 from .store import Store
 from .sweep import SweepSpec, check_keys
 
-STUDY_KEYS = ("name", "cases", "runs", "seed", "trials", "minutes", "sampler_seed", "need",
-              "best", "heldout_seeds", "heldout_runs", "worlds", "heldout_quick",
+STUDY_KEYS = ("kind", "name", "cases", "runs", "seed", "trials", "minutes", "sampler_seed",
+              "need", "best", "heldout_seeds", "heldout_runs", "worlds", "heldout_quick",
               "heldout_minutes")  # fmt: skip
 #: Readings drawn at random before the sampler's model proposes them.
 STARTUP = 6
@@ -121,10 +122,6 @@ class SearchStudy:
     def sims(self) -> tuple[str | None, str | None]:
         """The worlds judged as Simulation 1 and 2."""
         return simulations(self.worlds)
-
-
-def is_search_file(data: dict[str, Any]) -> bool:
-    return "space" in data
 
 
 def parse_search(data: dict[str, Any], source: str = "search file") -> SearchStudy:

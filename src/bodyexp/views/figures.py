@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..experiments.points import MIN_CONVERGED_SHARE, Point
-from ..experiments.study import Study
+from ..experiments.sensitivity import Study
 from ..model.config import LEARNING_CASES
 from ..model.schemes import SCHEMES
 from .draw import legend_outside, save_figure

@@ -33,6 +33,7 @@ EXTRAS = {
     "env": ("pettingzoo", "the PettingZoo environment"),
     "orca": ("pyrvo", "ORCA baselines"),
     "search": ("optuna", "a search over readings"),
+    "deep": (("torch", "torchrl", "tensordict"), "the deep learners and the TorchRL env"),
 }
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -130,161 +131,64 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Runner:
+    """The command line's runner of a study's sweeps (bodyexp.studies.base.Runner): its
+    --db, --workers and --scheduler, progress bars and messages on stderr."""
+
+    def __init__(self, args: argparse.Namespace):
+        self.args = args
+
+    @property
+    def db(self) -> Path:
+        return Path(self.args.db)
+
+    def sweep(self, specs, name: str, seconds: float | None = None) -> int:
+        return _execute_sweep(specs, self.args, name=name, seconds=seconds)
+
+    @contextlib.contextmanager
+    def store(self):
+        store = open_store(self.args.db, readonly=True)
+        try:
+            yield store
+        finally:
+            store.close()
+
+    def say(self, text: str) -> None:
+        print(text, file=sys.stderr)
+
+
+#: The command line's flag of each study option.
+_FLAGS = {"runs": "--runs", "screening_only": "--screening-only"}
+
+
 def cmd_study(args: argparse.Namespace) -> int:
-    from ...experiments.readings import is_readings_file
-    from ...experiments.study import parse_study, summarise, write_tables
-    from ...model.config import read_toml
+    """A study file of any kind: its kind is looked up by its declaration."""
+    from ...studies import registry
+    from ...studies.base import Options
 
     _check_execution(args)
     require("figures")
-    from ...experiments.beyond import is_scenes_file
-    from ...experiments.sweep import study_variant
-
     path = _experiment(args.file)
-    data = study_variant(read_toml(path, "study file"), args.quick, str(path))
-    from ...experiments.search import is_search_file
-
-    if is_search_file(data):
-        return _search(data, path, args)
-    if is_readings_file(data):
-        return _readings(data, path, args)
-    if is_scenes_file(data):
-        return _beyond(data, path, args)
-    if args.screening_only:
-        raise CLIError("--screening-only is an option of a readings study (a file with "
-                       "[readings]); this is a sensitivity study")  # fmt: skip
-    study = parse_study(data, str(path), runs=args.runs)
-    out = output_dir("--out", args.out or Path("results") / safe_name(study.name))
-    from ...views.figures import plot_study
-
-    specs = list(study.specs.values())
-    code, rows = _sweep_then_read(specs, args, lambda st: summarise(st, study), name=study.name)
-    if code != 0:
-        return code
-    tables = write_tables(rows, study, out)
-    for f in [*tables, *plot_study(rows, study, out)]:
+    found, data, name = registry.load(path, args.quick)
+    options = Options(runs=args.runs, screening_only=args.screening_only)
+    wrong = registry.refused_options(found, options)
+    if wrong:
+        flags = " and ".join(_FLAGS[k] for k in wrong)
+        takes = ", ".join(_FLAGS[k] for k in sorted(found.takes)) or "neither"
+        raise CLIError(f"{flags}: not an option of a {found.kind} study ({path} declares "
+                       f"kind = {found.kind!r}; it takes {takes}): set it in its file")  # fmt: skip
+    for extra in found.extras:
+        require(extra)
+    out = output_dir("--out", args.out or Path("results") / safe_name(name))
+    outcome = found.run(data, str(path), out, _Runner(args), options)
+    if outcome.code != 0:
+        return outcome.code
+    for f in outcome.files:
         print(f"wrote {f}", file=sys.stderr)
-    print(tables[-1].read_text())
-    return 0
-
-
-def _beyond(data: dict, path: Path, args: argparse.Namespace) -> int:
-    """A scenes study: cases and the baseline in scenes of more robots, with intervals."""
-    from ...experiments import beyond
-    from ...views.figures import plot_beyond
-
-    if args.runs is not None or args.screening_only:
-        raise CLIError("--runs and --screening-only are not options of a scenes study: set "
-                       "study.runs in its file")  # fmt: skip
-    study = beyond.parse_beyond(data, str(path))
-    out = output_dir("--out", args.out or Path("results") / safe_name(study.name))
-    code, rows = _sweep_then_read(study.specs, args, lambda st: beyond.summarise(st, study),
-                                  name=study.name)  # fmt: skip
-    if code != 0:
-        return code
-    tables = beyond.write_tables(rows, out, study.name)
-    for f in [*tables, *plot_beyond(rows, out, study.name)]:
-        print(f"wrote {f}", file=sys.stderr)
-    print(tables[-1].read_text())
-    return 0
-
-
-def _readings(data: dict, path: Path, args: argparse.Namespace) -> int:
-    """A readings study: the screening, then the chosen readings on held-out seeds."""
-    import time
-
-    from ...experiments import readings as rd
-    from ...views.figures import plot_readings
-
-    if args.runs is not None:
-        raise CLIError("--runs is not an option of a readings study: set study.runs and "
-                       "study.heldout_runs in its file")  # fmt: skip
-    study = rd.parse_readings(data, str(path))
-    out = output_dir("--out", args.out or Path("results") / safe_name(study.name))
-    t0 = time.perf_counter()
-    code = _execute_sweep(study.screening_specs(), args, name=f"{study.name} screening")
-    if code != 0:
-        return code
-    t1 = time.perf_counter()
-    store = open_store(args.db, readonly=True)
-    try:
-        screening = [rd.verdicts(store, study, r, heldout=False) for r in study.readings]
-    finally:
-        store.close()
-    heldout: list[dict] = []
-    t2 = t1
-    if not args.screening_only:
-        picked = rd.chosen(study, screening)
-        code = _execute_sweep(rd.heldout_specs(study, picked), args,
-                              name=f"{study.name} held out")  # fmt: skip
-        if code != 0:
-            return code
-        t2 = time.perf_counter()
-        store = open_store(args.db, readonly=True)
-        try:
-            heldout = [rd.verdicts(store, study, r, heldout=True) for r in picked]
-        finally:
-            store.close()
-    files = [
-        *rd.write_tables(study, screening, heldout, out),
-        *plot_readings(study, screening, out),
-    ]
-    for f in files:
-        print(f"wrote {f}", file=sys.stderr)
-    print((out / "readings.md").read_text())
-    print(f"screening {t1 - t0:.0f} s, held out {t2 - t1:.0f} s of wall time", file=sys.stderr)
-    return 0
-
-
-def _search(data: dict, path: Path, args: argparse.Namespace) -> int:
-    """A search: readings suggested by Optuna, screened, then held out (search.py)."""
-    import time
-
-    from ...experiments import search as sr
-
-    if args.runs is not None or args.screening_only:
-        raise CLIError("--runs and --screening-only are not options of a search: set "
-                       "study.runs, study.trials and study.heldout_runs in its file")  # fmt: skip
-    require("search")
-    study = sr.parse_search(data, str(path))
-    out = output_dir("--out", args.out or Path("results") / safe_name(study.name))
-    t0 = time.perf_counter()
-
-    def say(k: int, n: int, label: str, value: float) -> None:
-        print(f"{study.name}: reading {k} of {n}: score {value:.3f} ({label})", file=sys.stderr)
-
-    code, rows = sr.search(study, args.db, lambda specs, seconds: _execute_sweep(
-        specs, args, name=f"{study.name} reading", seconds=seconds), progress=say,
-        timed_out=TIMED_OUT)  # fmt: skip
-    if code != 0:
-        return code
-    t1 = time.perf_counter()
-    picked = sr.best(study, rows)
-
-    def said(k: int, n: int, label: str) -> None:
-        print(f"{study.name}: held out {k} of {n}: {label}", file=sys.stderr)
-
-    code, done = sr.heldout(study, args.db, picked, lambda specs, seconds: _execute_sweep(
-        specs, args, name=f"{study.name} held out", seconds=seconds), progress=said,
-        timed_out=TIMED_OUT)  # fmt: skip
-    if code != 0:
-        return code
-    store = open_store(args.db, readonly=True)
-    try:
-        held = sr.heldout_rows(store, study, done)
-    finally:
-        store.close()
-    from ...views.figures import plot_replication
-
-    left = [r for r in picked if r not in done]
-    files = sr.write_tables(study, rows, held, out, left)
-    files = [*files[:-1], *plot_replication(held, out, study.name), files[-1]]
-    for f in files:
-        print(f"wrote {f}", file=sys.stderr)
-    print(files[-1].read_text())
-    print(f"search {t1 - t0:.0f} s, held out {time.perf_counter() - t1:.0f} s of wall time "
-          f"this session ({sr.heldout_seconds(study, args.db):.0f} s in all)",
-          file=sys.stderr)  # fmt: skip
+    if outcome.summary is not None:
+        print(outcome.summary.read_text())
+    for line in outcome.notes:
+        print(line, file=sys.stderr)
     return 0
 
 
@@ -379,10 +283,6 @@ def _file_format(module) -> str:
 
 
 def register(sub) -> None:
-    from ...experiments import beyond as beyond_module
-    from ...experiments import readings as readings_module
-    from ...experiments import search as search_module
-    from ...experiments import study as study_module
     from ...experiments import sweep as sweep_module
 
     p = sub.add_parser(
@@ -422,35 +322,22 @@ def register(sub) -> None:
     )
     p.set_defaults(func=cmd_reproduce)
 
+    from ...studies import registry as studies
+
+    kinds = [studies.study(k) for k in studies.KINDS]
     p = sub.add_parser(
         "study",
-        help="a study: sensitivity (one setting at a time), readings (a factorial over "
-        "the paper's open readings, checked on held-out seeds) or scenes (beyond: cases and "
-        "the ORCA baseline with more robots)",
+        help="a study of any kind: " + ", ".join(k.kind for k in kinds),
         description=(
-            "Runs a study file into --db (resumable, like every sweep). A sensitivity study "
-            "(shipped: sensitivity) varies each setting on its own and writes <name>.csv, "
-            "<name>.md and <name>.png/.svg with the convergence rate, trials to convergence "
-            "and steps per setting value. A readings study (shipped: readings) screens a "
-            "(fractional) factorial over readings on a few seeds, checks the paper's five "
-            "claims for each, then runs the best readings and today's defaults on the full "
-            "paper sweeps with held-out seeds; it writes screening.csv, heldout.csv, "
-            "effects.csv, readings.json, readings.md and effects.png/.svg. A scenes study "
-            "(shipped: beyond) runs cases and the ORCA baseline in scenes of more robots and "
-            "writes <name>.csv, <name>.md and <name>.png/.svg with 95% intervals. A search "
-            "(shipped: search; extra bodyexp[search]) lets Optuna propose readings over "
-            "every open reading, scores each as the paper's 4-run experiment, then holds "
-            "out the best; it writes search.csv, heldout.csv and search.md, and resumes "
-            "where it stopped. Every shipped study has a --quick variant of under a minute. "
-            "The file formats:"
+            "Runs a study file into --db (resumable, like every sweep) and writes its tables "
+            "and figures into --out. A study file declares its kind in its [study] table "
+            '(kind = "..."); the shipped ones: sensitivity, readings, search (extra '
+            "bodyexp[search]), beyond, beyond-100k, deep, deep-rich and learners (extra "
+            "bodyexp[deep]). Every shipped study has a --quick variant (its [quick] table). "
+            "The kinds: " + "; ".join(f"{k.kind}: {k.title}" for k in kinds) + ". Their "
+            "file formats:"
         ),
-        epilog=_file_format(study_module)
-        + "\n\nA readings file:\n\n"
-        + _file_format(readings_module)
-        + "\n\nA scenes file:\n\n"
-        + _file_format(beyond_module)
-        + "\n\nA search file:\n\n"
-        + _file_format(search_module),
+        epilog="\n\n".join(f"A {k.kind} file:\n\n{k.format}" for k in kinds if k.format),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("file", metavar="FILE.toml", help="study file, or the name of a shipped one")
@@ -460,7 +347,7 @@ def register(sub) -> None:
     p.add_argument(
         "--screening-only",
         action="store_true",
-        help="a readings study: stop after the screening (no held-out runs)",
+        help="a study with a screening (readings): stop after it (no held-out runs)",
     )
     p.set_defaults(func=cmd_study)
 

@@ -3,6 +3,7 @@
 A study file (TOML)::
 
     [study]
+    kind = "sensitivity"
     name = "sensitivity"
     runs = 4
     cases = ["A", "B", "C"]
@@ -38,7 +39,7 @@ from ..model.files import safe_name, write_csv, write_text
 from .store import Store
 from .sweep import SweepSpec, check_keys, parse_spec, study_variant
 
-STUDY_KEYS = ("name", "runs", "cases", "seed", "worlds")
+STUDY_KEYS = ("kind", "name", "runs", "cases", "seed", "worlds")
 
 
 @dataclass(frozen=True)

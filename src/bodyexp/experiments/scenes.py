@@ -4,6 +4,7 @@ junctions, with 95% intervals.
 A scenes file (TOML)::
 
     [study]
+    kind = "scenes"
     name = "beyond"
     cases = ["A", "B", "C", "ORCA"]
     runs = 16                  # seeds seed .. seed + runs - 1 per scene and case
@@ -38,7 +39,7 @@ from .points import _bootstrap
 from .store import Store
 from .sweep import SweepSpec, check_keys, parse_spec, study_variant
 
-STUDY_KEYS = ("name", "cases", "runs", "seed", "trials")
+STUDY_KEYS = ("kind", "name", "cases", "runs", "seed", "trials")
 SCENE_KEYS = ("label", "world", "width", "robots")
 #: z for a 95% interval.
 Z95 = 1.959963984540054
@@ -60,10 +61,6 @@ class BeyondStudy:
     @property
     def specs(self) -> list[SweepSpec]:
         return [s.spec for s in self.scenes]
-
-
-def is_scenes_file(data: dict[str, Any]) -> bool:
-    return "scenes" in data
 
 
 def parse_beyond(data: dict[str, Any], source: str = "scenes file") -> BeyondStudy:

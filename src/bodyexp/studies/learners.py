@@ -1,0 +1,335 @@
+"""The learners study: every case with every learner in the same scenes, each learned
+policy played greedily, against ORCA and the straight-line bound.
+
+Does intention transmission help a learner that learns? Each learner of ``learners``
+runs the cases of ``cases`` in every scene (a scenes study per learner:
+:mod:`bodyexp.experiments.scenes`, its runs shared with any sweep of the same settings)
+and its policy is evaluated greedily after learning (``run.evaluation_trials``). Cases
+are compared only where a learner solves case C of the scene (greedy success of at least
+``solved`` in at least ``solved_runs`` of its runs): elsewhere a difference between cases
+says only that the learner fails. A study file (TOML)::
+
+    [study]
+    kind = "learners"
+    name = "learners"
+    cases = ["A", "B", "C", "D"]
+    learners = ["q-table", "dqn", "ppo"]
+    runs = 5                   # seeds seed .. seed + runs - 1 per scene, case and learner
+    seed = 0
+    trials = 10000             # every learner's trial budget
+    baseline = true            # ORCA in every scene (one trial per seed)
+    solved = 0.9               # C solved: greedy success >= this ...
+    solved_runs = 4            # ... in at least this many runs
+
+    [settings]                 # optional: for every run
+    "run.evaluation_trials" = 100
+
+    [[scenes]]
+    label = "straightway 1500, 2 robots"
+    world = "straightway"
+    width = 1500
+
+It writes ``<name>.csv`` and ``<name>.md`` (a row per scene, learner and case: greedy
+success with its 95% bootstrap interval over runs, greedy steps, the runs in which it
+solves the scene, ORCA's steps and the bound), ``<name>-vs-c.md`` (each case against C
+where C is solved) and ``<name>-curves-frames`` and ``<name>-curves-time`` (PNG, SVG):
+the share of goal trials over the frames (robot-steps) and over the wall time of
+learning, per learner, in every scene (the wall time of a trial read in proportion to
+its run's frames).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..experiments.scenes import BeyondStudy, parse_beyond, summarise
+from ..experiments.sweep import check_keys
+from ..model.config import SettingsError
+from ..model.files import safe_name, write_csv, write_text
+from ..model.learners import NAMES as LEARNERS
+from .base import DONE, Outcome, Study, example_of
+
+STUDY_KEYS = ("kind", "name", "cases", "learners", "runs", "seed", "trials", "baseline",
+              "solved", "solved_runs")  # fmt: skip
+#: Trials per window of a learning curve.
+WINDOW = 200
+
+
+@dataclass(frozen=True)
+class LearnersStudy:
+    name: str
+    cases: list[str]
+    learners: list[str]
+    #: One scenes study per learner (ORCA, the baseline, with the first).
+    parts: dict[str, BeyondStudy]
+    solved: float
+    solved_runs: int
+
+    @property
+    def specs(self) -> list:
+        return [spec for part in self.parts.values() for spec in part.specs]
+
+
+def parse_learners(data: dict[str, Any], source: str = "learners file") -> LearnersStudy:
+    check_keys(data, ("study", "scenes", "settings"), "", source)
+    st = check_keys(data.get("study", {}), STUDY_KEYS, "study.", source)
+    name = str(st.get("name", "learners"))
+    learners = st.get("learners", list(LEARNERS))
+    if not isinstance(learners, list) or not learners or any(x not in LEARNERS
+                                                             for x in learners):  # fmt: skip
+        raise SettingsError(f"{source}: study.learners = {learners!r} is not allowed: a list "
+                            f"of {', '.join(LEARNERS)}")  # fmt: skip
+    cases = st.get("cases", ["A", "B", "C", "D"])
+    if not isinstance(cases, list) or "ORCA" in cases:
+        raise SettingsError(f"{source}: study.cases = {cases!r} is not allowed: a list of the "
+                            "learning cases (ORCA is study.baseline)")  # fmt: skip
+    baseline = st.get("baseline", True)
+    if not isinstance(baseline, bool):
+        raise SettingsError(f"{source}: study.baseline = {baseline!r} is not allowed: true or "
+                            "false")  # fmt: skip
+    solved = st.get("solved", 0.9)
+    if isinstance(solved, bool) or not isinstance(solved, (int, float)) or not 0 < solved <= 1:
+        raise SettingsError(f"{source}: study.solved = {solved!r} is not allowed: a number in "
+                            "(0, 1]")  # fmt: skip
+    runs = st.get("runs", 5)
+    solved_runs = st.get("solved_runs", max(1, math.ceil(0.8 * runs)) if isinstance(runs, int)
+                         else 1)  # fmt: skip
+    if isinstance(solved_runs, bool) or not isinstance(solved_runs, int) or solved_runs < 1:
+        raise SettingsError(f"{source}: study.solved_runs = {solved_runs!r} is not allowed: "
+                            "an integer >= 1")  # fmt: skip
+    settings = data.get("settings", {})
+    if not isinstance(settings, dict):
+        raise SettingsError(f"{source}: [settings] must be a table of settings")
+    parts = {}
+    for k, learner in enumerate(learners):
+        with_orca = baseline and k == 0
+        part = {"study": {"name": f"{name}/{learner}", "cases": [*cases] + (["ORCA"] if
+                                                                            with_orca else []),
+                          **{key: st[key] for key in ("runs", "seed", "trials") if key in st}},
+                "settings": {**settings, "learning.learner": learner},
+                "scenes": data.get("scenes", [])}  # fmt: skip
+        parts[learner] = parse_beyond(part, source)
+    return LearnersStudy(name, list(cases), list(learners), parts, float(solved), solved_runs)
+
+
+def rows_of(store, study: LearnersStudy) -> list[dict[str, Any]]:
+    """A row per (scene, learner, case) (ORCA's under the first learner's name as
+    "ORCA"), with the scenes study's columns, the runs whose greedy success reaches
+    ``solved`` and the scene's ORCA steps."""
+    rows = []
+    for learner, part in study.parts.items():
+        for r in summarise(store, part):
+            r = {"learner": "ORCA" if r["case"] == "ORCA" else learner, **r}
+            rows.append(r)
+    orca = {r["scene"]: r["steps"] for r in rows if r["case"] == "ORCA"}
+    for r, part in _with_parts(rows, study):
+        r["solved_runs"] = _solved_runs(store, part, r, study.solved)
+        r["orca_steps"] = orca.get(r["scene"])
+    return rows
+
+
+def _with_parts(rows, study):
+    for r in rows:
+        yield r, study.parts[study.learners[0] if r["learner"] == "ORCA" else r["learner"]]
+
+
+def _runs(store, part: BeyondStudy, scene: str, case: str) -> list:
+    sc = next(s for s in part.scenes if s.label == scene)
+    for settings in sc.spec.points():
+        if settings.case.name == case:
+            return store.runs({(settings.hash, sc.spec.seed + k) for k in range(sc.spec.runs)})
+    return []
+
+
+def _solved_runs(store, part, row, solved: float) -> int | None:
+    if row["case"] == "ORCA":
+        return row["converged"]  # ORCA: the runs that reached every goal
+    runs = [r for r in _runs(store, part, row["scene"], row["case"]) if r["eval_trials"]]
+    if not runs:
+        return None
+    return sum(r["eval_goals"] / r["eval_trials"] >= solved for r in runs)
+
+
+def comparisons(rows, study: LearnersStudy) -> list[dict[str, Any]]:
+    """Each case against C, for every (scene, learner) where the learner solves C: the
+    difference of greedy success (its 95% bootstrap interval from the two rows'
+    intervals is not given: the runs are few; the runs that solve are) and of steps."""
+    out = []
+    key = {(r["scene"], r["learner"], r["case"]): r for r in rows}
+    for (scene, learner, case), r in key.items():
+        c = key.get((scene, learner, "C"))
+        if case in ("C", "ORCA") or c is None:
+            continue
+        if (c["solved_runs"] or 0) < study.solved_runs:
+            continue
+        out.append({"scene": scene, "learner": learner, "case": case,
+                    "greedy": r["greedy"], "greedy_c": c["greedy"],
+                    "solved_runs": r["solved_runs"], "solved_runs_c": c["solved_runs"],
+                    "runs": r["greedy_runs"], "steps": r["greedy_steps"],
+                    "steps_c": c["greedy_steps"]})  # fmt: skip
+    return out
+
+
+def curves(store, study: LearnersStudy) -> dict[tuple[str, str, str], dict[str, np.ndarray]]:
+    """Per (scene, learner, case): the share of goal trials in windows of :data:`WINDOW`
+    trials, averaged over runs, against the mean frames (robot-steps) and the mean wall
+    seconds of learning at each window's end."""
+    from ..model.loop.layout import GOAL
+
+    out = {}
+    for learner, part in study.parts.items():
+        for sc in part.scenes:
+            for settings in sc.spec.points():
+                if settings.case.name == "ORCA":
+                    continue
+                runs = _runs(store, part, sc.label, settings.case.name)
+                shares, frames, seconds = [], [], []
+                for r in runs:
+                    rec = store.records(r["id"])
+                    goal = rec["outcome"] == GOAL
+                    steps = rec["steps"].astype(float) * settings.build_world().robots
+                    k = len(goal) // WINDOW
+                    if k == 0:
+                        continue
+                    shares.append(goal[: k * WINDOW].reshape(k, WINDOW).mean(1))
+                    cum = np.cumsum(steps)
+                    ends = cum[WINDOW - 1 :: WINDOW][:k]
+                    frames.append(ends)
+                    seconds.append(ends / cum[-1] * float(r["seconds"]))
+                if not shares:
+                    continue
+                m = min(len(x) for x in shares)
+                out[(sc.label, learner, settings.case.name)] = {
+                    "share": np.mean([x[:m] for x in shares], 0),
+                    "frames": np.mean([x[:m] for x in frames], 0),
+                    "seconds": np.mean([x[:m] for x in seconds], 0),
+                }
+    return out
+
+
+def _fmt(v, fmt: str) -> str:
+    return "–" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+
+
+def write_tables(rows, comps, study: LearnersStudy, out: Path) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    name = safe_name(study.name)
+    cols = list(rows[0])
+    files = [write_csv(out / f"{name}.csv", cols, ([r[c] for c in cols] for r in rows))]
+    md = [f"{study.name}: greedy success (share of evaluation trials in which every robot "
+          f"reached its goal; mean over runs [95% bootstrap]), the runs that solve the scene "
+          f"(greedy success >= {study.solved:g}), greedy steps, ORCA's steps and the "
+          "straight-line bound.", "",
+          "| scene | robots | learner | case | runs | greedy success [95%] | runs solving | "
+          "greedy steps | converged (paper's test) | ORCA steps | bound |",
+          "|---|---:|---|---|---:|---|---:|---:|---:|---:|---:|"]  # fmt: skip
+    for r in rows:
+        if r["case"] == "ORCA":
+            greedy, solving = "–", f"{r['converged']} (every goal)"
+            steps = _fmt(r["steps"], ".1f")
+        else:
+            greedy = _fmt(r["greedy"], ".2f")
+            if r["greedy_low"] is not None:
+                greedy += f" [{r['greedy_low']:.2f}, {r['greedy_high']:.2f}]"
+            solving, steps = _fmt(r["solved_runs"], "d"), _fmt(r["greedy_steps"], ".1f")
+        md.append(f"| {r['scene']} | {r['robots']} | {r['learner']} | {r['case']} | "
+                  f"{r['runs']} | {greedy} | {solving} | {steps} | {r['converged']} | "
+                  f"{_fmt(r['orca_steps'], '.1f')} | {r['bound']} |")  # fmt: skip
+    files.append(write_text(out / f"{name}.md", "\n".join(md) + "\n"))
+    vs = [f"Each case against C where the learner solves C (at least {study.solved_runs} "
+          f"runs with greedy success >= {study.solved:g}); elsewhere no comparison is made.",
+          "", "| scene | learner | case | greedy success (C) | runs solving (C) | "
+          "greedy steps (C) |", "|---|---|---|---|---|---|"]  # fmt: skip
+    for c in comps:
+        vs.append(f"| {c['scene']} | {c['learner']} | {c['case']} | "
+                  f"{_fmt(c['greedy'], '.2f')} ({_fmt(c['greedy_c'], '.2f')}) | "
+                  f"{_fmt(c['solved_runs'], 'd')} of {c['runs']} ({c['solved_runs_c']}) | "
+                  f"{_fmt(c['steps'], '.1f')} ({_fmt(c['steps_c'], '.1f')}) |")  # fmt: skip
+    if not comps:
+        vs.append("| (no learner solves case C of any scene) | | | | | |")
+    files.append(write_text(out / f"{name}-vs-c.md", "\n".join(vs) + "\n"))
+    return files
+
+
+def plot_curves(lines, study: LearnersStudy, out: Path) -> list[Path]:
+    """The learning curves, against frames and against wall time (a figure each): a
+    panel per scene, a colour per learner, a line style per case."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import EngFormatter, MaxNLocator
+
+    from ..views.draw import legend_outside, save_figure
+
+    scenes = list(dict.fromkeys(k[0] for k in lines)) or ["(no runs)"]
+    colours = dict(zip(study.learners, plt.rcParams["axes.prop_cycle"].by_key()["color"],
+                       strict=False))  # fmt: skip
+    styles = dict(zip(study.cases, ["-", "--", ":", "-."], strict=False))
+    files = []
+    for x, label, stem in (("frames", "frames (robot-steps)", "curves-frames"),
+                           ("seconds", "wall time of learning, s", "curves-time")):  # fmt: skip
+        cols = min(3, len(scenes))
+        rows = math.ceil(len(scenes) / cols)
+        fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols + 2.4, 2.8 * rows),
+                                 squeeze=False)  # fmt: skip
+        for j, scene in enumerate(scenes):
+            ax = axes[j // cols, j % cols]
+            for (sc, learner, case), c in lines.items():
+                if sc == scene:
+                    ax.plot(c[x], c["share"], color=colours.get(learner),
+                            linestyle=styles.get(case, "-"),
+                            label=f"{learner}, case {case}")  # fmt: skip
+            ax.set_title(scene, fontsize=8)
+            ax.set_ylim(-0.02, 1.02)
+            ax.grid(alpha=0.3)
+            ax.tick_params(labelsize=7)
+            ax.xaxis.set_major_locator(MaxNLocator(4))
+            ax.xaxis.set_major_formatter(EngFormatter(sep=""))
+            if j // cols == rows - 1 or j + cols >= len(scenes):
+                ax.set_xlabel(label, fontsize=8)
+            if j % cols == 0:
+                ax.set_ylabel(f"share of goal trials\n(windows of {WINDOW})", fontsize=8)
+        for j in range(len(scenes), rows * cols):
+            axes[j // cols, j % cols].set_visible(False)
+        handles, labels = axes[0, 0].get_legend_handles_labels()
+        if handles:
+            legend_outside(axes[0, cols - 1], handles, labels)
+        fig.suptitle(f"{study.name}: learning curves against {label} (mean over runs)",
+                     fontsize=9)  # fmt: skip
+        fig.tight_layout()
+        try:
+            files += save_figure(fig, out, f"{study.name}-{stem}")
+        finally:
+            plt.close(fig)
+    return files
+
+
+def run(data, source, out, runner, options) -> Outcome:
+    from ..model.learners import learner
+
+    study = parse_learners(data, source)
+    for name in study.learners:  # each learner's extra is there (else named, before work)
+        learner(name)
+    code = runner.sweep(study.specs, study.name)
+    if code != DONE:
+        return Outcome(code)
+    with runner.store() as store:
+        rows = rows_of(store, study)
+        lines = curves(store, study)
+    comps = comparisons(rows, study)
+    tables = write_tables(rows, comps, study, out)
+    return Outcome(DONE, [*tables, *plot_curves(lines, study, out)], tables[1])
+
+
+STUDY = Study(
+    kind="learners",
+    title="every case with every learner in the same scenes, played greedily, against ORCA",
+    run=run,
+    format=example_of(__doc__),
+)

@@ -1,0 +1,123 @@
+"""Studies as modules: a file declares its kind, the registry looks it up (never by the
+file's other keys), the command line is one thin layer over it, and a study runs from
+Python with a LocalRunner. The learners study on a tiny scene."""
+
+import sys
+import types
+
+import pytest
+
+from bodyexp.experiments.sweep import config_path
+from bodyexp.interfaces.cli import main
+from bodyexp.model.errors import SettingsError
+from bodyexp.model.tomlfile import read_toml
+from bodyexp.studies import KINDS, LocalRunner, Options, Outcome, Study, registry, run_study
+
+SHIPPED = ["sensitivity", "readings", "search", "beyond", "beyond-100k", "deep", "deep-rich",
+           "learners"]  # fmt: skip
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_every_shipped_study_declares_a_registered_kind(name):
+    path = config_path(name)
+    found, _data, study_name = registry.load(path)
+    assert found.kind in KINDS and read_toml(path, "x")["study"]["kind"] == found.kind
+    assert found.format and study_name
+
+
+def test_a_file_without_a_kind_or_with_another_is_refused_naming_the_kinds(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('[study]\nname = "x"\n[[scenes]]\nlabel = "a"\nworld = "straightway"\n')
+    with pytest.raises(SettingsError, match=r"declares no kind.*sensitivity, readings"):
+        registry.load(f)
+    f.write_text('[study]\nkind = "beyond"\nname = "x"\n')
+    with pytest.raises(SettingsError, match=r"study\.kind = 'beyond' is not allowed: one of"):
+        registry.load(f)
+
+
+def test_the_kind_is_the_declared_one_not_read_from_the_keys(tmp_path):
+    """A scenes file that declares another kind is read by that kind's parser, which
+    refuses its [[scenes]]: nothing guesses the kind from them."""
+    f = tmp_path / "s.toml"
+    f.write_text('[study]\nkind = "readings"\nname = "x"\n[[scenes]]\nlabel = "a"\n'
+                 'world = "straightway"\n')  # fmt: skip
+    found, data, _ = registry.load(f)
+    assert found.kind == "readings"
+    with pytest.raises(SettingsError, match=r"unknown section \[scenes\]|scenes"):
+        found.run(data, str(f), tmp_path / "out", None, Options())
+
+
+def test_an_option_a_study_does_not_take_is_refused_on_the_command_line(tmp_path, capsys):
+    db = tmp_path / "x.db"
+    assert main(["study", "beyond", "--runs", "3", "--db", str(db)]) == 2
+    err = capsys.readouterr().err
+    assert "--runs: not an option of a scenes study" in err and not db.exists()
+
+
+def test_a_new_kind_is_one_module_and_one_line(tmp_path, monkeypatch, capsys):
+    """A kind registered by one line runs from ``bodyexp study`` with no other change."""
+    seen = {}
+
+    def run(data, source, out, runner, options):
+        out.mkdir(parents=True, exist_ok=True)
+        table = out / "echo.md"
+        table.write_text(f"echo of {data['study']['name']}\n")
+        seen["runner"] = runner
+        return Outcome(0, [table], table)
+
+    module = types.ModuleType("bodyexp.studies.echo")
+    module.STUDY = Study(kind="echo", title="prints its name", run=run)
+    monkeypatch.setitem(sys.modules, "bodyexp.studies.echo", module)
+    monkeypatch.setitem(registry.REGISTERED, "echo", "echo")
+    f = tmp_path / "e.toml"
+    f.write_text('[study]\nkind = "echo"\nname = "hello"\n')
+    assert main(["study", str(f), "--out", str(tmp_path / "o"), "--db",
+                 str(tmp_path / "x.db")]) == 0  # fmt: skip
+    assert "echo of hello" in capsys.readouterr().out
+    assert str(seen["runner"].db) == str(tmp_path / "x.db")
+
+
+TINY = """
+[study]
+kind = "learners"
+name = "tiny-learners"
+cases = ["A", "C"]
+learners = ["q-table", "ppo"]
+runs = 2
+trials = 300
+baseline = false
+solved = 0.9
+solved_runs = 1
+
+[settings]
+"run.evaluation_trials" = 10
+
+[[scenes]]
+label = "wide straightway"
+world = "straightway"
+width = 2400
+"""
+
+
+@pytest.mark.slow
+def test_the_learners_study_runs_from_python_and_writes_its_tables_and_curves(tmp_path):
+    pytest.importorskip("torch")
+    pytest.importorskip("matplotlib")
+    f = tmp_path / "l.toml"
+    f.write_text(TINY)
+    said = []
+    runner = LocalRunner(tmp_path / "r.db", workers=1, say=said.append)
+    out = run_study(f, runner, out=tmp_path / "out")
+    assert out.code == 0 and out.summary.name == "tiny-learners.md"
+    names = {p.name for p in out.files}
+    assert {"tiny-learners.csv", "tiny-learners-vs-c.md", "tiny-learners-curves-frames.png",
+            "tiny-learners-curves-time.svg"} <= names  # fmt: skip
+    text = out.summary.read_text()
+    for learner in ("q-table", "ppo"):
+        for case in ("A", "C"):
+            assert f"| wide straightway | 2 | {learner} | {case} | 2 |" in text
+    assert said == ["tiny-learners: 8 of 8 runs stored (8 run now)"]
+    # run again: every run is stored, nothing is computed again
+    said.clear()
+    again = run_study(f, runner, out=tmp_path / "out")
+    assert again.code == 0 and said == ["tiny-learners: 8 of 8 runs stored (0 run now)"]
