@@ -1,0 +1,53 @@
+"""The PPO learner: its advantages use the decision epochs' own discounts (gamma to the
+power of each epoch's cycles), its device setting is refused where it cannot be used and
+used where it can."""
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("torchrl")
+
+from bodyexp import Settings, run  # noqa: E402
+
+
+def test_gae_with_the_epochs_discounts_gives_the_smdp_return():
+    """With lambda = 1 and a zero critic, TorchRL's GAE (as the learner calls it) gives at
+    each epoch the discounted return of the rest of the trial, each epoch's rewards
+    discounted by gamma to the cycles before it: Eq. 1 over the whole trial."""
+    from torchrl.objectives.value.functional import vec_generalized_advantage_estimate
+
+    gamma = 0.9
+    cycles = np.array([3, 1, 5, 2])  # an epoch's length in cycles
+    gained = np.array([0.5, -0.2, 1.0, 0.3])  # its rewards discounted to its start
+    g = torch.tensor(gamma ** cycles, dtype=torch.float64).reshape(1, 4, 1)
+    r = torch.tensor(gained).reshape(1, 4, 1)
+    zero = torch.zeros(1, 4, 1, dtype=torch.float64)
+    done = torch.tensor([False, False, False, True]).reshape(1, 4, 1)
+    adv, target = vec_generalized_advantage_estimate(g, 1.0, zero, zero, r, done, done)
+    start = np.concatenate([[0], np.cumsum(cycles)[:-1]])
+    for k in range(4):
+        want = sum(gained[j] * gamma ** (start[j] - start[k]) for j in range(k, 4))
+        assert adv[0, k, 0].item() == pytest.approx(want, rel=1e-12)
+        assert target[0, k, 0].item() == pytest.approx(want, rel=1e-12)  # the value's 0
+
+
+def test_a_missing_cuda_device_is_named():
+    if torch.cuda.is_available():
+        pytest.skip("a CUDA device is present")
+    from bodyexp.model.config import SettingsError
+
+    s = Settings().replace(**{"learning.learner": "ppo", "ppo.device": "cuda",
+                              "run.trials": 20})  # fmt: skip
+    with pytest.raises(SettingsError, match=r"ppo\.device = 'cuda'"):
+        run(s, 0)
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device here")
+@pytest.mark.parametrize("learner", ["dqn", "ppo"])
+def test_the_networks_train_on_a_cuda_device(learner):
+    key = "deep.device" if learner == "dqn" else "ppo.device"
+    s = Settings().replace(**{"learning.learner": learner, key: "cuda", "run.trials": 200,
+                              "world.width": 2400})  # fmt: skip
+    r = run(s, 0)
+    assert len(r.records) == 200
