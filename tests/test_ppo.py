@@ -20,7 +20,7 @@ def test_gae_with_the_epochs_discounts_gives_the_smdp_return():
     gamma = 0.9
     cycles = np.array([3, 1, 5, 2])  # an epoch's length in cycles
     gained = np.array([0.5, -0.2, 1.0, 0.3])  # its rewards discounted to its start
-    g = torch.tensor(gamma ** cycles, dtype=torch.float64).reshape(1, 4, 1)
+    g = torch.tensor(gamma**cycles, dtype=torch.float64).reshape(1, 4, 1)
     r = torch.tensor(gained).reshape(1, 4, 1)
     zero = torch.zeros(1, 4, 1, dtype=torch.float64)
     done = torch.tensor([False, False, False, True]).reshape(1, 4, 1)
