@@ -92,4 +92,27 @@ def problems(fig, inside_figure: bool = False) -> list[str]:
             h = min(b1.y1, b2.y1) - max(b1.y0, b2.y0)
             if w > 0.5 and h > 0.5:
                 found.append(f"{n1} overlaps {n2}")
+    found += _ticks_run_together(fig, renderer)
+    return found
+
+
+#: The least gap between two neighbouring tick labels of an axis, pixels: closer, they
+#: read as one number ("8009001000").
+TICK_GAP = 3.0
+
+
+def _ticks_run_together(fig, renderer) -> list[str]:
+    """Neighbouring tick labels of one axis with less than :data:`TICK_GAP` between
+    them, along the axis."""
+    found = []
+    for ax in fig.axes:
+        for labels, lim, k in ((ax.get_xticklabels(), ax.get_xlim(), 0),
+                               (ax.get_yticklabels(), ax.get_ylim(), 1)):  # fmt: skip
+            shown = [t for t in _drawn_ticks(labels, lim, k) if _visible_text(t)]
+            boxes = [(t.get_window_extent(renderer), t.get_text()) for t in shown]
+            boxes.sort(key=lambda b: (b[0].x0, b[0].y0)[k])
+            for (b1, t1), (b2, t2) in zip(boxes, boxes[1:], strict=False):
+                gap = b2.x0 - b1.x1 if k == 0 else b2.y0 - b1.y1
+                if gap < TICK_GAP:
+                    found.append(f"tick labels {t1!r} and {t2!r} run together ({gap:.1f} px)")
     return found

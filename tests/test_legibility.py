@@ -35,9 +35,14 @@ def checked(monkeypatch):
     assert not found, found
 
 
-def _points(with_ci: bool) -> list[Point]:
+#: The widths of Simulation 1, of its quick variant (uneven) and of Simulation 2.
+WIDTHS = {"sim1": [800, 900, *range(1000, 3001, 100)],
+          "sim1-quick": [800, 900, 1000, 1200, 1500, 2000, 2500, 3000],
+          "sim2": list(range(600, 3001, 200))}  # fmt: skip
+
+
+def _points(with_ci: bool, widths=WIDTHS["sim1"]) -> list[Point]:
     rng = np.random.default_rng(3)
-    widths = [800, 900, *range(1000, 3001, 100)]
     pts = []
     for case in "ABC":
         for w in widths:
@@ -56,13 +61,14 @@ def _points(with_ci: bool) -> list[Point]:
 
 
 @pytest.mark.parametrize("with_ci", [False, True])
-def test_paper_figures_keep_legends_off_the_data(checked, tmp_path, with_ci):
+@pytest.mark.parametrize("widths", list(WIDTHS))
+def test_paper_figures_keep_legends_off_the_data(checked, tmp_path, with_ci, widths):
     from bodyexp.views.figures import plot_paper_figures
 
-    ref = {"ORCA (4 runs; sweep orca-sim1)": {w: 52.0 + w / 100 for w in range(800, 3001, 100)},
-           "straight-line bound (farthest goal at full speed)":
-               {w: 50.0 for w in range(800, 3001, 100)}}  # fmt: skip
-    plot_paper_figures(_points(with_ci), tmp_path, "Simulation 1 (straightway), 4 runs", ref)
+    ws = WIDTHS[widths]
+    ref = {"ORCA (4 runs; sweep orca-sim1)": {w: 52.0 + w / 100 for w in ws},
+           "straight-line bound (farthest goal at full speed)": {w: 50.0 for w in ws}}  # fmt: skip
+    plot_paper_figures(_points(with_ci, ws), tmp_path, "Simulation 1 (straightway), 4 runs", ref)
     assert checked[0] == ["fig7", "fig8"]
 
 

@@ -289,6 +289,27 @@ def save_figure(fig, out: Path, stem: str, dpi: int = 110) -> list[Path]:
             for ext in ("png", "svg")]  # fmt: skip
 
 
+#: The least gap between two shown tick labels of an axis, pixels (touching, "800" and
+#: "900" read as one number).
+LABEL_GAP = 4.0
+
+
+def spaced_labels(ax) -> None:
+    """Hide the x tick labels of ``ax`` that would touch the one before them (left to
+    right, at the figure's size as laid out); every tick stays."""
+    ax.figure.canvas.draw()
+    renderer = ax.figure.canvas.get_renderer()
+    shown = None
+    for label in sorted(ax.get_xticklabels(), key=lambda t: t.get_position()[0]):
+        if not label.get_text():
+            continue
+        box = label.get_window_extent(renderer)
+        if shown is not None and box.x0 - shown.x1 < LABEL_GAP:
+            label.set_visible(False)
+        else:
+            shown = box
+
+
 def legend_outside(ax, *args, fontsize: float = 8, **kw):
     """The legend of ``ax`` right of it, top-aligned, where it covers no data."""
     return ax.legend(*args, fontsize=fontsize, loc="upper left", bbox_to_anchor=(1.01, 1),

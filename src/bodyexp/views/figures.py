@@ -19,7 +19,7 @@ from ..experiments.points import MIN_CONVERGED_SHARE, Point
 from ..experiments.sensitivity import Study
 from ..model.config import LEARNING_CASES
 from ..model.schemes import SCHEMES
-from .draw import legend_outside, save_figure
+from .draw import legend_outside, save_figure, spaced_labels
 
 #: How each case is drawn: its scheme's colour and marker (bodyexp.model.schemes).
 CASE_STYLE = {s.name: (s.colour, s.marker) for s in SCHEMES}
@@ -105,10 +105,10 @@ def plot_paper_figures(points: list[Point], out: Path, title: str,
             axes[1, 0].set_ylim(-0.05, 1.05)
             axes[1, 0].grid(alpha=0.3)
         last = axes[-1, 0]
-        last.set_xticks(widths, [f"{w:g}" for w in widths], rotation=90 if len(widths) > 8 else 0,
-                        fontsize=8)  # fmt: skip
+        last.set_xticks(widths, [f"{w:g}" for w in widths], fontsize=8)
         last.set_xlabel("road width x [mm]")
         fig.tight_layout()
+        spaced_labels(last)
         written += save_figure(fig, out, f"fig{fig_no}", dpi=120)
         plt.close(fig)
     return written
