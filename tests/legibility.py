@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 
@@ -111,7 +113,7 @@ def _ticks_run_together(fig, renderer) -> list[str]:
             shown = [t for t in _drawn_ticks(labels, lim, k) if _visible_text(t)]
             boxes = [(t.get_window_extent(renderer), t.get_text()) for t in shown]
             boxes.sort(key=lambda b: (b[0].x0, b[0].y0)[k])
-            for (b1, t1), (b2, t2) in zip(boxes, boxes[1:], strict=False):
+            for (b1, t1), (b2, t2) in itertools.pairwise(boxes):
                 gap = b2.x0 - b1.x1 if k == 0 else b2.y0 - b1.y1
                 if gap < TICK_GAP:
                     found.append(f"tick labels {t1!r} and {t2!r} run together ({gap:.1f} px)")
