@@ -66,16 +66,25 @@ def jit_inline(fn):
 
 _announced: set[str] = set()
 
+#: Where this installation of the package lives, hashed: numba keeps the machine code of
+#: each source location apart (two installs of one version compile each for itself), so
+#: the markers of what is compiled are kept per location too.
+LOCATION = hashlib.sha256(str(Path(__file__).resolve().parent).encode()).hexdigest()[:10]
+
+
+def _marker(key: str) -> str:
+    return os.path.join(numba.config.CACHE_DIR, f"{key}-{LOCATION}")
+
 
 def announce_compile(key: str, what: str, seconds: int) -> None:
     """Say on stderr that ``what`` is being compiled, when this machine's cache does not
-    hold it yet (a marker file beside numba's cache, written by :func:`compiled`): once
-    per process, and once among the processes of a sweep's pool that start together
-    (the first to create ``<key>.compiling`` says it)."""
+    hold it yet for this installation (a marker file beside numba's cache, written by
+    :func:`compiled`): once per process, and once among the processes of a sweep's pool
+    that start together (the first to create the ``.compiling`` marker says it)."""
     if numba.config.DISABLE_JIT or key in _announced:
         return
     _announced.add(key)
-    base = os.path.join(numba.config.CACHE_DIR, key)
+    base = _marker(key)
     if os.path.exists(f"{base}.ready"):
         return
     try:
@@ -100,7 +109,7 @@ def compiled(key: str) -> None:
     """Mark ``key`` as compiled and cached (see :func:`announce_compile`)."""
     if numba.config.DISABLE_JIT:
         return
-    path = os.path.join(numba.config.CACHE_DIR, f"{key}.ready")
+    path = f"{_marker(key)}.ready"
     if not os.path.exists(path):
         try:
             with open(path, "w"):
