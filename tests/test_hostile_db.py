@@ -346,3 +346,36 @@ def test_a_missing_table_or_column_is_refused_naming_it(source, tmp_path, capsys
         con.execute("DROP TABLE sweep_runs")
     code, _, err = _call(["runs", str(db)], capsys)
     assert code == 2 and "table sweep_runs is missing" in err
+
+
+@pytest.mark.parametrize("obj", [
+    "CREATE TRIGGER rewrite AFTER INSERT ON runs BEGIN UPDATE runs SET converged = 1; END",
+    "CREATE VIEW runs_seen AS SELECT * FROM runs",
+    "CREATE TABLE notes (x)",
+    "CREATE INDEX runs_seed ON runs (seed)",
+])  # fmt: skip
+def test_a_database_with_objects_the_schema_lacks_is_refused_before_writing_or_reading(
+        tmp_path, capsys, obj):  # fmt: skip
+    """A trigger could rewrite the runs a sweep stores (or hang it), a view or another
+    object could change what is read: such a file is refused untouched, naming it."""
+    from bodyexp.experiments.store import Store, StoreError
+
+    db = tmp_path / "r.db"
+    Store(db).close()
+    con = sqlite3.connect(db)
+    con.execute(obj)
+    con.commit()
+    con.close()
+    before = db.read_bytes()
+    name = obj.split()[2]
+    for readonly in (False, True):
+        with pytest.raises(StoreError, match=rf"has a \w+ '{name}' that a bodyexp database"):
+            Store(db, readonly=readonly)
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('[sweep]\nname = "x"\nworld = "straightway"\nwidths = [2400]\n'
+                     'cases = ["C"]\nruns = 1\ntrials = 5\n')  # fmt: skip
+    assert main(["sweep", str(sweep), "--db", str(db), "--workers", "1", "--no-progress"]) == 2
+    assert main(["runs", str(db)]) == 2
+    err = capsys.readouterr().err
+    assert f"'{name}'" in err and "Traceback" not in err
+    assert db.read_bytes() == before

@@ -12,6 +12,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
 import socket
 import sqlite3
 import stat
@@ -147,6 +148,16 @@ def pack_records(columns: dict[str, np.ndarray]) -> bytes:
     return buf.getvalue()
 
 
+#: The names of the objects (tables, indexes) that the schema creates.
+SCHEMA_OBJECTS = frozenset(re.findall(r"CREATE (?:TABLE|INDEX) (\w+)", SCHEMA))
+
+
+def _clean(text: str, limit: int = 60) -> str:
+    """Text from a file on one line: control characters shown as escapes, bounded."""
+    out = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+    return out if len(out) <= limit else out[: limit - 1] + "…"
+
+
 @dataclass(frozen=True)
 class StoredRun:
     """One row of the runs table, with its settings."""
@@ -280,7 +291,15 @@ class Store:
             )
         ok = self.db.execute("PRAGMA quick_check").fetchone()[0]
         if ok != "ok":
-            raise StoreError(f"{self.path} failed its integrity check: {ok}")
+            raise StoreError(f"{self.path} failed its integrity check: {' '.join(ok.split())}")
+        for kind, name in self.db.execute("SELECT type, name FROM sqlite_master"):
+            # a trigger or a view could change what is written or read: only the schema's
+            # own objects (and SQLite's) are allowed
+            if name not in SCHEMA_OBJECTS and not name.startswith("sqlite_autoindex_"):
+                raise StoreError(
+                    f"{self.path}: has a {kind} {_clean(name)!r} that a bodyexp database does "
+                    "not have (it could change what is stored or read): refusing to use it"
+                )
         for table, columns in EXPECTED.items():
             have = [(c[1], c[2], c[3]) for c in self.db.execute(f"PRAGMA table_info({table})")]
             if not have and table == UPGRADES.get(self.schema):
