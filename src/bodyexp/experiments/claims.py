@@ -45,6 +45,15 @@ def _fmt(p: Point | None, attr: str = "trials") -> str:
     return f"{text} ({base})" if p.drawn else f"not drawn ({base})"
 
 
+def _fewest(drawn: dict[str, Point], attr: str) -> str | None:
+    """The case with the least ``attr`` among ``drawn``; None in a tie (a tie counts for
+    no case: whole-number measures tie often, and the order of the cases must not
+    decide)."""
+    best = min(getattr(p, attr) for p in drawn.values())
+    winners = [c for c, p in drawn.items() if getattr(p, attr) == best]
+    return winners[0] if len(winners) == 1 else None
+
+
 def _share_verdict(k: int, n: int) -> str:
     if n == 0:
         return NOT
@@ -62,9 +71,9 @@ def claim_c_fastest_when_wide(points: list[Point]) -> Claim:
             rows.append(f"{w:g}: C not comparable")
             continue
         n += 1
-        best = min(drawn, key=lambda c: drawn[c].trials)
+        best = _fewest(drawn, "trials")
         wins += best == "C"
-        rows.append(f"{w:g}: fastest {best} (" + ", ".join(
+        rows.append(f"{w:g}: fastest {best or 'none (a tie)'} (" + ", ".join(
             f"{c} {drawn[c].trials:.0f}" for c in sorted(drawn)) + ")")  # fmt: skip
     return Claim(1, "C converges fastest when the road is wide", _share_verdict(wins, n),
                  f"C fastest at {wins} of {n} wide widths (x >= {WIDE_SHARE * widths[-1]:.0f}): "
@@ -127,9 +136,9 @@ def claim_a_fewest_steps(points: list[Point]) -> Claim:
         if "A" not in drawn or len(drawn) < 2:
             continue
         n += 1
-        best = min(drawn, key=lambda c: drawn[c].steps)
+        best = _fewest(drawn, "steps")
         wins += best == "A"
-        rows.append(f"{w:g}: {best}")
+        rows.append(f"{w:g}: {best or 'a tie'}")
     return Claim(5, "A finds the fewest steps", _share_verdict(wins, n),
                  f"A has the fewest steps at {wins} of {n} widths where A and another case "
                  f"are drawn (fewest per width: {', '.join(rows) or 'none'})")  # fmt: skip
