@@ -4,7 +4,9 @@ TorchRL's step and partial reset), beside the single-world PettingZoo env, on on
 with random actions; finished worlds are reset at once (their robots keep counting only
 while a trial runs). The TorchRL env is measured bare, under the transforms of TorchRL's
 multi-agent tutorials (RewardSum, StepCounter), and with a step a decision epoch (its
-agent-steps are the cycles the robots moved).
+agent-steps are the cycles the robots moved). Where VMAS is installed it is measured in
+the same run, B worlds of its give_way and navigation (2 agents) scenarios with random
+discrete actions: a different physics (forces on bodies), for scale only.
 
 Usage: python benchmarks/bench_batch.py [--batch 1024] [--steps 3000] [--scenario NAME]
        [--width MM] [--case A|B|C] [--robots N]
@@ -97,6 +99,35 @@ def torchrl(settings: Settings, batch: int, steps: int, view: str = "cycle",
     return {"agent_steps": taken, "seconds": seconds, "agent_steps_per_s": taken / seconds}
 
 
+def vmas(scenario: str, batch: int, steps: int) -> dict | None:
+    """VMAS (where it is installed) with B worlds of ``scenario`` and random discrete
+    actions, on the same thread, for scale. Its physics differs from bodyexp's: VMAS
+    integrates forces on bodies with mass and drag (a force-based engine with collision
+    forces), bodyexp moves kinematic discs at set speeds along 45-degree headings with
+    exact collision tests; a ratio of their speeds compares two simulators, not one task."""
+    try:
+        import torch
+        import vmas as vm
+    except ImportError:
+        return None
+    torch.set_num_threads(1)
+    kwargs = {"n_agents": 2} if scenario == "navigation" else {}
+    env = vm.make_env(scenario, num_envs=batch, device="cpu", continuous_actions=False,
+                      seed=0, **kwargs)  # fmt: skip
+    env.reset()
+    n = env.n_agents
+    gen = torch.Generator().manual_seed(0)
+    sizes = [int(space.n) for space in env.action_space.spaces]
+    env.step([torch.randint(0, k, (batch,), generator=gen) for k in sizes])
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        env.step([torch.randint(0, k, (batch,), generator=gen) for k in sizes])
+    seconds = time.perf_counter() - t0
+    taken = steps * batch * n
+    return {"scenario": scenario, "agent_steps": taken, "seconds": seconds,
+            "agent_steps_per_s": taken / seconds}  # fmt: skip
+
+
 def single(settings: Settings, steps: int) -> dict:
     from bodyexp.interfaces.env import parallel_env
 
@@ -133,6 +164,8 @@ def main() -> None:
            "torchrl_env_transforms": torchrl(s, args.batch, args.steps, transforms=True),
            "torchrl_env_epochs": torchrl(s, args.batch, args.steps // 3, view="epoch"),
            "single_env": single(s, 5000)}  # fmt: skip
+    for scenario in ("give_way", "navigation"):
+        out[f"vmas_{scenario}"] = vmas(scenario, args.batch, max(100, args.steps // 10))
     out["speedup"] = out["batched"]["agent_steps_per_s"] / out["single_env"]["agent_steps_per_s"]
     print(json.dumps(out, indent=1))
 
