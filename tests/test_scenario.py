@@ -144,6 +144,9 @@ heading = 180
         (GOOD.replace('size = [3000, 1500]\n', ''), "scenario.size is missing"),
         ("[scenario]\nsize = [1, 1]\n", "[[robots]] tables or as [each_robot]"),
         ("not toml [", "not valid TOML"),
+        (GOOD.replace("heading = 180", "headng = 180"), "robots[1]: unknown key 'headng'"),
+        (GOOD.replace("start = [500, 750]", "strat = [500, 750]"), "unknown key 'strat'"),
+        (GOOD.replace("goal = [500, 750]\n", ""), "robots[1]: no goal"),
     ],
 )  # fmt: skip
 def test_bad_scenarios_are_refused_naming_the_problem(tmp_path, text, words):

@@ -187,18 +187,23 @@ def settings_from_args(args: argparse.Namespace) -> Settings:
     changes: dict[str, object] = {}
     if args.world is not None and args.scenario is not None:
         raise CLIError("give --world or --scenario, not both (both set world.name)")
-    for key, value in (
-        ("world.name", args.world or args.scenario),
-        ("world.robots", args.robots),
-        ("world.width", args.width),
-        ("case.name", args.case),
-        ("adjustment.rule", args.rule),
-        ("run.trials", args.trials),
+    flags: dict[str, str] = {}
+    for key, flag, value in (
+        ("world.name", "--world" if args.world else "--scenario", args.world or args.scenario),
+        ("world.robots", "--robots", args.robots),
+        ("world.width", "--width", args.width),
+        ("case.name", "--case", args.case),
+        ("adjustment.rule", "--rule", args.rule),
+        ("run.trials", "--trials", args.trials),
     ):
         if value is not None:
             changes[key] = value
+            flags[key] = f"{flag} {value:g}" if isinstance(value, float) else f"{flag} {value}"
     for text in args.set:
         key, value = parse_assignment(text)
+        if key in flags:
+            raise CLIError(f"--set {text} and {flags[key]} both set {key}: "
+                           "give one of them")  # fmt: skip
         changes[key] = value
     try:
         return from_dict(changes, base)

@@ -433,9 +433,13 @@ def _robots(data: dict[str, Any], names: dict[str, float], where: str):
                  f"{where}: each_robot (k = {k})") for k in range(count)]  # fmt: skip
     starts, goals, headings = [], [], []
     for row, env, here in rows:
-        unknown = set(row) - {"start", "goal", "heading", "count"}
-        if unknown or "start" not in row or "goal" not in row:
-            raise SettingsError(f"{here}: a robot has start = [x, y], goal = [x, y], heading")
+        unknown = sorted(set(row) - {"start", "goal", "heading", "count"})
+        missing = [key for key in ("start", "goal") if key not in row]
+        if unknown or missing:
+            said = (f"unknown key {', '.join(repr(k[:40]) for k in unknown)}" if unknown
+                    else f"no {' and no '.join(missing)}")  # fmt: skip
+            raise SettingsError(f"{here}: {said}; a robot has start = [x, y], goal = [x, y], "
+                                "heading")  # fmt: skip
         start = _point(row["start"], env, f"{here}.start")
         goal = _point(row["goal"], env, f"{here}.goal")
         heading = row.get("heading", "goal")
