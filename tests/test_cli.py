@@ -70,8 +70,10 @@ def test_settings_lists_documentation(capsys):
         (["run", "--seed", "-3"], "seed"),
         (["run", "--set", "oops"], "SECTION.KEY=VALUE"),
         (["settings", "--config", "/nonexistent.toml"], "does not exist"),
-        (["run", "--set", "world.width=800", "--width", "1500"],
-         "--set world.width=800 and --width 1500 both set world.width"),
+        (
+            ["run", "--set", "world.width=800", "--width", "1500"],
+            "--set world.width=800 and --width 1500 both set world.width",
+        ),
         (["run", "--case", "A", "--set", "case.name=C"], "--case A both set case.name"),
         (["settings", "--set", "run.trials=9", "--trials", "9"], "both set run.trials"),
     ],
