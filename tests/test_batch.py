@@ -7,13 +7,20 @@ from bodyexp import Settings
 from bodyexp.model.loop.batch import BatchedWorld
 from bodyexp.model.loop.kernel import NO_EVENT
 from bodyexp.model.loop.layout import RUNNING
+from bodyexp.model.schemes.registry import NAMES
 
 pytest.importorskip("pettingzoo")
 
 
+# Every registered scheme, each in one of these scenes in turn (a new scheme is tested
+# without editing the test), and requests among more robots.
+SCENES = [("straightway", 800, 0), ("crossroad", 1200, 0), ("straightway", 1500, 0),
+          ("circle-6", 1500, 4)]  # fmt: skip
+
+
 @pytest.mark.parametrize(("case", "scenario", "width", "robots"),
-                         [("A", "straightway", 800, 0), ("B", "crossroad", 1200, 0),
-                          ("C", "straightway", 1500, 0), ("A", "circle-6", 1500, 4)])  # fmt: skip
+                         [(name, *SCENES[k % len(SCENES)]) for k, name in enumerate(NAMES)]
+                         + [("A", "circle-6", 1500, 4)])  # fmt: skip
 @pytest.mark.slow
 def test_the_batched_world_equals_single_envs(case, scenario, width, robots):
     from bodyexp.interfaces.env import parallel_env

@@ -9,20 +9,25 @@ from bodyexp import run
 from bodyexp.interfaces.agents import SMDPQLearners
 from bodyexp.interfaces.env import parallel_env
 from bodyexp.model.loop.layout import OUTCOMES, rec_float, rec_int
+from bodyexp.model.schemes.registry import NAMES
 from conftest import settings, whole_draw
 
 
+# Every registered scheme, each in one of the paper's worlds in turn, the flat observation
+# every other one: a new scheme is tested here without editing the test.
 @pytest.mark.parametrize(
     ("case", "world", "flat"),
-    [("A", "straightway", False), ("B", "crossroad", False), ("C", "straightway", True)],
+    [(name, ("straightway", "crossroad")[k % 2], k % 2 == 0) for k, name in enumerate(NAMES)],
 )
 def test_pettingzoo_api(case, world, flat):
     s = settings(**{"case.name": case, "world.name": world, "world.width": 1000})
     parallel_api_test(parallel_env(s, flat_observation=flat), num_cycles=1000)
 
 
-def test_pettingzoo_seed():
-    parallel_seed_test(lambda: parallel_env(settings(**{"world.width": 900})))
+@pytest.mark.parametrize("case", NAMES)
+def test_pettingzoo_seed(case):
+    s = settings(**{"world.width": 900, "case.name": case})
+    parallel_seed_test(lambda: parallel_env(s))
 
 
 @pytest.mark.parametrize("name", ["t-junction", "doorway", "crossroad-4", "corridor-3",
