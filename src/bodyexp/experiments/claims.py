@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..model.schemes.registry import PAPER_CASES
 from .points import Point
 
 HOLDS, PARTLY, NOT = "holds", "partly", "does not hold"
@@ -108,7 +109,7 @@ def claim_c_fails_800(points: list[Point]) -> Claim:
 
 def claim_a_where_others_fail(points: list[Point]) -> Claim:
     cases = _by_case(points)
-    drawn = {c: {w for w, p in cases.get(c, {}).items() if p.drawn} for c in ("A", "B", "C")}
+    drawn = {c: {w for w, p in cases.get(c, {}).items() if p.drawn} for c in PAPER_CASES}
     others = drawn["B"] | drawn["C"]
     only_a = sorted(drawn["A"] - others)
     a_missing = sorted(others - drawn["A"])
@@ -120,7 +121,7 @@ def claim_a_where_others_fail(points: list[Point]) -> Claim:
         verdict = NOT
     narrow = min(p.width for p in points)
     rates = ", ".join(f"{c} {cases[c][narrow].converged}/{cases[c][narrow].runs}"
-                      for c in ("A", "B", "C") if narrow in cases.get(c, {}))  # fmt: skip
+                      for c in PAPER_CASES if narrow in cases.get(c, {}))  # fmt: skip
     ev = (f"A drawn at {len(drawn['A'])} widths, B at {len(drawn['B'])}, C at {len(drawn['C'])}; "
           f"only A at {[f'{w:g}' for w in only_a] or 'none'}; others but not A at "
           f"{[f'{w:g}' for w in a_missing] or 'none'}; converged at the narrowest road "

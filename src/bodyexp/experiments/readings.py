@@ -47,6 +47,7 @@ import numpy as np
 
 from ..model.config import ANALYSIS_ONLY, SettingsError, read_toml
 from ..model.files import write_csv, write_text
+from ..model.schemes.registry import PAPER_CASES
 from .claims import HOLDS, PARTLY, check_claims
 from .design import design_points
 from .points import sweep_points
@@ -147,7 +148,7 @@ def parse_readings(data: dict[str, Any], source: str = "readings file") -> Readi
     check_keys(data, ("study", "readings"), "", source)
     st = check_keys(data.get("study", {}), STUDY_KEYS, "study.", source)
     worlds = parse_worlds(st, source)
-    cases = st.get("cases", ["A", "B", "C"])
+    cases = st.get("cases", list(PAPER_CASES))
     design = st.get("design", "fractional")
     if design not in DESIGNS:
         raise SettingsError(

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.schemes.registry import PAPER_CASES
 from .claims import (
     HOLDS,
     claim_a_fewest_steps,
@@ -129,7 +130,7 @@ def _drawn_sim1(sim1, _sim2) -> bool | None:
 
 
 def _drawn_sim2(_sim1, sim2) -> bool | None:
-    return None if not sim2 else all(p.drawn for p in sim2 if p.case in ("A", "B", "C"))
+    return None if not sim2 else all(p.drawn for p in sim2 if p.case in PAPER_CASES)
 
 
 #: The statements of docs/readings.md, each of (Sim. 1 points, Sim. 2 points): True,

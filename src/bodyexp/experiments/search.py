@@ -57,6 +57,7 @@ from pathlib import Path
 from typing import Any
 
 from ..model.config import SettingsError
+from ..model.schemes.registry import PAPER_CASES
 from .replication import STATEMENTS, point_runs, replication
 from .space import Entry, flag, parse_entry, parse_worlds, simulations, sweep_of
 from .store import Store
@@ -152,7 +153,7 @@ def parse_search(data: dict[str, Any], source: str = "search file") -> SearchStu
         raise SettingsError(f"study.heldout_seeds = {seeds!r} is not allowed: the screening "
                             "and held-out seed sets must not overlap")  # fmt: skip
     quick = flag(st, "heldout_quick")
-    cases = st.get("cases", ["A", "B", "C"])
+    cases = st.get("cases", list(PAPER_CASES))
     entries = data.get("space", {})
     if not isinstance(entries, dict) or not entries:
         raise SettingsError(f"{source}: [space] is empty: name at least one reading")

@@ -36,6 +36,7 @@ import numpy as np
 
 from ..model.config import SettingsError, flatten, read_toml
 from ..model.files import safe_name, write_csv, write_text
+from ..model.schemes.registry import PAPER_CASES
 from .store import Store
 from .sweep import SweepSpec, check_keys, parse_spec, study_variant
 
@@ -65,7 +66,7 @@ def parse_study(data: dict[str, Any], source: str = "study file", runs: int | No
     name = str(st.get("name", "study"))
     specs = {}
     for key, entry in vary.items():
-        values, cases = entry, st.get("cases", ["A", "B", "C"])
+        values, cases = entry, st.get("cases", list(PAPER_CASES))
         if isinstance(entry, dict):
             unknown = set(entry) - {"values", "cases"}
             if unknown or "values" not in entry:

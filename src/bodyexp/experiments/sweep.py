@@ -47,6 +47,7 @@ from typing import Any
 
 from ..model.config import Settings, SettingsError, flatten, from_dict, read_toml
 from ..model.loop.rng import MAX_SEED
+from ..model.schemes.registry import PAPER_CASES
 from ..model.shipped import folder
 from ..version import __version__
 from .store import Store, pack_records
@@ -213,7 +214,7 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
     if "robots" in sw:
         robots = sw["robots"] if isinstance(sw["robots"], list) else [sw["robots"]]
         axes["world.robots"] = [_int("sweep.robots", r, 2) for r in robots]
-    cases = sw.get("cases", ["A", "B", "C"])
+    cases = sw.get("cases", list(PAPER_CASES))
     if not isinstance(cases, list) or not cases:
         raise SettingsError(
             f"sweep.cases = {cases!r} is not allowed: a non-empty list of A, B, C, ORCA"

@@ -52,6 +52,7 @@ from ..experiments.sweep import check_keys
 from ..model.config import SettingsError
 from ..model.files import safe_name, write_csv, write_text
 from ..model.learners import NAMES as LEARNERS
+from ..model.schemes.registry import NAMES as CASES
 from .base import DONE, Outcome, Study, example_of
 
 STUDY_KEYS = ("kind", "name", "cases", "learners", "runs", "seed", "trials", "baseline",
@@ -84,7 +85,7 @@ def parse_learners(data: dict[str, Any], source: str = "learners file") -> Learn
                                                              for x in learners):  # fmt: skip
         raise SettingsError(f"{source}: study.learners = {learners!r} is not allowed: a list "
                             f"of {', '.join(LEARNERS)}")  # fmt: skip
-    cases = st.get("cases", ["A", "B", "C", "D"])
+    cases = st.get("cases", list(CASES))
     if not isinstance(cases, list) or "ORCA" in cases:
         raise SettingsError(f"{source}: study.cases = {cases!r} is not allowed: a list of the "
                             "learning cases (ORCA is study.baseline)")  # fmt: skip

@@ -21,6 +21,9 @@ if len(_BY_NAME) != len(SCHEMES):
     raise ImportError("two registered communication schemes have one name")
 #: The names of the schemes, the learning cases.
 NAMES: tuple[str, ...] = tuple(_BY_NAME)
+#: The cases the paper compares (requests, own moves broadcast, no communication): the
+#: default of every sweep and study of the paper's kind, and the cases its claims name.
+PAPER_CASES: tuple[str, ...] = ("A", "B", "C")
 
 
 def scheme(name: str) -> Scheme:
