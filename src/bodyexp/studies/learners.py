@@ -243,7 +243,7 @@ def write_tables(rows, comps, study: LearnersStudy, out: Path) -> list[Path]:
                   f"{_fmt(r['orca_steps'], '.1f')} | {r['bound']} |")  # fmt: skip
     files.append(write_text(out / f"{name}.md", "\n".join(md) + "\n"))
     vs = [f"Each case against C where the learner solves C (at least {study.solved_runs} "
-          f"runs with greedy success >= {study.solved:g}); elsewhere no comparison is made.",
+          f"run{'s' if study.solved_runs != 1 else ''} with greedy success >= {study.solved:g}); elsewhere no comparison is made.",
           "", "| scene | learner | case | greedy success (C) | runs solving (C) | "
           "greedy steps (C) |", "|---|---|---|---|---|---|"]  # fmt: skip
     for c in comps:
