@@ -88,3 +88,15 @@ def test_case_d_runs_like_any_case_and_differs_from_a():
     assert not np.array_equal(d.records["steps"], a.records["steps"])
     again = run(s, 3)
     np.testing.assert_array_equal(again.records["steps"], d.records["steps"])
+
+
+def test_a_case_that_is_no_scheme_is_refused_not_read_as_c():
+    from types import SimpleNamespace
+
+    from bodyexp.model.errors import SettingsError
+    from bodyexp.model.loop.layout import scheme_of
+
+    assert scheme_of(SimpleNamespace(case=SimpleNamespace(name="ORCA"))).name == "C"
+    assert scheme_of(SimpleNamespace(case=SimpleNamespace(name="D"))).name == "D"
+    with pytest.raises(SettingsError, match="case.name = 'E' is not allowed: one of A, B"):
+        scheme_of(SimpleNamespace(case=SimpleNamespace(name="E")))

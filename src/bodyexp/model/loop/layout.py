@@ -15,6 +15,7 @@ import numpy as np
 
 from ..config import (
     ADJUSTMENT_RULES,
+    CASES,
     DECISIONS,
     PERCEPTIONS,
     REQUEST_ANSWERS,
@@ -23,6 +24,7 @@ from ..config import (
     SPEED_CHANGES,
     Settings,
 )
+from ..errors import SettingsError
 from ..schemes import MESSAGES, NAMES, Scheme, scheme
 from ..world.angles import OCTANTS, cos_sin
 from ..world.world import MAX_ROBOTS
@@ -148,10 +150,14 @@ N_TRAJ = len(TRAJ_ROBOT)
 
 
 def scheme_of(settings: Settings) -> Scheme:
-    """The communication scheme of ``settings``' case; a case that is not a scheme (ORCA,
-    which drives the robots itself) sends nothing, as case C."""
+    """The communication scheme of ``settings``' case; a baseline's case (ORCA, which
+    drives the robots itself) sends nothing, as case C; any other name is refused."""
     name = settings.case.name
-    return scheme(name if name in NAMES else "C")
+    if name in NAMES:
+        return scheme(name)
+    if name in CASES:
+        return scheme("C")
+    raise SettingsError(f"case.name = {name!r} is not allowed: one of {', '.join(CASES)}")
 
 
 def n_headings(settings: Settings) -> int:
