@@ -379,3 +379,29 @@ def test_a_database_with_objects_the_schema_lacks_is_refused_before_writing_or_r
     err = capsys.readouterr().err
     assert f"'{name}'" in err and "Traceback" not in err
     assert db.read_bytes() == before
+
+
+@pytest.mark.parametrize("name", ["runs", "export-csv", "plot", "report"])
+def test_a_read_only_command_leaves_nothing_beside_the_database(source, tmp_path, capsys, name):
+    """A WAL database read by a read-only command keeps its bytes and gets no -wal or
+    -shm file beside it; with a writer connected, the writer's files stay and it goes on."""
+    db = tmp_path / "w.db"
+    shutil.copy(source, db)
+    with sqlite3.connect(db) as con:
+        con.execute("PRAGMA journal_mode=WAL")
+    con.close()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["w.db"]
+    before = db.read_bytes()
+    code, _, err = _call(COMMANDS[name](str(db), str(tmp_path / "out")), capsys)
+    assert code == 0, err
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name != "out") == ["w.db"]
+    assert db.read_bytes() == before
+    writer = sqlite3.connect(db)
+    writer.execute("UPDATE meta SET value = value WHERE 0")
+    writer.commit()
+    code, _, err = _call(COMMANDS["runs"](str(db), str(tmp_path / "out")), capsys)
+    assert code == 0, err
+    assert (tmp_path / "w.db-wal").exists()  # the writer's, left to it
+    writer.execute("UPDATE meta SET value = value WHERE 0")
+    writer.commit()
+    writer.close()

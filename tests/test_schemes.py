@@ -98,5 +98,5 @@ def test_a_case_that_is_no_scheme_is_refused_not_read_as_c():
 
     assert scheme_of(SimpleNamespace(case=SimpleNamespace(name="ORCA"))).name == "C"
     assert scheme_of(SimpleNamespace(case=SimpleNamespace(name="D"))).name == "D"
-    with pytest.raises(SettingsError, match="case.name = 'E' is not allowed: one of A, B"):
+    with pytest.raises(SettingsError, match=r"case\.name = 'E' is not allowed: one of A, B"):
         scheme_of(SimpleNamespace(case=SimpleNamespace(name="E")))

@@ -184,6 +184,7 @@ class Store:
         self.readonly = readonly
         existed = _check_path(self.path, readonly)
         beside = {p for p in _siblings(self.path) if p.exists()}
+        self._beside = beside
         self.db: sqlite3.Connection | None = None
         self.schema = str(SCHEMA_VERSION)
         try:
@@ -323,6 +324,27 @@ class Store:
         if self.db is not None:
             self.db.close()
             self.db = None
+            if self.readonly:
+                self._tidy()
+
+    def _tidy(self) -> None:
+        """Remove the -wal and -shm files a read-only connection made beside a WAL
+        database, the way SQLite does it: the last connection to close deletes them, and a
+        read-only one cannot. So a writable connection is opened and closed at once: with
+        no one else connected, SQLite checkpoints the empty log (the database's bytes stay
+        the same) and deletes both; with a writer connected, it leaves them to the writer.
+        Files that were there before the database was opened are left alone."""
+        made = [p for p in _siblings(self.path) if p.exists() and p not in self._beside]
+        if not made or not os.access(self.path, os.W_OK):
+            return
+        try:
+            db = sqlite3.connect(self.path, timeout=0.5)
+            try:
+                db.execute("SELECT count(*) FROM sqlite_master").fetchone()
+            finally:
+                db.close()
+        except sqlite3.Error:  # busy or unreadable: the files stay, as SQLite leaves them
+            pass
 
     def __enter__(self) -> Store:
         return self

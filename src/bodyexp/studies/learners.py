@@ -242,8 +242,9 @@ def write_tables(rows, comps, study: LearnersStudy, out: Path) -> list[Path]:
                   f"{r['runs']} | {greedy} | {solving} | {steps} | {r['converged']} | "
                   f"{_fmt(r['orca_steps'], '.1f')} | {r['bound']} |")  # fmt: skip
     files.append(write_text(out / f"{name}.md", "\n".join(md) + "\n"))
-    vs = [f"Each case against C where the learner solves C (at least {study.solved_runs} "
-          f"run{'s' if study.solved_runs != 1 else ''} with greedy success >= {study.solved:g}); elsewhere no comparison is made.",
+    at_least = f"{study.solved_runs} run{'s' if study.solved_runs != 1 else ''}"
+    vs = [f"Each case against C where the learner solves C (at least {at_least} with greedy "
+          f"success >= {study.solved:g}); elsewhere no comparison is made.",
           "", "| scene | learner | case | greedy success (C) | runs solving (C) | "
           "greedy steps (C) |", "|---|---|---|---|---|---|"]  # fmt: skip
     for c in comps:
