@@ -269,3 +269,22 @@ def test_paper_figures_mark_points_that_did_not_converge(tmp_path):
         assert f"<!-- {width} -->" in svg
     plot_paper_figures([p for p in points if p.drawn], tmp_path, "all drawn")
     assert "fewer than" not in (tmp_path / "fig7.svg").read_text()
+
+
+def test_names_with_dollar_signs_are_drawn_as_text_not_parsed_as_mathtext(tmp_path, capsys):
+    """A name from a scenario (or a study, or a database) that matplotlib would parse as a
+    broken formula is drawn as it is written."""
+    from importlib.resources import files
+
+    from bodyexp import Settings
+    from bodyexp.interfaces.env import parallel_env
+
+    text = (files("bodyexp.model.world") / "scenarios" / "doorway.toml").read_text()
+    f = tmp_path / "m.toml"
+    f.write_text(text.replace('name = "doorway"', 'name = "door $\\\\frac{1}{$ way"'))
+    assert main(["scenario", "show", str(f), "--out", str(tmp_path / "m.png")]) == 0
+    assert "door $\\frac{1}{$ way" in capsys.readouterr().out
+    assert (tmp_path / "m.png").stat().st_size > 0
+    env = parallel_env(Settings().replace(**{"world.name": str(f)}), render_mode="rgb_array")
+    env.reset(seed=0)
+    assert env.render().ndim == 3

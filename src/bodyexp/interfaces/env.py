@@ -213,9 +213,10 @@ class BodyExpEnv(ParallelEnv):
         """An RGB frame (``render_mode="rgb_array"``) drawn by :class:`bodyexp.draw.Scene`."""
         if self.render_mode is None:
             return None
-        from ..views.draw import RequestView, RobotView, Scene, figure_size, leave_room
+        from ..views.draw import RequestView, RobotView, Scene, figure_size, leave_room, pyplot
 
         if self._fig is None:
+            pyplot()  # the Agg backend, mathtext off
             from matplotlib.backends.backend_agg import FigureCanvasAgg
             from matplotlib.figure import Figure
 

@@ -53,6 +53,7 @@ from ..model.config import SettingsError
 from ..model.files import safe_name, write_csv, write_text
 from ..model.learners import NAMES as LEARNERS
 from ..model.schemes.registry import NAMES as CASES
+from ..views.draw import pyplot
 from .base import DONE, Outcome, Study, example_of
 
 STUDY_KEYS = ("kind", "name", "cases", "learners", "runs", "seed", "trials", "baseline",
@@ -261,10 +262,7 @@ def write_tables(rows, comps, study: LearnersStudy, out: Path) -> list[Path]:
 def plot_curves(lines, study: LearnersStudy, out: Path) -> list[Path]:
     """The learning curves, against frames and against wall time (a figure each): a
     panel per scene, a colour per learner, a line style per case."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     from matplotlib.ticker import EngFormatter, MaxNLocator
 
     from ..views.draw import legend_outside, save_figure

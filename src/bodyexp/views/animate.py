@@ -14,7 +14,7 @@ import numpy as np
 from ..model.files import write_whole
 from ..model.loop.layout import MOVE_NAMES, n_headings
 from ..model.runs.replay import Replay
-from .draw import RequestView, RobotView, Scene, figure_size, leave_room
+from .draw import RequestView, RobotView, Scene, figure_size, leave_room, pyplot
 
 FORMATS = (".gif", ".mp4")
 
@@ -89,10 +89,7 @@ def figure(rep: Replay, note: str = ""):
     """The figure of a replayed trial and ``draw(t)``, which shows it at step ``t`` and
     returns its :class:`Scene`; every frame of :func:`animate` is this figure. ``note`` is
     printed under the title."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     s = rep.settings
     world = s.build_world()
@@ -120,7 +117,7 @@ def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = 
     """Write the trial as a GIF (Pillow) or MP4 (ffmpeg); returns the path. ``note`` (e.g.
     which stored run this is) is printed under the title; ``progress(done, total)`` is
     called after each frame."""
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     from matplotlib import animation
 
     out = Path(out)

@@ -17,6 +17,20 @@ from ..model.files import safe_name, write_whole
 from ..model.loop.layout import MOVE_NAMES
 from ..model.world.world import World
 
+
+def pyplot():
+    """matplotlib's pyplot on the Agg backend (files, no screen), with mathtext off: names
+    from scenarios, studies and databases are drawn as the text they are, a ``$`` as a
+    dollar sign, never parsed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    matplotlib.rcParams["text.parse_math"] = False
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 #: One colour per robot (matplotlib's tab10 cycle; more robots repeat it).
 ROBOT_COLORS = ("tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown",
                 "tab:pink", "tab:olive", "tab:cyan", "tab:gray")  # fmt: skip
@@ -255,10 +269,7 @@ def legend_handles(n: int) -> list:
 def draw_scenario(settings: Settings, out: Path) -> Path:
     """A picture of the world of ``settings``: walls, every robot at its start with its
     heading, its goal; written to ``out`` (.png or .svg)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     world = settings.build_world()
     fig, ax = plt.subplots(figsize=figure_size(world))

@@ -19,7 +19,7 @@ from ..experiments.points import MIN_CONVERGED_SHARE, Point
 from ..experiments.sensitivity import Study
 from ..model.config import LEARNING_CASES
 from ..model.schemes import SCHEMES
-from .draw import legend_outside, save_figure, spaced_labels
+from .draw import legend_outside, pyplot, save_figure, spaced_labels
 
 #: How each case is drawn: its scheme's colour and marker (bodyexp.model.schemes).
 CASE_STYLE = {s.name: (s.colour, s.marker) for s in SCHEMES}
@@ -37,10 +37,7 @@ def plot_paper_figures(points: list[Point], out: Path, title: str,
     the bottom of the axes (not a point: there is no value to draw), so that it reads as
     "did not converge" rather than "not run"; every swept width has a tick.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     from matplotlib.lines import Line2D
     from matplotlib.transforms import blended_transform_factory
 
@@ -117,10 +114,7 @@ def plot_paper_figures(points: list[Point], out: Path, title: str,
 def plot_study(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path]:
     """A panel per varied setting: the share of converged runs per value, per world and
     case (over the widths); PNG and SVG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     keys = study.keys
     ncol = min(3, len(keys))
@@ -156,10 +150,7 @@ def plot_study(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path
 def plot_readings(study, screening: list[dict[str, Any]], out: Path) -> list[Path]:
     """The readings study's screening: main effects of each factor on the number of claims
     that hold (and on each claim), and the two-way interactions on it; PNG and SVG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     from ..experiments.readings import EFFECT_SCORES, effects, with_claim_scores
 
@@ -209,10 +200,7 @@ def plot_readings(study, screening: list[dict[str, Any]], out: Path) -> list[Pat
 def plot_beyond(rows: list[dict[str, Any]], out: Path, name: str) -> list[Path]:
     """Per scene and case: share converged (ORCA: reached every goal), trials to
     convergence and steps, with 95% intervals; PNG and SVG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     scenes = list(dict.fromkeys(r["scene"] for r in rows))
     cases = list(dict.fromkeys(r["case"] for r in rows))
@@ -257,10 +245,7 @@ def plot_beyond(rows: list[dict[str, Any]], out: Path, name: str) -> list[Path]:
 def plot_replication(held: list[dict[str, Any]], out: Path, name: str) -> list[Path]:
     """The replication probability of each of the paper's statements per held-out reading
     and seed set (bars; docs/readings.md); PNG and SVG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     from ..experiments.replication import STATEMENTS
 

@@ -8,17 +8,14 @@ from pathlib import Path
 import numpy as np
 
 from ..model.loop.layout import MOVE_NAMES, OUTCOMES, n_headings
-from .draw import legend_outside, save_figure
+from .draw import legend_outside, pyplot, save_figure
 
 OUTCOME_COLORS = {"goal": "tab:green", "robot_collision": "tab:red",
                   "wall_collision": "tab:gray", "timeout": "tab:orange"}  # fmt: skip
 
 
 def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     return plt
 
