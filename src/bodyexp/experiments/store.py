@@ -282,13 +282,13 @@ class Store:
         if meta.get("app") != APP:
             raise StoreError(
                 f"{self.path} is an SQLite database but not a bodyexp results database; "
-                "refusing to touch it (give a new --db path)"
+                "refusing to touch it (name another database)"
             )
         self.schema = meta.get("schema")
         if self.schema != str(SCHEMA_VERSION) and self.schema not in UPGRADES:
             raise StoreError(
                 f"{self.path} has schema {meta.get('schema')} (an older bodyexp, whose runs "
-                f"differ); this bodyexp reads schema {SCHEMA_VERSION}: give a new --db"
+                f"differ); this bodyexp reads schema {SCHEMA_VERSION}: name another database"
             )
         ok = self.db.execute("PRAGMA quick_check").fetchone()[0]
         if ok != "ok":
@@ -634,7 +634,7 @@ def _check_path_unguarded(path: Path, readonly: bool) -> bool:
         with open(path, "rb") as f:
             if f.read(16) != SQLITE_HEADER:
                 raise StoreError(
-                    f"{path} is not an SQLite database; refusing to touch it (give a new --db path)"
+                    f"{path} is not an SQLite database; refusing to touch it (name another database)"
                 )
     if not readonly:
         if exists and not os.access(path, os.W_OK):
