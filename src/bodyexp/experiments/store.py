@@ -634,7 +634,7 @@ def _check_path_unguarded(path: Path, readonly: bool) -> bool:
         with open(path, "rb") as f:
             if f.read(16) != SQLITE_HEADER:
                 raise StoreError(
-                    f"{path} is not an SQLite database; refusing to touch it (name another database)"
+                    f"{path} is not an SQLite database; refusing to touch it (name another one)"
                 )
     if not readonly:
         if exists and not os.access(path, os.W_OK):
