@@ -65,7 +65,7 @@ def test_report_markdown_and_self_contained_html(tmp_path):
     argv = ["report", str(db), "--out", str(out), "--notes", str(notes)]
     assert main([*argv, "--no-animations"]) == 0  # the animations are drawn below
     md = (out / "reproduction.md").read_text()
-    assert "Simulation 2: not in this database (`bodyexp reproduce sim2 --db r.db`" in md
+    assert f"Simulation 2: not in this database (`bodyexp reproduce sim2 --db {db}`" in md
     argv += ["--sim2", "none"]
     assert main(argv) == 0
     md = (out / "reproduction.md").read_text()
@@ -98,6 +98,8 @@ def test_after_the_readme_main_job_the_report_shows_the_quick_sweep(tmp_path, ca
     md = (out / "reproduction.md").read_text()
     assert "`sim1-quick`" in md and "4 runs per point" in md and "the quick variant" in md
     assert "claims, 4 runs per point (quick variant sim1-quick" in md
+    # the hint to add Simulation 2 names this database, where it is
+    assert f"bodyexp reproduce sim2 --db {db}" in md
     # a database of no paper sweep at all is refused, naming the sweeps it holds
     other = tmp_path / "o.toml"
     other.write_text(spec.read_text().replace("sim1-quick", "mine"))
@@ -133,3 +135,15 @@ def test_a_report_of_16_runs_gives_the_replication_probabilities(tmp_path):
     three, four = (float(v) for v in row.strip("|").split("|")[1:3])
     assert abs(three - (1 - point_probability(16, k, 3))) < 0.04
     assert abs(four - (1 - point_probability(16, k, 4))) < 0.04
+
+
+def test_a_quick_variant_is_named_so_whatever_its_number_of_runs():
+    from bodyexp.experiments.sweep import SweepSpec
+    from bodyexp.views.report import is_quick
+
+    def named(name):
+        return SweepSpec(name, {}, 4, 0, {}, [])
+
+    assert is_quick(named("sim1-quick")) and is_quick(named("sim1-quick-16runs"))
+    assert not is_quick(named("sim1-16runs")) and not is_quick(named("sim1"))
+    assert not is_quick(named("quickest"))

@@ -5,6 +5,7 @@ as Markdown and as a self-contained HTML page (images and animations embedded)."
 from __future__ import annotations
 
 import dataclasses
+import re
 import time
 from datetime import datetime
 from pathlib import Path
@@ -75,8 +76,9 @@ def paper_sweeps(store: Store, sim: str, chosen: str | None = None
 
 
 def is_quick(spec: SweepSpec) -> bool:
-    """Is this the quick variant of a paper's sweep (fewer widths and trials)?"""
-    return spec.name.endswith("-quick")
+    """Is this the quick variant of a paper's sweep (fewer widths and trials), with its
+    own number of runs or another (``sim1-quick``, ``sim1-quick-16runs``)?"""
+    return re.search(r"-quick(-\d+runs)?$", spec.name) is not None
 
 
 def _span(store: Store, spec: SweepSpec) -> tuple[float, float]:
@@ -202,7 +204,7 @@ def _reference(store: Store, sim: str, spec, points: dict[str, list[Point]]):
     )
     if orca_name is None:
         line += (" ORCA is not drawn: its sweep is not in the database (`bodyexp baseline "
-                 f"orca {sim} --db ...` adds it).")  # fmt: skip
+                 f"orca {sim} --db {store.path}` adds it).")  # fmt: skip
     return ref, line
 
 
@@ -238,7 +240,7 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
             )
         missing = [
             f"- {SIMS[sim][0]}: not in this database "
-            f"({md_code(f'bodyexp reproduce {sim} --db {Path(db).name}')} adds it)"
+            f"({md_code(f'bodyexp reproduce {sim} --db {db}')} adds it)"
             for sim in SIMS
             if chosen[sim][0] is None and sweeps.get(sim) != "none"
         ]
@@ -323,7 +325,10 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
         md += [f"## The paper's claims, 4 runs per point{what}", "",
                *_claims_md(claims_in["4"]), ""]  # fmt: skip
     if "16" in claims_in:
-        md += ["## The same claims, 16 runs per point (95% intervals in the points tables)", "",
+        quick16 = [m.name for _, m in chosen.values() if m is not None and is_quick(m)]
+        what = f", quick variant {', '.join(quick16)}" if quick16 else ""
+        md += [f"## The same claims, 16 runs per point (95% intervals in the points tables{what})",
+               "",
                *_claims_md(claims_in["16"]), ""]  # fmt: skip
     if replicated:
         md += _replication_md(replicated, replicated_from)
