@@ -425,3 +425,40 @@ def test_inputs_that_are_not_regular_files_are_refused_without_reading(tmp_path,
         err = capsys.readouterr().err
         assert done[0] == 2 and "Traceback" not in err, (argv, err)
         assert str(path) in err, (argv, err)
+
+
+@pytest.mark.parametrize("where", ["dangling", "loop", "under-dangling", "proc"])
+@pytest.mark.parametrize("command", ["run", "scenario", "reproduce"])
+def test_an_output_path_that_cannot_be_made_is_refused_on_one_line(tmp_path, capsys, where,
+                                                                   command):  # fmt: skip
+    """A dangling symbolic link, a link loop, a folder under either, or a place where
+    nothing can be made (/proc): exit 2 before any work, one line naming the path."""
+    import os
+
+    from bodyexp.interfaces.cli import main
+
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere")
+    (tmp_path / "loop").symlink_to(tmp_path / "loop")
+    out = {"dangling": tmp_path / "dangling", "loop": tmp_path / "loop",
+           "under-dangling": tmp_path / "dangling" / "sub",
+           "proc": "/proc/bodyexp-out"}[where]  # fmt: skip
+    if where == "proc" and not os.path.isdir("/proc"):
+        pytest.skip("no /proc here")
+    argv = {
+        "run": ["run", "--trials", "3", "--out", str(out)],
+        "scenario": ["scenario", "show", "straightway", "--out", f"{out}/s.png"],
+        "reproduce": [
+            "reproduce",
+            "sim1",
+            "--quick",
+            "--db",
+            str(tmp_path / "r.db"),
+            "--out",
+            str(out),
+        ],
+    }[command]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    assert str(out) in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dangling", "loop"]

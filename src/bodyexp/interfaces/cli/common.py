@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import os
+import tempfile
 from pathlib import Path
 
 from ...model.config import (
@@ -101,12 +102,25 @@ def input_text(option: str, path: str | os.PathLike) -> str:
 
 
 def _writable_ancestor(option: str, p: Path) -> None:
-    for parent in p.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise CLIError(f"{option} {str(p)!r}: {parent} is a file, not a folder")
-            if not os.access(parent, os.W_OK | os.X_OK):
-                raise CLIError(f"{option} {str(p)!r}: cannot write in {parent} (read-only)")
+    """The nearest folder above ``p`` that exists must be one that folders can be made in
+    (tried: a folder made and removed at once, so /proc or a full disk is refused here,
+    not after the work); on the way, no symbolic link that leads nowhere."""
+    for path in (p, *p.parents):
+        if path.is_symlink() and not path.exists():
+            raise CLIError(f"{option} {str(p)!r}: {path} is a symbolic link that leads "
+                           "nowhere (dangling, or a loop)")  # fmt: skip
+        if path is p:
+            continue
+        if path.exists():
+            if not path.is_dir():
+                raise CLIError(f"{option} {str(p)!r}: {path} is a file, not a folder")
+            if not os.access(path, os.W_OK | os.X_OK):
+                raise CLIError(f"{option} {str(p)!r}: cannot write in {path} (read-only)")
+            try:
+                os.rmdir(tempfile.mkdtemp(prefix=".bodyexp-", dir=path))
+            except OSError as e:
+                raise CLIError(f"{option} {str(p)!r}: nothing can be made in {path}: "
+                               f"{e.strerror or e}") from None  # fmt: skip
             return
 
 
