@@ -109,6 +109,17 @@ def test_a_sweep_grid_is_counted_before_it_is_expanded(tmp_path, capsys):
                  '[sweep.axes]\n"learning.q_init" = [0.0, 1.0, 2.0]\n')  # fmt: skip
     assert main(["sweep", str(f), "--dry-run"]) == 2
     assert "runs; at most 1000000 are allowed" in capsys.readouterr().err
+    # lists are counted as ranges are, and not echoed back
+    many = ", ".join(str(800 + k) for k in range(20_000))
+    f.write_text(f'[sweep]\nname = "huge"\nwidths = [{many}]\nruns = 1\n')
+    assert main(["sweep", str(f), "--dry-run"]) == 2
+    err = capsys.readouterr().err
+    assert "a list of 20000 widths; at most 10000" in err and len(err) < 300
+    f.write_text('[sweep]\nname = "huge"\nwidths = [800]\nruns = 1\n[sweep.axes]\n'
+                 f'"learning.q_init" = [{many}]\n')  # fmt: skip
+    assert main(["sweep", str(f), "--dry-run"]) == 2
+    err = capsys.readouterr().err
+    assert "sweep.axes.learning.q_init is a list of 20000 values" in err and len(err) < 300
     assert time.perf_counter() - t0 < 5
 
 

@@ -123,9 +123,19 @@ def _widths(value: Any) -> list[float]:
             )
         n = int(round((stop - start) / step)) + 1
         return [start + k * step for k in range(n) if start + k * step <= stop + 1e-9]
+    if isinstance(value, list) and len(value) > MAX_POINTS:
+        raise SettingsError(f"sweep.widths is a list of {len(value)} widths; at most "
+                            f"{MAX_POINTS} are allowed")  # fmt: skip
     if isinstance(value, list) and value and all(_finite(v) for v in value):
         return [float(v) for v in value]
-    raise SettingsError(f"sweep.widths = {value!r} is not allowed: a non-empty list of numbers")
+    raise SettingsError(f"sweep.widths = {_shown(value)} is not allowed: a non-empty list of "
+                        "numbers")  # fmt: skip
+
+
+def _shown(value: Any, limit: int = 80) -> str:
+    """``repr(value)``, cut to ``limit`` characters (a list of thousands is not echoed)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _table(value: Any, what: str, source: str) -> dict[str, Any]:
@@ -222,7 +232,11 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
     axes["case.name"] = cases
     for key, values in _table(sw.get("axes", {}), "sweep.axes", source).items():
         if not isinstance(values, list) or not values:
-            raise SettingsError(f"sweep.axes.{key} = {values!r} is not allowed: a non-empty list")
+            raise SettingsError(f"sweep.axes.{key} = {_shown(values)} is not allowed: a "
+                                "non-empty list")  # fmt: skip
+        if len(values) > MAX_POINTS:
+            raise SettingsError(f"sweep.axes.{key} is a list of {len(values)} values; at most "
+                                f"{MAX_POINTS} are allowed")  # fmt: skip
         axes[key] = values
     settings = flatten(_table(data.get("settings", {}), "[settings]", source))
     if "trials" in sw:
