@@ -151,3 +151,15 @@ def test_an_output_gets_the_mode_of_any_new_file(tmp_path, umask):
     want = plain.stat().st_mode & 0o777
     assert want == 0o666 & ~umask
     assert text.stat().st_mode & 0o777 == want and table.stat().st_mode & 0o777 == want
+
+
+def test_a_study_s_values_are_counted_before_they_are_expanded(tmp_path, capsys):
+    many = ", ".join(f"{k * 0.001:.3f}" for k in range(20_000))
+    f = tmp_path / "s.toml"
+    f.write_text('[study]\nkind = "sensitivity"\nname = "s"\nruns = 1\n'
+                 '[study.worlds.straightway]\nwidths = [800]\ntrials = 5\n'
+                 f'[vary]\n"learning.q_init" = [{many}]\n')  # fmt: skip
+    assert main(["study", str(f), "--db", str(tmp_path / "s.db")]) == 2
+    err = capsys.readouterr().err
+    assert "[vary] makes more than 10000 sweeps" in err and len(err) < 300
+    assert not (tmp_path / "s.db").exists()

@@ -38,7 +38,7 @@ from ..model.config import SettingsError, flatten, read_toml
 from ..model.files import safe_name, write_csv, write_text
 from ..model.schemes.registry import PAPER_CASES
 from .store import Store
-from .sweep import SweepSpec, check_keys, parse_spec, study_variant
+from .sweep import MAX_POINTS, SweepSpec, check_keys, parse_spec, shown, study_variant
 
 STUDY_KEYS = ("kind", "name", "runs", "cases", "seed", "worlds")
 
@@ -65,6 +65,7 @@ def parse_study(data: dict[str, Any], source: str = "study file", runs: int | No
         raise SettingsError(f"{source}: [vary] is empty: name at least one setting to vary")
     name = str(st.get("name", "study"))
     specs = {}
+    count = 0
     for key, entry in vary.items():
         values, cases = entry, st.get("cases", list(PAPER_CASES))
         if isinstance(entry, dict):
@@ -76,7 +77,12 @@ def parse_study(data: dict[str, Any], source: str = "study file", runs: int | No
                 )
             values, cases = entry["values"], entry.get("cases", cases)
         if not isinstance(values, list) or not values:
-            raise SettingsError(f"vary.{key} = {values!r} is not allowed: a non-empty list")
+            raise SettingsError(f"vary.{key} = {shown(values)} is not allowed: a non-empty "
+                                "list")  # fmt: skip
+        count += len(values) * len(worlds)
+        if count > MAX_POINTS:
+            raise SettingsError(f"{source}: [vary] makes more than {MAX_POINTS} sweeps (values "
+                                "times worlds); at most that many are allowed")  # fmt: skip
         for world, w in worlds.items():
             for value in values:
                 sweep = {"name": f"{name}/{key}={value}/{world}", "world": world,

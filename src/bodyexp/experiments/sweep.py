@@ -128,11 +128,11 @@ def _widths(value: Any) -> list[float]:
                             f"{MAX_POINTS} are allowed")  # fmt: skip
     if isinstance(value, list) and value and all(_finite(v) for v in value):
         return [float(v) for v in value]
-    raise SettingsError(f"sweep.widths = {_shown(value)} is not allowed: a non-empty list of "
+    raise SettingsError(f"sweep.widths = {shown(value)} is not allowed: a non-empty list of "
                         "numbers")  # fmt: skip
 
 
-def _shown(value: Any, limit: int = 80) -> str:
+def shown(value: Any, limit: int = 80) -> str:
     """``repr(value)``, cut to ``limit`` characters (a list of thousands is not echoed)."""
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
@@ -232,7 +232,7 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
     axes["case.name"] = cases
     for key, values in _table(sw.get("axes", {}), "sweep.axes", source).items():
         if not isinstance(values, list) or not values:
-            raise SettingsError(f"sweep.axes.{key} = {_shown(values)} is not allowed: a "
+            raise SettingsError(f"sweep.axes.{key} = {shown(values)} is not allowed: a "
                                 "non-empty list")  # fmt: skip
         if len(values) > MAX_POINTS:
             raise SettingsError(f"sweep.axes.{key} is a list of {len(values)} values; at most "
