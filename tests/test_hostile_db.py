@@ -405,3 +405,18 @@ def test_a_read_only_command_leaves_nothing_beside_the_database(source, tmp_path
     writer.execute("UPDATE meta SET value = value WHERE 0")
     writer.commit()
     writer.close()
+
+
+def test_text_from_a_database_reaches_the_terminal_on_one_line(tmp_path, capsys):
+    """A sweep name with an ANSI escape and a newline is listed, and named in an error,
+    with both shown as escapes: nothing recolours the terminal or starts a line."""
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('[sweep]\nname = "x\\u001b[31my\\nz"\nworld = "straightway"\n'
+                     'widths = [2400]\ncases = ["C"]\nruns = 1\ntrials = 5\n')  # fmt: skip
+    db = tmp_path / "e.db"
+    assert main(["sweep", str(sweep), "--db", str(db), "--workers", "1", "--no-progress"]) == 0
+    code, out, err = _call(["runs", str(db)], capsys)
+    assert code == 0 and "\x1b" not in out and "x\\x1b[31my\\nz" in out
+    assert not any(line.startswith("z") for line in out.splitlines())
+    code, out, err = _call(["runs", str(db), "--sweep", "other"], capsys)
+    assert code == 2 and "\x1b" not in err and len(err.strip().splitlines()) == 1, err

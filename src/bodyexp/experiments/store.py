@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.files import one_line
 from ..model.loop.layout import OUTCOMES
 from . import integrity
 from .integrity import BadValue
@@ -154,7 +155,7 @@ SCHEMA_OBJECTS = frozenset(re.findall(r"CREATE (?:TABLE|INDEX) (\w+)", SCHEMA))
 
 def _clean(text: str, limit: int = 60) -> str:
     """Text from a file on one line: control characters shown as escapes, bounded."""
-    out = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+    out = one_line(text)
     return out if len(out) <= limit else out[: limit - 1] + "…"
 
 

@@ -36,6 +36,15 @@ def safe_name(text: object, limit: int = NAME_LIMIT) -> str:
     return name or "_"
 
 
+def one_line(text: object) -> str:
+    """``text`` for a terminal, on one line: every control character (newline, escape,
+    the ANSI sequences they start) shown as its escape, ``\\n``, ``\\x1b``, not acted on."""
+    text = str(text)
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def check_output(out: Path) -> Path:
     """Refuse an output path that is a symbolic link (writing would follow it)."""
     if out.is_symlink():

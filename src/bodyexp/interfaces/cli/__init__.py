@@ -9,6 +9,7 @@ from collections.abc import Sequence
 
 from ...experiments.store import StoreError
 from ...model.config import SettingsError
+from ...model.files import one_line
 from .common import EXIT_USAGE, CLIError
 
 
@@ -78,7 +79,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stdout.flush()  # a reader gone away is seen here (buffered output), not at exit
         return code
     except (SettingsError, CLIError, StoreError) as e:
-        print(f"bodyexp: error: {e}", file=sys.stderr)
+        print(f"bodyexp: error: {one_line(e)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("bodyexp: interrupted", file=sys.stderr)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ...model.config import CASES, WORLDS
-from ...model.files import json_text
+from ...model.files import json_text, one_line
 from .common import CLIError, open_store, output_dir, require
 
 
@@ -14,7 +14,7 @@ def _cell(v) -> str:
         return "–"
     if isinstance(v, float):
         return f"{v:g}"
-    return str(v)
+    return one_line(v)
 
 
 def _table(rows: list[dict], cols: list[str]) -> str:
