@@ -420,3 +420,17 @@ def test_text_from_a_database_reaches_the_terminal_on_one_line(tmp_path, capsys)
     assert not any(line.startswith("z") for line in out.splitlines())
     code, out, err = _call(["runs", str(db), "--sweep", "other"], capsys)
     assert code == 2 and "\x1b" not in err and len(err.strip().splitlines()) == 1, err
+
+
+@pytest.mark.parametrize(("name", "inside"), [("plot", "run1"), ("report", "sim1")])
+def test_a_symbolic_link_inside_the_output_folder_is_not_written_through(
+        source, tmp_path, capsys, name, inside):  # fmt: skip
+    db = tmp_path / "db.sqlite"
+    shutil.copy(source, db)
+    out, elsewhere = tmp_path / "out", tmp_path / "elsewhere"
+    out.mkdir()
+    elsewhere.mkdir()
+    (out / inside).symlink_to(elsewhere)
+    code, _, err = _call(COMMANDS[name](str(db), str(out)), capsys)
+    assert code == 2 and "symbolic link" in err and inside in err, err
+    assert list(elsewhere.iterdir()) == []

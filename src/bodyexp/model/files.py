@@ -53,6 +53,18 @@ def check_output(out: Path) -> Path:
     return out
 
 
+def subfolder(parent: str | os.PathLike, name: str) -> Path:
+    """The folder ``parent/name`` that bodyexp writes its own files into, made when
+    missing; refused when it is a symbolic link (or anything but a folder), so that
+    nothing is written outside the folder the user named."""
+    path = Path(parent) / safe_name(name)
+    check_output(path)
+    if path.exists() and not path.is_dir():
+        raise UnsafePath(f"{path} is not a folder; refusing to write into it")
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
 def _umask() -> int:
     """The process's file mode creation mask (read without changing it where Linux
     shows it; else set and restored at once)."""

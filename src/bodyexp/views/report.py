@@ -18,7 +18,7 @@ from ..experiments.replication import point_runs, replication
 from ..experiments.store import Store
 from ..experiments.sweep import SweepSpec
 from ..model.config import LEARNING_CASES
-from ..model.files import safe_name, write_text
+from ..model.files import safe_name, subfolder, write_text
 from .figures import plot_paper_figures
 from .page import md_code, md_text, render
 
@@ -267,8 +267,8 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
             title = (f"{label} ({world}){', quick variant' if quick else ''}, {spec.runs} runs "
                      "per point")  # fmt: skip
             ref, ref_text = _reference(store, sim, spec, {"4": p4})
-            drawn |= _relative(plot_paper_figures(p4, out / sim, title, ref), out)
-            write_tables(p4, out / sim)
+            drawn |= _relative(plot_paper_figures(p4, subfolder(out, sim), title, ref), out)
+            write_tables(p4, subfolder(out, sim))
             sec = [f"## {label}: {world}", "",
                    f"Sweep {_sweep_line(store, spec)}.", "",
                    f"![Fig. 7]({sim}/fig7.png)", "", f"*Paper:* {PAPER_FIGURES[7]}", "",
@@ -282,8 +282,8 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
                 t16 = f"{label} ({world}), {many.runs} runs per point"
                 sub = f"{sim}-{many.runs}"
                 ref, ref_text = _reference(store, sim, spec, points_by[sim])
-                drawn |= _relative(plot_paper_figures(p16, out / sub, t16, ref), out)
-                write_tables(p16, out / sub)
+                drawn |= _relative(plot_paper_figures(p16, subfolder(out, sub), t16, ref), out)
+                write_tables(p16, subfolder(out, sub))
                 sec += [f"With {many.runs} runs per point (sweep {md_code(many.name)}; 95% "
                         "bootstrap intervals shaded, convergence rate below):", "",
                         f"![Fig. 7, {many.runs} runs]({sub}/fig7.png)", "",

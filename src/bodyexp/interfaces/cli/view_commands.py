@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ...model.config import LEARNING_CASES, WORLDS, SettingsError, non_defaults
+from ...model.files import subfolder
 from .common import (
     CLIError,
     open_store,
@@ -125,8 +126,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
     if args.run is not None:
         about = describe_run(stored, member.get(args.run, []))
         title = f"{run_title(stored.row, stored['seed'])}\n{about}"
-        files = learning_curves(records, title, out / f"run{args.run}")
-        files += request_types(stored["request_types"], title, out / f"run{args.run}")
+        folder = subfolder(out, f"run{args.run}")
+        files = learning_curves(records, title, folder)
+        files += request_types(stored["request_types"], title, folder)
         print(f"drew {about}")
     else:
         replays, notes = {}, {}
