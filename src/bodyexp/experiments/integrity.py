@@ -24,7 +24,8 @@ import numpy as np
 from ..model.config import ADJUSTMENT_RULES, CASES, RunSettings, from_dict
 from ..model.errors import SettingsError
 from ..model.learners import BASELINES
-from ..model.loop.layout import MOVE_NAMES, OUTCOMES, rec_float, rec_int
+from ..model.loop.layout import rec_float, rec_int
+from ..model.words import MOVE_NAMES, OUTCOMES
 from ..model.world.world import MAX_ROBOTS
 
 #: Bounds of the counts a run may hold (a run's trials are at most run.trials' limit).

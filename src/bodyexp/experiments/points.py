@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.files import write_csv, write_text
-from ..model.loop.layout import GOAL
+from ..model.words import GOAL
 from .store import Store
 from .sweep import SweepSpec
 

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.files import one_line
-from ..model.loop.layout import OUTCOMES
+from ..model.words import OUTCOMES
 from . import integrity
 from .integrity import BadValue
 

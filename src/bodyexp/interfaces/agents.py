@@ -14,11 +14,12 @@ import numpy as np
 
 from ..model.config import Settings
 from ..model.loop.kernel import trial_arrays
-from ..model.loop.layout import N_MOVES, state_shape
+from ..model.loop.layout import state_shape
 from ..model.loop.learning import choose, close, credit, reset_learner, speaker_value
 from ..model.loop.model import Model
 from ..model.loop.rng import seed_state
 from ..model.schemes import scheme
+from ..model.words import N_MOVES
 
 
 def agent_names(n: int) -> tuple[str, ...]:

@@ -43,15 +43,12 @@ from ..model.loop.layout import (
     HEAD,
     MESSAGE,
     MESSAGE_REQUEST,
-    OUTCOMES,
     PERCEIVED,
-    RUNNING,
     SEEN,
     SENDER,
     SIGNAL,
     SPEED,
     TARGET,
-    TIMEOUT,
     X,
     Y,
     n_actions,
@@ -59,6 +56,7 @@ from ..model.loop.layout import (
 )
 from ..model.loop.model import Model
 from ..model.loop.sensing import observe
+from ..model.words import OUTCOMES, RUNNING, TIMEOUT
 from .agents import agent_names
 
 

@@ -181,7 +181,7 @@ def curves(store, study: LearnersStudy) -> dict[tuple[str, str, str], dict[str, 
     """Per (scene, learner, case): the share of goal trials in windows of :data:`WINDOW`
     trials, averaged over runs, against the mean frames (robot-steps) and the mean wall
     seconds of learning at each window's end."""
-    from ..model.loop.layout import GOAL
+    from ..model.words import GOAL
 
     out = {}
     for learner, part in study.parts.items():

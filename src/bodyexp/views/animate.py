@@ -12,8 +12,9 @@ from pathlib import Path
 import numpy as np
 
 from ..model.files import write_whole
-from ..model.loop.layout import MOVE_NAMES, n_headings
+from ..model.loop.layout import n_headings
 from ..model.runs.replay import Replay
+from ..model.words import MOVE_NAMES
 from .draw import RequestView, RobotView, Scene, figure_size, leave_room, pyplot
 
 FORMATS = (".gif", ".mp4")

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..model.config import Settings
 from ..model.files import safe_name, write_whole
-from ..model.loop.layout import MOVE_NAMES
+from ..model.words import MOVE_NAMES
 from ..model.world.world import World
 
 

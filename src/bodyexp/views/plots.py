@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.loop.layout import MOVE_NAMES, OUTCOMES, n_headings
+from ..model.loop.layout import n_headings
+from ..model.words import MOVE_NAMES, OUTCOMES
 from .draw import legend_outside, pyplot, save_figure
 
 OUTCOME_COLORS = {"goal": "tab:green", "robot_collision": "tab:red",

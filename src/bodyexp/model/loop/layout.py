@@ -26,6 +26,21 @@ from ..config import (
 )
 from ..errors import SettingsError
 from ..schemes import MESSAGES, NAMES, Scheme, scheme
+from ..words import (  # noqa: F401 (the loop and the learners name them from here too)
+    FASTER,
+    GOAL,
+    KEEP,
+    LEFT,
+    MOVE_NAMES,
+    N_MOVES,
+    OUTCOMES,
+    RIGHT,
+    ROBOT_COLLISION,
+    RUNNING,
+    SLOWER,
+    TIMEOUT,
+    WALL_COLLISION,
+)
 from ..world.angles import OCTANTS, cos_sin
 from ..world.world import MAX_ROBOTS
 
@@ -70,10 +85,8 @@ MESSAGE_REQUEST, MESSAGE_MOVE, MESSAGE_NONE = (MESSAGES.index(m) for m in ("requ
 HEARD_NONE, HEARD_ACCEPTED, HEARD_REFUSED = 0, 1, 2
 RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER, RULE_JOINT = 0, 1, 2, 3, 4
 
-#: Table 1: moves 0..4; in case A, speech k = 5..9 asks "please do move k - 5".
-N_MOVES = 5
-KEEP, SLOWER, FASTER, LEFT, RIGHT = 0, 1, 2, 3, 4
-MOVE_NAMES = ("keep", "slower", "faster", "left", "right")
+#: Table 1: moves 0..4; in case A, speech k = 5..9 asks "please do move k - 5"
+#: (their names and codes: bodyexp.model.words, imported above).
 
 # --- robot rows ---------------------------------------------------------------
 #: rf columns: position, speed (mm/s), distance to goal at the start of the step,
@@ -109,9 +122,7 @@ RSUM, GPOW = 0, 1
 N_LF = 2
 
 # --- outcomes and records -----------------------------------------------------
-OUTCOMES = ("goal", "robot_collision", "wall_collision", "timeout")
-GOAL, ROBOT_COLLISION, WALL_COLLISION, TIMEOUT = 0, 1, 2, 3
-RUNNING = -1
+# OUTCOMES, GOAL .. TIMEOUT and RUNNING: bodyexp.model.words (imported above).
 
 #: Integer per-trial record columns: the trial's, then blocks of one column per robot
 #: (``decisions_0 .. decisions_<n-1>``, then the next block).
