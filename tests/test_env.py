@@ -129,10 +129,12 @@ def test_env_and_kernel_agree_under_the_other_readings(world):
     )  # and the readings do change the run
 
 
-@pytest.mark.parametrize(("case", "world"), [("A", "straightway"), ("D", "crossroad-4")])
-def test_env_and_kernel_agree_with_the_joint_answer(case, world):
+@pytest.mark.parametrize(("case", "world", "rule"), [("A", "straightway", "joint"),
+                                               ("D", "crossroad-4", "joint"),
+                                               ("A", "crossroad", "both")])  # fmt: skip
+def test_env_and_kernel_agree_with_the_answers_that_carry_a_value(case, world, rule):
     s = settings(**{"case.name": case, "world.name": world, "world.width": 1200,
-                    "run.trials": 25, "adjustment.rule": "joint",
+                    "run.trials": 25, "adjustment.rule": rule,
                     "learning.selection": "move-or-speak"})  # fmt: skip
     rows, q = drive(s, 2, 25)
     ref = run(s, 2)

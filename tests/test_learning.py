@@ -180,3 +180,38 @@ def test_a_joint_answer_weighs_the_request_by_the_speakers_value():
     assert speaker_value(qt, 1, 1, li) == qt[1, 3, 8]
     li[1, L_PENDING] = 0
     assert speaker_value(qt, 1, 1, li) == 0.0
+
+
+def test_the_both_rule_obeys_only_when_both_robots_gain_by_their_values():
+    """Sec. 4: a request accepted only when the situations of both robots seem to improve:
+    the receiver's value of the requested move not below its own choice's, and the
+    speaker's value of its request (which the request carries) not below its best move's."""
+    from bodyexp import Settings
+    from bodyexp.model.loop.layout import L_ACTION, L_PENDING, L_STATE, pack
+    from bodyexp.model.loop.learning import answer, carries_value, message_value
+    from bodyexp.model.loop.rng import seed_state
+
+    p = pack(Settings().replace(**{"adjustment.rule": "both"}), 2)
+    assert carries_value(p) and not carries_value(pack(Settings(), 2))
+    q = np.zeros((1, 1, 10))
+    q[0, 0, 7], q[0, 0, 2] = 1.0, 1.0  # the receiver's choice 7 and the request 2: equal
+    rng = seed_state(3)
+    for bonus, receiver, obeyed in ((0.0, 1.0, True), (0.5, 1.0, True), (-0.1, 1.0, False),
+                                    (0.5, 0.9, False), (-1.0, 0.5, False)):  # fmt: skip
+        q[0, 0, 2] = receiver
+        got = {int(answer(q, 0, 0, 7, 2, bonus, p, rng)) for _ in range(200)}
+        assert got == ({2} if obeyed else {7}), (bonus, receiver)  # no draw: a rule
+    # the value a request carries under 'both': the speaker's gain over its best move
+    li = np.zeros((2, 3), dtype=np.int64)
+    qt = np.zeros((2, 5, 10))
+    qt[1, 3, :5] = [0.1, 0.4, 0.2, 0.0, 0.3]  # its moves: the best is worth 0.4
+    qt[1, 3, 8] = 0.7  # its request (speech act 8)
+    li[1, L_STATE], li[1, L_ACTION], li[1, L_PENDING] = 3, 8, 1
+    assert message_value(qt, 1, 1, li, p) == pytest.approx(0.3)
+    qt[1, 3, 8] = 0.25
+    assert message_value(qt, 1, 1, li, p) == pytest.approx(-0.15)
+    li[1, L_PENDING] = 0
+    assert message_value(qt, 1, 1, li, p) == 0.0
+    joint = pack(Settings().replace(**{"adjustment.rule": "joint"}), 2)
+    li[1, L_PENDING] = 1
+    assert message_value(qt, 1, 1, li, joint) == 0.25  # joint: the value itself

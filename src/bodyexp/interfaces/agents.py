@@ -15,7 +15,14 @@ import numpy as np
 from ..model.config import Settings
 from ..model.loop.kernel import trial_arrays
 from ..model.loop.layout import state_shape
-from ..model.loop.learning import choose, close, credit, reset_learner, speaker_value
+from ..model.loop.learning import (
+    carries_value,
+    choose,
+    close,
+    credit,
+    message_value,
+    reset_learner,
+)
 from ..model.loop.model import Model
 from ..model.loop.rng import seed_state
 from ..model.schemes import scheme
@@ -43,7 +50,7 @@ class SMDPQLearners:
         sch = scheme(self.model.settings.case.name)
         self.requests = sch.message == "request"
         self.answers = 3 if sch.answer else 1  # the answer factor of the message feature
-        self.joint = self.model.settings.adjustment.rule == "joint"
+        self.carried = carries_value(self.model.p)
         self.start_trial()
 
     def start_trial(self) -> None:
@@ -81,9 +88,9 @@ class SMDPQLearners:
             s = self.state(observations[agent])
             seen = self.request(observations[agent])
             bonus = 0.0
-            if seen >= 0 and self.joint:  # the speaker's value of its request
+            if seen >= 0 and self.carried:  # the value the request carries
                 k = int(infos[agent]["sender"])
-                bonus = speaker_value(self.q, self.table(k), k, self.li)
+                bonus = message_value(self.q, self.table(k), k, self.li, self.model.p)
             a, selfish = choose(self.q, self.table(i), i, s, seen, self.li, self.lf,
                                 self.model.p, self.rng, self.w, bonus)  # fmt: skip
             actions[agent] = int(a)

@@ -29,7 +29,7 @@ WORLDS = ("straightway", "crossroad")
 #: B, C first); ORCA is the classical baseline.
 LEARNING_CASES = SCHEME_NAMES
 CASES = (*LEARNING_CASES, "ORCA")
-ADJUSTMENT_RULES = ("boltzmann", "greedy", "always", "never", "joint")
+ADJUSTMENT_RULES = ("boltzmann", "greedy", "always", "never", "joint", "both")
 #: How a robot with speech acts draws its own action: from every action at once (Eq. 3), or
 #: first between moving and speaking, then within that group.
 SELECTIONS = ("flat", "move-or-speak")
@@ -276,7 +276,11 @@ class AdjustmentSettings:
     requested action, D), 'greedy' (accept iff Q(s, request) >= Q(s, selfish)),
     'always' (obey every request), 'never' (ignore every request), 'joint' (a request
     carries the speaker's Q-value of it, which the receiver adds to its own value of the
-    requested move before the Boltzmann choice: the two robots' joint value, D)."""
+    requested move before the Boltzmann choice: the two robots' joint value, D), 'both'
+    (Sec. 4's "accept requests only when the situations of both robots seem to improve":
+    accepted iff the receiver's Q of the requested move is not below its selfish
+    action's and the speaker's Q of its request, which the request carries, is not
+    below its best move's; 'seem to improve' read as by the robots' own values, D)."""
 
     def validate(self) -> None:
         _check(

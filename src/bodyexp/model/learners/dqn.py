@@ -59,7 +59,14 @@ from ..loop.layout import (
     rec_int,
     state_shape,
 )
-from ..loop.learning import begin_options, choose_many, credit_options, reset_learner
+from ..loop.learning import (
+    begin_options,
+    carried_values,
+    carries_value,
+    choose_many,
+    credit_options,
+    reset_learner,
+)
 from .base import Learner
 from .results import Evaluation, RunResult
 from .tabular import GREEDY, evaluate_table
@@ -192,7 +199,7 @@ class Policy:
         m = world.batch * world.robots
         self.n = world.robots
         self.requests = int(p[MESSAGE]) == MESSAGE_REQUEST
-        self.joint = world.settings.adjustment.rule == "joint"
+        self.carried = carries_value(p)
         self.w = np.zeros(int(p[N_ACTIONS]))
         self.chosen = np.zeros(m, np.int64)
         self.selfish = np.zeros(m, np.int64)
@@ -207,16 +214,18 @@ class Policy:
                 else np.full(idx.size, -1, np.int64))  # fmt: skip
         bonus = np.zeros(idx.size)
         got = np.zeros(0, np.int64)
-        if self.joint and (seen >= 0).any():  # the speakers' values of their requests
+        if self.carried and (seen >= 0).any():  # the values the requests carry
             got = np.flatnonzero(seen >= 0)
             spk = (idx[got] // n) * n + world.ri[:, :, SENDER].reshape(-1)[idx[got]]
             pending = options.li[spk, L_PENDING] == 1  # else no value: 0, as the tables'
             got, spk = got[pending], spk[pending]
-        if self.joint and got.size:
+        if self.carried and got.size:
             with torch.no_grad():
                 vals = self.net(self.enc(options.li[spk, L_STATE], options.start[spk]))
-            bonus[got] = vals.double().cpu().numpy()[np.arange(got.size),
-                                                     options.li[spk, L_ACTION]]  # fmt: skip
+            carried = np.zeros(got.size)
+            carried_values(np.ascontiguousarray(vals.double().cpu().numpy()),
+                           options.li[spk, L_ACTION].copy(), self.p, carried)  # fmt: skip
+            bonus[got] = carried
         choose_many(qv, seen, bonus, self.p, rng, self.w, self.chosen[: idx.size],
                     self.selfish[: idx.size])  # fmt: skip
         return self.chosen[: idx.size].copy(), seen

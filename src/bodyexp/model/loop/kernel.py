@@ -67,8 +67,6 @@ from .layout import (
     RADIUS,
     RIGHT,
     ROBOT_COLLISION,
-    RULE,
-    RULE_JOINT,
     RUNNING,
     SEEN,
     SENDER,
@@ -112,7 +110,7 @@ from .layout import (
     X,
     Y,
 )
-from .learning import choose, close, credit, reset_learner, speaker_value
+from .learning import carries_value, choose, close, credit, message_value, reset_learner
 from .sensing import observe, perceive, sense_wall
 
 #: Per-robot events of a step.
@@ -408,7 +406,7 @@ def _trial_loop(robots: int):
         for i in range(n):
             rec_f[i] = 0.0
         max_steps = int(p[MAX_STEPS])
-        joint = int(p[RULE]) == RULE_JOINT
+        carried = carries_value(p)
         record = traj.shape[0] > 0
         status = RUNNING
         t = 0
@@ -438,9 +436,9 @@ def _trial_loop(robots: int):
                 if decides(i, obs[i], ri, p):
                     table = 0 if shared else i
                     bonus = 0.0
-                    if seen[i] >= 0 and joint:
+                    if seen[i] >= 0 and carried:
                         k = ri[i, SENDER]
-                        bonus = speaker_value(q, 0 if shared else k, k, li)
+                        bonus = message_value(q, 0 if shared else k, k, li, p)
                     a, selfish = choose(q, table, i, obs[i], seen[i], li, lf, p, rng, w, bonus)
                     answer = act(i, a, obs[i], seen[i], rf, ri, p)
                     rec_i[r_dec + i] += 1

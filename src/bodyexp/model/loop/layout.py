@@ -83,7 +83,7 @@ MESSAGE_REQUEST, MESSAGE_MOVE, MESSAGE_NONE = (MESSAGES.index(m) for m in ("requ
                                                                           "none"))  # fmt: skip
 #: The answer a speaker perceives (``HEARD``): none yet, accepted, refused.
 HEARD_NONE, HEARD_ACCEPTED, HEARD_REFUSED = 0, 1, 2
-RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER, RULE_JOINT = 0, 1, 2, 3, 4
+RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER, RULE_JOINT, RULE_BOTH = range(6)
 
 #: Table 1: moves 0..4; in case A, speech k = 5..9 asks "please do move k - 5"
 #: (their names and codes: bodyexp.model.words, imported above).

@@ -25,6 +25,7 @@ from .layout import (
     RULE,
     RULE_ALWAYS,
     RULE_BOLTZMANN,
+    RULE_BOTH,
     RULE_GREEDY,
     RULE_JOINT,
     SELECT_FLAT,
@@ -144,12 +145,55 @@ def adjust(q, t, s, selfish, request, rule, temperature, rng):
 
 @jit_inline
 def answer(q, t, s, selfish, request, bonus, p, rng):
-    """The action adjustment of ``adjustment.rule`` (:func:`adjust`, or
-    :func:`answer_joint`)."""
+    """The action adjustment of ``adjustment.rule`` (:func:`adjust`, :func:`answer_joint`,
+    or for ``both`` the request accepted iff ``bonus``, the speaker's gain that the
+    request carries (:func:`message_value`), and the receiver's own, Q(s, request) -
+    Q(s, selfish), are both >= 0)."""
     rule = int(p[RULE])
-    if rule != RULE_JOINT or request < 0 or request == selfish:
+    if request < 0 or request == selfish or (rule != RULE_JOINT and rule != RULE_BOTH):
         return adjust(q, t, s, selfish, request, rule, p[TEMP], rng)
+    if rule == RULE_BOTH:
+        return request if bonus >= 0.0 and q[t, s, request] >= q[t, s, selfish] else selfish
     return answer_joint(q, t, s, selfish, request, bonus, p[TEMP], rng)
+
+
+@jit_inline
+def carries_value(p) -> bool:
+    """Does a request carry a value of its speaker's (``adjustment.rule`` joint or both)?"""
+    rule = int(p[RULE])
+    return rule == RULE_JOINT or rule == RULE_BOTH
+
+
+@jit_inline
+def carried_value(values, a, p):
+    """The value a request carries, from its speaker's Q-values ``values`` (one state's
+    row) and its speech act ``a``: for ``joint`` Q(a); for ``both`` its gain, Q(a) less
+    the speaker's best move's value (>= 0: the speaker's situation seems to improve if
+    the request is obeyed)."""
+    if int(p[RULE]) != RULE_BOTH:
+        return values[a]
+    best = values[0]
+    for m in range(1, N_MOVES):
+        if values[m] > best:
+            best = values[m]
+    return values[a] - best
+
+
+@jit_inline
+def message_value(q, t, k, li, p):
+    """The value robot ``k``'s request carries (table ``t``, the state and action of its
+    option in progress: :func:`carried_value`); 0 where it has no option pending."""
+    if li[k, L_PENDING] == 0:
+        return 0.0
+    return carried_value(q[t, li[k, L_STATE]], li[k, L_ACTION], p)
+
+
+@jit
+def carried_values(values, actions, p, out):
+    """:func:`carried_value` of each row of ``values`` (m x actions) with ``actions[k]``,
+    into ``out`` (for learners whose values come from a network)."""
+    for k in range(values.shape[0]):
+        out[k] = carried_value(values[k], actions[k], p)
 
 
 @jit
