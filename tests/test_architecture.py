@@ -69,15 +69,26 @@ LAYERS = [
 ]
 
 
-def _layer(m: str, layers: list[str]) -> int | None:
-    return next((k for k, p in enumerate(layers) if m == p or m.startswith(p + ".")), None)
+def _layer(m: str, layers: list) -> int | None:
+    """The layer of module ``m``: a layer is a package or module name, or a tuple of them."""
+    return next((k for k, layer in enumerate(layers)
+                 for p in (layer if isinstance(layer, tuple) else (layer,))
+                 if m == p or m.startswith(p + ".")), None)  # fmt: skip
+
+
+#: The modules of the model's base, which import nothing of the model above them: the
+#: words, errors, files, compiled-code decorator, package data, the schemes' declarations
+#: and the learners' names.
+BASE = tuple(f"bodyexp.model.{m}" for m in ("errors", "files", "jit", "registered", "schemes",
+                                            "shipped", "tomlfile", "words"))  # fmt: skip
 
 
 @pytest.mark.parametrize("layers", [
     LAYERS,
-    # inside the model: the world, the compiled loop, the learners, the runs
-    ["bodyexp.model.world", "bodyexp.model.loop", "bodyexp.model.learners",
-     "bodyexp.model.runs"],
+    # inside the model: its base, the world, the settings, the compiled loop, the
+    # learners, the runs (every module of the model in one of them: checked below)
+    [BASE, "bodyexp.model.world", "bodyexp.model.config", "bodyexp.model.loop",
+     "bodyexp.model.learners", "bodyexp.model.runs"],
 ])  # fmt: skip
 def test_a_layer_imports_only_the_layers_below_it(layers):
     wrong = [(a, b) for a, deps in GRAPH.items() for b in deps
@@ -90,3 +101,10 @@ def test_a_scheme_declares_and_imports_nothing_of_the_model():
     for a, deps in GRAPH.items():
         if a.startswith("bodyexp.model.schemes"):
             assert all(b.startswith("bodyexp.model.schemes") for b in deps), (a, deps)
+
+
+def test_every_module_of_the_model_is_in_one_of_its_layers():
+    layers = [BASE, "bodyexp.model.world", "bodyexp.model.config", "bodyexp.model.loop",
+              "bodyexp.model.learners", "bodyexp.model.runs"]  # fmt: skip
+    loose = [m for m in GRAPH if m.startswith("bodyexp.model.") and _layer(m, layers) is None]
+    assert not loose, loose

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import SettingsError
-from .learners.registry import NAMES as LEARNER_NAMES
+from .registered import NAMES as LEARNER_NAMES
 from .schemes import NAMES as SCHEME_NAMES
 from .tomlfile import read_toml
 

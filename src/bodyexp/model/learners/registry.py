@@ -1,8 +1,9 @@
 """The learners there are: each a module of this package with a ``LEARNER``.
 
-A new learner is a module beside these and one line of :data:`REGISTERED` (its name, its
-module); its name is then a value of ``learning.learner``. ORCA, the baseline that does not
-learn, is chosen by its case (``case.name = "ORCA"``), the way it is stored and drawn
+A new learner is a module beside these and one line of
+:data:`bodyexp.model.registered.LEARNERS` (its name, its module; :data:`REGISTERED`
+here); its name is then a value of ``learning.learner``. ORCA, the baseline that does
+not learn, is chosen by its case (``case.name = "ORCA"``), the way it is stored and drawn
 beside the cases. A learner's module is imported when a run needs it (its dependencies
 may be an extra's).
 """
@@ -12,20 +13,11 @@ from __future__ import annotations
 import importlib
 
 from ..errors import SettingsError
+from ..registered import BASELINES, EXTRAS, NAMES
+from ..registered import LEARNERS as REGISTERED
 from .base import Learner
 
-REGISTERED = {
-    "q-table": "tabular",
-    "orca": "orca",
-    "dqn": "dqn",
-    "ppo": "ppo",
-}
-#: The extra each learner's dependencies come with (none: the core's).
-EXTRAS = {"orca": "orca", "dqn": "deep", "ppo": "deep"}
-#: The baselines: a case of this name is played by this learner.
-BASELINES = {"ORCA": "orca"}
-#: The values of ``learning.learner``: the learners of the communication schemes.
-NAMES: tuple[str, ...] = tuple(n for n in REGISTERED if n not in BASELINES.values())
+__all__ = ["BASELINES", "EXTRAS", "NAMES", "REGISTERED", "learner", "learner_of"]
 
 
 def learner(name: str) -> Learner:
