@@ -54,7 +54,8 @@ def test_reproduce_with_16_runs_adds_intervals(tmp_path):
 
 def test_unknown_experiment_is_refused(capsys):
     assert main(["reproduce", "sim9"]) == 2
-    assert "sensitivity, sim1, sim1-d, sim2" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert all(f" {name}," in err for name in ("sim1", "sim1-d", "sim2", "three-robots")), err
 
 
 @pytest.mark.slow

@@ -297,7 +297,8 @@ def register(sub) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("file", metavar="FILE.toml",
-                   help="sweep file, or a shipped sweep by name (sim1, sim2, sim1-d)")  # fmt: skip
+                   help="sweep file, or a shipped sweep by name (sim1, sim2, sim1-d, sim1-rules, "
+                        "three-robots)")  # fmt: skip
     _execution_args(p, "results/bodyexp.db")
     p.add_argument("--dry-run", action="store_true", help="list the runs, run nothing")
     p.set_defaults(func=cmd_sweep)
