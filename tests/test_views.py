@@ -189,6 +189,10 @@ def test_plot_run_and_sweep_point(db, tmp_path):
     assert "decisions that obeyed a standing request" in svg and "all 2 robots" in svg
     assert main(["plot", "--db", str(db), "--width", "1200", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "trajectories_straightway_1200.png").read_bytes()[:4] == b"\x89PNG"
+    # a panel for each case the database holds at that width (A and C): none for B or D
+    svg = (tmp_path / "trajectories_straightway_1200.svg").read_text()
+    assert "case A" in svg and "case C" in svg, svg[:200]
+    assert "case B" not in svg and "case D" not in svg
     assert main(["plot", "--db", str(db), "--width", "999", "--out", str(tmp_path)]) == 2
     assert main(["plot", "--db", str(db), "--out", str(tmp_path)]) == 2
 

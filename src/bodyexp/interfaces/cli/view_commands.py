@@ -119,8 +119,10 @@ def cmd_plot(args: argparse.Namespace) -> int:
                 if args.sweep not in store.sweeps():
                     raise CLIError(f"--sweep {args.sweep!r}: no such sweep in {args.db}")
                 keys = store.sweep_keys(args.sweep)
-            candidates = [r for r in store.runs(keys) if r["width"] == args.width
-                          and r["world"] == args.world and r["converged"]]  # fmt: skip
+            here = [r for r in store.runs(keys) if r["width"] == args.width
+                    and r["world"] == args.world]  # fmt: skip
+            candidates = [r for r in here if r["converged"]]
+            present = {r["case_name"] for r in here}  # a panel for each case the database has here
     finally:
         store.close()
     if args.run is not None:
@@ -132,7 +134,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
         print(f"drew {about}")
     else:
         replays, notes = {}, {}
-        for case in LEARNING_CASES:
+        for case in (c for c in LEARNING_CASES if c in present):
             r = _pick(candidates, case, member)
             replays[case] = _replay_of(r, "last") if r is not None else None
             if r is not None:
