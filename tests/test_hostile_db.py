@@ -178,7 +178,7 @@ def _outputs(out: Path) -> dict[str, object]:
         return found
     for p in sorted(out.rglob("*")):
         if p.suffix in (".csv", ".md"):
-            text = p.read_text()
+            text = p.read_text().replace(str(out.parent), "<work>")  # a hint names the db
             found[p.name] = re.sub(r"took \d+ s", "took N s", text)
         elif p.suffix == ".parquet":
             import pyarrow.parquet as pq
@@ -434,3 +434,173 @@ def test_a_symbolic_link_inside_the_output_folder_is_not_written_through(
     code, _, err = _call(COMMANDS[name](str(db), str(out)), capsys)
     assert code == 2 and "symbolic link" in err and inside in err, err
     assert list(elsewhere.iterdir()) == []
+
+
+# --- rows whose cells are each valid but disagree with each other or their records ---
+
+CONVERGED = """
+[sweep]
+name = "short"
+world = "straightway"
+widths = [1500]
+cases = ["C"]
+runs = 2
+trials = 400
+[settings]
+"run.convergence_streak" = 10
+"""
+
+
+@pytest.fixture(scope="module")
+def converged(tmp_path_factory):
+    """A database of two runs that converge (a streak of 10)."""
+    d = tmp_path_factory.mktemp("converged")
+    f = d / "c.toml"
+    f.write_text(CONVERGED)
+    db = d / "c.db"
+    assert main(["sweep", str(f), "--db", str(db), "--workers", "1", "--no-progress"]) == 0
+    with sqlite3.connect(db) as con:
+        con.execute("PRAGMA journal_mode=DELETE")
+        assert con.execute("SELECT count(*) FROM runs WHERE converged = 1").fetchone()[0] == 2
+    return db
+
+
+def _records_of(con, run_id: int) -> dict:
+    (blob,) = con.execute("SELECT records FROM trials WHERE run_id = ?", (run_id,)).fetchone()
+    with np.load(io.BytesIO(blob)) as z:
+        return {k: z[k] for k in z.files}
+
+
+def _set_records(con, run_id: int, cols: dict) -> None:
+    con.execute("UPDATE trials SET records = ? WHERE run_id = ?", (_npz(**cols), run_id))
+
+
+def _reversed_records(con):
+    cols = _records_of(con, 1)
+    _set_records(con, 1, {k: v[::-1].copy() for k, v in cols.items()})
+
+
+def _steps_beyond_the_limit(con):
+    cols = _records_of(con, 1)
+    cols["steps"] = cols["steps"].astype(np.int64)
+    cols["steps"][0] = 3001  # run.max_steps is 3000; env_steps follows, so the sums agree
+    _set_records(con, 1, cols)
+    con.execute("UPDATE runs SET env_steps = ? WHERE id = 1", (int(cols["steps"].sum()),))
+
+
+def _goal_counted_as_timeout(con):
+    (text,) = con.execute("SELECT outcomes FROM runs WHERE id = 1").fetchone()
+    import json
+
+    o = json.loads(text)
+    o["goal"] -= 1
+    o["timeout"] = o.get("timeout", 0) + 1  # the counts still add up to the trials
+    con.execute("UPDATE runs SET outcomes = ? WHERE id = 1", (json.dumps(o),))
+
+
+def _recreated_without_keys(con):
+    """The runs table made again with the same columns but no UNIQUE key; a row twice."""
+    from bodyexp.experiments.store import SCHEMA
+
+    create = next(t for t in SCHEMA.split(";") if "CREATE TABLE runs (" in t)
+    keyless = create.replace(",\n    UNIQUE (settings_hash, seed)", "")
+    assert keyless != create
+    cols = ", ".join(r[1] for r in con.execute("PRAGMA table_info(runs)") if r[1] != "id")
+    con.executescript(f"""
+        ALTER TABLE runs RENAME TO old_runs;
+        {keyless};
+        INSERT INTO runs SELECT * FROM old_runs;
+        DROP TABLE old_runs;
+        INSERT INTO runs ({cols}) SELECT {cols} FROM runs WHERE id = 1;
+    """)
+
+
+OTHER_HASH = ("(SELECT settings_hash FROM runs AS o WHERE o.settings_hash != runs.settings_hash "
+              "LIMIT 1)")  # fmt: skip
+
+#: (database, change, what the refusal names): each change leaves every cell valid on
+#: its own.
+DISAGREEING = {
+    "a hash of another row's settings": (
+        "source", f"UPDATE runs SET settings_hash = {OTHER_HASH}, seed = 77 WHERE id = 1",
+        "table runs, row 1, column settings_hash"),
+    "settings of another row under this row's hash": (
+        "source", "UPDATE runs SET settings = (SELECT settings FROM runs WHERE id = 5), "
+        "width = 1200 WHERE id = 1",
+        "table runs, row 1, column settings_hash"),
+    "a convergence at trial 1 with a streak of 100": (
+        "source", "UPDATE runs SET converged = 1, trials_to_convergence = 1, "
+        "steps_at_convergence = 50, trials_run = 200 WHERE id = 1",
+        "table runs, row 1, column trials_to_convergence"),
+    "a convergence before the run's last trial": (
+        "converged", "UPDATE runs SET trials_to_convergence = trials_to_convergence - 5 "
+        "WHERE id = 1", "table runs, row 1, column trials_run"),
+    "a run that did not converge, stopped before its budget": (
+        "source", "UPDATE runs SET trials_run = 150 WHERE id = 1",
+        "table runs, row 1, column trials_run"),
+    "environment steps that are not the records' sum": (
+        "source", "UPDATE runs SET env_steps = env_steps + 1 WHERE id = 1",
+        "table runs, row 1, column env_steps"),
+    "decisions that are not the records' sum": (
+        "source", "UPDATE runs SET decisions = decisions - 1 WHERE id = 1",
+        "table runs, row 1, column decisions"),
+    "outcome counts that are not the records'": (
+        "source", _goal_counted_as_timeout, "table runs, row 1, column outcomes"),
+    "records out of order": (
+        "converged", _reversed_records, "table runs, row 1, column trials_to_convergence"),
+    "a trial longer than run.max_steps": (
+        "source", _steps_beyond_the_limit, "table trials, row 1, column records"),
+    "a start in year 1": (
+        "source", "UPDATE runs SET started = '0001-01-01T00:00:00+00:00' WHERE id = 1",
+        "table runs, row 1, column started"),
+    "a finish in year 9999": (
+        "source", "UPDATE runs SET finished = '9999-12-31T00:00:00+00:00' WHERE id = 1",
+        "table runs, row 1, column finished"),
+    "a time without its UTC offset": (
+        "source", "UPDATE runs SET started = '2026-01-01T00:00:00' WHERE id = 1",
+        "table runs, row 1, column started"),
+    "a finish before the start": (
+        "source", "UPDATE runs SET finished = '2021-01-01T00:00:00+00:00' WHERE id = 1",
+        "table runs, row 1, column finished"),
+    "a table recreated without its keys, a row duplicated": (
+        "source", _recreated_without_keys, "table runs is not declared as in a bodyexp database"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", sorted(DISAGREEING))
+@pytest.mark.parametrize("command", ["runs", "report"])
+def test_cells_that_each_pass_but_disagree_are_refused_naming_the_cell(
+    source, converged, tmp_path, capsys, case, command
+):
+    which, change, named = DISAGREEING[case]
+    db = tmp_path / "db.sqlite"
+    shutil.copy(source if which == "source" else converged, db)
+    with sqlite3.connect(db) as con:
+        change(con) if callable(change) else con.execute(change)
+    out = tmp_path / "out"
+    sweep = "sim1" if which == "source" else "short"
+    argv = ["runs", str(db)] if command == "runs" else [
+        "report", str(db), "--out", str(out), "--sim1", sweep, "--sim2", "none"]  # fmt: skip
+    code, stdout, err = _call(argv, capsys)
+    assert "Traceback" not in err
+    assert code == 2, (case, stdout[:300])
+    assert named in err, (case, err)
+    assert len(err.strip().splitlines()) == 1, err
+    assert not out.exists() or not [p for p in out.rglob("*") if p.is_file()]
+
+
+def test_a_seed_that_does_not_replay_the_stored_trial_is_refused(source, tmp_path, capsys):
+    db = tmp_path / "db.sqlite"
+    shutil.copy(source, db)
+    with sqlite3.connect(db) as con:
+        con.execute("UPDATE runs SET seed = 41 WHERE id = 1")  # the same settings, another seed
+    gif = tmp_path / "a.gif"
+    code, _, err = _call(["animate", "--db", str(db), "--run", "1", "--trial", "last",
+                          "--out", str(gif)], capsys)  # fmt: skip
+    assert code == 2 and not gif.exists()
+    assert "table runs, row 1, column seed" in err and "not the stored" in err, err
+    # the unaltered run replays
+    shutil.copy(source, db)
+    code, _, err = _call(["animate", "--db", str(db), "--run", "1", "--trial", "last",
+                          "--out", str(gif)], capsys)  # fmt: skip
+    assert code == 0 and gif.exists(), err

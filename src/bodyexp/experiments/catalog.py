@@ -32,7 +32,7 @@ def runs(store: Store, *, sweep: str | None = None, world: str | None = None,
     member = store.memberships()
     keys = store.sweep_keys(sweep) if sweep is not None else None
     rows = []
-    for r in store.runs(keys):
+    for r in store.runs(keys, against_records=True):
         if world is not None and r["world"] != world:
             continue
         if width is not None and r["width"] != width:

@@ -16,7 +16,7 @@ import json
 import math
 import re
 import zipfile
-from datetime import datetime
+from datetime import UTC, datetime
 from typing import Any
 
 import numpy as np
@@ -25,7 +25,8 @@ from ..model.config import ADJUSTMENT_RULES, CASES, RunSettings, from_dict
 from ..model.errors import SettingsError
 from ..model.learners import BASELINES
 from ..model.loop.layout import rec_float, rec_int
-from ..model.words import MOVE_NAMES, OUTCOMES
+from ..model.words import GOAL, MOVE_NAMES, OUTCOMES
+from ..model.world.scenario import text_digest
 from ..model.world.world import MAX_ROBOTS
 
 #: Bounds of the counts a run may hold (a run's trials are at most run.trials' limit).
@@ -77,13 +78,24 @@ def choice(table, row, column, value, allowed) -> str:
     return value
 
 
-def timestamp(table, row, column, value) -> str:
+#: The years a stored time may fall in (bodyexp writes the UTC time of the machine).
+FIRST_YEAR = 2020
+
+
+def timestamp(table, row, column, value) -> datetime:
+    """A stored time: ISO, with its UTC offset (as bodyexp writes it), in a year from
+    :data:`FIRST_YEAR` to the next."""
     text(table, row, column, value, limit=64)
     try:
-        datetime.fromisoformat(value)
+        t = datetime.fromisoformat(value)
     except ValueError:
         raise _bad(table, row, column, value, "an ISO date and time") from None
-    return value
+    if t.tzinfo is None or t.utcoffset() is None:
+        raise _bad(table, row, column, value, "a time with its UTC offset (e.g. +00:00)")
+    last = datetime.now(UTC).year + 1
+    if not FIRST_YEAR <= t.year <= last:
+        raise _bad(table, row, column, value, f"a time in the years {FIRST_YEAR} to {last}")
+    return t
 
 
 def json_value(table, row, column, value) -> Any:
@@ -105,9 +117,26 @@ def _settings_of(settings_text: str):
     return from_dict(json.loads(settings_text), world=False)
 
 
-def run_row(row: dict[str, Any], settings_text: Any) -> tuple[dict[str, Any], dict[str, Any]]:
-    """A row of the runs table (columns by name) and its settings, checked; returns them
-    with ``outcomes`` and ``request_types`` parsed."""
+@functools.lru_cache(maxsize=4096)
+def _hashes_of(settings_text: str, scenario_text: str) -> tuple[str, ...]:
+    """The settings hashes a run of these stored settings and scenario text has: the
+    hash of the text's bytes, and, for a run stored before the scenario's bytes were
+    kept as they are, of the same text with Windows line ends."""
+    s = _settings_of(settings_text)
+    out = [s.hash_with(text_digest(scenario_text))]
+    if "\n" in scenario_text and "\r\n" not in scenario_text:
+        out.append(s.hash_with(text_digest(scenario_text.replace("\n", "\r\n"))))
+    return tuple(out)
+
+
+def run_row(row: dict[str, Any], settings_text: Any,
+            scenario_text: Any = None) -> tuple[dict[str, Any], dict[str, Any]]:  # fmt: skip
+    """A row of the runs table (columns by name) and its settings, checked, each cell on
+    its own and against the others: the settings hash is the hash of the stored settings
+    and scenario (when ``scenario_text`` is given), the world, width, case and rule are
+    the settings', the counts are within the settings' budget and bounds, a convergence
+    is one the convergence test can give, the run finished after it started. Returns
+    the row with ``outcomes`` and ``request_types`` parsed, and the settings."""
     t = "runs"
     rid = row.get("id")
     integer(t, rid, "id", rid, 1)
@@ -115,8 +144,10 @@ def run_row(row: dict[str, Any], settings_text: Any) -> tuple[dict[str, Any], di
     text(t, r, "settings_hash", row["settings_hash"], r"[0-9a-f]{16}")
     integer(t, r, "seed", row["seed"], 0, 2**63 - 1)
     text(t, r, "version", row["version"], r"[0-9A-Za-z.+_-]{1,40}")
-    timestamp(t, r, "started", row["started"])
-    timestamp(t, r, "finished", row["finished"])
+    started = timestamp(t, r, "started", row["started"])
+    if timestamp(t, r, "finished", row["finished"]) < started:
+        raise _bad(t, r, "finished", row["finished"], f"a time after the run's start "
+                   f"({row['started']} in column started)")  # fmt: skip
     choice(t, r, "status", row["status"], ("done",))
     text(t, r, "world", row["world"], limit=4096)
     number(t, r, "width", row["width"], 1e-9, 1e7)
@@ -138,14 +169,35 @@ def run_row(row: dict[str, Any], settings_text: Any) -> tuple[dict[str, Any], di
         if row[column] != value:
             raise _bad(t, r, column, row[column],
                        f"the run's setting ({value!r} in column settings)")  # fmt: skip
+    if scenario_text is not None:
+        text(t, r, "scenario", scenario_text, limit=10**7)
+        hashes = _hashes_of(settings_text, scenario_text)
+        if row["settings_hash"] not in hashes:
+            want = f"the hash of the run's settings and scenario ({hashes[0]})"
+            raise _bad(t, r, "settings_hash", row["settings_hash"], want)
     if trials > s.run.trials:
         raise _bad(t, r, "trials_run", trials,
                    f"at most the run's budget ({s.run.trials} in column settings)")  # fmt: skip
+    most = s.run.max_steps
+    integer(t, r, "env_steps", row["env_steps"], trials, trials * most)
+    for c in ("decisions", "requests_sent", "requests_accepted"):
+        integer(t, r, c, row[c], 0, row["robots"] * row["env_steps"])
     ttc, sac = row["trials_to_convergence"], row["steps_at_convergence"]
     if row["converged"]:
+        # a baseline, which does not learn, "converges" when its one trial reaches the goals
+        streak = 1 if s.case.name in BASELINES else s.run.convergence_streak
         integer(t, r, "trials_to_convergence", ttc, 1, trials)
-        number(t, r, "steps_at_convergence", sac, 0.0, 1e9)
+        if ttc < streak:
+            raise _bad(t, r, "trials_to_convergence", ttc, f"at least the convergence streak "
+                       f"({streak} in column settings)")  # fmt: skip
+        number(t, r, "steps_at_convergence", sac, 1.0, float(most))
+        if s.run.stop_at_convergence and trials != ttc:
+            raise _bad(t, r, "trials_run", trials, f"the trial of convergence ({ttc}): the run "
+                       "stops there (run.stop_at_convergence in column settings)")  # fmt: skip
     else:
+        if trials != s.run.trials:
+            raise _bad(t, r, "trials_run", trials, f"the run's budget ({s.run.trials} in column "
+                       "settings): a run that did not converge runs all its trials")  # fmt: skip
         if ttc is not None:
             raise _bad(t, r, "trials_to_convergence", ttc, "empty (the run did not converge)")
         if sac is not None:
@@ -203,11 +255,13 @@ def evaluation(
 
 
 def records(blob: Any, run_id: int, trials: int, robots: int,
-            memory: int | None = None) -> dict[str, np.ndarray]:  # fmt: skip
+            memory: int | None = None, run: Any = None) -> dict[str, np.ndarray]:  # fmt: skip
     """A run's per-trial records from its blob, checked against the run's counts before
     anything is decompressed: the columns of ``robots`` robots, ``trials`` rows each, no
     member larger than that, known outcome codes, finite returns; ``memory`` bytes (when
-    given) must hold the decompressed columns."""
+    given) must hold the decompressed columns. Given the run's checked row (``run``, a
+    :class:`~bodyexp.experiments.store.StoredRun`), the records must also agree with it
+    (:func:`records_agree`)."""
     t, c = "trials", "records"
     if not isinstance(blob, bytes):
         raise _bad(t, run_id, c, type(blob).__name__, "a blob (bytes)")
@@ -261,7 +315,55 @@ def records(blob: Any, run_id: int, trials: int, robots: int,
         if not np.isfinite(out[name]).all():
             raise BadValue(f"{where(t, run_id, c)}: column {name} holds a value that is not "
                            "finite")  # fmt: skip
+    if run is not None:
+        records_agree(out, run)
     return out
+
+
+def records_agree(cols: dict[str, np.ndarray], run: Any) -> None:
+    """A run's records against its row: each trial's length within the run's
+    ``run.max_steps``, the row's totals (environment steps, decisions, requests,
+    outcomes) the records' sums, and a convergence where the records hold the streak of
+    goal trials that ends at it (the first such streak, for a learner whose trials run
+    one after another). BadValue naming the column otherwise."""
+    rid, robots = run["id"], run["robots"]
+    s = run.settings.get("run", {})
+    most = s.get("max_steps", RunSettings().max_steps)
+    t, c = "trials", "records"
+    steps = cols["steps"]
+    if len(steps) and (steps.min() < 1 or steps.max() > most):
+        raise BadValue(f"{where(t, rid, c)}: column steps holds a trial of "
+                       f"{int(steps.max()) if steps.max() > most else int(steps.min())} steps, "
+                       f"outside 1..{most} (run.max_steps of the run)")  # fmt: skip
+
+    def total(name: str) -> int:
+        return int(sum(int(cols[f"{name}_{i}"].sum()) for i in range(robots)))
+
+    sums = {"env_steps": int(steps.sum()), "decisions": total("decisions"),
+            "requests_sent": total("requests_sent"),
+            "requests_accepted": total("requests_accepted")}  # fmt: skip
+    for column, value in sums.items():
+        if run[column] != value:
+            raise _bad("runs", rid, column, run[column], f"the sum of the run's records "
+                       f"({value} in table trials)")  # fmt: skip
+    counts = np.bincount(cols["outcome"], minlength=len(OUTCOMES))
+    stored = run["outcomes"]
+    if any(int(stored.get(name, 0)) != int(n) for name, n in zip(OUTCOMES, counts, strict=True)):
+        shown = ", ".join(f"{name} {int(n)}" for name, n in zip(OUTCOMES, counts, strict=True))
+        raise _bad("runs", rid, "outcomes", json.dumps(stored),
+                   f"the counts of the run's records ({shown} in table trials)")  # fmt: skip
+    ttc = run["trials_to_convergence"]
+    if ttc is None:
+        return
+    streak = (1 if run["case_name"] in BASELINES
+              else s.get("convergence_streak", RunSettings().convergence_streak))  # fmt: skip
+    goal = np.cumsum(cols["outcome"] == GOAL)
+    window = goal[streak - 1 :] - np.concatenate(([0], goal[:-streak]))
+    full = np.flatnonzero(window == streak)
+    if not len(full) or full[0] + streak != ttc:
+        found = f"trial {full[0] + streak}" if len(full) else "there are none"
+        want = f"the end of the first {streak} goal trials in a row in the run's records ({found})"
+        raise _bad("runs", rid, "trials_to_convergence", ttc, want)
 
 
 def sweep_spec(name: Any, spec_text: Any, created: Any) -> dict[str, Any]:

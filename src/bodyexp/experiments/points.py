@@ -75,7 +75,7 @@ def sweep_points(store: Store, spec: SweepSpec) -> list[Point]:
     points = []
     for k, settings in enumerate(spec.points()):
         keys = {(settings.hash, spec.seed + r) for r in range(spec.runs)}
-        runs = store.runs(keys)
+        runs = store.runs(keys, against_records=True)
         conv = [r for r in runs if r["converged"]]
         flat = {f"{s}.{n}": v for s, d in settings.to_dict().items() for n, v in d.items()}
         label = ", ".join([settings.case.name] + [f"{e}={flat[e]}" for e in extra])

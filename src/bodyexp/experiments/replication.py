@@ -74,7 +74,7 @@ def point_runs(store: Store, spec: SweepSpec) -> list[PointRuns]:
     out = []
     for settings in spec.points():
         keys = {(settings.hash, spec.seed + r) for r in range(spec.runs)}
-        runs = sorted(store.runs(keys), key=lambda r: r["seed"])
+        runs = sorted(store.runs(keys, against_records=True), key=lambda r: r["seed"])
         conv = np.array([bool(r["converged"]) for r in runs])
         trials = np.array([r["trials_to_convergence"] if r["converged"] else np.nan
                            for r in runs], dtype=float)  # fmt: skip

@@ -124,7 +124,7 @@ def summarise(store: Store, study: BeyondStudy) -> list[dict[str, Any]]:
     for k, scene in enumerate(study.scenes):
         for j, settings in enumerate(scene.spec.points()):
             keys = {(settings.hash, scene.spec.seed + r) for r in range(scene.spec.runs)}
-            runs = store.runs(keys)
+            runs = store.runs(keys, against_records=True)
             conv = [r for r in runs if r["converged"]]
             trials = np.array([r["trials_to_convergence"] for r in conv], dtype=float)
             steps = np.array([r["steps_at_convergence"] for r in conv], dtype=float)

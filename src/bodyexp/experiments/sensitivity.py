@@ -109,7 +109,7 @@ def summarise(store: Store, study: Study) -> list[dict[str, Any]]:
         by_case: dict[str, list] = {}
         for s in spec.points():
             keys = {(s.hash, spec.seed + r) for r in range(spec.runs)}
-            by_case.setdefault(s.case.name, []).extend(store.runs(keys))
+            by_case.setdefault(s.case.name, []).extend(store.runs(keys, against_records=True))
         for case, runs in by_case.items():
             conv = [r for r in runs if r["converged"]]
             rows.append({

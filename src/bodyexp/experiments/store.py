@@ -120,6 +120,16 @@ def _expected_schema() -> dict[str, list[tuple[str, str, int]]]:
 EXPECTED = _expected_schema()
 
 
+def _sql_of(text: str | None) -> str:
+    return " ".join((text or "").split())
+
+
+#: Each table's and index's CREATE statement as SCHEMA gives it, whitespace collapsed:
+#: its keys and constraints (UNIQUE, PRIMARY KEY, CHECK, REFERENCES) are part of it.
+EXPECTED_SQL = {name: _sql_of(stmt) for stmt in SCHEMA.split(";") if stmt.strip()
+                for name in re.findall(r"CREATE (?:TABLE|INDEX) (\w+)", stmt)}  # fmt: skip
+
+
 class StoreError(Exception):
     """The database file is not a bodyexp results database, is damaged, or cannot be
     opened as asked; the message says which."""
@@ -302,6 +312,8 @@ class Store:
                     f"{self.path}: has a {kind} {_clean(name)!r} that a bodyexp database does "
                     "not have (it could change what is stored or read): refusing to use it"
                 )
+        declared = dict(self.db.execute("SELECT name, sql FROM sqlite_master "
+                                        "WHERE type IN ('table', 'index')"))  # fmt: skip
         for table, columns in EXPECTED.items():
             have = [(c[1], c[2], c[3]) for c in self.db.execute(f"PRAGMA table_info({table})")]
             if not have and table == UPGRADES.get(self.schema):
@@ -316,6 +328,16 @@ class Store:
                     f"{self.path}: table {table} does not have the columns of a bodyexp "
                     f"database (missing or of another type: {', '.join(missing) or 'none'}; "
                     f"unknown: {', '.join(extra) or 'none'})"
+                )
+        for name, sql in EXPECTED_SQL.items():
+            if name not in declared and name == UPGRADES.get(self.schema):
+                continue
+            if _sql_of(declared.get(name)) != sql:
+                kind = "index" if sql.startswith("CREATE INDEX") else "table"
+                raise StoreError(
+                    f"{self.path}: {kind} {name} is not declared as in a bodyexp database (its "
+                    "keys or constraints differ: a table recreated without them could hold "
+                    "duplicated or unrelated rows); refusing to use it"
                 )
 
     def transaction(self):
@@ -446,9 +468,13 @@ class Store:
             out.add((h, seed))
         return out
 
-    def runs(self, keys: Iterable[tuple[str, int]] | None = None) -> list[StoredRun]:
+    def runs(self, keys: Iterable[tuple[str, int]] | None = None, *,
+             against_records: bool = False) -> list[StoredRun]:  # fmt: skip
         """Stored runs: all (in the order they were stored), or those with the given
-        (settings hash, seed) keys, ordered by settings hash, then seed."""
+        (settings hash, seed) keys, ordered by settings hash, then seed. Each row is
+        checked on its own and against its settings; ``against_records`` checks it
+        against its per-trial records too (its totals, its convergence: what is shown of
+        the run is what its trials hold), at the cost of reading them."""
         sql = self._select()
         want = set(keys) if keys is not None else None
         params: list = []
@@ -458,16 +484,20 @@ class Store:
             params = hashes
         rows = self.db.execute(sql + " ORDER BY runs.id", params).fetchall()
         runs = [self._checked(_stored, r) for r in rows]
+        if want is not None:
+            runs = [r for r in runs if (r["settings_hash"], r["seed"]) in want]
+        if against_records:
+            for r in runs:
+                self._records(r)
         if want is None:
             return runs
         # in an order of their own, not of when they were stored (which depends on the
         # workers): every number computed from them is the same in any database
-        return sorted((r for r in runs if (r["settings_hash"], r["seed"]) in want),
-                      key=lambda r: (r["settings_hash"], r["seed"]))  # fmt: skip
+        return sorted(runs, key=lambda r: (r["settings_hash"], r["seed"]))
 
     def _select(self) -> str:
         """SELECT of the runs' rows: RUN_COLUMNS, settings, EVALUATION_COLUMNS."""
-        cols = ", ".join(f"runs.{c}" for c in (*RUN_COLUMNS, "settings"))
+        cols = ", ".join(f"runs.{c}" for c in (*RUN_COLUMNS, "settings", "scenario"))
         if not self._evaluations:
             return f"SELECT {cols}, NULL, NULL, NULL FROM runs"
         return (f"SELECT {cols}, e.trials, e.goals, e.steps FROM runs "
@@ -500,7 +530,7 @@ class Store:
         if row is None:
             raise StoreError(f"{self.path}: table trials has no row for run {run['id']}")
         return self._checked(integrity.records, row[0], run["id"], run["trials_run"],
-                             run["robots"], available_memory())  # fmt: skip
+                             run["robots"], available_memory(), run)  # fmt: skip
 
     def sweeps(self) -> dict[str, dict]:
         rows = self.db.execute("SELECT name, spec, created FROM sweeps ORDER BY created").fetchall()
@@ -545,12 +575,12 @@ class Store:
 
 
 def _stored(r: tuple) -> StoredRun:
-    """A runs-table row (RUN_COLUMNS, settings, then EVALUATION_COLUMNS) as a StoredRun,
-    checked."""
+    """A runs-table row (RUN_COLUMNS, settings, scenario, then EVALUATION_COLUMNS) as a
+    StoredRun, checked."""
     k = len(RUN_COLUMNS)
     row = dict(zip(RUN_COLUMNS, r[:k], strict=True))
-    row, settings = integrity.run_row(row, r[k])
-    row.update(integrity.evaluation(row["id"], settings, row["case_name"], *r[k + 1 :]))
+    row, settings = integrity.run_row(row, r[k], r[k + 1])
+    row.update(integrity.evaluation(row["id"], settings, row["case_name"], *r[k + 2 :]))
     return StoredRun(row, settings)
 
 

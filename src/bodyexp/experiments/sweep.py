@@ -320,7 +320,8 @@ def execute(settings_json: str, seed: int, settings_hash: str | None = None) -> 
         "summary": result.summary(),
         "settings": settings.to_dict(),
         "records": pack_records(result.records.columns),
-        "scenario": resolve(settings.world.name).read_text(encoding="utf-8"),
+        # the file's bytes as they are (no newline translation): the text the hash took
+        "scenario": resolve(settings.world.name).read_bytes().decode("utf-8"),
         "started": started,
         "finished": _now(),
     }

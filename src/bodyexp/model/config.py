@@ -570,8 +570,14 @@ class Settings:
         per process)."""
         from .world.scenario import digest
 
+        return self.hash_with(digest(self.world.name))
+
+    def hash_with(self, scenario_digest: str) -> str:
+        """The hash of these settings in a scenario of the given digest (the stored
+        scenario's text, :func:`bodyexp.model.world.scenario.text_digest`, rather than the
+        file of that name here)."""
         text = json.dumps(self.hashed(), sort_keys=True, separators=(",", ":"))
-        text += digest(self.world.name)
+        text += scenario_digest
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def hashed(self) -> dict:

@@ -144,7 +144,8 @@ def _runs(store, part: BeyondStudy, scene: str, case: str) -> list:
     sc = next(s for s in part.scenes if s.label == scene)
     for settings in sc.spec.points():
         if settings.case.name == case:
-            return store.runs({(settings.hash, sc.spec.seed + k) for k in range(sc.spec.runs)})
+            return store.runs({(settings.hash, sc.spec.seed + k) for k in range(sc.spec.runs)},
+                              against_records=True)  # fmt: skip
     return []
 
 

@@ -15,7 +15,7 @@ import numpy as np
 from ..experiments.claims import Claim, check_claims
 from ..experiments.points import CI_MIN_RUNS, Point, sweep_points, write_tables
 from ..experiments.replication import point_runs, replication
-from ..experiments.store import Store
+from ..experiments.store import Store, StoreError
 from ..experiments.sweep import SweepSpec
 from ..model.config import LEARNING_CASES
 from ..model.files import safe_name, subfolder, write_text
@@ -83,7 +83,7 @@ def is_quick(spec: SweepSpec) -> bool:
 
 def _span(store: Store, spec: SweepSpec) -> tuple[float, float]:
     """(wall seconds from the first run's start to the last run's end, CPU seconds)."""
-    runs = store.runs({(s.hash, seed) for s, seed in spec.tasks()})
+    runs = store.runs({(s.hash, seed) for s, seed in spec.tasks()}, against_records=True)
     if not runs:
         return 0.0, 0.0
     t0 = min(datetime.fromisoformat(r["started"]) for r in runs)
@@ -101,7 +101,7 @@ def _claims_md(claims: list[Claim]) -> list[str]:
 
 def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) -> Path | None:
     """A GIF of case A's converged solution at the narrowest width where A converged."""
-    from ..model.runs.replay import replay, replayable
+    from ..model.runs.replay import ReplayMismatch, replay, replayable
     from .animate import animate
 
     drawn = sorted((p for p in points if p.case == "A" and p.converged), key=lambda p: p.width)
@@ -113,7 +113,13 @@ def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) ->
                 if r["converged"]]  # fmt: skip
         if runs:
             r = runs[0]
-            rep = replay(r.settings, r["seed"], r["trials_to_convergence"], r["settings_hash"])
+            n = r["trials_to_convergence"]
+            stored = {name: col[n - 1].item() for name, col in store.records(r["id"]).items()}
+            try:
+                rep = replay(r.settings, r["seed"], n, r["settings_hash"], stored)
+            except ReplayMismatch as e:
+                raise StoreError(f"{store.path}: table runs, row {r['id']}, column seed: "
+                                 f"{e}") from None  # fmt: skip
             return animate(rep, out / safe_name(f"{spec.name}_A_{p.width:g}.gif"), fps=12, dpi=70)
     return None
 

@@ -37,16 +37,23 @@ def describe_run(stored, sweeps: list[str]) -> str:
     return f"run {stored['id']} ({where}seed {stored['seed']}; settings changed: {text})"
 
 
-def _replay_of(stored, trial: str):
-    from ...model.runs.replay import replay, resolve_trial
+def _replay_of(stored, trial: str, records: dict):
+    """The replay of a stored run's trial, checked against its stored ``records``."""
+    from ...model.runs.replay import ReplayMismatch, replay, resolve_trial
 
     try:
         n = resolve_trial(trial, stored["trials_run"], stored["trials_to_convergence"],
                           stored.settings["run"]["convergence_streak"])  # fmt: skip
     except ValueError as e:
         raise CLIError(str(e)) from None
+    expect = {name: col[n - 1].item() for name, col in records.items()}
     try:
-        return replay(stored.settings, stored["seed"], n, stored["settings_hash"])
+        return replay(stored.settings, stored["seed"], n, stored["settings_hash"], expect)
+    except ReplayMismatch as e:
+        raise CLIError(
+            f"run {stored['id']} (table runs, row {stored['id']}, column seed; "
+            f"table trials, row {stored['id']}, column records): {e}"
+        ) from None
     except SettingsError as e:
         raise CLIError(
             f"run {stored['id']} (table runs, row {stored['id']}, column settings): {e}"
@@ -71,9 +78,10 @@ def cmd_animate(args: argparse.Namespace) -> int:
     try:
         stored = _stored_run(store, args.run)
         sweeps = store.memberships().get(args.run, [])
+        records = store.records(args.run)
     finally:
         store.close()
-    rep = _replay_of(stored, args.trial)
+    rep = _replay_of(stored, args.trial, records)
     about = describe_run(stored, sweeps)
     bar = None
 
@@ -123,6 +131,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
                     and r["world"] == args.world]  # fmt: skip
             candidates = [r for r in here if r["converged"]]
             present = {r["case_name"] for r in here}  # a panel for each case the database has here
+            picks = {case: _pick(candidates, case, member)
+                     for case in LEARNING_CASES if case in present}  # fmt: skip
+            recorded = {case: store.records(r["id"]) for case, r in picks.items() if r is not None}
     finally:
         store.close()
     if args.run is not None:
@@ -134,9 +145,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
         print(f"drew {about}")
     else:
         replays, notes = {}, {}
-        for case in (c for c in LEARNING_CASES if c in present):
-            r = _pick(candidates, case, member)
-            replays[case] = _replay_of(r, "last") if r is not None else None
+        for case, r in picks.items():
+            replays[case] = _replay_of(r, "last", recorded[case]) if r is not None else None
             if r is not None:
                 notes[case] = describe_run(r, member.get(r["id"], []))
                 print(f"case {case}: drew {notes[case]}")

@@ -59,13 +59,21 @@ def replayable(settings: Settings) -> bool:
     return learner_of(settings.case.name, settings.learning.learner).replays
 
 
+class ReplayMismatch(ValueError):
+    """A replayed trial is not the stored one: the stored run cannot be shown as it was."""
+
+
 def replay(settings: Settings | dict, seed: int, trial: int,
-           settings_hash: str | None = None) -> Replay:  # fmt: skip
+           settings_hash: str | None = None,
+           expect: dict[str, float] | None = None) -> Replay:  # fmt: skip
     """Trial ``trial`` (1-based) of the run (settings, seed), recorded step by step.
 
     ``settings_hash`` (a stored run's) must be the hash of ``settings`` here: otherwise
     the replay would not be that run (its scenario file differs on this machine, or its
-    settings were altered), and it is refused.
+    settings were altered), and it is refused. ``expect`` (the stored record of that
+    trial, column by column) must equal the replayed record: otherwise the replay shows
+    another trial than the stored one (a seed or records altered, or a machine whose
+    arithmetic differs) and :class:`ReplayMismatch` names the first column that differs.
     """
     s = settings if isinstance(settings, Settings) else from_dict(settings)
     if not replayable(s):
@@ -83,4 +91,11 @@ def replay(settings: Settings | dict, seed: int, trial: int,
         raise ValueError(f"the run stopped at trial {result.trials_run}, before trial {trial}")
     k = trial - 1
     record = {name: col[k].item() for name, col in result.records.columns.items()}
+    for name, want in (expect or {}).items():
+        got = record.get(name)
+        if got is None or not np.isclose(got, want, rtol=1e-9, atol=1e-9):
+            raise ReplayMismatch(
+                f"trial {trial} replayed from seed {seed} gives {name} = {got}, not the stored "
+                f"{want}: the stored run is not what its settings and seed reproduce"
+            )
     return Replay(s, seed, trial, record, result.trajectory)  # type: ignore[attr-defined]

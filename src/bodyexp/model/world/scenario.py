@@ -112,7 +112,18 @@ def _version(path: Path) -> tuple[int, int]:
 
 @lru_cache(maxsize=256)
 def _digest(path: Path, version: tuple[int, int]) -> str:
-    return hashlib.sha256(regular_file(path, "scenario").read_bytes()).hexdigest()[:16]
+    return bytes_digest(regular_file(path, "scenario").read_bytes())
+
+
+def bytes_digest(data: bytes) -> str:
+    """The digest of a scenario file's bytes (:func:`digest`)."""
+    return hashlib.sha256(data).hexdigest()[:16]
+
+
+def text_digest(text: str) -> str:
+    """The digest of a scenario file of this text, as a results database stores it
+    (UTF-8)."""
+    return bytes_digest(text.encode("utf-8"))
 
 
 def digest(name: str) -> str:
