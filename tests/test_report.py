@@ -135,6 +135,16 @@ def test_a_report_of_16_runs_gives_the_replication_probabilities(tmp_path):
     three, four = (float(v) for v in row.strip("|").split("|")[1:3])
     assert abs(three - (1 - point_probability(16, k, 3))) < 0.04
     assert abs(four - (1 - point_probability(16, k, 4))) < 0.04
+    # the same point read by the statement as the paper words it (Fig. 7's caption)
+    assert "### The statements as the paper words them" in md
+    row = next(line for line in md.splitlines() if "Sim. 1: C is not drawn at 800 mm" in line)
+    three_w, four_w = (float(v) for v in row.strip("|").split("|")[2:4])
+    assert (three_w, four_w) == (three, four)  # the same experiments, the same point
+    # B is not in this database: every statement about B is false in every experiment
+    row = next(line for line in md.splitlines() if "B is not drawn at 800 nor at 900" in line)
+    assert row.strip("|").split("|")[2:4] == [" 1.00 ", " 1.00 "]  # no B point at 800 or 900
+    row = next(line for line in md.splitlines() if "B's trials to convergence change" in line)
+    assert row.strip("|").split("|")[2:4] == [" 0.00 ", " 0.00 "]  # B never drawn: no swing
 
 
 def test_a_quick_variant_is_named_so_whatever_its_number_of_runs():

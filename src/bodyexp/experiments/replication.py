@@ -134,7 +134,11 @@ def _drawn_sim2(_sim1, sim2) -> bool | None:
 
 
 #: The statements of docs/readings.md, each of (Sim. 1 points, Sim. 2 points): True,
-#: False, or None when its simulation is not there.
+#: False, or None when its simulation is not there. The strict set, whose numbers the
+#: readings and search studies give: claim 4 adds "and at no width is B or C drawn where A
+#: is not" and is asked of the crossroad too, where drawn-sim2 asks every point drawn, so
+#: "all" is 0 by construction wherever the crossroad is given. The set as the paper words
+#: it: :data:`bodyexp.experiments.statements.WORDED`.
 STATEMENTS: dict[str, Callable] = {
     "claim1": _every_sim(claim_c_fastest_when_wide),
     "claim2": lambda s1, s2: _holds(claim_b_fails_narrow, s1),
@@ -145,13 +149,16 @@ STATEMENTS: dict[str, Callable] = {
     "drawn-sim1": _drawn_sim1,
     "drawn-sim2": _drawn_sim2,
 }
+STRICT = STATEMENTS
 
 
 def replication(sim1: list[PointRuns] | None, sim2: list[PointRuns] | None, need: int = 3,
-                experiments: int = EXPERIMENTS,
-                seed: int = 0) -> dict[str, float | None]:  # fmt: skip
+                experiments: int = EXPERIMENTS, seed: int = 0,
+                statements: dict[str, Callable] = STATEMENTS,
+                ) -> dict[str, float | None]:  # fmt: skip
     """The replication probability of every statement (None where its simulation is not
-    given), of all of them at once ("all"), and the score (their mean, "score")."""
+    given), of all of them at once ("all"), and the score (their mean, "score"), for the
+    strict set (the default) or ``statements=WORDED``."""
     for pts in (sim1, sim2):
         for p in pts or []:
             if p.runs < DRAW:
@@ -160,18 +167,18 @@ def replication(sim1: list[PointRuns] | None, sim2: list[PointRuns] | None, need
                     "experiment needs at least 4 (16 or more for a useful estimate)"
                 )
     rng = np.random.default_rng(seed)
-    counts = dict.fromkeys(STATEMENTS, 0)
+    counts = dict.fromkeys(statements, 0)
     together = 0
     for _ in range(experiments):
         e1 = experiment(sim1, rng, need) if sim1 else None
         e2 = experiment(sim2, rng, need) if sim2 else None
-        seen = {name: fn(e1, e2) for name, fn in STATEMENTS.items()}
+        seen = {name: fn(e1, e2) for name, fn in statements.items()}
         for name, ok in seen.items():
             counts[name] += bool(ok)
         together += all(v for v in seen.values() if v is not None)
     probs: dict[str, float | None] = {
-        name: counts[name] / experiments if _present(name, sim1, sim2) else None
-        for name in STATEMENTS
+        name: counts[name] / experiments if _present(name, fn, sim1, sim2) else None
+        for name, fn in statements.items()
     }
     given = [v for v in probs.values() if v is not None]
     probs["all"] = together / experiments
@@ -179,8 +186,11 @@ def replication(sim1: list[PointRuns] | None, sim2: list[PointRuns] | None, need
     return probs
 
 
-def _present(name: str, sim1, sim2) -> bool:
+def _present(name: str, fn, sim1, sim2) -> bool:
     """Whether the simulation(s) a statement speaks of are given."""
+    sims = getattr(fn, "sims", None)  # a worded Statement says which
+    if sims is not None:
+        return any({"sim1": sim1, "sim2": sim2}[s] for s in sims)
     if name in ("claim2", "claim3", "claim4-sim1", "drawn-sim1"):
         return bool(sim1)
     if name in ("claim4-sim2", "drawn-sim2"):

@@ -15,6 +15,7 @@ import numpy as np
 from ..experiments.claims import Claim, check_claims
 from ..experiments.points import CI_MIN_RUNS, Point, sweep_points, write_tables
 from ..experiments.replication import point_runs, replication
+from ..experiments.statements import WORDED
 from ..experiments.store import Store, StoreError
 from ..experiments.sweep import SweepSpec
 from ..model.config import LEARNING_CASES
@@ -150,6 +151,29 @@ def _replication_md(replicated: dict[int, dict], source: str) -> list[str]:
     return [*md, ""]
 
 
+def _worded_md(worded: dict[int, dict]) -> list[str]:
+    """The same experiments read by the statements as the paper words them
+    (:data:`bodyexp.experiments.statements.WORDED`)."""
+
+    def f(v):
+        return "–" if v is None else f"{v:.2f}"
+
+    md = ["### The statements as the paper words them", "",
+          "The set above is the strict one the readings and search studies score (claim 4 "
+          "with the clause \"and wherever they are\", asked of the crossroad too, where every "
+          "point is drawn: \"all\" is 0 there by construction). Each statement below is one "
+          "sentence of the paper, tested as said beside it; together they can all hold "
+          "(`bodyexp.experiments.statements`).", "",
+          "| statement | tested | 3 of 4 | 4 of 4 |", "|---|---|---:|---:|"]  # fmt: skip
+    for name, st in WORDED.items():
+        quote, tested = (t.replace("|", "\\|") for t in (st.quote, st.tested))  # our own text
+        md.append(f"| \"{quote}\" | {tested} | {f(worded[3][name])} | {f(worded[4][name])} |")
+    for key, label in (("all", "all of them in one experiment"),
+                       ("score", f"score: the mean of the {len(WORDED)}")):  # fmt: skip
+        md.append(f"| {label} | | {f(worded[3][key])} | {f(worded[4][key])} |")
+    return [*md, ""]
+
+
 def _relative(paths, out: Path) -> set[str]:
     """Names relative to ``out`` (with /) of the files written there."""
     return {p.relative_to(out).as_posix() for p in paths}
@@ -231,6 +255,7 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
     sections, claims_in, used = [], {}, []
     drawn: set[str] = set()  # the images this report wrote, relative to ``out``
     replicated: dict[int, dict] = {}  # need (3 or 4 of 4) -> replication probabilities
+    worded: dict[int, dict] = {}  # the same, of the statements as the paper words them
     replicated_from = ""
     try:
         chosen = {sim: paper_sweeps(store, sim, sweeps.get(sim)) for sim in SIMS}
@@ -312,6 +337,8 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
             runs = {sim: point_runs(store, m) for sim, m in larger.items()}
             replicated = {need: replication(runs.get("sim1"), runs.get("sim2"), need=need)
                           for need in (3, 4)}  # fmt: skip
+            worded = {need: replication(runs.get("sim1"), runs.get("sim2"), need=need,
+                                        statements=WORDED) for need in (3, 4)}  # fmt: skip
             replicated_from = ", ".join(f"{md_code(m.name)} ({m.runs} runs per point)"
                                         for m in larger.values())  # fmt: skip
     finally:
@@ -338,6 +365,7 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
                *_claims_md(claims_in["16"]), ""]  # fmt: skip
     if replicated:
         md += _replication_md(replicated, replicated_from)
+        md += _worded_md(worded)
     md += sections
     if notes:
         md += ["", notes]
