@@ -12,8 +12,9 @@ SIM2_WIDTHS = (600, 1000, 1400, 2000, 2600, 3000)
 
 
 def pt(case, width, drawn=True, trials=500.0, steps=60.0, runs=4):
-    return Point(case, case, float(width), runs, runs if drawn else 0,
-                 trials if drawn else None, steps if drawn else None, None, None, drawn)  # fmt: skip
+    k = runs if drawn else 0
+    t, s = (trials, steps) if drawn else (None, None)
+    return Point(case, case, float(width), runs, k, t, s, None, None, drawn)
 
 
 def papers_points():

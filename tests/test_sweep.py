@@ -476,3 +476,19 @@ def test_a_sweep_stops_at_its_time_budget_keeps_its_finished_runs_and_resumes(tm
         # nothing left of a budget: nothing runs
         none = run_sweep(spec, st, workers=1, progress=False, seconds=0)
         assert none.timed_out and none.ran == 0 and len(st.runs()) == 3
+
+
+def test_a_sweep_names_the_extras_its_learners_need():
+    from bodyexp.experiments.sweep import parse_spec
+
+    def spec(cases, learner=None):
+        sweep = {"name": "x", "world": "straightway", "widths": [1500], "cases": cases}
+        data = {"sweep": sweep}
+        if learner:
+            data["settings"] = {"learning.learner": learner}
+        return parse_spec(data, source="test")
+
+    assert spec(["A", "C"]).extras() == []
+    assert spec(["A", "ORCA"]).extras() == ["orca"]
+    assert spec(["A"], "dqn").extras() == ["deep"]
+    assert spec(["B", "ORCA"], "ppo").extras() == ["deep", "orca"]

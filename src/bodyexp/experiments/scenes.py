@@ -34,6 +34,8 @@ import numpy as np
 
 from ..model.config import SettingsError, read_toml
 from ..model.files import safe_name, write_csv, write_text
+from ..model.registered import BASELINES
+from ..model.schemes.registry import PAPER_CASES
 from .baseline import straight_line_bound
 from .points import _bootstrap
 from .store import Store
@@ -73,7 +75,7 @@ def parse_beyond(data: dict[str, Any], source: str = "scenes file") -> BeyondStu
     if not isinstance(scenes, list) or not scenes:
         raise SettingsError(f"{source}: no [[scenes]]: name at least one scene")
     name = str(st.get("name", "beyond"))
-    cases = st.get("cases", ["A", "B", "C", "ORCA"])
+    cases = st.get("cases", [*PAPER_CASES, *BASELINES])
     out, labels = [], set()
     for k, sc in enumerate(scenes):
         check_keys(sc, SCENE_KEYS, f"scenes[{k}].", source)
@@ -139,7 +141,7 @@ def summarise(store: Store, study: BeyondStudy) -> list[dict[str, Any]]:
                 row[key] = float(values.mean()) if len(conv) else None
                 ci = _bootstrap(values, 100 * k + j) if ci_ok else (None, None)
                 row[f"{key}_low"], row[f"{key}_high"] = ci
-            if settings.case.name == "ORCA":
+            if settings.case.name in BASELINES:
                 row["trials"] = row["trials_low"] = row["trials_high"] = None  # no learning
             evaluated = [r for r in runs if r["eval_trials"] is not None]
             rates = np.array([r["eval_goals"] / r["eval_trials"] for r in evaluated])

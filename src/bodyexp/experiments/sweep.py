@@ -92,6 +92,13 @@ class SweepSpec:
     def tasks(self) -> list[tuple[Settings, int]]:
         return [(s, self.seed + r) for s in self.points() for r in range(self.runs)]
 
+    def extras(self) -> list[str]:
+        """The extras the learners of its runs need (``bodyexp[orca]``, ``bodyexp[deep]``)."""
+        from ..model.registered import extra_of
+
+        need = {extra_of(s.case.name, s.learning.learner) for s in self.points()}
+        return sorted(e for e in need if e is not None)
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "name": self.name, "axes": self.axes, "runs": self.runs, "seed": self.seed,

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import SettingsError
+from .registered import BASELINES
 from .registered import NAMES as LEARNER_NAMES
 from .schemes import NAMES as SCHEME_NAMES
 from .tomlfile import read_toml
@@ -28,7 +29,7 @@ WORLDS = ("straightway", "crossroad")
 #: The learning cases: the communication schemes (bodyexp.model.schemes; the paper's A,
 #: B, C first); ORCA is the classical baseline.
 LEARNING_CASES = SCHEME_NAMES
-CASES = (*LEARNING_CASES, "ORCA")
+CASES = (*LEARNING_CASES, *BASELINES)
 ADJUSTMENT_RULES = ("boltzmann", "greedy", "always", "never", "joint", "both")
 #: How a robot with speech acts draws its own action: from every action at once (Eq. 3), or
 #: first between moving and speaking, then within that group.

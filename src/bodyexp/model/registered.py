@@ -20,3 +20,14 @@ EXTRAS = {"orca": "orca", "dqn": "deep", "ppo": "deep"}
 BASELINES = {"ORCA": "orca"}
 #: The values of ``learning.learner``: the learners of the communication schemes.
 NAMES: tuple[str, ...] = tuple(n for n in LEARNERS if n not in BASELINES.values())
+
+
+def playing(case: str, learner: str) -> str:
+    """The name of the learner that plays a run of ``case`` with ``learning.learner =
+    learner``: a baseline's own, or ``learner``."""
+    return BASELINES.get(case, learner)
+
+
+def extra_of(case: str, learner: str) -> str | None:
+    """The extra a run of ``case`` with ``learner`` needs (None: the core's)."""
+    return EXTRAS.get(playing(case, learner))

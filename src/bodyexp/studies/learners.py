@@ -52,9 +52,14 @@ from ..experiments.sweep import check_keys
 from ..model.config import SettingsError
 from ..model.files import safe_name, write_csv, write_text
 from ..model.learners import NAMES as LEARNERS
+from ..model.registered import BASELINES
 from ..model.schemes.registry import NAMES as CASES
 from ..views.draw import pyplot
 from .base import DONE, Outcome, Study, example_of
+
+#: The baseline every scene is played by when study.baseline is true (its steps are
+#: the orca_steps column).
+BASELINE = next(iter(BASELINES))
 
 STUDY_KEYS = ("kind", "name", "cases", "learners", "runs", "seed", "trials", "baseline",
               "solved", "solved_runs")  # fmt: skip
@@ -87,9 +92,9 @@ def parse_learners(data: dict[str, Any], source: str = "learners file") -> Learn
         raise SettingsError(f"{source}: study.learners = {learners!r} is not allowed: a list "
                             f"of {', '.join(LEARNERS)}")  # fmt: skip
     cases = st.get("cases", list(CASES))
-    if not isinstance(cases, list) or "ORCA" in cases:
+    if not isinstance(cases, list) or any(c in BASELINES for c in cases):
         raise SettingsError(f"{source}: study.cases = {cases!r} is not allowed: a list of the "
-                            "learning cases (ORCA is study.baseline)")  # fmt: skip
+                            f"learning cases ({BASELINE} is study.baseline)")  # fmt: skip
     baseline = st.get("baseline", True)
     if not isinstance(baseline, bool):
         raise SettingsError(f"{source}: study.baseline = {baseline!r} is not allowed: true or "
@@ -110,7 +115,7 @@ def parse_learners(data: dict[str, Any], source: str = "learners file") -> Learn
     parts = {}
     for k, learner in enumerate(learners):
         with_orca = baseline and k == 0
-        part = {"study": {"name": f"{name}/{learner}", "cases": [*cases] + (["ORCA"] if
+        part = {"study": {"name": f"{name}/{learner}", "cases": [*cases] + ([BASELINE] if
                                                                             with_orca else []),
                           **{key: st[key] for key in ("runs", "seed", "trials") if key in st}},
                 "settings": {**settings, "learning.learner": learner},
@@ -126,9 +131,9 @@ def rows_of(store, study: LearnersStudy) -> list[dict[str, Any]]:
     rows = []
     for learner, part in study.parts.items():
         for r in summarise(store, part):
-            r = {"learner": "ORCA" if r["case"] == "ORCA" else learner, **r}
+            r = {"learner": r["case"] if r["case"] in BASELINES else learner, **r}
             rows.append(r)
-    orca = {r["scene"]: r["steps"] for r in rows if r["case"] == "ORCA"}
+    orca = {r["scene"]: r["steps"] for r in rows if r["case"] == BASELINE}
     for r, part in _with_parts(rows, study):
         r["solved_runs"] = _solved_runs(store, part, r, study.solved)
         r["orca_steps"] = orca.get(r["scene"])
@@ -137,7 +142,7 @@ def rows_of(store, study: LearnersStudy) -> list[dict[str, Any]]:
 
 def _with_parts(rows, study):
     for r in rows:
-        yield r, study.parts[study.learners[0] if r["learner"] == "ORCA" else r["learner"]]
+        yield r, study.parts[study.learners[0] if r["learner"] in BASELINES else r["learner"]]
 
 
 def _runs(store, part: BeyondStudy, scene: str, case: str) -> list:
@@ -150,7 +155,7 @@ def _runs(store, part: BeyondStudy, scene: str, case: str) -> list:
 
 
 def _solved_runs(store, part, row, solved: float) -> int | None:
-    if row["case"] == "ORCA":
+    if row["case"] in BASELINES:
         return row["converged"]  # ORCA: the runs that reached every goal
     runs = [r for r in _runs(store, part, row["scene"], row["case"]) if r["eval_trials"]]
     if not runs:
@@ -166,7 +171,7 @@ def comparisons(rows, study: LearnersStudy) -> list[dict[str, Any]]:
     key = {(r["scene"], r["learner"], r["case"]): r for r in rows}
     for (scene, learner, case), r in key.items():
         c = key.get((scene, learner, "C"))
-        if case in ("C", "ORCA") or c is None:
+        if case == "C" or case in BASELINES or c is None:
             continue
         if (c["solved_runs"] or 0) < study.solved_runs:
             continue
@@ -188,7 +193,7 @@ def curves(store, study: LearnersStudy) -> dict[tuple[str, str, str], dict[str, 
     for learner, part in study.parts.items():
         for sc in part.scenes:
             for settings in sc.spec.points():
-                if settings.case.name == "ORCA":
+                if settings.case.name in BASELINES:
                     continue
                 runs = _runs(store, part, sc.label, settings.case.name)
                 shares, frames, seconds = [], [], []
@@ -232,7 +237,7 @@ def write_tables(rows, comps, study: LearnersStudy, out: Path) -> list[Path]:
           "greedy steps | converged (paper's test) | ORCA steps | bound |",
           "|---|---:|---|---|---:|---|---:|---:|---:|---:|---:|"]  # fmt: skip
     for r in rows:
-        if r["case"] == "ORCA":
+        if r["case"] in BASELINES:
             greedy, solving = "–", f"{r['converged']} (every goal)"
             steps = _fmt(r["steps"], ".1f")
         else:

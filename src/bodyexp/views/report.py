@@ -167,7 +167,7 @@ def _worded_md(worded: dict[int, dict]) -> list[str]:
           "| statement | tested | 3 of 4 | 4 of 4 |", "|---|---|---:|---:|"]  # fmt: skip
     for name, st in WORDED.items():
         quote, tested = (t.replace("|", "\\|") for t in (st.quote, st.tested))  # our own text
-        md.append(f"| \"{quote}\" | {tested} | {f(worded[3][name])} | {f(worded[4][name])} |")
+        md.append(f'| "{quote}" | {tested} | {f(worded[3][name])} | {f(worded[4][name])} |')
     for key, label in (("all", "all of them in one experiment"),
                        ("score", f"score: the mean of the {len(WORDED)}")):  # fmt: skip
         md.append(f"| {label} | | {f(worded[3][key])} | {f(worded[4][key])} |")

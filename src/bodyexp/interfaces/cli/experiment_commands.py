@@ -30,9 +30,9 @@ def _execute_sweep(spec, args, name: str | None = None, seconds: float | None = 
     from ...experiments.sweep import Executors, run_sweep
 
     name = name or spec.name
-    if any("ORCA" in sp.axes.get("case.name", []) for sp in (spec if isinstance(spec, list)
-                                                             else [spec])):  # fmt: skip
-        require("orca")
+    for sp in spec if isinstance(spec, list) else [spec]:
+        for extra in sp.extras():
+            require(extra)
     executors = Executors(args.workers, args.scheduler)  # refused options write nothing
     try:
         store = open_store(args.db)

@@ -6,6 +6,7 @@ import argparse
 
 from ...model.config import LEARNING_CASES, describe
 from ...model.files import json_text
+from ...model.registered import BASELINES, extra_of
 from ...model.schemes import scheme
 from .common import (
     output_dir,
@@ -21,8 +22,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ...model.runs.run import run
 
     settings = settings_from_args(args)
-    if settings.case.name == "ORCA":
-        require("orca")
+    extra = extra_of(settings.case.name, settings.learning.learner)
+    if extra is not None:
+        require(extra)
     out = output_dir("--out", args.out) if args.out else None
     bar = progress_bar(settings.run.trials, "trials", not args.no_progress)
 
@@ -58,11 +60,11 @@ def readable(s: dict, settings=None) -> str:
         if changed:
             lines.append("  settings not at their defaults: "
                          + ", ".join(f"{k}={v}" for k, v in changed.items()))  # fmt: skip
-    if s["case"] == "ORCA":  # one trial, no learning
+    if s["case"] in BASELINES:  # one trial, no learning
         ended = next(k for k, v in s["outcomes"].items() if v)
-        lines.append(f"  ORCA (one trial, no learning): every robot at its goal in "
+        lines.append(f"  {s['case']} (one trial, no learning): every robot at its goal in "
                      f"{s['env_steps']} steps" if s["converged"] else
-                     f"  ORCA (one trial, no learning): ended by {ended.replace('_', ' ')} "
+                     f"  {s['case']} (one trial, no learning): ended by {ended.replace('_', ' ')} "
                      f"after {s['env_steps']} steps")  # fmt: skip
     elif s["converged"]:
         lines.append(
