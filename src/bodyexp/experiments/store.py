@@ -523,7 +523,7 @@ class Store:
         return self._records(self.run(run_id))
 
     def _records(self, run: StoredRun) -> dict[str, np.ndarray]:
-        from ..model.runs.run import available_memory
+        from ..model.runs.memory import available_memory
 
         row = self.db.execute("SELECT records FROM trials WHERE run_id = ?",
                               (run["id"],)).fetchone()  # fmt: skip

@@ -275,7 +275,7 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
     if size > MAX_RUNS:
         raise SettingsError(f"{source}: the sweep has {size} runs; at most {MAX_RUNS} are allowed")
     from ..model.learners import learner_of
-    from ..model.runs.run import check_memory
+    from ..model.runs.memory import check_memory
 
     players = set()
     for point in spec.points():  # validates every point's settings now, before anything runs
