@@ -129,6 +129,10 @@ def test_a_sweep_grid_is_counted_before_it_is_expanded(tmp_path, capsys):
     ("JaVaScRiPt:alert(1)", False), ("data:text/html,x", False), ("file:///etc/passwd", False),
     ("/etc/passwd", False), ("../x", False), ("a/../../x", False), ("//evil.org/x", False),
     ("\\\\evil\\x", False), ("java\nscript:x", False), ("vbscript:x", False), ("http:", False),
+    # percent-encoded, as a browser decodes them: "..", "/", "\\", twice encoded, too often
+    ("%2e%2e/x", False), ("sub/%2E%2E/%2e%2e/x", False), ("%2e./x", False), ("%2fetc", False),
+    ("a%5c..%5cx", False), ("%252e%252e/x", False), ("%25252525252e", False),
+    ("a%20b.md", True), ("sim1/fig%207.png", True),
 ])  # fmt: skip
 def test_the_report_keeps_only_safe_links(href, ok):
     from bodyexp.views.page import safe_link

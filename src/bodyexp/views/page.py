@@ -20,7 +20,7 @@ import os
 import re
 import stat
 from pathlib import Path, PurePosixPath
-from urllib.parse import urlsplit
+from urllib.parse import unquote, urlsplit
 
 #: The HTML the page may hold.
 TAGS = {"h1", "h2", "h3", "h4", "h5", "h6", "p", "ul", "ol", "li", "table", "thead", "tbody",
@@ -66,8 +66,21 @@ def safe_link(href: str) -> bool:
                                                          or bool(parts.netloc))  # fmt: skip
     if parts.netloc or href.startswith("/"):
         return False
-    path = PurePosixPath(parts.path)
-    return ".." not in path.parts
+    path = _decoded(parts.path)  # "%2e%2e/" is "../" to a browser; "%252e" decodes twice
+    if path is None or path.startswith("/") or "\\" in path or any(ord(c) < 32 for c in path):
+        return False
+    return ".." not in PurePosixPath(path).parts
+
+
+def _decoded(text: str, rounds: int = 4) -> str | None:
+    """``text`` percent-decoded until it no longer changes (None if it still does after
+    ``rounds``: a link encoded that often is no link of ours)."""
+    for _ in range(rounds):
+        plain = unquote(text)
+        if plain == text:
+            return text
+        text = plain
+    return None
 
 
 def _embed(folder: Path, name: str) -> str | None:
