@@ -604,3 +604,21 @@ def test_a_seed_that_does_not_replay_the_stored_trial_is_refused(source, tmp_pat
     code, _, err = _call(["animate", "--db", str(db), "--run", "1", "--trial", "last",
                           "--out", str(gif)], capsys)  # fmt: skip
     assert code == 0 and gif.exists(), err
+
+
+@pytest.mark.parametrize("world", ["/etc/passwd", "secret.toml", "../secret.toml"])
+def test_a_file_a_stored_spec_names_is_not_quoted(source, tmp_path, capsys, world):
+    import json
+
+    (tmp_path / "secret.toml").write_text("[topsecret_section]\nkey = 'hunter2'\n")
+    db = tmp_path / "db.sqlite"
+    shutil.copy(source, db)
+    with sqlite3.connect(db) as con:
+        (spec,) = con.execute("SELECT spec FROM sweeps WHERE name = 'sim1'").fetchone()
+        d = json.loads(spec)
+        d["axes"]["world.name"] = [world if world.startswith("/") else str(tmp_path / world)]
+        con.execute("UPDATE sweeps SET spec = ? WHERE name = 'sim1'", (json.dumps(d),))
+    code, _, err = _call(["report", str(db), "--out", str(tmp_path / "o"), "--sim2", "none"],
+                         capsys)  # fmt: skip
+    assert code == 2 and "table sweeps, row 'sim1', column spec" in err, err
+    assert "topsecret" not in err and "hunter2" not in err and "root:" not in err

@@ -62,18 +62,37 @@ def paper_sweeps(store: Store, sim: str, chosen: str | None = None
             raise ReportError(
                 f"--{sim} {chosen!r}: no such sweep in {store.path} (sweeps: {names})"
             )
-        spec = SweepSpec.from_dict(stored[chosen])
+        spec = _spec(store, chosen, stored[chosen])
         four = dataclasses.replace(spec, runs=min(4, spec.runs))
         return four, spec if spec.runs >= CI_MIN_RUNS else None
-    many = [SweepSpec.from_dict(v) for k, v in stored.items()
+    many = [_spec(store, k, v) for k, v in stored.items()
             if k.startswith(f"{sim}-") and k.endswith("runs")]  # fmt: skip
     many = max((m for m in many if m.runs >= CI_MIN_RUNS), key=lambda m: m.runs, default=None)
-    four = SweepSpec.from_dict(stored[sim]) if sim in stored else None
+    four = _spec(store, sim, stored[sim]) if sim in stored else None
     if four is None and many is not None:
         four = dataclasses.replace(many, runs=4)
     if four is None and f"{sim}-quick" in stored:
-        four = SweepSpec.from_dict(stored[f"{sim}-quick"])
+        four = _spec(store, f"{sim}-quick", stored[f"{sim}-quick"])
     return four, many
+
+
+def _spec(store: Store, name: str, stored: dict) -> SweepSpec:
+    """A stored sweep's spec with its points resolved. A world it names that this machine
+    cannot read as a scenario is refused without quoting the file: a database names the
+    file, so what the file holds is not shown."""
+    from ..model.config import SettingsError
+
+    spec = SweepSpec.from_dict(stored)
+    try:
+        spec.points()
+    except SettingsError:
+        worlds = ", ".join(repr(w)[:80] for w in spec.axes.get("world.name", []))
+        raise StoreError(
+            f"{store.path}: table sweeps, row {name!r:.60}, column spec: its points are not "
+            f"runs this bodyexp can make here (world {worlds}: a shipped scenario, or a scenario "
+            "file at that path on this machine, with settings it allows)"
+        ) from None
+    return spec
 
 
 def is_quick(spec: SweepSpec) -> bool:
@@ -195,7 +214,6 @@ def _reference(store: Store, sim: str, spec, points: dict[str, list[Point]]):
     baseline orca <sim>``) is stored (the one of most runs); and a sentence on how far
     each case's solutions are from them."""
     from ..experiments.baseline import straight_line_bound
-    from ..experiments.sweep import SweepSpec
 
     bound = {s.world.width: float(straight_line_bound(s)) for s in spec.points()}
     ref: dict[str, dict[float, float | None]] = {}
@@ -205,7 +223,7 @@ def _reference(store: Store, sim: str, spec, points: dict[str, list[Point]]):
     names = [n for n in stored if re.fullmatch(rf"orca-{sim}(-\d+runs)?", n)]
     orca_name = max(names, key=lambda n: stored[n]["runs"], default=None)
     if orca_name is not None:
-        orca_spec = SweepSpec.from_dict(stored[orca_name])
+        orca_spec = _spec(store, orca_name, stored[orca_name])
         opts = sweep_points(store, orca_spec)
         ref[f"ORCA ({orca_spec.runs} runs; sweep {orca_name})"] = {
             p.width: (p.steps if p.converged else None) for p in opts}  # fmt: skip
