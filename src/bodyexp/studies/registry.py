@@ -21,6 +21,7 @@ REGISTERED = {
     "search": "search",
     "scenes": "scenes",
     "learners": "learners",
+    "verdict": "verdict",
 }
 KINDS: tuple[str, ...] = tuple(REGISTERED)
 
@@ -63,6 +64,19 @@ def load(path: str | Path, quick: bool = False) -> tuple[Study, dict[str, Any], 
     found, rest = declared(data, str(path))
     name = rest["study"].get("name", Path(path).stem)
     return found, rest, name if isinstance(name, str) else str(name)
+
+
+def shipped() -> dict[str, str]:
+    """The shipped study files (``configs/*.toml`` with a [study] table): name -> kind."""
+    from ..experiments.sweep import folder
+    from ..model.config import read_toml
+
+    out = {}
+    for path in sorted(folder("bodyexp.experiments", "configs").glob("*.toml")):
+        table = read_toml(path, "study file").get("study")
+        if isinstance(table, dict) and table.get("kind") in REGISTERED:
+            out[path.stem] = table["kind"]
+    return out
 
 
 def refused_options(found: Study, options: Options) -> list[str]:

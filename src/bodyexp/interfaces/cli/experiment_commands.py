@@ -326,15 +326,18 @@ def register(sub) -> None:
     from ...studies import registry as studies
 
     kinds = [studies.study(k) for k in studies.KINDS]
+    files = studies.shipped()
+    extras = {k.kind: k.extras for k in kinds}
+    listed = ", ".join(n + (f" (extra bodyexp[{extras[kd][0]}])" if extras[kd] else "")
+                       for n, kd in files.items())  # fmt: skip
     p = sub.add_parser(
         "study",
         help="a study of any kind: " + ", ".join(k.kind for k in kinds),
         description=(
             "Runs a study file into --db (resumable, like every sweep) and writes its tables "
             "and figures into --out. A study file declares its kind in its [study] table "
-            '(kind = "..."); the shipped ones: sensitivity, readings, search (extra '
-            "bodyexp[search]), beyond, beyond-100k, deep, deep-rich and learners (extra "
-            "bodyexp[deep]). Every shipped study has a --quick variant (its [quick] table). "
+            f'(kind = "..."); the shipped ones: {listed}. Every shipped study has a --quick '
+            "variant (its [quick] table). "
             "The kinds: " + "; ".join(f"{k.kind}: {k.title}" for k in kinds) + ". Their "
             "file formats:"
         ),

@@ -1,0 +1,278 @@
+"""The verdict study: readings of the paper's model on held-out seeds, each of the paper's
+statements judged on all of their runs at once (:mod:`bodyexp.experiments.pooled`).
+
+Each reading is the paper's sweeps (its simulations, widths and budgets) with the
+reading's settings, run on the held-out seeds ``seed .. seed + runs - 1``; a reading's
+``cases`` limits its settings to those cases (the others are the defaults' runs, shared
+with the defaults reading, not run again). Both statement sets are judged: as the paper
+words them (:data:`bodyexp.experiments.statements.WORDED`) and the strict one the readings
+and search studies score. A file::
+
+    [study]
+    kind = "verdict"
+    name = "verdict"
+    simulations = ["sim1"]     # sim1, sim2: the paper's sweeps
+    seed = 16                  # the held-out seeds: seed .. seed + runs - 1
+    runs = 64                  # runs per point
+    sets = 4                   # seed sets of runs / sets each, for the spread between them
+    need = 3                   # a point is drawn at this many converged runs of 4
+    experiments = 2000         # 4-run experiments drawn for each probability
+    resamples = 100            # bootstrap resamples of the runs (200 experiments each)
+    paper_quick = false        # true: the simulations' quick variants (fewer widths, trials)
+
+    [settings]                 # optional: for every reading's runs
+    "run.evaluation_trials" = 0
+
+    [[readings]]
+    label = "defaults"
+
+    [[readings]]
+    label = "the paper's acceptance rule"
+    cases = ["A"]              # optional: the settings apply to these cases only
+    settings = { "adjustment.rule" = "both" }
+
+It writes ``<name>.csv`` (a row per reading, statement set and statement: probability,
+interval, seed sets' range, verdict), ``<name>.json`` (the same, and the share of
+requests obeyed) and ``<name>.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..experiments.pooled import RESAMPLES, THRESHOLD, pooled
+from ..experiments.replication import EXPERIMENTS, STRICT, point_runs
+from ..experiments.statements import WORDED
+from ..experiments.sweep import SweepSpec, check_keys, config_path, load_spec
+from ..model.config import LEARNING_CASES, SettingsError, from_dict
+from ..model.files import write_csv, write_text
+from .base import DONE, Outcome, Study, example_of
+
+STUDY_KEYS = (
+    "kind",
+    "name",
+    "simulations",
+    "seed",
+    "runs",
+    "sets",
+    "need",
+    "paper_quick",
+    "experiments",
+    "resamples",
+)
+READING_KEYS = ("label", "cases", "settings")
+SIMULATIONS = ("sim1", "sim2")
+SETS = {"worded": WORDED, "strict": STRICT}
+MAX_READINGS = 50
+
+
+@dataclass(frozen=True)
+class Reading:
+    label: str
+    settings: dict[str, Any] = field(default_factory=dict)
+    cases: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True)
+class VerdictStudy:
+    name: str
+    simulations: tuple[str, ...]
+    seed: int
+    runs: int
+    sets: int
+    need: int
+    paper_quick: bool
+    readings: tuple[Reading, ...]
+    settings: dict[str, Any] = field(default_factory=dict)
+    experiments: int = EXPERIMENTS
+    resamples: int = RESAMPLES
+
+    def spec(self, reading: Reading, sim: str) -> SweepSpec:
+        """The paper's sweep ``sim`` with the reading's settings on the held-out seeds."""
+        paper = load_spec(config_path(sim), quick=self.paper_quick)
+        settings = {**paper.settings, **self.settings}
+        overrides = dict(paper.overrides)
+        if reading.cases is None:
+            settings.update(reading.settings)
+        else:
+            for c in reading.cases:
+                overrides[f"case.name={c}"] = {**overrides.get(f"case.name={c}", {}),
+                                               **reading.settings}  # fmt: skip
+        slug = re.sub(r"[^a-z0-9]+", "-", reading.label.lower()).strip("-") or "reading"
+        spec = SweepSpec(f"{self.name}/{slug}/{sim}", paper.axes, self.runs, self.seed,
+                         settings, overrides)  # fmt: skip
+        spec.points()  # every setting validated before anything runs
+        return spec
+
+    def specs(self) -> list[SweepSpec]:
+        return [self.spec(r, sim) for r in self.readings for sim in self.simulations]
+
+
+def _int(st: dict, key: str, default: int, lo: int, hi: int, source: str) -> int:
+    v = st.get(key, default)
+    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+        raise SettingsError(f"{source}: study.{key} = {v!r} is not allowed: an integer in "
+                            f"[{lo}, {hi}]")  # fmt: skip
+    return v
+
+
+def parse_verdict(data: dict[str, Any], source: str = "verdict file") -> VerdictStudy:
+    check_keys(data, ("study", "readings", "settings"), "", source)
+    st = check_keys(data.get("study", {}), STUDY_KEYS, "study.", source)
+    name = st.get("name", "verdict")
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", name):
+        raise SettingsError(f"{source}: study.name = {name!r} is not allowed: letters, digits, "
+                            "'.', '_' and '-', at most 64")  # fmt: skip
+    sims = st.get("simulations", ["sim1"])
+    if (not isinstance(sims, list) or not sims or any(s not in SIMULATIONS for s in sims)
+            or len(set(sims)) != len(sims)):  # fmt: skip
+        raise SettingsError(f"{source}: study.simulations = {sims!r} is not allowed: a list of "
+                            f"{', '.join(SIMULATIONS)}")  # fmt: skip
+    runs = _int(st, "runs", 64, 4, 100_000, source)
+    sets = _int(st, "sets", 4, 1, runs // 4, source)
+    need = _int(st, "need", 3, 1, 4, source)
+    seed = _int(st, "seed", 16, 0, 2**62, source)
+    experiments = _int(st, "experiments", EXPERIMENTS, 100, 1_000_000, source)
+    resamples = _int(st, "resamples", RESAMPLES, 10, 10_000, source)
+    quick = st.get("paper_quick", False)
+    if not isinstance(quick, bool):
+        raise SettingsError(f"{source}: study.paper_quick = {quick!r} is not allowed: true or "
+                            "false")  # fmt: skip
+    given = data.get("readings", [{"label": "defaults"}])
+    if not isinstance(given, list) or not 1 <= len(given) <= MAX_READINGS:
+        raise SettingsError(f"{source}: [[readings]] must be 1 to {MAX_READINGS} tables")
+    readings, labels = [], set()
+    for k, r in enumerate(given):
+        where = f"readings[{k}]."
+        r = check_keys(r, READING_KEYS, where, source)
+        label = r.get("label", f"reading {k}")
+        if not isinstance(label, str) or not 0 < len(label) <= 80 or label in labels:
+            raise SettingsError(f"{source}: {where}label = {label!r} is not allowed: a text of "
+                                "1 to 80 characters, one per reading")  # fmt: skip
+        labels.add(label)
+        settings = r.get("settings", {})
+        if not isinstance(settings, dict):
+            raise SettingsError(f"{source}: {where}settings must be a table of settings")
+        try:
+            from_dict(settings, world=False)
+        except SettingsError as e:
+            raise SettingsError(f"{source}: {where}settings: {e}") from None
+        cases = r.get("cases")
+        if cases is not None and (not isinstance(cases, list) or not cases
+                                  or any(c not in LEARNING_CASES for c in cases)):  # fmt: skip
+            raise SettingsError(f"{source}: {where}cases = {cases!r} is not allowed: a list of "
+                                f"{', '.join(LEARNING_CASES)}")  # fmt: skip
+        readings.append(Reading(label, dict(settings), None if cases is None else tuple(cases)))
+    common = data.get("settings", {})
+    if not isinstance(common, dict):
+        raise SettingsError(f"{source}: [settings] must be a table of settings")
+    try:
+        from_dict(common, world=False)
+    except SettingsError as e:
+        raise SettingsError(f"{source}: [settings]: {e}") from None
+    study = VerdictStudy(name, tuple(sims), seed, runs, sets, need, quick, tuple(readings),
+                         dict(common), experiments, resamples)  # fmt: skip
+    study.specs()
+    return study
+
+
+def judge(store, study: VerdictStudy) -> list[dict[str, Any]]:
+    """A row per reading, statement set and statement."""
+    rows = []
+    for k, reading in enumerate(study.readings):
+        given = {sim: point_runs(store, study.spec(reading, sim)) for sim in study.simulations}
+        obeyed = _obeyed(store, [study.spec(reading, sim) for sim in study.simulations])
+        for set_name, statements in SETS.items():
+            got = pooled(given.get("sim1"), given.get("sim2"), statements, need=study.need,
+                         sets=study.sets, seed=k, resamples=study.resamples,
+                         experiments=study.experiments)  # fmt: skip
+            for name, v in got.items():
+                if v is None:
+                    continue
+                rows.append({"reading": reading.label, "set": set_name, "statement": name,
+                             "probability": round(v.p, 4), "lo": round(v.lo, 4),
+                             "hi": round(v.hi, 4),
+                             "set_min": None if v.set_min is None else round(v.set_min, 4),
+                             "set_max": None if v.set_max is None else round(v.set_max, 4),
+                             "verdict": v.verdict, "runs": study.runs, "sets": study.sets,
+                             "obeyed": obeyed})  # fmt: skip
+    return rows
+
+
+def _obeyed(store, specs: list[SweepSpec]) -> float | None:
+    """The share of the requests case A's robots saw that they obeyed, over every run."""
+    seen = accepted = 0
+    for spec in specs:
+        keys = {(s.hash, seed) for s, seed in spec.tasks() if s.case.name == "A"}
+        for r in store.runs(keys):
+            for counts in r["request_types"].values():
+                seen += counts["seen"]
+                accepted += counts["accepted"]
+    return round(accepted / seen, 4) if seen else None
+
+
+def write_tables(study: VerdictStudy, rows: list[dict[str, Any]], out: Path) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    header = list(rows[0]) if rows else ["reading", "set", "statement"]
+    csv = write_csv(out / f"{study.name}.csv", header, [[r[k] for k in header] for r in rows])
+    js = write_text(out / f"{study.name}.json", json.dumps(rows, indent=1) + "\n")
+    sims = ", ".join(study.simulations)
+    md = [f"# {study.name}: the paper's statements on {study.runs} held-out runs per point", "",
+          f"Simulations {sims}{' (quick variants)' if study.paper_quick else ''}; seeds "
+          f"{study.seed}..{study.seed + study.runs - 1}, in {study.sets} sets; a point drawn at "
+          f"{study.need} of 4. Each number is the probability that the paper's 4-run experiment "
+          "shows the statement, from all the runs; [95% bootstrap interval over runs]; "
+          "(lowest - highest of the seed sets). The verdict, by the rule fixed before the "
+          f"numbers: replicates when the interval's lower end is at least {THRESHOLD}, does "
+          f"not replicate when its upper end is below {THRESHOLD}, undecided otherwise.",
+          ""]  # fmt: skip
+    for set_name in SETS:
+        labels = [r.label for r in study.readings]
+        names = list(dict.fromkeys(r["statement"] for r in rows if r["set"] == set_name))
+        title = "statements as the paper words them" if set_name == "worded" else "strict set"
+        md += [f"## The {title}", "", "| statement | " + " | ".join(labels) + " |",
+               "|---|" + "---|" * len(labels)]  # fmt: skip
+        cell = {(r["reading"], r["statement"]): r for r in rows if r["set"] == set_name}
+        for n in names:
+            parts = []
+            for label in labels:
+                r = cell.get((label, n))
+                if r is None:
+                    parts.append("–")
+                    continue
+                spread = ("" if r["set_min"] is None
+                          else f" ({r['set_min']:.2f}-{r['set_max']:.2f})")  # fmt: skip
+                word = f" **{r['verdict']}**" if r["verdict"] else ""
+                parts.append(f"{r['probability']:.2f} [{r['lo']:.2f}, {r['hi']:.2f}]{spread}"
+                             f"{word}")  # fmt: skip
+            md.append(f"| {n} | " + " | ".join(parts) + " |")
+        md.append("")
+    share = {r["reading"]: r["obeyed"] for r in rows}
+    md += ["Share of seen requests that case A's robots obeyed: "
+           + ", ".join(f"{label} {'–' if v is None else f'{v:.2f}'}" for label, v in share.items()),
+           ""]  # fmt: skip
+    mdp = write_text(out / f"{study.name}.md", "\n".join(md))
+    return [csv, js, mdp]
+
+
+def run(data, source, out, runner, options) -> Outcome:
+    study = parse_verdict(data, source)
+    code = runner.sweep(study.specs(), study.name)
+    if code != DONE:
+        return Outcome(code)
+    with runner.store() as store:
+        rows = judge(store, study)
+    files = write_tables(study, rows, out)
+    return Outcome(DONE, files, files[-1])
+
+
+STUDY = Study(
+    kind="verdict",
+    title="the paper's statements judged on every held-out run of each reading, with intervals",
+    run=run,
+    format=example_of(__doc__),
+)
