@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 
 from ..experiments.scenes import BeyondStudy, parse_beyond, summarise
+from ..experiments.significance import fisher_exact
 from ..experiments.sweep import check_keys
 from ..model.config import SettingsError
 from ..model.files import safe_name, write_csv, write_text
@@ -164,9 +165,9 @@ def _solved_runs(store, part, row, solved: float) -> int | None:
 
 
 def comparisons(rows, study: LearnersStudy) -> list[dict[str, Any]]:
-    """Each case against C, for every (scene, learner) where the learner solves C: the
-    difference of greedy success (its 95% bootstrap interval from the two rows'
-    intervals is not given: the runs are few; the runs that solve are) and of steps."""
+    """Each case against C, for every (scene, learner) where the learner solves C: greedy
+    success, the runs that solve with the two-sided p-value of Fisher's exact test of
+    those counts against C's, and greedy steps."""
     out = []
     key = {(r["scene"], r["learner"], r["case"]): r for r in rows}
     for (scene, learner, case), r in key.items():
@@ -175,10 +176,15 @@ def comparisons(rows, study: LearnersStudy) -> list[dict[str, Any]]:
             continue
         if (c["solved_runs"] or 0) < study.solved_runs:
             continue
+        p = None
+        if r["solved_runs"] is not None and r["greedy_runs"] and c["greedy_runs"]:
+            p = fisher_exact(r["solved_runs"], r["greedy_runs"], c["solved_runs"],
+                             c["greedy_runs"])  # fmt: skip
         out.append({"scene": scene, "learner": learner, "case": case,
                     "greedy": r["greedy"], "greedy_c": c["greedy"],
                     "solved_runs": r["solved_runs"], "solved_runs_c": c["solved_runs"],
-                    "runs": r["greedy_runs"], "steps": r["greedy_steps"],
+                    "runs": r["greedy_runs"], "runs_c": c["greedy_runs"],
+                    "fisher_p": p, "steps": r["greedy_steps"],
                     "steps_c": c["greedy_steps"]})  # fmt: skip
     return out
 
@@ -253,14 +259,15 @@ def write_tables(rows, comps, study: LearnersStudy, out: Path) -> list[Path]:
     vs = [f"Each case against C where the learner solves C (at least {at_least} with greedy "
           f"success >= {study.solved:g}); elsewhere no comparison is made.",
           "", "| scene | learner | case | greedy success (C) | runs solving (C) | "
-          "greedy steps (C) |", "|---|---|---|---|---|---|"]  # fmt: skip
+          "p (Fisher, vs C) | greedy steps (C) |", "|---|---|---|---|---|---:|---|"]  # fmt: skip
     for c in comps:
         vs.append(f"| {c['scene']} | {c['learner']} | {c['case']} | "
                   f"{_fmt(c['greedy'], '.2f')} ({_fmt(c['greedy_c'], '.2f')}) | "
                   f"{_fmt(c['solved_runs'], 'd')} of {c['runs']} ({c['solved_runs_c']}) | "
+                  f"{_fmt(c['fisher_p'], '.3g')} | "
                   f"{_fmt(c['steps'], '.1f')} ({_fmt(c['steps_c'], '.1f')}) |")  # fmt: skip
     if not comps:
-        vs.append("| (no learner solves case C of any scene) | | | | | |")
+        vs.append("| (no learner solves case C of any scene) | | | | | | |")
     files.append(write_text(out / f"{name}-vs-c.md", "\n".join(vs) + "\n"))
     return files
 
