@@ -101,6 +101,21 @@ def test_a_scenes_file_sets_settings_for_every_run():
         parse_beyond(tomllib.loads(TINY + '\n[settings]\n"learning.bogus" = 1\n'))
 
 
+def test_a_scene_has_settings_of_its_own_over_the_files():
+    study = parse_beyond({"study": {"trials": 500, "cases": ["A", "C"]},
+                          "settings": {"run.evaluation_trials": 10},
+                          "scenes": [{"label": "short", "world": "straightway"},
+                                     {"label": "long", "world": "straightway",
+                                      "settings": {"run.trials": 900,
+                                                   "learning.temperature": 0.1}}]})  # fmt: skip
+    short, long = ([s for s in sc.spec.points()] for sc in study.scenes)
+    assert {s.run.trials for s in short} == {500} and {s.run.trials for s in long} == {900}
+    assert {s.learning.temperature for s in long} == {0.1}
+    assert {s.run.evaluation_trials for s in short + long} == {10}
+    with pytest.raises(SettingsError, match="scenes.0..settings must be a table"):
+        parse_beyond({"scenes": [{"label": "x", "world": "straightway", "settings": 3}]})
+
+
 @pytest.mark.parametrize(("name", "observation"), [("deep", "table-2"), ("deep-rich", "rich")])
 def test_the_shipped_deep_study_uses_the_deep_learner_in_the_issue_scenes(name, observation):
     pytest.importorskip("torch")

@@ -19,6 +19,7 @@ A scenes file (TOML)::
     world = "crossroad-4"      # a shipped scenario or a scenario file
     width = 1200               # optional: the scenario's width
     robots = 4                 # optional: for a scenario that makes any number
+    settings = { "run.trials" = 60000 }   # optional: this scene's own settings
 
 Each scene is a sweep of its own (resumable like every sweep); runs they share run once.
 """
@@ -42,7 +43,7 @@ from .store import Store
 from .sweep import SweepSpec, check_keys, parse_spec, study_variant
 
 STUDY_KEYS = ("kind", "name", "cases", "runs", "seed", "trials")
-SCENE_KEYS = ("label", "world", "width", "robots")
+SCENE_KEYS = ("label", "world", "width", "robots", "settings")
 #: z for a 95% interval.
 Z95 = 1.959963984540054
 
@@ -93,7 +94,13 @@ def parse_beyond(data: dict[str, Any], source: str = "scenes file") -> BeyondStu
             sweep["widths"] = [sc["width"]]
         if "robots" in sc:
             sweep["robots"] = sc["robots"]
-        spec = {"sweep": sweep, "settings": settings} if settings else {"sweep": sweep}
+        own = sc.get("settings", {})
+        if not isinstance(own, dict):
+            raise SettingsError(f"{source}: scenes[{k}].settings must be a table of settings")
+        merged = {**settings, **own}
+        if "run.trials" in own or "trials" in own.get("run", {}):
+            del sweep["trials"]  # the scene's own budget
+        spec = {"sweep": sweep, "settings": merged} if merged else {"sweep": sweep}
         out.append(Scene(label, parse_spec(spec, source=f"{source}: {label}")))
     return BeyondStudy(name, list(cases), out[0].spec.runs, out)
 

@@ -45,7 +45,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from ..model.config import Settings, SettingsError, flatten, from_dict, read_toml
+from ..model.config import CASES, Settings, SettingsError, flatten, from_dict, read_toml
 from ..model.loop.rng import MAX_SEED
 from ..model.schemes.registry import PAPER_CASES
 from ..model.shipped import folder
@@ -234,7 +234,8 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
     cases = sw.get("cases", list(PAPER_CASES))
     if not isinstance(cases, list) or not cases:
         raise SettingsError(
-            f"sweep.cases = {cases!r} is not allowed: a non-empty list of A, B, C, ORCA"
+            f"sweep.cases = {shown(cases)} is not allowed: a non-empty list of "
+            f"{', '.join(CASES)}"
         )
     axes["case.name"] = cases
     for key, values in _table(sw.get("axes", {}), "sweep.axes", source).items():
