@@ -112,7 +112,7 @@ def test_a_scene_has_settings_of_its_own_over_the_files():
     assert {s.run.trials for s in short} == {500} and {s.run.trials for s in long} == {900}
     assert {s.learning.temperature for s in long} == {0.1}
     assert {s.run.evaluation_trials for s in short + long} == {10}
-    with pytest.raises(SettingsError, match="scenes.0..settings must be a table"):
+    with pytest.raises(SettingsError, match=r"scenes\[0\]\.settings must be a table"):
         parse_beyond({"scenes": [{"label": "x", "world": "straightway", "settings": 3}]})
 
 
