@@ -234,8 +234,7 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
     cases = sw.get("cases", list(PAPER_CASES))
     if not isinstance(cases, list) or not cases:
         raise SettingsError(
-            f"sweep.cases = {shown(cases)} is not allowed: a non-empty list of "
-            f"{', '.join(CASES)}"
+            f"sweep.cases = {shown(cases)} is not allowed: a non-empty list of {', '.join(CASES)}"
         )
     axes["case.name"] = cases
     for key, values in _table(sw.get("axes", {}), "sweep.axes", source).items():
