@@ -6,6 +6,7 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+from matplotlib.colors import to_rgba_array
 
 
 def _visible_text(t) -> bool:
@@ -95,6 +96,46 @@ def problems(fig, inside_figure: bool = False) -> list[str]:
             if w > 0.5 and h > 0.5:
                 found.append(f"{n1} overlaps {n2}")
     found += _ticks_run_together(fig, renderer)
+    found += _legend_entries_alike(fig)
+    return found
+
+
+def _style(handle) -> tuple:
+    """What tells a legend entry apart: colours, alpha, line width and style, marker,
+    hatch."""
+    get = lambda name: getattr(handle, f"get_{name}", lambda: None)()  # noqa: E731
+    colours = []
+    for name in ("color", "facecolor", "edgecolor", "markerfacecolor", "markeredgecolor"):
+        v = get(name)
+        try:
+            colours.append(tuple(np.round(np.asarray(to_rgba_array(v), float), 3).ravel()))
+        except (ValueError, TypeError):
+            colours.append(None)
+    width = get("linewidth")
+    return (
+        *colours,
+        get("alpha"),
+        None if width is None else round(float(width), 2),
+        get("linestyle"),
+        get("marker"),
+        get("hatch"),
+    )
+
+
+def _legend_entries_alike(fig) -> list[str]:
+    """Two entries of one legend with different labels drawn identically."""
+    found = []
+    for legend in [a.get_legend() for a in fig.axes] + list(fig.legends):
+        if legend is None:
+            continue
+        handles = getattr(legend, "legend_handles", None) or legend.legendHandles
+        labels = [t.get_text() for t in legend.get_texts()]
+        seen: dict[tuple, str] = {}
+        for h, label in zip(handles, labels, strict=False):
+            key = _style(h)
+            if key in seen and seen[key] != label:
+                found.append(f"legend entries {seen[key]!r} and {label!r} are drawn alike")
+            seen.setdefault(key, label)
     return found
 
 
