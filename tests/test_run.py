@@ -260,7 +260,16 @@ MATRIX = {
     ("crossroad", 1000.0, "A"): "eecb7a2cec7cacd6",
     ("crossroad", 1000.0, "B"): "c5c188fea17e8741",
     ("crossroad", 1000.0, "C"): "13b26d2934922549",
+    ("straightway", 800.0, "D"): "629d119fd1a34c60",
+    ("crossroad", 1000.0, "D"): "c723a2b85ed18cc8",
 }
+
+
+def test_the_golden_matrix_holds_every_registered_scheme_in_both_maps():
+    from bodyexp.model.schemes.registry import NAMES
+
+    for world in ("straightway", "crossroad"):
+        assert {c for w, _, c in MATRIX if w == world} == set(NAMES), world
 
 
 @pytest.mark.parametrize(("world", "width", "case"), list(MATRIX))
