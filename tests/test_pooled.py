@@ -147,3 +147,22 @@ def test_a_bad_verdict_file_is_refused_naming_the_setting(tmp_path):
         bad = {**good, **change}
         with pytest.raises(SettingsError, match=named.replace("[", r"\[").replace(".", r"\.")):
             parse_verdict(bad)
+
+
+def test_the_readme_table_of_the_verdict_is_the_stored_studys():
+    from pathlib import Path
+
+    from bodyexp.studies.verdict import summary_table
+
+    root = Path(__file__).resolve().parents[1]
+    rows = json.loads((root / "docs" / "verdict" / "verdict.json").read_text())
+    readme = (root / "README.md").read_text()
+    start, end = "<!-- verdict table: docs/verdict/verdict.json -->", "<!-- /verdict table -->"
+    assert start in readme and end in readme
+    block = readme.split(start, 1)[1].split(end, 1)[0].strip().splitlines()
+    assert block == summary_table(rows, "worded")
+    # and the docs' page is the study's own output for those rows
+    page = (root / "docs" / "verdict" / "verdict.md").read_text().splitlines()
+    table = summary_table(rows, "worded")
+    at = page.index(table[0])
+    assert page[at : at + len(table)] == table

@@ -215,6 +215,29 @@ def _obeyed(store, specs: list[SweepSpec]) -> float | None:
     return round(accepted / seen, 4) if seen else None
 
 
+def summary_table(rows: list[dict[str, Any]], set_name: str = "worded") -> list[str]:
+    """The Markdown table of one statement set: a row per statement, a column per reading,
+    each cell "probability [interval] (seed sets' range) **verdict**". The README's and
+    the docs' tables are this function's output for the stored rows (a test checks it)."""
+    labels = list(dict.fromkeys(r["reading"] for r in rows))
+    mine = [r for r in rows if r["set"] == set_name]
+    names = list(dict.fromkeys(r["statement"] for r in mine))
+    cell = {(r["reading"], r["statement"]): r for r in mine}
+    out = ["| statement | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
+    for n in names:
+        parts = []
+        for label in labels:
+            r = cell.get((label, n))
+            if r is None:
+                parts.append("–")
+                continue
+            spread = "" if r["set_min"] is None else f" ({r['set_min']:.2f}-{r['set_max']:.2f})"
+            word = f" **{r['verdict']}**" if r["verdict"] else ""
+            parts.append(f"{r['probability']:.2f} [{r['lo']:.2f}, {r['hi']:.2f}]{spread}{word}")
+        out.append(f"| {n} | " + " | ".join(parts) + " |")
+    return out
+
+
 def write_tables(study: VerdictStudy, rows: list[dict[str, Any]], out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     header = list(rows[0]) if rows else ["reading", "set", "statement"]
@@ -231,26 +254,8 @@ def write_tables(study: VerdictStudy, rows: list[dict[str, Any]], out: Path) -> 
           f"not replicate when its upper end is below {THRESHOLD}, undecided otherwise.",
           ""]  # fmt: skip
     for set_name in SETS:
-        labels = [r.label for r in study.readings]
-        names = list(dict.fromkeys(r["statement"] for r in rows if r["set"] == set_name))
         title = "statements as the paper words them" if set_name == "worded" else "strict set"
-        md += [f"## The {title}", "", "| statement | " + " | ".join(labels) + " |",
-               "|---|" + "---|" * len(labels)]  # fmt: skip
-        cell = {(r["reading"], r["statement"]): r for r in rows if r["set"] == set_name}
-        for n in names:
-            parts = []
-            for label in labels:
-                r = cell.get((label, n))
-                if r is None:
-                    parts.append("–")
-                    continue
-                spread = ("" if r["set_min"] is None
-                          else f" ({r['set_min']:.2f}-{r['set_max']:.2f})")  # fmt: skip
-                word = f" **{r['verdict']}**" if r["verdict"] else ""
-                parts.append(f"{r['probability']:.2f} [{r['lo']:.2f}, {r['hi']:.2f}]{spread}"
-                             f"{word}")  # fmt: skip
-            md.append(f"| {n} | " + " | ".join(parts) + " |")
-        md.append("")
+        md += [f"## The {title}", "", *summary_table(rows, set_name), ""]
     share = {r["reading"]: r["obeyed"] for r in rows}
     md += ["Share of seen requests that case A's robots obeyed: "
            + ", ".join(f"{label} {'–' if v is None else f'{v:.2f}'}" for label, v in share.items()),
