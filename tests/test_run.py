@@ -277,3 +277,16 @@ def test_golden_matrix(world, width, case):
     s = settings(**{"world.name": world, "world.width": width, "case.name": case,
                     "run.trials": 400, "run.stop_at_convergence": False})  # fmt: skip
     assert fingerprint(run(s, 3))[:16] == MATRIX[(world, width, case)]
+
+
+def test_a_run_stops_when_it_converges_on_the_last_trial_of_a_chunk(monkeypatch):
+    from bodyexp.model.learners import tabular
+
+    first = run(GOLDEN, SEED)
+    assert first.converged and first.trials_run == first.trials_to_convergence
+    # the loop runs in chunks of CHUNK trials: make the convergence the last of one
+    monkeypatch.setattr(tabular, "CHUNK", first.trials_to_convergence)
+    again = run(GOLDEN, SEED)
+    assert again.trials_to_convergence == first.trials_to_convergence
+    assert again.trials_run == first.trials_to_convergence  # not the whole budget
+    np.testing.assert_array_equal(again.q, first.q)

@@ -34,6 +34,9 @@ MAX_TRIALS = 10**9
 MAX_COUNT = 2**62
 MAX_TEXT = 10_000
 MAX_SPEC_POINTS = 1_000_000
+#: The trials a learning run played per call of its compiled loop in bodyexp 0.3.0 and
+#: before (whose runs converging on a chunk's last trial ran on to the budget).
+LEGACY_CHUNK = 1000
 
 
 class BadValue(Exception):
@@ -191,7 +194,10 @@ def run_row(row: dict[str, Any], settings_text: Any,
             raise _bad(t, r, "trials_to_convergence", ttc, f"at least the convergence streak "
                        f"({streak} in column settings)")  # fmt: skip
         number(t, r, "steps_at_convergence", sac, 1.0, float(most))
-        if s.run.stop_at_convergence and trials != ttc:
+        # bodyexp 0.3.0 and earlier missed the stop when the convergence fell on the last
+        # trial of a chunk of LEGACY_CHUNK trials, and ran the whole budget
+        legacy = ttc % LEGACY_CHUNK == 0 and trials == s.run.trials
+        if s.run.stop_at_convergence and trials != ttc and not legacy:
             raise _bad(t, r, "trials_run", trials, f"the trial of convergence ({ttc}): the run "
                        "stops there (run.stop_at_convergence in column settings)")  # fmt: skip
     else:

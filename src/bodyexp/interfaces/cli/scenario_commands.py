@@ -64,6 +64,7 @@ def register(sub) -> None:
                          description="Draws the scenario (walls, starts, headings, goals) "
                          "with the given settings' parameters and checks it.")  # fmt: skip
     q.add_argument("name", metavar="NAME|FILE.toml", help="a shipped scenario or a file")
-    q.add_argument("--out", required=True, metavar="FILE.png", help="FILE.png or FILE.svg (missing folders are made)")
+    q.add_argument("--out", required=True, metavar="FILE.png",
+                   help="FILE.png or FILE.svg (missing folders are made)")  # fmt: skip
     settings_args(q)
     q.set_defaults(func=cmd_show)

@@ -53,8 +53,8 @@ def run_tabular(model, seed: int, rng: np.ndarray, trajectory_of: int | None,
         done += played
         if progress is not None:
             progress(done, budget, int(conv[0]))
-        if played < count:
-            break
+        if played < count or (s.run.stop_at_convergence and conv[1]):
+            break  # converged (at any trial of the chunk, its last one included)
     seconds = time.perf_counter() - t0
     result = learned(s, seed, rec_i, rec_f, done, int(conv[1]) or None, q, seconds, req_types)
     if trajectory_of is not None:
