@@ -128,6 +128,18 @@ def _as_schema_3(db):
         con.execute("DROP TABLE evaluations")
         con.execute("UPDATE meta SET value = '3' WHERE key = 'schema'")
         con.execute("UPDATE runs SET settings = json_remove(settings, '$.run.evaluation_trials')")
+        # a run of schema 3 had the hash of its settings, which had no evaluation
+        import json
+
+        from bodyexp.model.config import from_dict
+        from bodyexp.model.world.scenario import text_digest
+
+        rows = con.execute("SELECT id, settings_hash, settings, scenario FROM runs").fetchall()
+        for rid, old, settings, scenario in rows:
+            new = from_dict(json.loads(settings), world=False).hash_with(text_digest(scenario))
+            con.execute("UPDATE runs SET settings_hash = ? WHERE id = ?", (new, rid))
+            con.execute("UPDATE sweep_runs SET settings_hash = ? WHERE settings_hash = ?",
+                        (new, old))  # fmt: skip
 
 
 def test_a_schema_3_database_is_read_as_it_is_and_upgraded_when_written(evaluated_db):
