@@ -622,3 +622,77 @@ def test_a_file_a_stored_spec_names_is_not_quoted(source, tmp_path, capsys, worl
                          capsys)  # fmt: skip
     assert code == 2 and "table sweeps, row 'sim1', column spec" in err, err
     assert "topsecret" not in err and "hunter2" not in err and "root:" not in err
+
+
+# --- several cells of one row at once, each valid alone ------------------------------
+
+
+def _edit(con, rid: int, kind: str, k: int) -> None:
+    """One edit of run ``rid`` that leaves every cell valid on its own (``k`` its size)."""
+    import json
+
+    if kind in ("env_steps", "decisions", "requests_sent", "requests_accepted"):
+        con.execute(f"UPDATE runs SET {kind} = max(0, {kind} + ?) WHERE id = ?",
+                    (k if k else 1, rid))  # fmt: skip
+    elif kind == "outcomes":
+        (text,) = con.execute("SELECT outcomes FROM runs WHERE id = ?", (rid,)).fetchone()
+        o = json.loads(text)
+        src = max(o, key=o.get)
+        dst = next(n for n in ("goal", "robot_collision", "wall_collision", "timeout") if n != src)
+        o[src], o[dst] = o[src] - 1, o.get(dst, 0) + 1  # still adds up to the trials
+        con.execute("UPDATE runs SET outcomes = ? WHERE id = ?", (json.dumps(o), rid))
+    elif kind == "settings_hash":
+        con.execute(f"UPDATE runs SET settings_hash = {OTHER_HASH}, seed = seed + 1000 + ? "
+                    "WHERE id = ?", (k, rid))  # fmt: skip
+    elif kind == "finished":
+        con.execute("UPDATE runs SET finished = '2021-01-01T00:00:00+00:00' WHERE id = ?", (rid,))
+    elif kind == "converged":
+        con.execute("UPDATE runs SET converged = 1, trials_to_convergence = ?, "
+                    "steps_at_convergence = 60 WHERE id = ?", (max(1, 200 - k), rid))  # fmt: skip
+    elif kind.startswith("records"):
+        cols = _records_of(con, rid)
+        if kind == "records-steps":
+            cols["steps"] = cols["steps"].astype(np.int64)
+            cols["steps"][k % len(cols["steps"])] += 1
+        elif kind == "records-outcome":
+            cols["outcome"] = cols["outcome"].astype(np.int64)
+            i = k % len(cols["outcome"])
+            cols["outcome"][i] = (cols["outcome"][i] + 1) % 4
+        else:  # reversed: an order the row cannot see (it did not converge)
+            cols = {n: v[::-1].copy() for n, v in cols.items()}
+        _set_records(con, rid, cols)
+
+
+#: Edits that make a row disagree with itself or its records; "records-reversed" alone
+#: changes nothing the row says (a run that did not converge has no order to check).
+EDITS = ["env_steps", "decisions", "requests_sent", "requests_accepted", "outcomes",
+         "settings_hash", "finished", "converged", "records-steps", "records-outcome",
+         "records-reversed"]  # fmt: skip
+
+
+def test_several_cells_of_a_row_changed_at_once_are_refused_or_unused(
+    source, baseline, tmp_path_factory, capsys
+):
+    work = tmp_path_factory.mktemp("several")
+    db = work / "db.sqlite"
+    _, want_out, _ = baseline["runs"]
+
+    @settings(max_examples=150, deadline=None, derandomize=True,
+              suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+    @given(st.integers(1, 8), st.lists(st.sampled_from(EDITS), min_size=1, max_size=3,
+                                       unique=True), st.integers(0, 150))  # fmt: skip
+    def check(rid, edits, k):
+        shutil.copy(source, db)
+        with sqlite3.connect(db) as con:
+            for kind in edits:
+                _edit(con, rid, kind, k)
+        code, stdout, err = _call(["runs", str(db)], capsys)
+        assert "Traceback" not in err, err
+        if edits == ["records-reversed"]:
+            assert code == 0 and stdout.replace(str(work), "<work>") == want_out
+            return
+        assert code == 2, (rid, edits, k, stdout[:200])
+        assert f"row {rid}" in err and "table " in err, (edits, err)
+        assert len(err.strip().splitlines()) == 1, err
+
+    check()
