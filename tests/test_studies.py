@@ -121,3 +121,15 @@ def test_the_learners_study_runs_from_python_and_writes_its_tables_and_curves(tm
     said.clear()
     again = run_study(f, runner, out=tmp_path / "out")
     assert again.code == 0 and said == ["tiny-learners: 8 of 8 runs stored (0 run now)"]
+
+
+def test_every_shipped_study_has_a_quick_variant():
+    from bodyexp.experiments.sweep import config_path
+    from bodyexp.studies import registry
+
+    files = registry.shipped()
+    assert {"learners", "verdict", "beyond-100k", "three-robots-study"} <= set(files)
+    for name in files:
+        found, _, variant = registry.load(config_path(name), quick=True)
+        assert variant.endswith("-quick"), (name, variant)  # stored apart from the full one
+        assert found.kind == files[name]

@@ -100,8 +100,9 @@ def announce_compile(key: str, what: str, seconds: int) -> None:
         pass  # a cache folder that cannot be written: say it here
     import sys
 
-    print(f"bodyexp: compiling {what}, once per machine and version of bodyexp (about "
-          f"{seconds} s on 2 cores; cached in {numba.config.CACHE_DIR})",
+    print(f"bodyexp: compiling {what}, once per installation and version of bodyexp (about "
+          f"{seconds} s on an idle 2-core machine, several times that on a busy one; cached "
+          f"in {numba.config.CACHE_DIR})",
           file=sys.stderr, flush=True)  # fmt: skip
 
 

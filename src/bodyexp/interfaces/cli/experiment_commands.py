@@ -239,7 +239,8 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 QUICK_HELP = (
     "run the file's quick variant instead (its [quick] table: fewer widths, trials or seeds; "
-    "sim1 and sim2 take under a minute on 2 cores, the studies a few minutes); its results "
+    "on an idle 2-core machine sim1 takes about 6 s and sim2 45 s after the first compile, "
+    "the studies 10-100 s); its results "
     "are stored under the variant's own name (e.g. sim1-quick), apart from the full ones"
 )
 

@@ -533,7 +533,7 @@ def run_trials(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, re
     fresh = not getattr(loop, "signatures", True)  # the first call in this process
     if fresh:
         announce_compile(key, "the trial loop" + ("" if two else " for more than two robots"),
-                         70 if two else 55)  # fmt: skip
+                         40 if two else 30)  # fmt: skip
     n = int(p[N_ROBOTS])
     work = trial_arrays(n, int(p[N_ACTIONS]))
     played = loop(segments, starts, goals, head0, cos_t, sin_t, p, q, rng, conv, req_types,
