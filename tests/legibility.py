@@ -97,6 +97,37 @@ def problems(fig, inside_figure: bool = False) -> list[str]:
                 found.append(f"{n1} overlaps {n2}")
     found += _ticks_run_together(fig, renderer)
     found += _legend_entries_alike(fig)
+    found += _open_markers_on_markers(fig)
+    return found
+
+
+#: Markers closer than this (pixels) sit on each other.
+MARKER_GAP = 3.0
+
+
+def _open_markers_on_markers(fig) -> list[str]:
+    """An open marker (no face: a point not drawn, say) on a marker of another series."""
+    found = []
+    for ax in fig.axes:
+        series = []
+        for line in ax.lines:
+            if not line.get_visible() or line.get_marker() in (None, "", " ", "None"):
+                continue
+            xy = np.asarray(line.get_xydata(), dtype=float)
+            xy = xy[np.isfinite(xy).all(axis=1)]
+            if len(xy):
+                open_ = str(line.get_markerfacecolor()).lower() == "none"
+                series.append((line, open_, line.get_transform().transform(xy)))
+        for a, open_a, pa in series:
+            if not open_a:
+                continue
+            for b, _, pb in series:
+                if b is a:
+                    continue
+                d = np.hypot(pa[:, None, 0] - pb[None, :, 0], pa[:, None, 1] - pb[None, :, 1])
+                if (d < MARKER_GAP).any():
+                    found.append(f"open markers of {a.get_label()!r} sit on markers of "
+                                 f"{b.get_label()!r}")  # fmt: skip
     return found
 
 

@@ -88,6 +88,14 @@ def plot_paper_figures(points: list[Point], out: Path, title: str,
         ax.set_ylabel(ylabel)
         if not any(p.drawn for p in points):  # no value to draw: an empty positive axis
             ax.set_ylim(0, 1)
+        elif any_missing:  # keep the band of open markers below every drawn value
+            band = 0.03 + 0.035 * len(series) + 0.03
+            values = [y for ln in ax.get_lines() if ln.get_transform() is not bottom
+                      for y in np.asarray(ln.get_ydata(), float) if np.isfinite(y)]  # fmt: skip
+            lo, hi = ax.get_ylim()
+            if values:
+                low = min(values)
+                ax.set_ylim(min(lo, low - band * (hi - low) / (1 - band)), hi)
         note = "95% bootstrap CI shaded; " if with_ci else ""
         ax.set_title(f"Fig. {fig_no}: {title}\n({note}points where >= "
                      f"{MIN_CONVERGED_SHARE:.0%} of runs converged)", fontsize=10)  # fmt: skip
