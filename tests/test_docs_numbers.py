@@ -1,0 +1,76 @@
+"""The numbers docs/deep.md quotes from the learners study are the stored tables'."""
+
+import csv
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CELL = re.compile(r"^(\d\.\d\d), (\d)(?: \((\d+\.\d)\))?$")
+
+
+def _stored() -> dict[tuple[str, str, str], dict]:
+    with open(ROOT / "docs" / "learners" / "learners.csv", newline="") as f:
+        return {(r["scene"], r["learner"], r["case"]): r for r in csv.DictReader(f)}
+
+
+def _tables(text: str):
+    """(scene, learners, case, cell) of each case cell of the tables with columns A-D."""
+    scene = None
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 6 or cells[0] in ("scene", "---") or cells[2] in ("A", "---"):
+            continue
+        if cells[0]:
+            scene = cells[0]
+        for case, cell in zip("ABCD", cells[2:], strict=True):
+            yield scene, cells[1], case, cell
+
+
+def test_the_learners_tables_of_docs_deep_are_the_studys():
+    stored = _stored()
+    text = (ROOT / "docs" / "deep.md").read_text()
+    checked = 0
+    for scene, learners, case, cell in _tables(text):
+        label = re.sub(r" \([\d.,]+\)$", "", scene)
+        if "robots" not in label and "robot " not in label and label not in (
+                "doorway", "6-robot circle swap", "4-robot crossroad"):  # fmt: skip
+            label += ", 2 robots"
+        names = ["q-table", "dqn", "ppo"] if learners == "every learner" else [
+            n.strip() for n in learners.split(",")]  # fmt: skip
+        for learner in names:
+            row = stored[(label, learner, case)]
+            m = CELL.match(cell)
+            if cell == "0":
+                assert float(row["greedy"]) == 0.0, (label, learner, case)
+            else:
+                assert m, (scene, learner, case, cell)
+                assert f"{float(row['greedy']):.2f}" == m.group(1), (label, learner, case)
+                assert row["solved_runs"] == m.group(2), (label, learner, case)
+                if m.group(3):
+                    assert f"{float(row['greedy_steps']):.1f}" == m.group(3), (label, learner, case)
+            checked += 1
+    assert checked >= 4 * 3 * 9  # every scene, learner and case of the study
+
+
+def test_the_three_robot_table_of_docs_deep_is_the_studys():
+    with open(ROOT / "docs" / "three-robots" / "three-robots.csv", newline="") as f:
+        stored = {(r["scene"], r["case"]): r for r in csv.DictReader(f)}
+    text = (ROOT / "docs" / "deep.md").read_text()
+    part = text.split("## Three robots, 64 seeds", 1)[1].split("\n## ", 1)[0]
+    scene, checked = None, 0
+    for line in part.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 7 or cells[0] in ("scene", "---"):
+            continue
+        scene = f"straightway 1200, {cells[0]}" if cells[0] else scene
+        if not re.match(r"^\d\.\d\d \[", cells[2]):  # "A, B, D | 0.00": every one 0
+            assert all(float(stored[(scene, c.strip())]["greedy"]) == 0
+                       for c in cells[1].split(",")), (scene, cells[1])  # fmt: skip
+            continue
+        row = stored[(scene, cells[1])]
+        g, lo, hi = (float(row[k]) for k in ("greedy", "greedy_low", "greedy_high"))
+        assert cells[2] == f"{g:.2f} [{lo:.2f}, {hi:.2f}]", (scene, cells[1])
+        assert cells[3] == row["solved_runs"] and cells[6] == row["converged"]
+        assert cells[5] == f"{float(row['greedy_steps']):.1f}"
+        checked += 1
+    assert checked == 9  # 3 robots at both budgets, case by case, and C with 4 robots
