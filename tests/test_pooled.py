@@ -166,3 +166,32 @@ def test_the_readme_table_of_the_verdict_is_the_stored_studys():
     table = summary_table(rows, "worded")
     at = page.index(table[0])
     assert page[at : at + len(table)] == table
+
+
+def test_every_pooled_number_the_docs_quote_is_a_stored_one():
+    """Each "p [lo, hi]" of the README and the pages that quote the verdict study is the
+    probability and interval of some statement of some reading in docs/verdict/."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    rows = json.loads((root / "docs" / "verdict" / "verdict.json").read_text())
+    stored = {(f"{r['probability']:.2f}", f"{r['lo']:.2f}", f"{r['hi']:.2f}") for r in rows}
+    obeyed = {f"{round(100 * r['obeyed'])}%" for r in rows if r["obeyed"] is not None}
+    pages = {"README.md": None, "docs/readings.md": "### The verdict, pooled",
+             "docs/reproduction.md": "pooled over 64", "docs/reproduction_discussion.md":
+             "pooled over 64"}  # fmt: skip
+    found = 0
+    for page, marker in pages.items():
+        text = (root / page).read_text()
+        if marker is not None:  # only the paragraph that quotes the study
+            text = text.split(marker, 1)[1].split("\n\n", 1)[0]
+        else:
+            text = text.split("<!-- /verdict table -->", 1)[1].split("\n\n", 2)[1]
+        for m in re.finditer(r"(\d\.\d\d)\s+\[(\d\.\d\d),\s+(\d\.\d\d)\]", text):
+            assert m.groups() in stored, (page, m.group(0))
+            found += 1
+        if page == "README.md":
+            for pct in re.findall(r"\d+%", text):
+                assert pct in obeyed, (page, pct)
+    assert found >= 4
