@@ -169,13 +169,15 @@ def test_the_readme_table_of_the_verdict_is_the_stored_studys():
 
 
 def test_every_pooled_number_the_docs_quote_is_a_stored_one():
-    """Each "p [lo, hi]" of the README and the pages that quote the verdict study is the
-    probability and interval of some statement of some reading in docs/verdict/."""
+    """Each "p [lo, hi]" of the README and the pages that quote the verdict studies is the
+    probability and interval of some statement of some reading in docs/verdict/ or
+    docs/verdict-sims/."""
     import re
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
-    rows = json.loads((root / "docs" / "verdict" / "verdict.json").read_text())
+    rows = [r for name in ("verdict", "verdict-sims") if (root / "docs" / name).is_dir()
+            for r in json.loads((root / "docs" / name / f"{name}.json").read_text())]  # fmt: skip
     stored = {(f"{r['probability']:.2f}", f"{r['lo']:.2f}", f"{r['hi']:.2f}") for r in rows}
     obeyed = {f"{round(100 * r['obeyed'])}%" for r in rows if r["obeyed"] is not None}
     pages = {"README.md": None, "docs/readings.md": "### The verdict, pooled",
