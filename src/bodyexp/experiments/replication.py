@@ -17,7 +17,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.schemes.registry import PAPER_CASES
 from .claims import (
     HOLDS,
     claim_a_fewest_steps,
@@ -27,6 +26,7 @@ from .claims import (
     claim_c_fastest_when_wide,
 )
 from .points import Point, solution_steps
+from .statements import drawn_sim2
 from .store import Store
 from .sweep import SweepSpec
 
@@ -129,10 +129,6 @@ def _drawn_sim1(sim1, _sim2) -> bool | None:
     return all(p.drawn for p in sim1 if p.case in first and p.width >= first[p.case])
 
 
-def _drawn_sim2(_sim1, sim2) -> bool | None:
-    return None if not sim2 else all(p.drawn for p in sim2 if p.case in PAPER_CASES)
-
-
 #: The statements of docs/readings.md, each of (Sim. 1 points, Sim. 2 points): True,
 #: False, or None when its simulation is not there. The strict set, whose numbers the
 #: readings and search studies give: claim 4 adds "and at no width is B or C drawn where A
@@ -147,7 +143,7 @@ STATEMENTS: dict[str, Callable] = {
     "claim4-sim2": lambda s1, s2: _holds(claim_a_where_others_fail, s2),
     "claim5": _every_sim(claim_a_fewest_steps),
     "drawn-sim1": _drawn_sim1,
-    "drawn-sim2": _drawn_sim2,
+    "drawn-sim2": drawn_sim2,
 }
 STRICT = STATEMENTS
 

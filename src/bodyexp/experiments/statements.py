@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.schemes.registry import PAPER_CASES
 from .claims import HOLDS, claim_a_fewest_steps, claim_c_fails_800, claim_c_fastest_when_wide
 from .points import Point
 
@@ -116,12 +117,13 @@ def _b_fails_narrow(sim1, sim2) -> bool:
 
 
 def _drawn_sim1(sim1, _sim2) -> bool:
-    return all(p.drawn for p in sim1 if p.case in ("A", "B", "C")
+    return all(p.drawn for p in sim1 if p.case in PAPER_CASES
                and p.width not in CAPTION_FAILS.get(p.case, ()))  # fmt: skip
 
 
-def _drawn_sim2(_sim1, sim2) -> bool:
-    return all(p.drawn for p in sim2 if p.case in ("A", "B", "C"))
+def drawn_sim2(_sim1, sim2) -> bool | None:
+    """Sim. 2: every point of the paper's cases drawn (None without Sim. 2)."""
+    return None if not sim2 else all(p.drawn for p in sim2 if p.case in PAPER_CASES)
 
 
 def _claim(fn) -> Callable[[list[Point]], bool]:
@@ -160,5 +162,5 @@ WORDED: dict[str, Statement] = {s.name: s for s in (
     Statement("drawn-sim1", "Sim. 1: every point the captions do not name as failing is drawn",
               "(Figs. 7, 8: the points drawn)", SIM1, _drawn_sim1),
     Statement("drawn-sim2", "Sim. 2: every point is drawn", "(Figs. 7, 8: the captions name "
-              "no failure in the crossroad)", SIM2, _drawn_sim2),
+              "no failure in the crossroad)", SIM2, drawn_sim2),
 )}  # fmt: skip

@@ -120,6 +120,17 @@ def _int(st: dict, key: str, default: int, lo: int, hi: int, source: str) -> int
     return v
 
 
+def _settings_table(value: Any, where: str, source: str) -> dict[str, Any]:
+    """A table of settings of the file, each checked (SettingsError naming ``where``)."""
+    if not isinstance(value, dict):
+        raise SettingsError(f"{source}: {where} must be a table of settings")
+    try:
+        from_dict(value, world=False)
+    except SettingsError as e:
+        raise SettingsError(f"{source}: {where}: {e}") from None
+    return value
+
+
 def parse_verdict(data: dict[str, Any], source: str = "verdict file") -> VerdictStudy:
     check_keys(data, ("study", "readings", "settings"), "", source)
     st = check_keys(data.get("study", {}), STUDY_KEYS, "study.", source)
@@ -154,26 +165,14 @@ def parse_verdict(data: dict[str, Any], source: str = "verdict file") -> Verdict
             raise SettingsError(f"{source}: {where}label = {label!r} is not allowed: a text of "
                                 "1 to 80 characters, one per reading")  # fmt: skip
         labels.add(label)
-        settings = r.get("settings", {})
-        if not isinstance(settings, dict):
-            raise SettingsError(f"{source}: {where}settings must be a table of settings")
-        try:
-            from_dict(settings, world=False)
-        except SettingsError as e:
-            raise SettingsError(f"{source}: {where}settings: {e}") from None
+        settings = _settings_table(r.get("settings", {}), f"{where}settings", source)
         cases = r.get("cases")
         if cases is not None and (not isinstance(cases, list) or not cases
                                   or any(c not in LEARNING_CASES for c in cases)):  # fmt: skip
             raise SettingsError(f"{source}: {where}cases = {cases!r} is not allowed: a list of "
                                 f"{', '.join(LEARNING_CASES)}")  # fmt: skip
         readings.append(Reading(label, dict(settings), None if cases is None else tuple(cases)))
-    common = data.get("settings", {})
-    if not isinstance(common, dict):
-        raise SettingsError(f"{source}: [settings] must be a table of settings")
-    try:
-        from_dict(common, world=False)
-    except SettingsError as e:
-        raise SettingsError(f"{source}: [settings]: {e}") from None
+    common = _settings_table(data.get("settings", {}), "[settings]", source)
     study = VerdictStudy(name, tuple(sims), seed, runs, sets, need, quick, tuple(readings),
                          dict(common), experiments, resamples)  # fmt: skip
     study.specs()
