@@ -121,7 +121,7 @@ def _claims_md(claims: list[Claim]) -> list[str]:
 
 def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) -> Path | None:
     """A GIF of case A's converged solution at the narrowest width where A converged."""
-    from ..model.runs.replay import ReplayMismatch, replay, replayable
+    from ..model.runs.replay import ReplayMismatch, record_of, replay, replayable
     from .animate import animate
 
     drawn = sorted((p for p in points if p.case == "A" and p.converged), key=lambda p: p.width)
@@ -134,7 +134,7 @@ def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) ->
         if runs:
             r = runs[0]
             n = r["trials_to_convergence"]
-            stored = {name: col[n - 1].item() for name, col in store.records(r["id"]).items()}
+            stored = record_of(store.records(r["id"]), n)
             try:
                 rep = replay(r.settings, r["seed"], n, r["settings_hash"], stored)
             except ReplayMismatch as e:
@@ -142,6 +142,10 @@ def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) ->
                                  f"{e}") from None  # fmt: skip
             return animate(rep, out / safe_name(f"{spec.name}_A_{p.width:g}.gif"), fps=12, dpi=70)
     return None
+
+
+def _prob(v: float | None) -> str:
+    return "–" if v is None else f"{v:.2f}"
 
 
 def _replication_md(replicated: dict[int, dict], source: str) -> list[str]:
@@ -157,25 +161,19 @@ def _replication_md(replicated: dict[int, dict], source: str) -> list[str]:
               "all": "all of them in one experiment",
               "score": "score: the mean of the eight"}  # fmt: skip
 
-    def f(v):
-        return "–" if v is None else f"{v:.2f}"
-
     md = ["## How likely the paper's own 4-run experiment shows each statement", "",
           f"From {source}: the share of 2,000 experiments of 4 runs per point, drawn "
           "without replacement, in which a statement is seen (`docs/readings.md` states "
           "them); a point is drawn at 3 of 4 converged runs, or at 4 of 4.", "",
           "| statement | 3 of 4 | 4 of 4 |", "|---|---:|---:|"]  # fmt: skip
     for name, label in labels.items():
-        md.append(f"| {label} | {f(replicated[3][name])} | {f(replicated[4][name])} |")
+        md.append(f"| {label} | {_prob(replicated[3][name])} | {_prob(replicated[4][name])} |")
     return [*md, ""]
 
 
 def _worded_md(worded: dict[int, dict]) -> list[str]:
     """The same experiments read by the statements as the paper words them
     (:data:`bodyexp.experiments.statements.WORDED`)."""
-
-    def f(v):
-        return "–" if v is None else f"{v:.2f}"
 
     md = ["### The statements as the paper words them", "",
           "The set above is the strict one the readings and search studies score (claim 4 "
@@ -186,10 +184,10 @@ def _worded_md(worded: dict[int, dict]) -> list[str]:
           "| statement | tested | 3 of 4 | 4 of 4 |", "|---|---|---:|---:|"]  # fmt: skip
     for name, st in WORDED.items():
         quote, tested = (t.replace("|", "\\|") for t in (st.quote, st.tested))  # our own text
-        md.append(f'| "{quote}" | {tested} | {f(worded[3][name])} | {f(worded[4][name])} |')
+        md.append(f'| "{quote}" | {tested} | {_prob(worded[3][name])} | {_prob(worded[4][name])} |')
     for key, label in (("all", "all of them in one experiment"),
                        ("score", f"score: the mean of the {len(WORDED)}")):  # fmt: skip
-        md.append(f"| {label} | | {f(worded[3][key])} | {f(worded[4][key])} |")
+        md.append(f"| {label} | | {_prob(worded[3][key])} | {_prob(worded[4][key])} |")
     return [*md, ""]
 
 

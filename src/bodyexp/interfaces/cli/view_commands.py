@@ -39,14 +39,14 @@ def describe_run(stored, sweeps: list[str]) -> str:
 
 def _replay_of(stored, trial: str, records: dict):
     """The replay of a stored run's trial, checked against its stored ``records``."""
-    from ...model.runs.replay import ReplayMismatch, replay, resolve_trial
+    from ...model.runs.replay import ReplayMismatch, record_of, replay, resolve_trial
 
     try:
         n = resolve_trial(trial, stored["trials_run"], stored["trials_to_convergence"],
                           stored.settings["run"]["convergence_streak"])  # fmt: skip
     except ValueError as e:
         raise CLIError(str(e)) from None
-    expect = {name: col[n - 1].item() for name, col in records.items()}
+    expect = record_of(records, n)
     try:
         return replay(stored.settings, stored["seed"], n, stored["settings_hash"], expect)
     except ReplayMismatch as e:

@@ -59,6 +59,11 @@ def replayable(settings: Settings) -> bool:
     return learner_of(settings.case.name, settings.learning.learner).replays
 
 
+def record_of(records: dict[str, np.ndarray], trial: int) -> dict[str, float]:
+    """Trial ``trial``'s (1-based) record, column by column, of a run's per-trial records."""
+    return {name: col[trial - 1].item() for name, col in records.items()}
+
+
 class ReplayMismatch(ValueError):
     """A replayed trial is not the stored one: the stored run cannot be shown as it was."""
 
@@ -89,8 +94,7 @@ def replay(settings: Settings | dict, seed: int, trial: int,
     result = run(s.replace(**{"run.trials": trial}), seed, trajectory_of=trial)
     if result.trials_run < trial:
         raise ValueError(f"the run stopped at trial {result.trials_run}, before trial {trial}")
-    k = trial - 1
-    record = {name: col[k].item() for name, col in result.records.columns.items()}
+    record = record_of(result.records.columns, trial)
     for name, want in (expect or {}).items():
         got = record.get(name)
         if got is None or not np.isclose(got, want, rtol=1e-9, atol=1e-9):
