@@ -24,6 +24,7 @@ import numpy as np
 from ..model.config import ADJUSTMENT_RULES, CASES, RunSettings, from_dict
 from ..model.errors import SettingsError
 from ..model.learners import BASELINES
+from ..model.learners.results import Records
 from ..model.loop.layout import rec_float, rec_int
 from ..model.words import GOAL, MOVE_NAMES, OUTCOMES
 from ..model.world.scenario import text_digest
@@ -332,7 +333,7 @@ def records_agree(cols: dict[str, np.ndarray], run: Any) -> None:
     outcomes) the records' sums, and a convergence where the records hold the streak of
     goal trials that ends at it (the first such streak, for a learner whose trials run
     one after another). BadValue naming the column otherwise."""
-    rid, robots = run["id"], run["robots"]
+    rid = run["id"]
     s = run.settings.get("run", {})
     most = s.get("max_steps", RunSettings().max_steps)
     t, c = "trials", "records"
@@ -341,21 +342,18 @@ def records_agree(cols: dict[str, np.ndarray], run: Any) -> None:
         raise BadValue(f"{where(t, rid, c)}: column steps holds a trial of "
                        f"{int(steps.max()) if steps.max() > most else int(steps.min())} steps, "
                        f"outside 1..{most} (run.max_steps of the run)")  # fmt: skip
-
-    def total(name: str) -> int:
-        return int(sum(int(cols[f"{name}_{i}"].sum()) for i in range(robots)))
-
-    sums = {"env_steps": int(steps.sum()), "decisions": total("decisions"),
-            "requests_sent": total("requests_sent"),
-            "requests_accepted": total("requests_accepted")}  # fmt: skip
+    rec = Records(cols)  # the columns of ``robots`` robots (checked by :func:`records`)
+    sums = {"env_steps": int(steps.sum()), "decisions": rec.total("decisions"),
+            "requests_sent": rec.total("requests_sent"),
+            "requests_accepted": rec.total("requests_accepted")}  # fmt: skip
     for column, value in sums.items():
         if run[column] != value:
             raise _bad("runs", rid, column, run[column], f"the sum of the run's records "
                        f"({value} in table trials)")  # fmt: skip
-    counts = np.bincount(cols["outcome"], minlength=len(OUTCOMES))
+    counts = rec.outcome_counts()
     stored = run["outcomes"]
-    if any(int(stored.get(name, 0)) != int(n) for name, n in zip(OUTCOMES, counts, strict=True)):
-        shown = ", ".join(f"{name} {int(n)}" for name, n in zip(OUTCOMES, counts, strict=True))
+    if any(int(stored.get(name, 0)) != n for name, n in counts.items()):
+        shown = ", ".join(f"{name} {n}" for name, n in counts.items())
         raise _bad("runs", rid, "outcomes", json.dumps(stored),
                    f"the counts of the run's records ({shown} in table trials)")  # fmt: skip
     ttc = run["trials_to_convergence"]
