@@ -492,3 +492,8 @@ def test_a_sweep_names_the_extras_its_learners_need():
     assert spec(["A", "ORCA"]).extras() == ["orca"]
     assert spec(["A"], "dqn").extras() == ["deep"]
     assert spec(["B", "ORCA"], "ppo").extras() == ["deep", "orca"]
+    per_case = parse_spec({"sweep": {"name": "x", "world": "straightway", "widths": [1500],
+                                     "cases": ["A", "C"]},
+                           "overrides": {"case.name=C": {"learning.learner": "dqn"}}},
+                          source="test")  # fmt: skip
+    assert per_case.extras() == ["deep"]

@@ -45,7 +45,15 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from ..model.config import CASES, Settings, SettingsError, flatten, from_dict, read_toml
+from ..model.config import (
+    CASES,
+    LearningSettings,
+    Settings,
+    SettingsError,
+    flatten,
+    from_dict,
+    read_toml,
+)
 from ..model.loop.rng import MAX_SEED
 from ..model.schemes.registry import PAPER_CASES
 from ..model.shipped import folder
@@ -96,7 +104,11 @@ class SweepSpec:
         """The extras the learners of its runs need (``bodyexp[orca]``, ``bodyexp[deep]``)."""
         from ..model.registered import extra_of
 
-        need = {extra_of(s.case.name, s.learning.learner) for s in self.points()}
+        # read from the axes, settings and overrides, without building every point
+        key = "learning.learner"
+        learners = {self.settings.get(key, LearningSettings().learner), *self.axes.get(key, []),
+                    *(o[key] for o in self.overrides.values() if key in o)}  # fmt: skip
+        need = {extra_of(c, str(n)) for c in self.axes.get("case.name", []) for n in learners}
         return sorted(e for e in need if e is not None)
 
     def to_dict(self) -> dict[str, Any]:
