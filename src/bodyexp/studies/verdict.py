@@ -183,8 +183,9 @@ def judge(store, study: VerdictStudy) -> list[dict[str, Any]]:
     """A row per reading, statement set and statement."""
     rows = []
     for k, reading in enumerate(study.readings):
-        given = {sim: point_runs(store, study.spec(reading, sim)) for sim in study.simulations}
-        obeyed = _obeyed(store, [study.spec(reading, sim) for sim in study.simulations])
+        specs = {sim: study.spec(reading, sim) for sim in study.simulations}
+        given = {sim: point_runs(store, spec) for sim, spec in specs.items()}
+        obeyed = _obeyed(store, list(specs.values()))
         for set_name, statements in SETS.items():
             got = pooled(given.get("sim1"), given.get("sim2"), statements, need=study.need,
                          sets=study.sets, seed=k, resamples=study.resamples,
