@@ -28,10 +28,20 @@ def test_what_each_scheme_declares_sizes_its_state_and_actions():
     ({"message": "shout", "speech": False}, "message = 'shout'"),
     ({"message": "move", "speech": True}, "speech actions go with request"),
     ({"message": "none", "speech": False, "answer": True}, "only a request"),
+    ({"message": "move", "speech": False, "hearers": "addressee"}, "hearers = 'addressee'"),
+    ({"message": "none", "speech": False, "hearers": "all"}, "one of nobody"),
+    ({"message": "request", "speech": True, "hearers": "crowd"}, "addressee, range, all"),
 ])  # fmt: skip
 def test_a_scheme_that_declares_an_impossible_combination_is_refused(kw, message):
     with pytest.raises(ValueError, match=message):
         Scheme(name="X", title="x", **kw)
+
+
+def test_who_hears_a_message_defaults_to_what_the_paper_s_cases_do():
+    assert [scheme(c).hearers for c in ("A", "B", "C", "D")] == ["addressee", "all", "nobody",
+                                                                  "addressee"]  # fmt: skip
+    assert Scheme(name="X", title="x", message="request", speech=True,
+                  hearers="range").hearers == "range"  # fmt: skip
 
 
 def _message(env, agent, obs):

@@ -97,7 +97,8 @@ class BodyExpEnv(ParallelEnv):
         self._state = np.zeros(n, dtype=np.int64)
         self.t = 0
         self._trails: list[list[tuple[float, float]]] = [[] for _ in range(n)]
-        self._answers: dict[int, tuple[int, bool]] = {}  # sender -> (move, accepted)
+        # (sender, receiver) -> (move, accepted): the latest answer to a sender's request
+        self._answers: dict[tuple[int, int], tuple[int, bool]] = {}
         self._fig = None
         self._scene = None
 
@@ -147,10 +148,11 @@ class BodyExpEnv(ParallelEnv):
                 a = int(a)
                 answer = act(i, a, self._state[i], seen[i], self.rf, self.ri, m.p)
                 executed[i] = a
-                self._answers.pop(i, None)  # a new decision: any earlier answer is stale
+                # a new decision: any earlier answer to robot i is stale
+                self._answers = {key: v for key, v in self._answers.items() if key[0] != i}
                 if answer >= 0:
                     accepted[i] = answer == 1
-                    self._answers[int(self.ri[i, SENDER])] = (int(seen[i]), bool(accepted[i]))
+                    self._answers[int(self.ri[i, SENDER]), i] = (int(seen[i]), bool(accepted[i]))
         status = advance(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,
                          m.sin_t, self._reward, self._event, self.model.robots)  # fmt: skip
         self.t += 1
@@ -211,7 +213,15 @@ class BodyExpEnv(ParallelEnv):
         """An RGB frame (``render_mode="rgb_array"``) drawn by :class:`bodyexp.draw.Scene`."""
         if self.render_mode is None:
             return None
-        from ..views.draw import RequestView, RobotView, Scene, figure_size, leave_room, pyplot
+        from ..views.draw import (
+            NOBODY,
+            RequestView,
+            RobotView,
+            Scene,
+            figure_size,
+            leave_room,
+            pyplot,  # fmt: skip
+        )
 
         if self._fig is None:
             pyplot()  # the Agg backend, mathtext off
@@ -234,12 +244,22 @@ class BodyExpEnv(ParallelEnv):
         ]  # fmt: skip
         reqs = []
         if int(self.model.p[MESSAGE]) == MESSAGE_REQUEST:
-            for k in range(len(self.names)):
+            n = len(self.names)
+            for k in range(n):
                 move, to = int(self.ri[k, SIGNAL]), int(self.ri[k, TARGET])
-                if move >= 0 and to >= 0:
-                    answer = self._answers.get(k)
+                if move < 0:
+                    continue
+                # its addressee, or every robot that hears it or has answered it
+                hearers = [to] if to >= 0 else [
+                    r for r in range(n) if r != k and (
+                        (int(self.ri[r, SENDER]) == k and int(self.ri[r, SEEN]) == move)
+                        or self._answers.get((k, r), (-1,))[0] == move)]  # fmt: skip
+                for r in hearers:
+                    answer = self._answers.get((k, r))
                     accepted = answer[1] if answer and answer[0] == move else None
-                    reqs.append(RequestView(k, move, accepted, to))
+                    reqs.append(RequestView(k, move, accepted, r))
+                if not hearers:
+                    reqs.append(RequestView(k, move, None, NOBODY))
         self._scene.update(robots, reqs, f"step {self.t}")
         return self._scene.frame_rgba()[..., :3].copy()
 

@@ -49,7 +49,8 @@ OBSERVATIONS = ("table-2", "rich")
 #: run stored before they existed keeps its identity (and is not computed again).
 ADDED_LATER = ("robot.speed_change", "case.request_answer", "case.speaker_body", "orca",
                "robot.decide", "learning.learner", "deep", "learning.selection", "ppo",
-               "run.evaluation_trials", "run.evaluation_temperature")  # fmt: skip
+               "run.evaluation_trials", "run.evaluation_temperature",
+               "case.hearing_range")  # fmt: skip
 #: Settings added after runs of one learner were stored, that change what that learner
 #: computes at their defaults: part of the hash of that learner's runs even at their
 #: defaults (so that its earlier runs are not taken for new ones), left out of the others'
@@ -311,9 +312,15 @@ class CaseSettings:
     speaker_body: str = "keep-motion"
     """What the speaker's body does at a speech decision (case A, D): 'keep-motion' keeps
     its speed and heading; 'last-move' executes its latest move (Table 1) again."""
+    hearing_range: float = 1000.0
+    """How far a message is heard, mm, for a scheme whose messages every robot within a
+    range hears (``hearers = "range"``, case E): a robot hears a standing message while
+    it is at most this far from the speaker (D: `sensing.near_distance`, the distance
+    at which another robot is perceived as near)."""
 
     def validate(self) -> None:
         _check(self.name in CASES, "case.name", f"one of {', '.join(CASES)}", self.name)
+        _within("case.hearing_range", self.hearing_range, 0, MAX_LENGTH, unit="mm")
         _check(self.request_answer in REQUEST_ANSWERS, "case.request_answer",
                f"one of {', '.join(REQUEST_ANSWERS)}", self.request_answer)  # fmt: skip
         _check(self.speaker_body in SPEAKER_BODIES, "case.speaker_body",

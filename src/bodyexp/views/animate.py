@@ -15,7 +15,7 @@ from ..model.files import write_whole
 from ..model.loop.layout import n_headings
 from ..model.runs.replay import Replay
 from ..model.words import MOVE_NAMES
-from .draw import RequestView, RobotView, Scene, figure_size, leave_room, pyplot
+from .draw import NOBODY, RequestView, RobotView, Scene, figure_size, leave_room, pyplot
 
 FORMATS = (".gif", ".mp4")
 
@@ -28,15 +28,18 @@ def robots_in(traj: dict[str, np.ndarray]) -> int:
 def requests_at(traj: dict[str, np.ndarray], t: int) -> list[RequestView]:
     """The requests standing at step ``t`` and each one's answer so far.
 
-    A request of robot k stands while its signal holds a move (addressed to its
-    ``target``); the answer is the receiver's latest decision, since the request was
-    made, taken while it saw that request from k.
+    A request of robot k stands while its signal holds a move, addressed to its
+    ``target``; one with no target (a scheme whose requests every robot in hearing
+    hears) is drawn to each robot that heard it since it was made (whose ``sender`` was k
+    while it saw that move), or to nobody. The answer of a receiver is its latest
+    decision, since the request was made, taken while it saw that request from k.
     """
     out = []
-    for k in range(robots_in(traj)):
+    n = robots_in(traj)
+    for k in range(n):
         move = int(traj[f"signal_{k}"][t])
         to = int(traj[f"target_{k}"][t]) if f"target_{k}" in traj else -1
-        if move < 0 or to < 0:
+        if move < 0 or (to < 0 and f"target_{k}" not in traj):
             continue
         start = t
         while (
@@ -45,13 +48,29 @@ def requests_at(traj: dict[str, np.ndarray], t: int) -> list[RequestView]:
             and int(traj[f"target_{k}"][start - 1]) == to
         ):
             start -= 1
-        answer = None
-        for u in range(start + 1, t + 1):
-            if (traj[f"decided_{to}"][u] and int(traj[f"request_seen_{to}"][u]) == move
-                    and int(traj[f"sender_{to}"][u]) == k):  # fmt: skip
-                answer = int(traj[f"action_{to}"][u]) == move
-        out.append(RequestView(k, move, answer, to))
+        if to < 0 and not _speaks(traj, k, start):
+            continue  # a broadcast move, not a request: nothing to draw
+        hearers = [to] if to >= 0 else [r for r in range(n) if r != k and any(
+            _sees(traj, r, u, k, move) for u in range(start, t + 1))]  # fmt: skip
+        for r in hearers:
+            answer = None
+            for u in range(start + 1, t + 1):
+                if traj[f"decided_{r}"][u] and _sees(traj, r, u, k, move):
+                    answer = int(traj[f"action_{r}"][u]) == move
+            out.append(RequestView(k, move, answer, r))
+        if not hearers:
+            out.append(RequestView(k, move, None, NOBODY))
     return out
+
+
+def _sees(traj: dict[str, np.ndarray], r: int, u: int, k: int, move: int) -> bool:
+    """Whether robot r, at step u, saw request ``move`` from robot k."""
+    return int(traj[f"request_seen_{r}"][u]) == move and int(traj[f"sender_{r}"][u]) == k
+
+
+def _speaks(traj: dict[str, np.ndarray], k: int, u: int) -> bool:
+    """Whether robot k's signal at step u is a request (its decision then a speech act)."""
+    return int(traj[f"action_{k}"][u]) >= len(MOVE_NAMES)
 
 
 def robot_views(traj: dict[str, np.ndarray], t: int, n_head: int) -> list[RobotView]:

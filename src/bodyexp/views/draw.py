@@ -54,14 +54,21 @@ class RobotView:
     active: bool = True
 
 
+#: The receiver of a request that no robot hears (a scheme whose requests are heard
+#: within a range, with no robot in it).
+NOBODY = -2
+_ANSWER_WORD = {None: "...", True: "accepted", False: "refused"}
+
+
 @dataclass
 class RequestView:
-    """A request drawn from sender to receiver; ``accepted`` None = not answered yet."""
+    """A request drawn from sender to receiver; ``accepted`` None = not answered yet. A
+    request heard by several robots is one view per hearer."""
 
     sender: int
     move: int
     accepted: bool | None = None
-    receiver: int = -1  # -1: the other robot of two
+    receiver: int = -1  # -1: the other robot of two; NOBODY: heard by no robot
 
 
 def figure_size(world: World, width: float = 6.0) -> tuple[float, float]:
@@ -137,22 +144,29 @@ class Scene:
                                   arrowprops={"arrowstyle": "->", "lw": 1.5})  # fmt: skip
             heading.arrow_patch.set_clip_box(ax.bbox)
             self.arrows.append(heading)
+        # one arrow per sender where a request has one addressee, one per other robot
+        # where every robot in hearing may hear it
+        from ..model.loop.layout import scheme_of
+
+        per_sender = self.n - 1 if scheme_of(settings).hearers in ("range", "all") else 1
         self.request_arrows, self.request_texts = [], []
         for i in range(self.n):
-            self.request_arrows.append(
+            self.request_arrows.append([
                 ax.annotate(
                     "", xy=(0, 0), xytext=(0, 0), visible=False,
                     arrowprops={"arrowstyle": "-|>", "lw": 2, "color": robot_color(i),
                                 "alpha": 0.7, "connectionstyle": "arc3,rad=0.25"},
                 )
-            )  # fmt: skip
+                for _ in range(max(per_sender, 1))
+            ])  # fmt: skip
             self.request_texts.append(ax.text(0, 0, "", fontsize=7, ha="center",
                                               color=robot_color(i)))  # fmt: skip
         # beside the map: the legend at the top of the figure, the running text at its
         # bottom (placed on the figure: an equal-aspect map may be much lower than it)
         text = {"va": "bottom", "ha": "left", "fontsize": 7, "family": "monospace"}
         self._moving = [*self.trails, *self.sense, *self.bodies, *self.arrows,
-                        *self.request_arrows, *self.request_texts]  # fmt: skip
+                        *(a for arrows in self.request_arrows for a in arrows),
+                        *self.request_texts]  # fmt: skip
         if legend:
             fig = ax.figure
             x = 1 - (SIDE - 0.05) / fig.get_size_inches()[0]
@@ -164,8 +178,9 @@ class Scene:
             # request may reach past the map's edge), so that the legend can be drawn once
             # under every frame (see frame_rgba)
             left = TransformedBbox(Bbox([[0, 0], [x, 1]]), fig.transFigure)
-            for arrow, words in zip(self.request_arrows, self.request_texts, strict=True):
-                arrow.arrow_patch.set_clip_box(left)
+            for arrows, words in zip(self.request_arrows, self.request_texts, strict=True):
+                for arrow in arrows:
+                    arrow.arrow_patch.set_clip_box(left)
                 words.set_clip_path(None)
                 words.set_clip_box(left)
                 words.set_clip_on(True)
@@ -189,21 +204,31 @@ class Scene:
             self.arrows[i].set_position((r.x, r.y))
             self.trails[i].set_data(r.trail[:, 0], r.trail[:, 1]) if len(r.trail) else None
         for k in range(self.n):
-            req = next((r for r in requests if r.sender == k), None)
-            arrow, label = self.request_arrows[k], self.request_texts[k]
-            to = -1 if req is None else (req.receiver if req.receiver >= 0 else 1 - k)
-            if req is None or not 0 <= to < len(robots):
-                arrow.set_visible(False)
-                label.set_text("")
-                continue
-            s, t = robots[k], robots[to]
-            arrow.set_position((s.x, s.y))
-            arrow.xy = (t.x, t.y)
-            arrow.set_visible(True)
-            answer = {None: " ...", True: ": accepted", False: ": refused"}[req.accepted]
+            mine = [r for r in requests if r.sender == k][: len(self.request_arrows[k])]
+            label = self.request_texts[k]
+            to = [r.receiver if r.receiver != -1 else 1 - k for r in mine]
+            heard = [(r, t) for r, t in zip(mine, to, strict=True) if 0 <= t < len(robots)]
+            for m, arrow in enumerate(self.request_arrows[k]):
+                arrow.set_visible(m < len(heard))
+                if m < len(heard):
+                    arrow.set_position((robots[k].x, robots[k].y))
+                    arrow.xy = (robots[heard[m][1]].x, robots[heard[m][1]].y)
+            label.set_text("")
+            s = robots[k] if k < len(robots) else None
             offset = (1.4 if k % 2 == 0 else -1.9) * self.radius
-            label.set_position(((s.x + t.x) / 2, (s.y + t.y) / 2 + offset))
-            label.set_text(f"{k}\u2192{to}: please {MOVE_NAMES[req.move]}{answer}")
+            if mine and s is not None and not heard and NOBODY in to:
+                label.set_position((s.x, s.y + offset))
+                label.set_text(f"{k}: please {MOVE_NAMES[mine[0].move]} (heard by none)")
+            elif len(heard) == 1:
+                req, t = heard[0][0], robots[heard[0][1]]
+                answer = {None: " ...", True: ": accepted", False: ": refused"}[req.accepted]
+                label.set_position(((s.x + t.x) / 2, (s.y + t.y) / 2 + offset))
+                label.set_text(f"{k}\u2192{heard[0][1]}: please {MOVE_NAMES[req.move]}{answer}")
+            elif heard:
+                t = robots[heard[0][1]]
+                answers = ", ".join(f"{to} ({_ANSWER_WORD[r.accepted]})" for r, to in heard)
+                label.set_position(((s.x + t.x) / 2, (s.y + t.y) / 2 + offset))
+                label.set_text(f"{k}\u2192{answers}: please {MOVE_NAMES[heard[0][0].move]}")
         self.info.set_text(text)
 
     def frame_rgba(self) -> np.ndarray:

@@ -39,8 +39,10 @@ from .layout import (
     GUESS_OTHER,
     GUESS_WALL,
     HEAD,
+    HEAR_ADDRESSEE,
     HEARD,
     HEARD_ACCEPTED,
+    HEARD_BY,
     HEARD_NONE,
     HEARD_REFUSED,
     LAST_MOVE,
@@ -199,8 +201,9 @@ def apply_action(i, a, rf, ri, p):
     A move (0..4) changes the robot's own speed or heading (:func:`_move`). Where the
     scheme's messages are requests it also withdraws the robot's request; where they are
     moves it is broadcast as the robot's latest move. Speech (5..9, request schemes)
-    makes the request "please do move a - 5" visible to the robot it perceives (as of its
-    last observation), its addressee, with no answer yet; the speaker's body keeps its
+    makes the request "please do move a - 5" heard by its hearers (the scheme's
+    ``hearers``: the robot it perceives as of its last observation, its addressee; or
+    every robot in range, or every robot), with no answer yet; the speaker's body keeps its
     motion, or executes its latest move again (``case.speaker_body``). With
     ``case.request_answer = once`` the request robot ``i`` saw at this decision is
     answered, whatever ``a`` is, and it sees that request no more.
@@ -224,7 +227,8 @@ def apply_action(i, a, rf, ri, p):
             ri[i, ACCEL] = 0
         ri[i, SIGNAL] = a - N_MOVES
         ri[i, SIG_AGE] = 0
-        ri[i, TARGET] = ri[i, PERCEIVED]
+        # the addressee: the robot it perceives, or none where every hearer may answer
+        ri[i, TARGET] = ri[i, PERCEIVED] if int(p[HEARD_BY]) == HEAR_ADDRESSEE else -1
         ri[i, SPOKEN] += 1
         ri[i, HEARD] = HEARD_NONE
     ri[i, ACTION] = a

@@ -25,7 +25,7 @@ from ..config import (
     Settings,
 )
 from ..errors import SettingsError
-from ..schemes import MESSAGES, NAMES, Scheme, scheme
+from ..schemes import HEARERS, MESSAGES, NAMES, Scheme, scheme
 from ..words import (  # noqa: F401 (the loop and the learners name them from here too)
     FASTER,
     GOAL,
@@ -71,7 +71,10 @@ DECIDE = 39
 N_ANSWER = 40
 #: How a robot draws its own action (SELECT_FLAT, SELECT_MOVE_OR_SPEAK: learning.selection).
 SELECTION = 41
-N_PARAMS = 42
+#: Who hears a message (HEAR_ADDRESSEE, HEAR_WITHIN, HEAR_ALL, HEAR_NOBODY: the scheme's
+#: ``hearers``) and how far, mm (``case.hearing_range``).
+HEARD_BY, HEAR_RANGE = 42, 43
+N_PARAMS = 44
 SELECT_FLAT, SELECT_MOVE_OR_SPEAK = 0, 1
 PERCEIVE_NEAREST, PERCEIVE_AHEAD = 0, 1
 SPEED_ONCE, SPEED_EVERY_STEP = 0, 1
@@ -81,6 +84,8 @@ DECIDE_ON_CHANGE, DECIDE_EVERY_CYCLE = 0, 1
 
 MESSAGE_REQUEST, MESSAGE_MOVE, MESSAGE_NONE = (MESSAGES.index(m) for m in ("request", "move",
                                                                           "none"))  # fmt: skip
+HEAR_ADDRESSEE, HEAR_WITHIN, HEAR_ALL, HEAR_NOBODY = (
+    HEARERS.index(h) for h in ("addressee", "range", "all", "nobody"))  # fmt: skip
 #: The answer a speaker perceives (``HEARD``): none yet, accepted, refused.
 HEARD_NONE, HEARD_ACCEPTED, HEARD_REFUSED = 0, 1, 2
 RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER, RULE_JOINT, RULE_BOTH = range(6)
@@ -205,6 +210,8 @@ def pack(settings: Settings, n_robots: int = 2) -> np.ndarray:
     p[N_COMM] = sch.message_values
     p[N_ACTIONS] = sch.n_actions
     p[N_ANSWER] = 3 if sch.answer else 1
+    p[HEARD_BY] = HEARERS.index(sch.hearers)
+    p[HEAR_RANGE] = s.case.hearing_range
     p[RULE] = ADJUSTMENT_RULES.index(s.adjustment.rule)
     p[LIFETIME] = s.case.request_lifetime
     p[MAX_STEPS] = s.run.max_steps

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 from ..jit import jit, jit_inline
-from ..world.geometry import nearer, segment_distance, segment_point
+from ..world.geometry import distance, nearer, segment_distance, segment_point
 from ..world.predicates import FILTER, side
 from .layout import (
     ANSWER,
@@ -29,7 +29,11 @@ from .layout import (
     GUESS_OTHER,
     GUESS_WALL,
     HEAD,
+    HEAR_ADDRESSEE,
+    HEAR_RANGE,
+    HEAR_WITHIN,
     HEARD,
+    HEARD_BY,
     MESSAGE,
     MESSAGE_MOVE,
     MESSAGE_REQUEST,
@@ -251,10 +255,10 @@ def perceive(i, rf, ri, p):
     The other robot of Table 2 is the nearest other one (``sensing.perceive =
     nearest``; equally near: the lower number), or the nearest one less than 90 degrees
     off the heading (``nearest-ahead``; the nearest one when none is). The message, as
-    the scheme's kind (bodyexp.model.schemes): a request, the one addressed to robot
-    ``i`` by the robot it perceives, else the one from the nearest robot that addresses
-    it; a move, the latest move of the robot it perceives; -1 for none. With two robots
-    this is simply the other one.
+    the scheme's kind (bodyexp.model.schemes): a request, the one robot ``i`` hears from
+    the robot it perceives, else the one from the nearest robot it hears a request from
+    (:func:`_hears_request`); a move, the latest move of the robot it perceives where it
+    hears it (:func:`_within`); -1 for none. With two robots this is simply the other one.
     """
     if int(p[N_ROBOTS]) > 2:
         perceive_among(i, rf, ri, p)
@@ -263,7 +267,8 @@ def perceive(i, rf, ri, p):
     ri[i, PERCEIVED] = j
     msg = -1
     message = int(p[MESSAGE])
-    if message == MESSAGE_MOVE or (message == MESSAGE_REQUEST and _addressed(j, i, ri, p)):
+    if (message == MESSAGE_MOVE and _within(j, i, rf, p)) or (
+            message == MESSAGE_REQUEST and _hears_request(j, i, rf, ri, p)):  # fmt: skip
         msg = ri[j, SIGNAL]
     ri[i, SEEN] = msg
     ri[i, SENDER] = j if msg >= 0 else -1
@@ -303,16 +308,17 @@ def perceive_among(i, rf, ri, p):
     sender = -1
     message = int(p[MESSAGE])
     if message == MESSAGE_MOVE:
-        msg = ri[j, SIGNAL]
-        sender = j
+        if _within(j, i, rf, p):
+            msg = ri[j, SIGNAL]
+            sender = j
     elif message == MESSAGE_REQUEST:
-        if _addressed(j, i, ri, p):
+        if _hears_request(j, i, rf, ri, p):
             msg = ri[j, SIGNAL]
             sender = j
         else:
             best = math.inf
             for k in range(n):
-                if k == i or not _addressed(k, i, ri, p):
+                if k == i or not _hears_request(k, i, rf, ri, p):
                     continue
                 d2 = (rf[k, X] - x) * (rf[k, X] - x) + (rf[k, Y] - y) * (rf[k, Y] - y)
                 if sender < 0 or _closer(d2, k, best, sender, rf, x, y):
@@ -325,12 +331,30 @@ def perceive_among(i, rf, ri, p):
 
 
 @jit_inline
-def _addressed(j, i, ri, p):
-    """Whether robot j has a request standing for robot i that i may still answer: one
-    addressed to i and, with ``case.request_answer = once``, not answered by i yet."""
-    if ri[j, SIGNAL] < 0 or ri[j, TARGET] != i:
+def _hears_request(j, i, rf, ri, p):
+    """Whether robot i hears a request of robot j that it may still answer: j's request
+    stands, i is among its hearers (the scheme's ``hearers``: its addressee, within
+    ``case.hearing_range`` of j, or any robot) and, with ``case.request_answer = once``,
+    i has not answered it yet."""
+    if ri[j, SIGNAL] < 0:
+        return False
+    by = int(p[HEARD_BY])
+    if by == HEAR_ADDRESSEE:
+        if ri[j, TARGET] != i:
+            return False
+    elif by == HEAR_WITHIN and not _within(j, i, rf, p):
         return False
     return int(p[ANSWER]) != ANSWER_ONCE or ri[i, ANSWERED + j] != ri[j, SPOKEN]
+
+
+@jit_inline
+def _within(j, i, rf, p):
+    """Whether robot i is within hearing of robot j: always, but where the scheme's
+    messages are heard within ``case.hearing_range`` (the distance of the two centres at
+    most that)."""
+    if int(p[HEARD_BY]) != HEAR_WITHIN:
+        return True
+    return distance(rf[j, X], rf[j, Y], rf[i, X], rf[i, Y]) <= p[HEAR_RANGE]
 
 
 @jit_inline

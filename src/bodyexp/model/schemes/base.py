@@ -19,6 +19,25 @@ Message kinds (what a receiver perceives as the message feature of its state):
     the robot's latest move, broadcast: the robot perceiving the speaker sees it, as
     information; no request, nothing to answer. It lives ``case.request_lifetime`` steps.
 
+Who hears a message (``hearers``):
+
+``addressee``
+    requests only: the robot the speaker perceives when it speaks, the request's addressee
+    (the default of a request).
+``range``
+    every robot within ``case.hearing_range`` mm of the speaker while the message stands
+    (distances at the hearer's observation).
+``all``
+    every robot (the default of a move: the robot perceiving the speaker sees its move).
+``nobody``
+    no message (the only value, and the default, of ``none``).
+
+A hearer of a request answers it with the action adjustment function; a request heard by
+several robots is answered by each, and the speaker's ``HEARD`` is the latest answer given
+(robots decide in the order of their numbers). A robot that hears several messages sees
+one: the one of the robot it perceives, else the nearest speaker's
+(:func:`bodyexp.model.loop.sensing.perceive_among`).
+
 With ``answer = True`` (requests only) the speaker perceives the answer to its latest
 request as one more factor of its message feature: none yet, accepted or refused.
 """
@@ -28,6 +47,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 MESSAGES = ("request", "move", "none")
+HEARERS = ("addressee", "range", "all", "nobody")
+#: Who may hear each kind of message; the first is its default.
+HEARERS_OF = {"request": ("addressee", "range", "all"), "move": ("all", "range"),
+              "none": ("nobody",)}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -44,6 +67,8 @@ class Scheme:
     speech: bool
     #: Whether the speaker perceives the answer to its latest request.
     answer: bool = False
+    #: Who hears a message (one of :data:`HEARERS`; "" = the message's default).
+    hearers: str = ""
     #: Where it comes from: the paper's sentence, or what it adds to the paper.
     source: str = ""
     #: How figures draw it: a matplotlib colour and marker.
@@ -58,6 +83,12 @@ class Scheme:
             raise ValueError(f"scheme {self.name}: speech actions go with request messages")
         if self.answer and self.message != "request":
             raise ValueError(f"scheme {self.name}: only a request has an answer to perceive")
+        allowed = HEARERS_OF[self.message]
+        if self.hearers == "":
+            object.__setattr__(self, "hearers", allowed[0])
+        if self.hearers not in allowed:
+            raise ValueError(f"scheme {self.name}: hearers = {self.hearers!r} is not allowed for "
+                             f"a {self.message} message: one of {', '.join(allowed)}")  # fmt: skip
 
     @property
     def message_values(self) -> int:
