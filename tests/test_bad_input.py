@@ -299,7 +299,7 @@ def command_lines(draw, d: Path):
                                 "scenario", "nope"]))  # fmt: skip
     opts = {
         "run": {"--width": num, "--trials": st.sampled_from(["0", "3", "40", "x", "-2"]),
-                "--seed": num, "--case": st.sampled_from(["A", "B", "C", "E"]),
+                "--seed": num, "--case": st.sampled_from(["A", "B", "C", "Z"]),
                 "--world": st.sampled_from(["crossroad", "maze"]), "--config": path,
                 "--out": path, "--set": st.builds(lambda k, v: f"{k}={v}",
                                                   st.sampled_from(KEYS), num)},

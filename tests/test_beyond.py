@@ -57,7 +57,7 @@ def test_the_shipped_scenes_study():
     (TINY.replace("[[scenes]]\nlabel = \"doorway\"", "[[scenes]]\ncolour = 1\nlabel = \"d\""),
      "colour"),
     (TINY.split("[[scenes]]")[0], "no [[scenes]]"),
-    (TINY.replace('cases = ["A", "C", "ORCA"]', 'cases = ["E"]'), "case.name"),
+    (TINY.replace('cases = ["A", "C", "ORCA"]', 'cases = ["Z"]'), "case.name"),
 ])  # fmt: skip
 def test_a_bad_scenes_file_is_refused_naming_the_problem(tmp_path, text, words):
     import tomllib

@@ -84,9 +84,9 @@ def test_bad_settings_exit_2_with_the_key_named(capsys, argv, words):
 
 
 def test_bad_choice_exits_2_with_one_line(capsys):
-    assert main(["run", "--case", "E"]) == 2
+    assert main(["run", "--case", "Z"]) == 2
     err = capsys.readouterr().err
-    assert "--case" in err and "'E'" in err and len(err.strip().splitlines()) == 1
+    assert "--case" in err and "'Z'" in err and len(err.strip().splitlines()) == 1
 
 
 def test_out_must_not_be_a_file(capsys, tmp_path):

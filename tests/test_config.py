@@ -62,7 +62,7 @@ def test_settings_are_frozen():
         ("learning.alpha", 1.5, "(0, 1]"),
         ("learning.gamma", 2, "[0, 1]"),
         ("world.name", "maze", "a shipped scenario (circle-6, corridor-3, crossroad"),
-        ("case.name", "E", "A, B, C, D, ORCA"),
+        ("case.name", "Z", "A, B, C, D, E, ORCA"),
         ("adjustment.rule", "sometimes", "boltzmann, greedy, always, never"),
         ("world.width", 299, "robot.diameter"),
         ("robot.turn_step", 50, "divisor of 360"),

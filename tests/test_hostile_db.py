@@ -88,7 +88,7 @@ MUTATIONS = {
         "status": ["running", "", "maybe"],
         "world": ["crossroad", "", "x" * 5000],
         "width": [-1, 0, "wide", float("inf"), 1e30, 900],
-        "case_name": ["E", "", "a", "ORCA"],
+        "case_name": ["Z", "", "a", "ORCA"],
         "rule": ["x", "", "always"],
         "converged": [2, -1, "maybe", 0.5],
         "trials_to_convergence": [-1, 0, "x", 10**12, 1.5],

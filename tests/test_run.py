@@ -262,6 +262,8 @@ MATRIX = {
     ("crossroad", 1000.0, "C"): "13b26d2934922549",
     ("straightway", 800.0, "D"): "629d119fd1a34c60",
     ("crossroad", 1000.0, "D"): "c723a2b85ed18cc8",
+    ("straightway", 800.0, "E"): "cd4e256e0642dba0",
+    ("crossroad", 1000.0, "E"): "1c0395a2dfdf2b03",
 }
 
 

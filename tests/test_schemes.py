@@ -108,5 +108,97 @@ def test_a_case_that_is_no_scheme_is_refused_not_read_as_c():
 
     assert scheme_of(SimpleNamespace(case=SimpleNamespace(name="ORCA"))).name == "C"
     assert scheme_of(SimpleNamespace(case=SimpleNamespace(name="D"))).name == "D"
-    with pytest.raises(SettingsError, match=r"case\.name = 'E' is not allowed: one of A, B"):
-        scheme_of(SimpleNamespace(case=SimpleNamespace(name="E")))
+    with pytest.raises(SettingsError, match=r"case\.name = 'Z' is not allowed: one of A, B"):
+        scheme_of(SimpleNamespace(case=SimpleNamespace(name="Z")))
+
+
+def _circle(case, hearing_range):
+    """The 6-robot circle: robot 0 is 1200 mm from robots 1 and 5, 2078 mm from 2 and 4 and
+    2400 mm from 3."""
+    pytest.importorskip("pettingzoo")
+    from bodyexp.interfaces.env import parallel_env
+
+    env = parallel_env(
+        settings(
+            **{"case.name": case, "world.name": "circle-6", "case.hearing_range": hearing_range}
+        ),
+        render_mode="rgb_array",
+    )
+    env.reset(seed=0)
+    return env
+
+
+@pytest.mark.parametrize(("case", "hearing_range", "hearers"), [
+    ("E", 1500, {1, 5}), ("E", 2500, {1, 2, 3, 4, 5}), ("E", 1000, set()),
+    ("A", 1500, {1}), ("A", 1000, {1}),  # the addressee hears at any distance
+])  # fmt: skip
+def test_a_request_is_heard_by_the_scheme_s_hearers(case, hearing_range, hearers):
+    env = _circle(case, hearing_range)
+    _, _, _, _, infos = env.step({a: N_MOVES + SLOWER if a == "robot_0" else 0 for a in env.agents})
+    heard = {int(a[-1]) for a in env.agents if infos[a]["request"] == SLOWER}
+    assert heard == hearers
+    assert all(infos[f"robot_{k}"]["sender"] == 0 for k in heard)
+
+
+def test_a_request_heard_by_two_is_answered_by_each_and_the_speaker_hears_the_latest():
+    from bodyexp.model.loop.layout import HEARD, HEARD_ACCEPTED, HEARD_REFUSED
+    from bodyexp.views.draw import RequestView
+
+    env = _circle("E", 1500)
+    env.step({a: N_MOVES + SLOWER if a == "robot_0" else 0 for a in env.agents})
+    # robot 1 obeys, robot 5 refuses; robot 5 decides after robot 1
+    actions = {a: 0 for a in env.agents} | {"robot_1": SLOWER}
+    _, _, _, _, infos = env.step(actions)
+    assert infos["robot_1"]["accepted"] is True and infos["robot_5"]["accepted"] is False
+    assert env.ri[0, HEARD] == HEARD_REFUSED  # the latest answer given
+    # the answers again, the other way round: the latest is an acceptance
+    env = _circle("E", 1500)
+    env.step({a: N_MOVES + SLOWER if a == "robot_0" else 0 for a in env.agents})
+    env.step({a: 0 for a in env.agents} | {"robot_5": SLOWER})
+    assert env.ri[0, HEARD] == HEARD_ACCEPTED
+    # the frame draws the request to both hearers with each one's answer
+    drawn = []
+    env.render()
+    update = env._scene.update
+
+    def spy(robots, requests=(), text=""):
+        drawn.extend(requests)
+        update(robots, requests, text)
+
+    env._scene.update = spy
+    env.render()
+    assert {(r.sender, r.receiver, r.accepted) for r in drawn if r.sender == 0} == {
+        (0, 1, False), (0, 5, True)}  # fmt: skip
+    arrows = env._scene.request_arrows[0]
+    assert sum(a.get_visible() for a in arrows) == 2
+    assert "1 (refused), 5 (accepted)" in env._scene.request_texts[0].get_text()
+    assert isinstance(drawn[0], RequestView)
+
+
+def test_a_request_no_robot_hears_is_drawn_beside_its_speaker():
+    env = _circle("E", 1000)
+    env.step({a: N_MOVES + SLOWER if a == "robot_0" else 0 for a in env.agents})
+    env.render()
+    assert "heard by none" in env._scene.request_texts[0].get_text()
+    assert not any(a.get_visible() for a in env._scene.request_arrows[0])
+
+
+def test_an_animation_draws_a_request_to_every_robot_that_heard_it():
+    from bodyexp.model.runs.replay import replay
+    from bodyexp.views.animate import requests_at
+
+    s = settings(**{"case.name": "E", "world.name": "circle-6", "run.trials": 30,
+                    "case.hearing_range": 1500})  # fmt: skip
+    rep = replay(s, 1, 5)
+    traj = rep.trajectory
+    several = []
+    for t in range(rep.steps):
+        heard = {}
+        for req in requests_at(traj, t):
+            heard.setdefault(req.sender, set()).add(req.receiver)
+            if req.receiver >= 0:  # each hearer saw that request from its speaker
+                assert any(int(traj[f"request_seen_{req.receiver}"][u]) == req.move
+                           and int(traj[f"sender_{req.receiver}"][u]) == req.sender
+                           for u in range(t + 1))  # fmt: skip
+        several += [t for k, to in heard.items() if len(to) >= 2]
+    assert several, "no request heard by two robots in this trial"

@@ -89,7 +89,7 @@ def test_shipped_experiments_match_the_paper():
     [
         (SWEEP.replace("runs = 2", "rnus = 2"), "sweep.rnus"),
         (SWEEP.replace("[800, 1500]", "[200, 1500]"), "world.width"),
-        (SWEEP.replace('["A", "C"]', '["A", "E"]'), "case.name"),
+        (SWEEP.replace('["A", "C"]', '["A", "Z"]'), "case.name"),
         (SWEEP + "\n[setings]\n", "[setings]"),
         (SWEEP + "\n[settings.learning]\nalpha = 7\n", "learning.alpha"),
         (SWEEP + '\n[overrides."learning.alpha=1"]\n', "AXIS=VALUE"),
