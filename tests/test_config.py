@@ -134,3 +134,59 @@ def test_every_setting_is_documented_with_its_source():
     for key, _typ, _default, doc in rows:
         assert doc, key
         assert "(P" in doc or "(D" in doc or "D)" in doc or "P)" in doc, key
+
+
+#: Numeric settings whose range depends on other settings: checked by their section's
+#: ``validate`` rather than by a declared range.
+CROSS_CHECKED = {"world.start_offset", "world.robots", "robot.speed_max", "robot.initial_speed"}
+
+
+def test_every_numeric_setting_declares_its_range_and_every_text_its_choices():
+    for sec in dataclasses.fields(Settings):
+        for f in dataclasses.fields(sec.default_factory):
+            key, m = f"{sec.name}.{f.name}", f.metadata
+            if f.type in ("int", "float") and key not in CROSS_CHECKED:
+                assert m.get("lo") is not None and m.get("hi") is not None, key
+            if f.type == "str" and key != "world.name":  # a name or a file
+                assert m.get("choices"), key
+
+
+def test_the_parameter_vector_holds_every_setting_the_kernel_reads():
+    from bodyexp.model.config import kernel_settings
+    from bodyexp.model.loop.layout import SLOT, pack
+
+    s = Settings().replace(**{"learning.temperature": 0.37, "robot.decide": "every-cycle",
+                              "sensing.sectors_centred": False,
+                              "case.hearing_range": 777.0})  # fmt: skip
+    p = pack(s)
+    declared = dict(kernel_settings())
+    assert p[SLOT["learning.temperature"]] == 0.37 and p[SLOT["case.hearing_range"]] == 777.0
+    assert p[SLOT["robot.decide"]] == 1.0 and p[SLOT["sensing.sectors_centred"]] == 0.0
+    for key, value in declared.items():
+        assert p[SLOT[key]] == value(s), key
+    assert sorted(SLOT.values()) == list(range(len(SLOT)))  # one slot each, none shared
+
+
+def test_a_new_setting_is_one_declaration():
+    """A setting added to a section as one ``setting(...)`` line is range-checked with its
+    unit and, declared for the kernel, has a slot of p in its declaration's place."""
+    from bodyexp.model import config
+
+    @dataclasses.dataclass(frozen=True)
+    class Robot(config.RobotSettings):
+        wobble: float = config.setting(0.5, lo=0, hi=2, unit="mm/s", kernel=True)
+
+    @dataclasses.dataclass(frozen=True)
+    class WithWobble(Settings):
+        robot: Robot = dataclasses.field(default_factory=Robot)
+
+    keys = [k for k, _ in config.kernel_settings(WithWobble)]
+    assert "robot.wobble" in keys and keys.index("robot.wobble") < keys.index(
+        "sensing.near_distance"
+    )
+    value = dict(config.kernel_settings(WithWobble))["robot.wobble"]
+    assert value(WithWobble(robot=Robot(wobble=1.25))) == 1.25
+    config._declared("robot", Robot(wobble=2.0))  # within its range
+    with pytest.raises(SettingsError, match=r"robot\.wobble = 2\.5 is not allowed: a number in "
+                                            r"\[0, 2\] mm/s"):  # fmt: skip
+        config._declared("robot", Robot(wobble=2.5))

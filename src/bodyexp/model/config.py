@@ -13,6 +13,7 @@ import itertools
 import json
 import math
 import typing
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -43,6 +44,11 @@ REQUEST_ANSWERS = ("each-decision", "once")
 SPEAKER_BODIES = ("keep-motion", "last-move")
 STEPS_MEASURES = ("streak-mean", "all-steps", "first-goal")
 OBSERVATIONS = ("table-2", "rich")
+#: Critics of the policy-gradient learner: each robot's value of its own observation
+#: (IPPO), or of every robot's (MAPPO).
+CRITICS = ("local", "central")
+#: Where a network learner trains.
+DEVICES = ("cpu", "cuda")
 
 #: Settings (a dotted key, or a whole section) added after results databases of schema 3
 #: were written: left out of the settings hash while they hold their defaults, so that a
@@ -88,17 +94,78 @@ def _within(key: str, value: Any, lo: float, hi: float, *, lo_open: bool = False
     _check(ok, key, f"a number in {interval}{' ' + unit if unit else ''}", value)
 
 
+def setting(default: Any, *, lo: float | None = None, hi: float | None = None,
+            lo_open: bool = False, unit: str = "", note: str = "",
+            choices: tuple[str, ...] | None = None, kernel: bool = False) -> Any:  # fmt: skip
+    """A setting's declaration: its default, the values it may take (a number or an
+    integer in [lo, hi], ``lo_open`` for (lo, hi]; or one of ``choices``), its unit, a
+    note on a special value, and whether the compiled code reads it (``kernel``: it then
+    has a slot of the parameter vector, ``bodyexp.model.loop.layout.SLOT``). Its meaning
+    and source are the docstring under it. Checks that involve other settings are the
+    section's ``validate``."""
+    return field(default=default, metadata={"lo": lo, "hi": hi, "lo_open": lo_open,
+                                            "unit": unit, "note": note, "choices": choices,
+                                            "kernel": kernel})  # fmt: skip
+
+
+def _declared(section: str, obj: Any) -> None:
+    """Check each setting of a section against its declaration (:func:`setting`)."""
+    for f in fields(obj):
+        m = f.metadata
+        if not m:
+            continue
+        key, value = f"{section}.{f.name}", getattr(obj, f.name)
+        if m["choices"] is not None:
+            _check(value in m["choices"], key, f"one of {', '.join(m['choices'])}", value)
+        elif m["lo"] is not None:
+            if f.type in (int, "int"):
+                ok = m["lo"] <= value <= m["hi"]
+                unit = f" {m['unit']}" if m["unit"] else ""
+                note = f" ({m['note']})" if m["note"] else ""
+                _check(ok, key, f"an integer in [{m['lo']}, {m['hi']}]{unit}{note}", value)
+            else:
+                _within(key, value, m["lo"], m["hi"], lo_open=m["lo_open"], unit=m["unit"])
+
+
+def kernel_settings(cls: type | None = None) -> tuple[tuple[str, Callable[[Any], float]], ...]:
+    """The settings the compiled code reads (of :class:`Settings`, or of ``cls``), in the
+    order of their declarations: each dotted key and how its value becomes a float of the
+    parameter vector (a number as it is, a bool as 0 or 1, a choice as its index among the
+    choices)."""
+    out = []
+    for sec in fields(cls or Settings):
+        for f in fields(sec.default_factory):
+            if not f.metadata.get("kernel"):
+                continue
+            choices = f.metadata["choices"]
+
+            def value(s, sec=sec.name, name=f.name, choices=choices):
+                v = getattr(getattr(s, sec), name)
+                return float(choices.index(v) if choices is not None else v)
+
+            out.append((f"{sec.name}.{f.name}", value))
+    return tuple(out)
+
+
+class Section:
+    """A section of the settings: its fields are :func:`setting` declarations, checked
+    by :func:`_declared`; ``validate`` adds the checks that involve several of them."""
+
+    def validate(self) -> None:
+        """Checks that involve several settings of the section (none by default)."""
+
+
 @dataclass(frozen=True)
-class WorldSettings:
+class WorldSettings(Section):
     """The map the robots move in: a scenario and the parameters it takes."""
 
     name: str = "straightway"
     """Scenario: 'straightway' or 'crossroad' (P: Fig. 6), another shipped scenario
     (`bodyexp scenario list`), or a scenario file (.toml)."""
-    width: float = 1500.0
+    width: float = setting(1500.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm")
     """Road width x, mm (P: swept 800..3000 in Sim. 1, 600..3000 in Sim. 2); the
     scenario's parameter `width`."""
-    length: float = 3000.0
+    length: float = setting(3000.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm")
     """Length of the straightway and side of the crossroad square, mm (P for the
     crossroad; D for the straightway); the scenario's parameter `length`."""
     start_offset: float = 500.0
@@ -111,8 +178,6 @@ class WorldSettings:
     def validate(self) -> None:
         _check(isinstance(self.name, str) and self.name.strip() != "", "world.name",
                "a scenario name or file", self.name)  # fmt: skip
-        _within("world.length", self.length, 0, MAX_LENGTH, lo_open=True, unit="mm")
-        _within("world.width", self.width, 0, MAX_LENGTH, lo_open=True, unit="mm")
         _check(
             0 < self.start_offset < self.length / 2,
             "world.start_offset",
@@ -124,43 +189,35 @@ class WorldSettings:
 
 
 @dataclass(frozen=True)
-class RobotSettings:
+class RobotSettings(Section):
     """Body and motion of each robot."""
 
-    diameter: float = 300.0
+    diameter: float = setting(300.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm", kernel=True)
     """Disc diameter, mm (P)."""
-    speed_min: float = 10.0
+    speed_min: float = setting(10.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm/s", kernel=True)
     """Minimum speed, mm/s (P)."""
-    speed_max: float = 40.0
+    speed_max: float = setting(40.0, kernel=True)
     """Maximum speed, mm/s (P)."""
-    speed_step: float = 2.0
+    speed_step: float = setting(2.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm/s", kernel=True)
     """Change of speed by actions 1 and 2, mm/s (P: Table 1)."""
-    turn_step: float = 45.0
+    turn_step: float = setting(45.0, lo=1, hi=360, unit="degrees")
     """Change of direction by actions 3 and 4, degrees (P: Table 1)."""
-    initial_speed: float = 40.0
+    initial_speed: float = setting(40.0, kernel=True)
     """Speed at the start of a trial, mm/s (D: the maximum)."""
-    dt: float = 1.0
+    dt: float = setting(1.0, lo=0, hi=3600, lo_open=True, unit="s", kernel=True)
     """Decision cycle, s (P)."""
-    speed_change: str = "once"
+    speed_change: str = setting("once", choices=SPEED_CHANGES, kernel=True)
     """What 'slower' and 'faster' do (D; Table 1 gives -2 and +2 mm/s): 'once' changes
     the speed by speed_step at the decision; 'every-step' accelerates by speed_step at
     every step until the robot's next decision (within the speed limits)."""
-    decide: str = "on-change"
+    decide: str = setting("on-change", choices=DECISIONS, kernel=True)
     """When a robot decides (D; "dt is cycle time for decision making"): 'on-change' when
     its discrete state differs from its state at its previous decision (an option of the
     SMDP lasts until then); 'every-cycle' at every cycle dt (options of one step)."""
 
     def validate(self) -> None:
-        _check(self.speed_change in SPEED_CHANGES, "robot.speed_change",
-               f"one of {', '.join(SPEED_CHANGES)}", self.speed_change)  # fmt: skip
-        _check(self.decide in DECISIONS, "robot.decide", f"one of {', '.join(DECISIONS)}",
-               self.decide)  # fmt: skip
-        _within("robot.diameter", self.diameter, 0, MAX_LENGTH, lo_open=True, unit="mm")
-        _within("robot.speed_min", self.speed_min, 0, MAX_LENGTH, lo_open=True, unit="mm/s")
         _within("robot.speed_max", self.speed_max, self.speed_min, MAX_LENGTH,
                 unit="mm/s (>= robot.speed_min)")  # fmt: skip
-        _within("robot.speed_step", self.speed_step, 0, MAX_LENGTH, lo_open=True, unit="mm/s")
-        _within("robot.turn_step", self.turn_step, 1, 360, unit="degrees")
         n = 360.0 / self.turn_step
         _check(
             abs(n - round(n)) < 1e-9,
@@ -174,7 +231,6 @@ class RobotSettings:
             f"within [{self.speed_min:g}, {self.speed_max:g}] mm/s",
             self.initial_speed,
         )
-        _within("robot.dt", self.dt, 0, 3600, lo_open=True, unit="s")
         _check(
             self.speed_max * self.dt <= MAX_LENGTH,
             "robot.dt",
@@ -184,96 +240,74 @@ class RobotSettings:
 
 
 @dataclass(frozen=True)
-class SensingSettings:
+class SensingSettings(Section):
     """The discrete state of Table 2 and its thresholds."""
 
-    near_distance: float = 1000.0
+    near_distance: float = setting(
+        1000.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm", kernel=True
+    )
     """The other robot looks 'large' when the centre distance is below this, mm (D)."""
-    other_sectors: int = 6
+    other_sectors: int = setting(6, lo=1, hi=360, kernel=True)
     """Sectors for the direction of the other robot (P: 6)."""
-    goal_sectors: int = 6
+    goal_sectors: int = setting(6, lo=1, hi=360, kernel=True)
     """Sectors for the direction of the goal (P: 6)."""
-    wall_sectors: int = 4
+    wall_sectors: int = setting(4, lo=1, hi=360, kernel=True)
     """Sectors for the direction of the nearest wall; one more value means none (P: 4+1)."""
-    sectors_centred: bool = True
+    sectors_centred: bool = setting(True, kernel=True)
     """Sector 0 is centred on the heading (D); False: sector 0 starts at the heading."""
-    wall_range: float = 500.0
+    wall_range: float = setting(500.0, lo=0, hi=MAX_LENGTH, unit="mm", kernel=True)
     """Walls and boundary are sensed within this distance of the centre, mm (D)."""
-    fast_speed: float = 25.0
+    fast_speed: float = setting(25.0, lo=0, hi=MAX_LENGTH, unit="mm/s", kernel=True)
     """Own speed counts as 'fast' at or above this, mm/s (D)."""
-    goal_tolerance: float = 150.0
+    goal_tolerance: float = setting(
+        150.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm", kernel=True
+    )
     """A goal is reached when the centre is within this distance of it, mm (D)."""
-    perceive: str = "nearest"
+    perceive: str = setting("nearest", choices=PERCEPTIONS, kernel=True)
     """With more than two robots, the "other robot" of Table 2: 'nearest' (D), or
     'nearest-ahead' (the nearest one less than 90 degrees off the heading; the nearest
     one when none is)."""
 
-    def validate(self) -> None:
-        for key in ("other_sectors", "goal_sectors", "wall_sectors"):
-            v = getattr(self, key)
-            _check(isinstance(v, int) and 1 <= v <= 360, f"sensing.{key}", "an integer 1..360", v)
-        _within("sensing.near_distance", self.near_distance, 0, MAX_LENGTH, lo_open=True,
-                unit="mm")  # fmt: skip
-        _within("sensing.wall_range", self.wall_range, 0, MAX_LENGTH, unit="mm")
-        _within("sensing.fast_speed", self.fast_speed, 0, MAX_LENGTH, unit="mm/s")
-        _within("sensing.goal_tolerance", self.goal_tolerance, 0, MAX_LENGTH, lo_open=True,
-                unit="mm")  # fmt: skip
-        _check(self.perceive in PERCEPTIONS, "sensing.perceive",
-               f"one of {', '.join(PERCEPTIONS)}", self.perceive)  # fmt: skip
-
 
 @dataclass(frozen=True)
-class LearningSettings:
+class LearningSettings(Section):
     """SMDP Q-learning (Eq. 1-2), Boltzmann selection (Eq. 3) and reward (Eq. 4)."""
 
-    alpha: float = 0.04
+    alpha: float = setting(0.04, lo=0, hi=1, lo_open=True, kernel=True)
     """Learning rate, in (0, 1] (P)."""
-    gamma: float = 0.9
+    gamma: float = setting(0.9, lo=0, hi=1, kernel=True)
     """Discount factor, in [0, 1] (P)."""
-    temperature: float = 0.2
+    temperature: float = setting(0.2, lo=0, hi=MAX_REWARD, lo_open=True, kernel=True)
     """Boltzmann temperature T, > 0 (P)."""
-    mu: float = 0.1
+    mu: float = setting(0.1, lo=-MAX_REWARD, hi=MAX_REWARD)
     """Weight of the progress reward per distance unit (P)."""
-    distance_unit: float = 10.0
+    distance_unit: float = setting(10.0, lo=1e-6, hi=MAX_LENGTH, unit="mm")
     """Length of the reward's distance unit, mm (D: 10 = progress measured in cm; 1 = mm,
     1000 = m). See docs/sensitivity.md for why cm."""
-    collision_reward: float = -5.0
+    collision_reward: float = setting(-5.0, lo=-MAX_REWARD, hi=MAX_REWARD, kernel=True)
     """Reward of a robot that collides with the other robot or a wall (P)."""
-    q_init: float = 0.0
+    q_init: float = setting(0.0, lo=-MAX_REWARD, hi=MAX_REWARD)
     """Initial value of every Q-table entry (D)."""
-    shared_table: bool = False
+    shared_table: bool = setting(False, kernel=True)
     """One Q-table shared by all robots instead of one each (D: one each, P for two
     robots)."""
-    learner: str = "q-table"
+    learner: str = setting("q-table", choices=LEARNER_NAMES)
     """Which learner plays the communication cases (bodyexp.model.learners): 'q-table'
     the paper's SMDP Q-learning with a table per robot (P); 'dqn' SMDP Q-learning with one
     Q-network shared by the robots (deep.*; the extra bodyexp[deep]). The ORCA baseline is
     its case, 'ORCA', and takes no learner."""
-    selection: str = "flat"
+    selection: str = setting("flat", choices=SELECTIONS, kernel=True)
     """How a robot with speech acts draws its own (selfish) action: 'flat', Eq. 3 over its
     moves and speech acts at once (D); 'move-or-speak', first between moving and speaking
     (Boltzmann over the best Q-value of each group), then Eq. 3 within the chosen group
     (D: a reading of "the Q value from RL is used for two-step action selection")."""
 
-    def validate(self) -> None:
-        _check(self.learner in LEARNER_NAMES, "learning.learner",
-               f"one of {', '.join(LEARNER_NAMES)}", self.learner)  # fmt: skip
-        _check(self.selection in SELECTIONS, "learning.selection",
-               f"one of {', '.join(SELECTIONS)}", self.selection)  # fmt: skip
-        _within("learning.alpha", self.alpha, 0, 1, lo_open=True)
-        _within("learning.gamma", self.gamma, 0, 1)
-        _within("learning.temperature", self.temperature, 0, MAX_REWARD, lo_open=True)
-        _within("learning.mu", self.mu, -MAX_REWARD, MAX_REWARD)
-        _within("learning.distance_unit", self.distance_unit, 1e-6, MAX_LENGTH, unit="mm")
-        _within("learning.collision_reward", self.collision_reward, -MAX_REWARD, MAX_REWARD)
-        _within("learning.q_init", self.q_init, -MAX_REWARD, MAX_REWARD)
-
 
 @dataclass(frozen=True)
-class AdjustmentSettings:
+class AdjustmentSettings(Section):
     """The action adjustment function of case A (D: the paper's Fig. 4/5 are missing)."""
 
-    rule: str = "boltzmann"
+    rule: str = setting("boltzmann", choices=ADJUSTMENT_RULES, kernel=True)
     """How a robot answers a request: 'boltzmann' (Boltzmann over the selfish and the
     requested action, D), 'greedy' (accept iff Q(s, request) >= Q(s, selfish)),
     'always' (obey every request), 'never' (ignore every request), 'joint' (a request
@@ -284,241 +318,161 @@ class AdjustmentSettings:
     action's and the speaker's Q of its request, which the request carries, is not
     below its best move's; 'seem to improve' read as by the robots' own values, D)."""
 
-    def validate(self) -> None:
-        _check(
-            self.rule in ADJUSTMENT_RULES,
-            "adjustment.rule",
-            f"one of {', '.join(ADJUSTMENT_RULES)}",
-            self.rule,
-        )
-
 
 @dataclass(frozen=True)
-class CaseSettings:
+class CaseSettings(Section):
     """Which of the paper's three cases, and how long a message stands."""
 
-    name: str = "A"
+    name: str = setting("A", choices=CASES)
     """'A' requests (speech actions), 'B' own move broadcast as information, 'C' no
     communication (P: Sec. 5.1); 'ORCA' the classical baseline, no learning (see
     orca.*; needs the extra bodyexp[orca])."""
-    request_lifetime: int = 0
+    request_lifetime: int = setting(
+        0,
+        lo=0,
+        hi=MAX_STEPS,
+        unit="steps",
+        note="0 = until the sender's next decision",
+        kernel=True,
+    )
     """Steps a request (case A) or broadcast (case B) stays visible; 0 = until the
     sender's next decision (D)."""
-    request_answer: str = "each-decision"
+    request_answer: str = setting("each-decision", choices=REQUEST_ANSWERS, kernel=True)
     """How a request is answered (case A, D): 'each-decision' offers a standing request
     at every decision of its receiver (it can be obeyed several times); 'once' lets the
     receiver answer it at one decision (obeyed or refused), after which that request is
     gone for it (a new speech act of the sender is a new request)."""
-    speaker_body: str = "keep-motion"
+    speaker_body: str = setting("keep-motion", choices=SPEAKER_BODIES, kernel=True)
     """What the speaker's body does at a speech decision (case A, D): 'keep-motion' keeps
     its speed and heading; 'last-move' executes its latest move (Table 1) again."""
-    hearing_range: float = 1000.0
+    hearing_range: float = setting(1000.0, lo=0, hi=MAX_LENGTH, unit="mm", kernel=True)
     """How far a message is heard, mm, for a scheme whose messages every robot within a
     range hears (``hearers = "range"``, case E): a robot hears a standing message while
     it is at most this far from the speaker (D: `sensing.near_distance`, the distance
     at which another robot is perceived as near)."""
 
-    def validate(self) -> None:
-        _check(self.name in CASES, "case.name", f"one of {', '.join(CASES)}", self.name)
-        _within("case.hearing_range", self.hearing_range, 0, MAX_LENGTH, unit="mm")
-        _check(self.request_answer in REQUEST_ANSWERS, "case.request_answer",
-               f"one of {', '.join(REQUEST_ANSWERS)}", self.request_answer)  # fmt: skip
-        _check(self.speaker_body in SPEAKER_BODIES, "case.speaker_body",
-               f"one of {', '.join(SPEAKER_BODIES)}", self.speaker_body)  # fmt: skip
-        _check(
-            0 <= self.request_lifetime <= MAX_STEPS,
-            "case.request_lifetime",
-            f"an integer in [0, {MAX_STEPS}] steps (0 = until the sender's next decision)",
-            self.request_lifetime,
-        )
-
 
 @dataclass(frozen=True)
-class OrcaSettings:
+class OrcaSettings(Section):
     """The ORCA baseline (case 'ORCA'; D throughout: the paper has no baseline)."""
 
-    neighbor_distance: float = 1500.0
+    neighbor_distance: float = setting(1500.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm")
     """Other robots within this distance are taken into account, mm (D)."""
-    max_neighbors: int = 10
+    max_neighbors: int = setting(10, lo=1, hi=1000)
     """At most this many other robots are taken into account (D)."""
-    time_horizon: float = 10.0
+    time_horizon: float = setting(10.0, lo=0, hi=3600, lo_open=True, unit="s")
     """Velocities are kept free of collisions with other robots for this long, s (D)."""
-    time_horizon_obstacles: float = 5.0
+    time_horizon_obstacles: float = setting(5.0, lo=0, hi=3600, lo_open=True, unit="s")
     """Velocities are kept free of collisions with walls for this long, s (D)."""
-    margin: float = 5.0
+    margin: float = setting(5.0, lo=0, hi=MAX_LENGTH, unit="mm")
     """Added to the radius in ORCA's planning (not in bodyexp's collision test), mm (D)."""
-    perturbation: float = 0.5
+    perturbation: float = setting(0.5, lo=0, hi=MAX_LENGTH, unit="mm/s")
     """Largest random change of a preferred velocity per step (from the run's seed),
     mm/s; breaks perfect symmetry (D)."""
 
-    def validate(self) -> None:
-        _within("orca.neighbor_distance", self.neighbor_distance, 0, MAX_LENGTH,
-                lo_open=True, unit="mm")  # fmt: skip
-        _check(1 <= self.max_neighbors <= 1000, "orca.max_neighbors", "an integer in [1, 1000]",
-               self.max_neighbors)  # fmt: skip
-        _within("orca.time_horizon", self.time_horizon, 0, 3600, lo_open=True, unit="s")
-        _within("orca.time_horizon_obstacles", self.time_horizon_obstacles, 0, 3600,
-                lo_open=True, unit="s")  # fmt: skip
-        _within("orca.margin", self.margin, 0, MAX_LENGTH, unit="mm")
-        _within("orca.perturbation", self.perturbation, 0, MAX_LENGTH, unit="mm/s")
-
 
 @dataclass(frozen=True)
-class DeepSettings:
+class DeepSettings(Section):
     """The deep learner (``learning.learner = "dqn"``; D throughout: not in the paper)."""
 
-    worlds: int = 32
+    worlds: int = setting(32, lo=1, hi=100_000)
     """Worlds trained on at once (a batched world); trials are counted as they end. (D)"""
-    hidden: int = 64
+    hidden: int = setting(64, lo=1, hi=4096)
     """Units of each of the Q-network's two hidden layers. (D)"""
-    lr: float = 1e-3
+    lr: float = setting(1e-3, lo=0, hi=1, lo_open=True)
     """Adam's learning rate. (D)"""
-    batch: int = 128
+    batch: int = setting(128, lo=1, hi=1_000_000)
     """Transitions per gradient step (drawn from the replay buffer). (D)"""
-    replay: int = 50_000
+    replay: int = setting(50_000, lo=1, hi=100_000_000)
     """Transitions the replay buffer keeps (the oldest are dropped). (D)"""
-    train_every: int = 4
+    train_every: int = setting(4, lo=1, hi=1_000_000)
     """Steps of the batched world between gradient steps. (D)"""
-    target_every: int = 250
+    target_every: int = setting(250, lo=1, hi=100_000_000)
     """Gradient steps between copies of the network into the target network. (D)"""
-    warmup: int = 1000
+    warmup: int = setting(1000, lo=0, hi=100_000_000)
     """Transitions stored before the first gradient step. (D)"""
-    device: str = "cpu"
+    device: str = setting("cpu", choices=DEVICES)
     """Where the network trains: 'cpu', or 'cuda' where a CUDA device is present. (D)"""
-    observation: str = "table-2"
+    observation: str = setting("table-2", choices=OBSERVATIONS)
     """The network's input: 'table-2', Table 2's state one-hot per component (D: the
     paper's state); 'rich', that and, in the robot's frame, the vector to its goal, its
     speed, the nearest deep.neighbours robots (vector and relative velocity) and the
     nearest points of the deep.walls nearest walls (bodyexp.model.loop.features). (D)"""
-    neighbours: int = 2
+    neighbours: int = setting(2, lo=0, hi=64)
     """Other robots in a rich observation, nearest first. (D)"""
-    walls: int = 2
+    walls: int = setting(2, lo=0, hi=64)
     """Walls in a rich observation, nearest first. (D)"""
     double: bool = False
     """Double DQN: the target's next action chosen by the network, valued by the target
     network (Eq. 2's max otherwise). (D)"""
-    temperature: float = 0.02
+    temperature: float = setting(0.02, lo=0, hi=MAX_REWARD, lo_open=True)
     """Boltzmann temperature of the network's selection and action adjustment while it
     learns, > 0. (D: the paper's T = 0.2 is a table's, whose values grow from 0 and
     part early; the network's values are near their true level from the first updates,
     where most actions differ by a tenth or two, so that at T = 0.2 it explores almost
     at random: docs/deep.md.)"""
 
-    def validate(self) -> None:
-        for key, v, lo, hi in (("worlds", self.worlds, 1, 100_000),
-                               ("hidden", self.hidden, 1, 4096),
-                               ("batch", self.batch, 1, 1_000_000),
-                               ("replay", self.replay, 1, 100_000_000),
-                               ("train_every", self.train_every, 1, 1_000_000),
-                               ("target_every", self.target_every, 1, 100_000_000),
-                               ("warmup", self.warmup, 0, 100_000_000),
-                               ("neighbours", self.neighbours, 0, 64),
-                               ("walls", self.walls, 0, 64)):  # fmt: skip
-            _check(lo <= v <= hi, f"deep.{key}", f"an integer in [{lo}, {hi}]", v)
-        _within("deep.lr", self.lr, 0, 1, lo_open=True)
-        _within("deep.temperature", self.temperature, 0, MAX_REWARD, lo_open=True)
-        _check(self.device in ("cpu", "cuda"), "deep.device", "one of cpu, cuda", self.device)
-        _check(self.observation in OBSERVATIONS, "deep.observation",
-               f"one of {', '.join(OBSERVATIONS)}", self.observation)  # fmt: skip
-
-
-#: Critics of the policy-gradient learner: each robot's value of its own observation
-#: (IPPO), or of every robot's (MAPPO).
-CRITICS = ("local", "central")
-
 
 @dataclass(frozen=True)
-class PolicySettings:
+class PolicySettings(Section):
     """The policy-gradient learner (``learning.learner = "ppo"``; D throughout: not in
     the paper): TorchRL's PPO losses on the batched world's decision epochs."""
 
-    worlds: int = 64
+    worlds: int = setting(64, lo=1, hi=100_000)
     """Worlds trained on at once; trials are counted as they end. (D)"""
-    horizon: int = 16
+    horizon: int = setting(16, lo=1, hi=100_000)
     """Decision epochs of every world collected between updates. (D)"""
-    passes: int = 4
+    passes: int = setting(4, lo=1, hi=1000)
     """Passes of PPO over each collected batch. (D)"""
-    minibatch: int = 1024
+    minibatch: int = setting(1024, lo=1, hi=10_000_000)
     """Robot decisions per gradient step. (D)"""
-    lr: float = 3e-4
+    lr: float = setting(3e-4, lo=0, hi=1, lo_open=True)
     """Adam's learning rate. (D)"""
-    hidden: int = 64
+    hidden: int = setting(64, lo=1, hi=4096)
     """Units of each of the two hidden layers of the policy and of the critic. (D)"""
-    clip: float = 0.2
+    clip: float = setting(0.2, lo=0, hi=1, lo_open=True)
     """PPO's clipping of the probability ratio. (D)"""
-    entropy: float = 0.01
+    entropy: float = setting(0.01, lo=0, hi=MAX_REWARD)
     """Weight of the policy's entropy in the loss. (D)"""
-    lmbda: float = 0.95
+    lmbda: float = setting(0.95, lo=0, hi=1)
     """GAE's lambda; its discount per epoch is gamma to the power of the epoch's cycles
     (learning.gamma, P). (D)"""
-    critic: str = "local"
+    critic: str = setting("local", choices=CRITICS)
     """'local': each robot's value of its own observation (IPPO); 'central': of every
     robot's observation, its own first (MAPPO). (D)"""
-    device: str = "cpu"
+    device: str = setting("cpu", choices=DEVICES)
     """Where the networks train: 'cpu', or 'cuda' where a CUDA device is present. (D)"""
-
-    def validate(self) -> None:
-        for key, v, lo, hi in (("worlds", self.worlds, 1, 100_000),
-                               ("horizon", self.horizon, 1, 100_000),
-                               ("passes", self.passes, 1, 1000),
-                               ("minibatch", self.minibatch, 1, 10_000_000),
-                               ("hidden", self.hidden, 1, 4096)):  # fmt: skip
-            _check(lo <= v <= hi, f"ppo.{key}", f"an integer in [{lo}, {hi}]", v)
-        _within("ppo.lr", self.lr, 0, 1, lo_open=True)
-        _within("ppo.clip", self.clip, 0, 1, lo_open=True)
-        _within("ppo.entropy", self.entropy, 0, MAX_REWARD)
-        _within("ppo.lmbda", self.lmbda, 0, 1)
-        _check(self.critic in CRITICS, "ppo.critic", f"one of {', '.join(CRITICS)}", self.critic)
-        _check(self.device in ("cpu", "cuda"), "ppo.device", "one of cpu, cuda", self.device)
 
 
 @dataclass(frozen=True)
-class RunSettings:
+class RunSettings(Section):
     """One learning run: trial budget and convergence."""
 
-    trials: int = 30000
+    trials: int = setting(30000, lo=1, hi=MAX_INT)
     """Trial budget (P: 30,000 in Sim. 1, 100,000 in Sim. 2)."""
-    max_steps: int = 3000
+    max_steps: int = setting(3000, lo=1, hi=MAX_STEPS, kernel=True)
     """A trial ends at this step (P)."""
-    convergence_streak: int = 100
+    convergence_streak: int = setting(100, lo=1, hi=MAX_INT, kernel=True)
     """Convergence = this many trials in a row where both robots reach their goals (P)."""
-    stop_at_convergence: bool = True
+    stop_at_convergence: bool = setting(True, kernel=True)
     """Stop the run at convergence (D); False runs the whole budget."""
-    steps_measure: str = "streak-mean"
+    steps_measure: str = setting("streak-mean", choices=STEPS_MEASURES)
     """What Fig. 8's "number of steps" of a converged run is (D; a reading, not part of
     the run): 'streak-mean' the mean trial length over the converged streak; 'all-steps'
     every environment step of every trial until convergence; 'first-goal' the steps of
     the run's first trial in which every robot reached its goal. Not in the settings
     hash: a stored run has them all."""
-    evaluation_trials: int = 0
+    evaluation_trials: int = setting(0, lo=0, hi=MAX_INT, note="0 = no evaluation")
     """Trials the learned Q-values are played after learning, with no learning (alpha 0)
     and the choices of ``run.evaluation_temperature``: the share of them in which every
     robot reached its goal is the run's success rate (D: not in the paper, whose
     convergence test judges the learning policy; 0 = no evaluation). ORCA, which does not
     learn, takes none: its run is its evaluation."""
-    evaluation_temperature: float = 0.0
+    evaluation_temperature: float = setting(0.0, lo=0, hi=MAX_REWARD)
     """Boltzmann temperature of the evaluation's selection and action adjustment; 0 = the
     greedy policy: the action of the highest Q-value, ties broken at random, and a request
     answered by adjustment.rule at that temperature ('boltzmann': obeyed when its value is
     the higher) (D)."""
-
-    def validate(self) -> None:
-        _check(self.steps_measure in STEPS_MEASURES, "run.steps_measure",
-               f"one of {', '.join(STEPS_MEASURES)}", self.steps_measure)  # fmt: skip
-        _check(1 <= self.trials <= MAX_INT, "run.trials", f"an integer in [1, {MAX_INT}]",
-               self.trials)  # fmt: skip
-        _check(1 <= self.max_steps <= MAX_STEPS, "run.max_steps",
-               f"an integer in [1, {MAX_STEPS}]", self.max_steps)  # fmt: skip
-        _check(0 <= self.evaluation_trials <= MAX_INT, "run.evaluation_trials",
-               f"an integer in [0, {MAX_INT}] (0 = no evaluation)",
-               self.evaluation_trials)  # fmt: skip
-        _within("run.evaluation_temperature", self.evaluation_temperature, 0, MAX_REWARD)
-        _check(
-            1 <= self.convergence_streak <= MAX_INT,
-            "run.convergence_streak",
-            f"an integer in [1, {MAX_INT}]",
-            self.convergence_streak,
-        )
 
 
 @dataclass(frozen=True)
@@ -548,6 +502,7 @@ class Settings:
                 )
             for name, typ in _field_types(type(section)).items():
                 _coerce(f"{f.name}.{name}", typ, getattr(section, name))
+            _declared(f.name, section)
             section.validate()
         if world:
             self.build_world()  # the scenario with these parameters: refused here if unusable

@@ -23,6 +23,7 @@ from ..config import (
     SPEAKER_BODIES,
     SPEED_CHANGES,
     Settings,
+    kernel_settings,
 )
 from ..errors import SettingsError
 from ..schemes import HEARERS, MESSAGES, NAMES, Scheme, scheme
@@ -45,50 +46,81 @@ from ..world.angles import OCTANTS, cos_sin
 from ..world.world import MAX_ROBOTS
 
 # --- parameter vector p -------------------------------------------------------
-DT, RADIUS, DIAMETER, VMIN, VMAX, VSTEP, V0 = 0, 1, 2, 3, 4, 5, 6
-NEAR, WALL_RANGE, FAST, GOAL_TOL = 7, 8, 9, 10
-ALPHA, GAMMA, TEMP, MU_MM, R_COLL = 11, 12, 13, 14, 15
-N_OTHER, N_GOAL, N_WALL, CENTRED, N_COMM, N_ACTIONS = 16, 17, 18, 19, 20, 21
-#: MESSAGE: what the case's scheme sends (MESSAGE_REQUEST, MESSAGE_MOVE, MESSAGE_NONE; see
-#: bodyexp.model.schemes); the compiled code reads it, never the case's name.
-MESSAGE, RULE, LIFETIME, MAX_STEPS, STREAK, STOP_AT_CONV, N_HEAD = 22, 23, 24, 25, 26, 27, 28
-#: Where in p each family's boundary directions start (see ``boundary_table``).
-B_OTHER, B_GOAL, B_WALL = 29, 30, 31
-#: Number of robots, one Q-table shared by all (1) or one each (0), which other robot
-#: a robot perceives (PERCEIVE_NEAREST, PERCEIVE_AHEAD).
-N_ROBOTS, SHARED, PERCEIVE = 32, 33, 34
-#: Where in p the directions of the headings start (``heading_table``).
-B_HEAD = 35
+#: The slots of p: first every setting the compiled code reads, in the order of the
+#: settings' declarations (those declared with ``kernel=True``, :func:`config.setting`;
+#: a number as it is, a bool as 0 or 1, a choice as its index), keyed by its dotted
+#: name; then the values derived from settings, the scheme and the world, keyed by
+#: their names here. ``pack`` fills them; the names below index them.
+_DECLARED = kernel_settings()
+_DERIVED = (
+    "RADIUS",  # robot.diameter / 2
+    "MU_MM",  # learning.mu per mm: mu / learning.distance_unit
+    "N_COMM",  # values of the message feature (Scheme.message_values)
+    "N_ACTIONS",  # the scheme's actions (5, or 10 with speech)
+    "MESSAGE",  # what the scheme sends: MESSAGE_REQUEST, MESSAGE_MOVE, MESSAGE_NONE
+    "N_ANSWER",  # values of the answer factor: 3 (none, accepted, refused) or 1
+    "HEARD_BY",  # who hears a message: HEAR_ADDRESSEE, HEAR_WITHIN, HEAR_ALL, HEAR_NOBODY
+    "N_HEAD",  # headings: 360 / robot.turn_step
+    "N_ROBOTS",  # robots of the world
+    "B_OTHER", "B_GOAL", "B_WALL", "B_HEAD",  # where each direction table starts in p
+)  # fmt: skip
+SLOT: dict[str, int] = {key: k for k, (key, _) in enumerate(_DECLARED)}
+SLOT.update({name: len(_DECLARED) + k for k, name in enumerate(_DERIVED)})
+N_PARAMS = len(SLOT)
+
+DT, DIAMETER = SLOT["robot.dt"], SLOT["robot.diameter"]
+VMIN, VMAX, VSTEP = SLOT["robot.speed_min"], SLOT["robot.speed_max"], SLOT["robot.speed_step"]
+V0 = SLOT["robot.initial_speed"]
+NEAR, WALL_RANGE = SLOT["sensing.near_distance"], SLOT["sensing.wall_range"]
+FAST, GOAL_TOL = SLOT["sensing.fast_speed"], SLOT["sensing.goal_tolerance"]
+ALPHA, GAMMA, TEMP = SLOT["learning.alpha"], SLOT["learning.gamma"], SLOT["learning.temperature"]
+R_COLL = SLOT["learning.collision_reward"]
+N_OTHER, N_GOAL = SLOT["sensing.other_sectors"], SLOT["sensing.goal_sectors"]
+N_WALL, CENTRED = SLOT["sensing.wall_sectors"], SLOT["sensing.sectors_centred"]
+RULE, LIFETIME = SLOT["adjustment.rule"], SLOT["case.request_lifetime"]
+MAX_STEPS, STREAK = SLOT["run.max_steps"], SLOT["run.convergence_streak"]
+STOP_AT_CONV = SLOT["run.stop_at_convergence"]
+#: One Q-table shared by all (1) or one each (0); which other robot a robot perceives
+#: (PERCEIVE_NEAREST, PERCEIVE_AHEAD).
+SHARED, PERCEIVE = SLOT["learning.shared_table"], SLOT["sensing.perceive"]
 #: Readings of the paper (``docs/model.md``): speed changes once or every step
 #: (SPEED_ONCE, SPEED_EVERY_STEP), a request answered at each decision or once
 #: (ANSWER_EACH, ANSWER_ONCE), the speaker keeps its motion or its last move
 #: (SPEAKER_KEEP, SPEAKER_LAST_MOVE).
-SPEED_CHANGE, ANSWER, SPEAKER = 36, 37, 38
+SPEED_CHANGE, ANSWER = SLOT["robot.speed_change"], SLOT["case.request_answer"]
+SPEAKER = SLOT["case.speaker_body"]
 #: When a robot decides: on a change of its state (DECIDE_ON_CHANGE) or every cycle.
-DECIDE = 39
-#: Values of the answer factor of the speaker's message feature: 3 (none, accepted,
-#: refused) when its scheme lets the speaker perceive the answer, else 1.
-N_ANSWER = 40
+DECIDE = SLOT["robot.decide"]
 #: How a robot draws its own action (SELECT_FLAT, SELECT_MOVE_OR_SPEAK: learning.selection).
-SELECTION = 41
-#: Who hears a message (HEAR_ADDRESSEE, HEAR_WITHIN, HEAR_ALL, HEAR_NOBODY: the scheme's
-#: ``hearers``) and how far, mm (``case.hearing_range``).
-HEARD_BY, HEAR_RANGE = 42, 43
-N_PARAMS = 44
-SELECT_FLAT, SELECT_MOVE_OR_SPEAK = 0, 1
-PERCEIVE_NEAREST, PERCEIVE_AHEAD = 0, 1
-SPEED_ONCE, SPEED_EVERY_STEP = 0, 1
-ANSWER_EACH, ANSWER_ONCE = 0, 1
-SPEAKER_KEEP, SPEAKER_LAST_MOVE = 0, 1
-DECIDE_ON_CHANGE, DECIDE_EVERY_CYCLE = 0, 1
+SELECTION = SLOT["learning.selection"]
+#: How far a message is heard where its scheme's hearers are within a range, mm.
+HEAR_RANGE = SLOT["case.hearing_range"]
+RADIUS, MU_MM, N_COMM, N_ACTIONS = SLOT["RADIUS"], SLOT["MU_MM"], SLOT["N_COMM"], SLOT["N_ACTIONS"]
+MESSAGE, N_ANSWER, HEARD_BY = SLOT["MESSAGE"], SLOT["N_ANSWER"], SLOT["HEARD_BY"]
+N_HEAD, N_ROBOTS = SLOT["N_HEAD"], SLOT["N_ROBOTS"]
+B_OTHER, B_GOAL, B_WALL, B_HEAD = SLOT["B_OTHER"], SLOT["B_GOAL"], SLOT["B_WALL"], SLOT["B_HEAD"]
 
-MESSAGE_REQUEST, MESSAGE_MOVE, MESSAGE_NONE = (MESSAGES.index(m) for m in ("request", "move",
-                                                                          "none"))  # fmt: skip
-HEAR_ADDRESSEE, HEAR_WITHIN, HEAR_ALL, HEAR_NOBODY = (
-    HEARERS.index(h) for h in ("addressee", "range", "all", "nobody"))  # fmt: skip
+
+def _indices(choices: tuple[str, ...], *names: str) -> tuple[int, ...]:
+    """The slot values of the named choices of a setting (their indices, as ``pack``
+    writes them)."""
+    return tuple(choices.index(n) for n in names)
+
+
+SELECT_FLAT, SELECT_MOVE_OR_SPEAK = _indices(SELECTIONS, "flat", "move-or-speak")
+PERCEIVE_NEAREST, PERCEIVE_AHEAD = _indices(PERCEPTIONS, "nearest", "nearest-ahead")
+SPEED_ONCE, SPEED_EVERY_STEP = _indices(SPEED_CHANGES, "once", "every-step")
+ANSWER_EACH, ANSWER_ONCE = _indices(REQUEST_ANSWERS, "each-decision", "once")
+SPEAKER_KEEP, SPEAKER_LAST_MOVE = _indices(SPEAKER_BODIES, "keep-motion", "last-move")
+DECIDE_ON_CHANGE, DECIDE_EVERY_CYCLE = _indices(DECISIONS, "on-change", "every-cycle")
+
+MESSAGE_REQUEST, MESSAGE_MOVE, MESSAGE_NONE = _indices(MESSAGES, "request", "move", "none")
+HEAR_ADDRESSEE, HEAR_WITHIN, HEAR_ALL, HEAR_NOBODY = _indices(HEARERS, "addressee", "range",
+                                                              "all", "nobody")  # fmt: skip
 #: The answer a speaker perceives (``HEARD``): none yet, accepted, refused.
 HEARD_NONE, HEARD_ACCEPTED, HEARD_REFUSED = 0, 1, 2
-RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER, RULE_JOINT, RULE_BOTH = range(6)
+RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER, RULE_JOINT, RULE_BOTH = _indices(
+    ADJUSTMENT_RULES, "boltzmann", "greedy", "always", "never", "joint", "both")  # fmt: skip
 
 #: Table 1: moves 0..4; in case A, speech k = 5..9 asks "please do move k - 5"
 #: (their names and codes: bodyexp.model.words, imported above).
@@ -189,43 +221,18 @@ def pack(settings: Settings, n_robots: int = 2) -> np.ndarray:
               for n in (sn.other_sectors, sn.goal_sectors, sn.wall_sectors)]  # fmt: skip
     tables.append(boundary_table(1, False, n_head))  # boundary 0 of one sector: the heading
     p = np.zeros(N_PARAMS + sum(len(t) for t in tables), dtype=np.float64)
-    p[DT] = s.robot.dt
+    for key, value in _DECLARED:
+        p[SLOT[key]] = value(s)
     p[RADIUS] = s.robot.diameter / 2
-    p[DIAMETER] = s.robot.diameter
-    p[VMIN], p[VMAX], p[VSTEP], p[V0] = (
-        s.robot.speed_min,
-        s.robot.speed_max,
-        s.robot.speed_step,
-        s.robot.initial_speed,
-    )
-    p[NEAR], p[WALL_RANGE] = s.sensing.near_distance, s.sensing.wall_range
-    p[FAST], p[GOAL_TOL] = s.sensing.fast_speed, s.sensing.goal_tolerance
-    p[ALPHA], p[GAMMA], p[TEMP] = s.learning.alpha, s.learning.gamma, s.learning.temperature
     p[MU_MM] = s.learning.mu / s.learning.distance_unit
-    p[R_COLL] = s.learning.collision_reward
-    p[N_OTHER], p[N_GOAL] = s.sensing.other_sectors, s.sensing.goal_sectors
-    p[N_WALL], p[CENTRED] = s.sensing.wall_sectors, float(s.sensing.sectors_centred)
     sch = scheme_of(s)
-    p[MESSAGE] = MESSAGES.index(sch.message)
     p[N_COMM] = sch.message_values
     p[N_ACTIONS] = sch.n_actions
+    p[MESSAGE] = MESSAGES.index(sch.message)
     p[N_ANSWER] = 3 if sch.answer else 1
     p[HEARD_BY] = HEARERS.index(sch.hearers)
-    p[HEAR_RANGE] = s.case.hearing_range
-    p[RULE] = ADJUSTMENT_RULES.index(s.adjustment.rule)
-    p[LIFETIME] = s.case.request_lifetime
-    p[MAX_STEPS] = s.run.max_steps
-    p[STREAK] = s.run.convergence_streak
-    p[STOP_AT_CONV] = float(s.run.stop_at_convergence)
-    p[N_HEAD] = n_headings(s)
+    p[N_HEAD] = n_head
     p[N_ROBOTS] = n_robots
-    p[SHARED] = float(s.learning.shared_table)
-    p[PERCEIVE] = PERCEPTIONS.index(s.sensing.perceive)
-    p[SPEED_CHANGE] = SPEED_CHANGES.index(s.robot.speed_change)
-    p[ANSWER] = REQUEST_ANSWERS.index(s.case.request_answer)
-    p[SPEAKER] = SPEAKER_BODIES.index(s.case.speaker_body)
-    p[DECIDE] = DECISIONS.index(s.robot.decide)
-    p[SELECTION] = SELECTIONS.index(s.learning.selection)
     start = N_PARAMS
     for key, table in zip((B_OTHER, B_GOAL, B_WALL, B_HEAD), tables, strict=True):
         p[key] = start
