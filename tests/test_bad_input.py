@@ -41,7 +41,9 @@ def one_line_error(capsys, *words: str) -> str:
 
 
 @pytest.fixture(scope="module")
-def paths(tmp_path_factory):
+def paths(tmp_path_factory, sweep_db):
+    import shutil
+
     d = tmp_path_factory.mktemp("bad")
     (d / "folder").mkdir()
     (d / "text.txt").write_text("not toml [")
@@ -49,9 +51,7 @@ def paths(tmp_path_factory):
     (d / "empty.db").write_bytes(b"")
     (d / "tiny.toml").write_text(TINY)
     (d / "file").write_text("a file")
-    db = d / "good.db"
-    assert main(["sweep", str(d / "tiny.toml"), "--db", str(db), "--workers", "1",
-                 "--no-progress"]) == 0  # fmt: skip
+    shutil.copy(sweep_db(TINY), d / "good.db")
     return d
 
 

@@ -10,7 +10,7 @@ from bodyexp.interfaces.agents import SMDPQLearners
 from bodyexp.interfaces.env import parallel_env
 from bodyexp.model.loop.layout import OUTCOMES, rec_float, rec_int
 from bodyexp.model.schemes.registry import NAMES
-from conftest import settings, whole_draw
+from helpers import settings, whole_draw
 
 
 # Every registered scheme, each in one of the paper's worlds in turn, the flat observation

@@ -197,15 +197,8 @@ def _call(argv, capsys) -> tuple[int, str, str]:
 
 
 @pytest.fixture(scope="module")
-def source(tmp_path_factory):
-    d = tmp_path_factory.mktemp("hostile")
-    f = d / "s.toml"
-    f.write_text(SWEEP)
-    db = d / "src.db"
-    assert main(["sweep", str(f), "--db", str(db), "--workers", "1", "--no-progress"]) == 0
-    with sqlite3.connect(db) as con:
-        con.execute("PRAGMA journal_mode=DELETE")  # one file to copy
-    return db
+def source(sweep_db):
+    return sweep_db(SWEEP)
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ from bodyexp.model.loop.kernel import _sense_wall
 from bodyexp.model.loop.layout import HEAD, N_RF, N_RI, SIGNAL, SPEED, X, Y
 from bodyexp.model.loop.model import Model
 from bodyexp.model.loop.sensing import decode, observe
-from conftest import settings
+from helpers import settings
 
 COMPONENTS = ("size", "other", "goal", "wall", "comm", "fast")
 

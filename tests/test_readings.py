@@ -20,7 +20,7 @@ from bodyexp.model.loop.layout import (
     SLOWER,
     SPEED,
 )
-from conftest import Sim, settings
+from helpers import Sim, settings
 
 SPEAK = 5  # speech k = 5..9 asks "please do move k - 5"
 

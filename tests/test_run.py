@@ -9,7 +9,7 @@ import pytest
 
 from bodyexp import run
 from bodyexp.model.loop.layout import GOAL, OUTCOMES, TIMEOUT
-from conftest import settings
+from helpers import settings
 
 # distance in mm: a run that converges within 300 trials (the defaults need thousands)
 GOLDEN = settings(**{"run.trials": 300, "world.width": 1200, "learning.distance_unit": 1.0})

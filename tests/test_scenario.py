@@ -25,7 +25,7 @@ from bodyexp.model.loop.layout import (
     Y,
 )
 from bodyexp.model.world import scenario
-from conftest import Sim, settings
+from helpers import Sim, settings
 
 
 # --- the paper's worlds, as they were built before they were files ---------------------

@@ -7,7 +7,7 @@ from bodyexp import Settings, run
 from bodyexp.model.config import CASES, LEARNING_CASES
 from bodyexp.model.loop.layout import N_MOVES, SLOWER, n_actions, n_states, state_shape
 from bodyexp.model.schemes import NAMES, SCHEMES, Scheme, scheme
-from conftest import settings
+from helpers import settings
 
 
 def test_the_registered_schemes_are_the_learning_cases_in_order():

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from bodyexp.model.loop.layout import HEAD, SIGNAL, SPEED, TARGET, boundary_table, state_shape
 from bodyexp.model.loop.sensing import decode, encode, sector, sector_from
-from conftest import settings
+from helpers import settings
 
 
 def reference_sector(dx, dy, heading_deg, n, centred=True):

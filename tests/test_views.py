@@ -9,7 +9,7 @@ import pytest
 from bodyexp.experiments.store import Store
 from bodyexp.interfaces.cli import main
 from bodyexp.model.runs.replay import replay, resolve_trial
-from conftest import whole_draw
+from helpers import whole_draw
 
 pytest.importorskip("matplotlib")
 
@@ -26,13 +26,8 @@ seed = 1
 
 
 @pytest.fixture(scope="module")
-def db(tmp_path_factory):
-    d = tmp_path_factory.mktemp("views")
-    f = d / "s.toml"
-    f.write_text(SWEEP)
-    path = d / "v.db"
-    assert main(["sweep", str(f), "--db", str(path), "--workers", "1", "--no-progress"]) == 0
-    return path
+def db(sweep_db):
+    return sweep_db(SWEEP)
 
 
 def test_replayed_trials_match_their_stored_records(db):

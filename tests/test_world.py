@@ -9,7 +9,7 @@ from bodyexp import SettingsError, crossroad, straightway
 from bodyexp.model.loop.layout import pack
 from bodyexp.model.loop.sensing import sense_wall
 from bodyexp.model.world.geometry import wall_distance
-from conftest import settings as model_settings
+from helpers import settings as model_settings
 
 
 def brute_force_wall_distance(world, x, y, n=4001):
@@ -84,7 +84,7 @@ def test_nearest_wall_in_straightway_is_the_nearest_side(width, fx, fy):
 
 def test_a_map_of_ones_own_runs_without_kernel_changes():
     from bodyexp import World, run
-    from conftest import settings
+    from helpers import settings
 
     base = straightway(1500)
     pillar = np.array([[1400.0, 600.0, 1600.0, 900.0]])  # a block in the middle of the road
