@@ -600,8 +600,19 @@ def test_a_seed_that_does_not_replay_the_stored_trial_is_refused(source, tmp_pat
 
 
 @pytest.mark.parametrize("world", ["/etc/passwd", "secret.toml", "../secret.toml"])
-def test_a_file_a_stored_spec_names_is_not_quoted(source, tmp_path, capsys, world):
+def test_a_file_a_stored_spec_names_is_neither_read_nor_quoted(source, tmp_path, capsys, world,
+                                                               monkeypatch):  # fmt: skip
     import json
+
+    from bodyexp.model.world import scenario
+
+    real = scenario.resolve
+
+    def resolve(name):
+        assert name in scenario.shipped(), f"the report looked for the file {name!r}"
+        return real(name)
+
+    monkeypatch.setattr(scenario, "resolve", resolve)
 
     (tmp_path / "secret.toml").write_text("[topsecret_section]\nkey = 'hunter2'\n")
     db = tmp_path / "db.sqlite"
@@ -614,6 +625,7 @@ def test_a_file_a_stored_spec_names_is_not_quoted(source, tmp_path, capsys, worl
     code, _, err = _call(["report", str(db), "--out", str(tmp_path / "o"), "--sim2", "none"],
                          capsys)  # fmt: skip
     assert code == 2 and "table sweeps, row 'sim1', column spec" in err, err
+    assert "is not a shipped scenario" in err and len(err.strip().splitlines()) == 1, err
     assert "topsecret" not in err and "hunter2" not in err and "root:" not in err
 
 

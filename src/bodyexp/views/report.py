@@ -77,12 +77,24 @@ def paper_sweeps(store: Store, sim: str, chosen: str | None = None
 
 
 def _spec(store: Store, name: str, stored: dict) -> SweepSpec:
-    """A stored sweep's spec with its points resolved. A world it names that this machine
-    cannot read as a scenario is refused without quoting the file: a database names the
-    file, so what the file holds is not shown."""
+    """A stored sweep's spec with its points resolved. The paper's sweeps are in shipped
+    scenarios: a world it names that is not one (a path) is refused before anything is
+    read, since a database names it; one this bodyexp cannot make is refused too."""
     from ..model.config import SettingsError
+    from ..model.world.scenario import shipped
 
     spec = SweepSpec.from_dict(stored)
+    named = [*spec.axes.get("world.name", []), spec.settings.get("world.name", "straightway"),
+             *(o["world.name"] for o in spec.overrides.values()
+               if isinstance(o, dict) and "world.name" in o)]  # fmt: skip
+    known = set(shipped())
+    if any(not isinstance(w, str) or w not in known for w in named):
+        worlds = ", ".join(repr(w)[:80] for w in named if not isinstance(w, str) or w not in known)
+        raise StoreError(
+            f"{store.path}: table sweeps, row {name!r:.60}, column spec: world {worlds} is not a "
+            f"shipped scenario ({', '.join(sorted(known))}); the report reads the paper's sweeps, "
+            "and a file a database names is not read"
+        )
     try:
         spec.points()
     except SettingsError:
