@@ -73,4 +73,33 @@ def test_the_three_robot_table_of_docs_deep_is_the_studys():
         assert cells[3] == row["solved_runs"] and cells[6] == row["converged"]
         assert cells[5] == f"{float(row['greedy_steps']):.1f}"
         checked += 1
-    assert checked == 9  # 3 robots at both budgets, case by case, and C with 4 robots
+    assert checked == 11  # 3 robots at both budgets, case by case, and C with 4 robots
+
+
+def test_the_hearing_table_of_docs_deep_is_the_studys():
+    with open(ROOT / "docs" / "hearing" / "hearing.csv", newline="") as f:
+        stored = {(r["scene"], r["case"]): r for r in csv.DictReader(f)}
+    with open(ROOT / "docs" / "hearing" / "hearing-vs-c.md") as f:
+        p = {(c[0], c[2]): c[5] for line in f
+             for c in [[x.strip() for x in line.strip().strip("|").split("|")]]
+             if len(c) == 7 and c[0] not in ("scene", "---")}  # fmt: skip
+    text = (ROOT / "docs" / "deep.md").read_text()
+    part = text.split("## Who hears a request", 1)[1].split("\n## ", 1)[0]
+    within, checked = None, 0
+    scenes = {"500 mm": "heard within 500 mm", "1000 mm": "heard within 1000 mm",
+              "every robot (3000 mm)": "heard by every robot"}  # fmt: skip
+    for line in part.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 7 or cells[0] in ("heard within", "---"):
+            continue
+        within = cells[0] or within
+        scene = f"straightway 1200, 3 robots, {scenes[within]}"
+        row = stored[(scene, cells[1])]
+        g, lo, hi = (float(row[k]) for k in ("greedy", "greedy_low", "greedy_high"))
+        assert cells[2] == f"{g:.2f} [{lo:.2f}, {hi:.2f}]", (scene, cells[1])
+        assert cells[3] == row["solved_runs"] and cells[6] == row["converged"]
+        assert cells[5] == f"{float(row['greedy_steps']):.1f}"
+        if cells[4]:
+            assert cells[4] == p[(scene, cells[1])], (scene, cells[1])
+        checked += 1
+    assert checked == 5  # A and C at one range (the same at every range), E at each
