@@ -96,9 +96,11 @@ def test_a_tiny_search_runs_resumes_and_writes_its_tables(tmp_path, capsys):
     argv = ["study", str(f), "--db", str(db), "--out", str(out), "--no-progress"]
     assert main(argv) == 0
     md = (out / "search.md").read_text()
-    assert "Search: 3 readings of 4 in the space" in md and "today's defaults" in md
     rows = (out / "search.csv").read_text().splitlines()
-    assert len(rows) == 4 and rows[0].startswith("number,tag,lifetime_a,fig8_steps,claim1")
+    assert rows[0].startswith("number,tag,rung,runs,lifetime_a,fig8_steps,")
+    tags = [r.split(",")[1] for r in rows[1:]]
+    assert len(set(tags)) == len(tags) and 2 <= len(tags) <= 3  # each reading once
+    assert f"Search: {len(tags)} readings of 4 in the space" in md and "today's defaults" in md
     assert "Held out: seeds 16..19" in md
     first = (out / "search.csv").read_text()
     capsys.readouterr()
@@ -331,3 +333,99 @@ def test_a_sweep_of_the_command_line_stopped_at_its_budget_exits_with_124(tmp_pa
     assert _execute_sweep(spec, args, seconds=0) == TIMED_OUT == 124
     assert "stopped at its time budget; 0 finished runs are kept" in capsys.readouterr().err
     assert _execute_sweep(spec, args, seconds=None) == 0
+
+
+RUNGS = (TINY.replace("runs = 4\nseed = 0\ntrials = 3", "runs = 8\nseed = 0\ntrials = 4\n"
+                      "rungs = [4]\neta = 2")
+         .replace("widths = [800, 3000]\n", "widths = [800, 3000]\nscreen = [800]\n")
+         .replace("heldout_seeds = [16]", "heldout_seeds = [20]"))  # fmt: skip
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    (("rungs = [4]", "rungs = [8]"), r"study\.rungs = \[8\] is not allowed: .* below study\.runs"),
+    (("rungs = [4]", "rungs = [3]"), r"study\.rungs = \[3\] is not allowed: .* at least 4"),
+    (("rungs = [4]", "rungs = [6, 5]"), r"study\.rungs = \[6, 5\] is not allowed: .* rising"),
+    (("eta = 2", "eta = 1"), r"study\.eta = 1 is not allowed: an integer in \[2, 10\]"),
+    (("screen = [800]", "screen = [900]"), r"screen = \[900\] is not allowed: a list of some"),
+    (("rungs = [4]\n", ""), r"screen is given without study\.rungs"),
+])  # fmt: skip
+def test_a_bad_rung_is_refused_naming_it(change, message):
+    import tomllib
+
+    with pytest.raises(SettingsError, match=message):
+        parse_search(tomllib.loads(RUNGS.replace(*change)))
+
+
+def _screen(tmp_path, name, **runner):
+    """The tiny search with two rungs, screened into a database of its own."""
+    from bodyexp.experiments import search as sr
+    from bodyexp.experiments.store import Store
+    from bodyexp.experiments.sweep import run_sweep
+
+    study = parse_search(read_toml_text(RUNGS))
+    db = tmp_path / f"{name}.db"
+
+    def run(specs, seconds):
+        with Store(db) as st:
+            for spec in specs:
+                run_sweep(spec, st, progress=False, **runner)
+        return 0
+
+    code, rows = sr.search(study, db, run)
+    assert code == 0
+    return study, db, rows
+
+
+def read_toml_text(text):
+    import tomllib
+
+    return tomllib.loads(text)
+
+
+@pytest.mark.slow
+def test_successive_halving_sends_the_best_of_a_rung_up_and_reuses_its_runs(tmp_path):
+    pytest.importorskip("optuna")
+    from bodyexp.experiments import search as sr
+    from bodyexp.experiments.store import Store
+
+    study, db, rows = _screen(tmp_path, "one", workers=1)
+    first = [r for r in rows]
+    assert study.levels == 2 and {r["rung"] for r in rows} == {0, 1}
+    up = [r for r in rows if r["rung"] == 1]
+    assert len(up) == -(-len(rows) // 2)  # a half, rounded up
+    # the readings that went up are those of the best first-rung scores
+    opt = sr._state(study, db, study.sampler_seed)
+    zero = {study.tag(sr._reading(study, t)): t.user_attrs["scores"]["score"]
+            for t in opt.trials if t.state.name == "COMPLETE"}  # fmt: skip
+    worst_up = min(zero[r["tag"]] for r in up)
+    assert all(zero[r["tag"]] <= worst_up for r in rows if r["rung"] == 0)
+    with Store(db, readonly=True) as st:
+        for r in rows:
+            low = st.runs({(s.hash, seed) for s, seed in study.spec(r["reading"], "straightway",
+                                                                     rung=0).tasks()})  # fmt: skip
+            assert len(low) == 4 * 2  # 4 seeds, 2 cases, at the screen width
+            assert {x["width"] for x in low} == {800}
+        top = up[0]["reading"]
+        full = st.runs({(s.hash, seed) for s, seed in study.spec(top, "straightway").tasks()})
+        low = st.runs({(s.hash, seed) for s, seed in study.spec(top, "straightway",
+                                                                 rung=0).tasks()})  # fmt: skip
+        assert len(full) == 8 * 2 * 2  # 8 seeds, 2 cases, 2 widths
+        # the first rung's runs are the last rung's: none ran twice
+        assert {x["id"] for x in low} <= {x["id"] for x in full}
+    # resumed: nothing new is run, the same readings at the same rungs
+    _, _, again = _screen(tmp_path, "one", workers=1)
+    assert again == first
+    md = sr.write_tables(study, rows, [], tmp_path / "out")[-1].read_text()
+    assert "Successive halving (one reading in 2 goes up): rung 1, 4 runs per point" in md
+
+
+@pytest.mark.slow
+def test_a_search_with_rungs_gives_the_same_readings_on_a_dask_cluster(tmp_path):
+    pytest.importorskip("optuna")
+    distributed = pytest.importorskip("dask.distributed")
+
+    _, _, local = _screen(tmp_path, "local", workers=2)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:  # fmt: skip
+        _, _, dask = _screen(tmp_path, "dask", scheduler=cluster.scheduler_address)
+    assert dask == local

@@ -84,14 +84,16 @@ def flag(st: dict[str, Any], key: str, default: bool = False) -> bool:
     return value
 
 
-def parse_worlds(st: dict[str, Any], source: str) -> dict[str, dict[str, Any]]:
+def parse_worlds(st: dict[str, Any], source: str,
+                 keys: tuple[str, ...] = WORLD_KEYS) -> dict[str, dict[str, Any]]:  # fmt: skip
     """``[study.worlds.*]`` of a study file: the screening widths and budget of each world
-    and ``paper``, the shipped sweep (sim1, sim2) its held-out runs use."""
+    and ``paper``, the shipped sweep (sim1, sim2) its held-out runs use (and any of
+    ``keys`` more)."""
     worlds = st.get("worlds", {})
     if not isinstance(worlds, dict) or not worlds:
         raise SettingsError(f"{source}: study.worlds is missing (e.g. [study.worlds.straightway])")
     for world, w in worlds.items():
-        check_keys(w, WORLD_KEYS, f"study.worlds.{world}.", source)
+        check_keys(w, keys, f"study.worlds.{world}.", source)
         if "paper" not in w:
             raise SettingsError(f"{source}: study.worlds.{world}.paper is missing: the shipped "
                                 "sweep of the held-out runs (sim1, sim2)")  # fmt: skip
@@ -117,14 +119,15 @@ def simulations(worlds: dict[str, dict[str, Any]]) -> tuple[str | None, str | No
 
 def sweep_of(name: str, chosen: list[tuple[Any, Any]], world: str, cases: list[str],
              w: dict[str, Any], runs: int, seed: int, *, paper: bool = False,
-             quick: bool = False, source: str = "study") -> SweepSpec:  # fmt: skip
+             quick: bool = False, source: str = "study",
+             widths: list[Any] | None = None) -> SweepSpec:  # fmt: skip
     """The sweep ``name`` of one reading in ``world``: ``chosen`` pairs each entry (with
     ``setting``, ``cases``, ``worlds``) with its value. A value for every case is a
     setting, one for some cases an override of those; ``world.name`` picks the scenario;
     the settings that only read stored runs (``run.steps_measure``) are added to the
     sweep's settings. The grid: the screening widths and budget of ``w``, or (``paper``)
-    those of its paper sweep (its ``[quick]`` variant with ``quick``); ``runs`` seeds from
-    ``seed``."""
+    those of its paper sweep (its ``[quick]`` variant with ``quick``), or ``widths`` with
+    the screening budget; ``runs`` seeds from ``seed``."""
     common: dict[str, Any] = {}
     per_case: dict[str, dict[str, Any]] = {}
     for entry, value in chosen:
@@ -145,7 +148,7 @@ def sweep_of(name: str, chosen: list[tuple[Any, Any]], world: str, cases: list[s
         sweep["widths"] = spec.axes["world.width"]
         sweep["trials"] = spec.settings.get("run.trials", 30000)
     else:
-        sweep["widths"] = w["widths"]
+        sweep["widths"] = w["widths"] if widths is None else widths
         if "trials" in w:
             sweep["trials"] = w["trials"]
     analysis = {k: v for k, v in common.items() if k in ANALYSIS_ONLY}
