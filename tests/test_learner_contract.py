@@ -90,3 +90,19 @@ trials = 100
     assert main(["plot", "--db", str(db), "--run", "1", "--out", str(tmp_path / "p")]) == 0
     assert any((tmp_path / "p").rglob("*.png"))
     capsys.readouterr()
+
+
+@pytest.mark.parametrize("name", [*NAMES, "orca"])
+def test_every_learner_declares_the_extra_its_registration_names(name):
+    """The registration (read without importing a learner) and the learner's own
+    declaration name one extra, and the package declares that extra."""
+    import tomllib
+    from pathlib import Path
+
+    from bodyexp.model.registered import EXTRAS
+
+    declared = learner(name).extra
+    assert declared == EXTRAS.get(name, ""), name
+    if declared:
+        meta = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+        assert declared in meta["project"]["optional-dependencies"], declared
