@@ -25,6 +25,7 @@ held-out stage::
     [study.worlds.straightway]
     widths = [800, 900, 1000, 1500, 2400]   # screening widths (of the last rung)
     screen = [800, 900, 1000]               # optional: the widths of the rungs before it
+                                            # (or one list per rung; [] = not screened)
     trials = 30000
     paper = "sim1"                          # the held-out sweep (its widths and budget)
 
@@ -47,7 +48,9 @@ budget (:func:`heldout`); a statement counts for a reading only where every set 
 
 With ``rungs`` the screening is successive halving over seeds and widths: every reading
 the sampler proposes is first screened on ``rungs[0]`` runs per point at the ``screen``
-widths (those that decide most statements); the best ``1/eta`` of the readings of a rung
+widths (those that decide most statements; one list per rung, where a world may be left
+out of a rung, ``[]``, the costly worlds kept for the later rungs); the best ``1/eta`` of
+the readings of a rung
 (by its score; ties: the earlier reading) go up to the next, with more runs per point
 (the seeds of a rung are the first seeds of the next, so a reading going up runs only
 its new runs), the last rung being ``runs`` at every screening width. The sampler learns
@@ -131,13 +134,26 @@ class SearchStudy:
         if seed is None and rung is not None and rung < len(self.rungs):
             return sweep_of(f"{self.name}/{tag}/{world}/rung{rung}", chosen, world, self.cases,
                             w, self.rungs[rung], self.seed, source=f"search {self.name}",
-                            widths=w.get("screen", w["widths"]))  # fmt: skip
+                            widths=self.widths(world, rung))  # fmt: skip
         if seed is None:
             return sweep_of(f"{self.name}/{tag}/{world}", chosen, world, self.cases, w,
                             self.runs, self.seed, source=f"search {self.name}")  # fmt: skip
         return sweep_of(f"{self.name}/heldout-{seed}/{tag}/{world}", chosen, world, self.cases,
                         w, self.heldout_runs, seed, paper=True, quick=self.heldout_quick,
                         source=f"search {self.name}")  # fmt: skip
+
+    def widths(self, world: str, rung: int | None = None) -> list[Any]:
+        """The screening widths of ``world`` at ``rung`` (None: the last); [] where the
+        world is not screened at that rung."""
+        w = self.worlds[world]
+        if rung is None or rung >= len(self.rungs) or "screen" not in w:
+            return list(w["widths"])
+        screen = w["screen"]
+        return list(screen[rung]) if screen and isinstance(screen[0], list) else list(screen)
+
+    def screened(self, rung: int | None = None) -> list[str]:
+        """The worlds screened at ``rung`` (None: the last)."""
+        return [w for w in self.worlds if self.widths(w, rung)]
 
     def tag(self, reading: dict[str, Any]) -> str:
         """A short, stable name of a reading's simulated values (its sweeps' names)."""
@@ -195,16 +211,29 @@ def parse_search(data: dict[str, Any], source: str = "search file") -> SearchStu
         raise SettingsError(f"study.eta = {eta!r} is not allowed: an integer in [2, 10]")
     for world, w in worlds.items():
         screen = w.get("screen")
-        if screen is not None and (not isinstance(screen, list) or not screen
-                                   or not set(screen) <= set(w.get("widths", []))):  # fmt: skip
-            raise SettingsError(
-                f"study.worlds.{world}.screen = {screen!r} is not allowed: a list of some of "
-                "its widths (the rungs before the last)"
-            )
         if screen is not None and not rungs:
             raise SettingsError(f"study.worlds.{world}.screen is given without study.rungs: "
                                 "the widths of the rungs before the last need rungs")  # fmt: skip
+        nested = isinstance(screen, list) and bool(screen) and all(
+            isinstance(x, list) for x in screen)  # fmt: skip
+        flat = isinstance(screen, list) and bool(screen) and not any(
+            isinstance(x, list) for x in screen)  # fmt: skip
+        lists = screen if nested else [screen]
+        widths = w.get("widths", [])
+        if screen is not None and not (
+            ((nested and len(screen) == len(rungs)) or flat)
+            and all(all(isinstance(v, (int, float)) and v in widths for v in x) for x in lists)
+        ):
+            raise SettingsError(
+                f"study.worlds.{world}.screen = {screen!r} is not allowed: a list of some of "
+                f"its widths (every rung before the last), or one such list per rung "
+                f"({len(rungs)}; [] = not screened at that rung)"
+            )
     cases = st.get("cases", list(PAPER_CASES))
+    for k in range(len(rungs)):
+        if not any(_widths_at(w, k) for w in worlds.values()):
+            raise SettingsError(f"{source}: rung {k + 1} screens no world: give some world "
+                                "widths there (study.worlds.*.screen)")  # fmt: skip
     entries = data.get("space", {})
     if not isinstance(entries, dict) or not entries:
         raise SettingsError(f"{source}: [space] is empty: name at least one reading")
@@ -219,13 +248,20 @@ def parse_search(data: dict[str, Any], source: str = "search file") -> SearchStu
     return study
 
 
+def _widths_at(w: dict[str, Any], rung: int) -> list[Any]:
+    """The widths of a world's table at lower rung ``rung`` (its screen, else its widths)."""
+    screen = w.get("screen", w.get("widths", []))
+    return screen[rung] if screen and isinstance(screen[0], list) else screen
+
+
 def score(store: Store, study: SearchStudy, reading: dict[str, Any],
           seed: int | None = None, rung: int | None = None) -> dict[str, float | None]:  # fmt: skip
     """The replication probabilities of ``reading`` from its stored runs (screening, at
     ``rung`` (None: the last), or the held-out set from ``seed``)."""
     sim1, sim2 = study.sims()
-    r1 = point_runs(store, study.spec(reading, sim1, seed, rung)) if sim1 else None
-    r2 = point_runs(store, study.spec(reading, sim2, seed, rung)) if sim2 else None
+    here = study.worlds if seed is not None else study.screened(rung)
+    r1 = point_runs(store, study.spec(reading, sim1, seed, rung)) if sim1 in here else None
+    r2 = point_runs(store, study.spec(reading, sim2, seed, rung)) if sim2 in here else None
     return replication(r1, r2, need=study.need, seed=0)
 
 
@@ -318,7 +354,7 @@ def search(study: SearchStudy, store_path: str | Path, run, progress=None,
                    for n, d in names.items()}  # fmt: skip
         left = budget - spent(opt.trials, opt) if budget else None
         t0 = time.perf_counter()
-        code = run([study.spec(reading, w, rung=0) for w in study.worlds], left)
+        code = run([study.spec(reading, w, rung=0) for w in study.screened(0)], left)
         trial.set_user_attr("seconds", time.perf_counter() - t0)
         if code != 0:
             opt.tell(trial, state=optuna.trial.TrialState.FAIL)
@@ -389,7 +425,7 @@ def _rung(study: SearchStudy, opt, store_path, rung: int, run, budget: float, un
             return 0, False
         left = budget - spent(opt.trials, opt) if budget else None
         t0 = time.perf_counter()
-        code = run([study.spec(reading, w, rung=rung) for w in study.worlds], left)
+        code = run([study.spec(reading, w, rung=rung) for w in study.screened(rung)], left)
         record = {"seconds": float(record["seconds"]) + time.perf_counter() - t0,
                   "complete": code == 0, "scores": None}  # fmt: skip
         if code == 0:
