@@ -348,6 +348,8 @@ RUNGS = (TINY.replace("runs = 4\nseed = 0\ntrials = 3", "runs = 8\nseed = 0\ntri
     (("eta = 2", "eta = 1"), r"study\.eta = 1 is not allowed: an integer in \[2, 10\]"),
     (("screen = [800]", "screen = [900]"), r"screen = \[900\] is not allowed: a list of some"),
     (("rungs = [4]\n", ""), r"screen is given without study\.rungs"),
+    (("screen = [800]", "screen = [[800], [800]]"), r"or one such list per rung \(1;"),
+    (("screen = [800]", "screen = [[]]"), r"rung 1 screens no world"),
 ])  # fmt: skip
 def test_a_bad_rung_is_refused_naming_it(change, message):
     import tomllib
@@ -429,3 +431,20 @@ def test_a_search_with_rungs_gives_the_same_readings_on_a_dask_cluster(tmp_path)
                                   dashboard_address=None) as cluster:  # fmt: skip
         _, _, dask = _screen(tmp_path, "dask", scheduler=cluster.scheduler_address)
     assert dask == local
+
+
+def test_a_world_may_be_left_out_of_the_first_rungs():
+    import tomllib
+
+    text = RUNGS.replace("rungs = [4]", "rungs = [4, 6]").replace(
+        "screen = [800]", "screen = [[800], [800, 3000]]")  # fmt: skip
+    study = parse_search(tomllib.loads(text))
+    assert [study.widths("straightway", k) for k in (0, 1, None)] == [[800], [800, 3000],
+                                                                       [800, 3000]]  # fmt: skip
+    assert study.spec(study.default, "straightway", rung=0).axes["world.width"] == [800.0]
+    assert study.spec(study.default, "straightway", rung=1).runs == 6
+    assert study.spec(study.default, "straightway").runs == 8
+    shipped = parse_search(study_variant(read_toml(config_path("search-halving")), False, "f"))
+    assert shipped.screened(0) == ["straightway"]  # the crossroad's costly runs come later
+    assert shipped.screened(1) == shipped.screened() == ["straightway", "crossroad"]
+    assert shipped.levels == 3 and shipped.rungs == [4, 8] and shipped.runs == 16
