@@ -445,15 +445,10 @@ trials = 400
 
 
 @pytest.fixture(scope="module")
-def converged(tmp_path_factory):
+def converged(sweep_db):
     """A database of two runs that converge (a streak of 10)."""
-    d = tmp_path_factory.mktemp("converged")
-    f = d / "c.toml"
-    f.write_text(CONVERGED)
-    db = d / "c.db"
-    assert main(["sweep", str(f), "--db", str(db), "--workers", "1", "--no-progress"]) == 0
+    db = sweep_db(CONVERGED)
     with sqlite3.connect(db) as con:
-        con.execute("PRAGMA journal_mode=DELETE")
         assert con.execute("SELECT count(*) FROM runs WHERE converged = 1").fetchone()[0] == 2
     return db
 
