@@ -202,3 +202,16 @@ def test_an_animation_draws_a_request_to_every_robot_that_heard_it():
                            for u in range(t + 1))  # fmt: skip
         several += [t for k, to in heard.items() if len(to) >= 2]
     assert several, "no request heard by two robots in this trial"
+
+
+def test_the_words_of_a_request_stand_above_the_discs_on_a_ground_of_their_own():
+    env = _circle("A", 1000)
+    env.step({a: N_MOVES + SLOWER if a == "robot_0" else 0 for a in env.agents})
+    env.render()
+    scene = env._scene
+    words = scene.request_texts[0]
+    assert "please" in words.get_text()
+    assert all(words.get_zorder() > a.get_zorder() for a in [*scene.bodies, *scene.trails,
+                                                             *scene.sense])  # fmt: skip
+    ground = words.get_bbox_patch()
+    assert ground is not None and ground.get_facecolor()[3] >= 0.5

@@ -36,6 +36,8 @@ ROBOT_COLORS = ("tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", 
                 "tab:pink", "tab:olive", "tab:cyan", "tab:gray")  # fmt: skip
 #: Width, in inches, of the space right of the map for the legend and the text.
 SIDE = 2.6
+#: Where a request's words are drawn: above every other artist of the map.
+LABEL_ZORDER = 6
 
 
 def robot_color(i: int) -> str:
@@ -159,8 +161,12 @@ class Scene:
                 )
                 for _ in range(max(per_sender, 1))
             ])  # fmt: skip
-            self.request_texts.append(ax.text(0, 0, "", fontsize=7, ha="center",
-                                              color=robot_color(i)))  # fmt: skip
+            # above the discs and trails, on a pale ground: a disc under the words does
+            # not cross them
+            self.request_texts.append(ax.text(
+                0, 0, "", fontsize=7, ha="center", color=robot_color(i), zorder=LABEL_ZORDER,
+                bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "edgecolor": "none",
+                      "alpha": 0.8}))  # fmt: skip
         # beside the map: the legend at the top of the figure, the running text at its
         # bottom (placed on the figure: an equal-aspect map may be much lower than it)
         text = {"va": "bottom", "ha": "left", "fontsize": 7, "family": "monospace"}
