@@ -287,3 +287,18 @@ def test_names_with_dollar_signs_are_drawn_as_text_not_parsed_as_mathtext(tmp_pa
     env = parallel_env(Settings().replace(**{"world.name": str(f)}), render_mode="rgb_array")
     env.reset(seed=0)
     assert env.render().ndim == 3
+
+
+@pytest.mark.parametrize("world", ["straightway", "crossroad"])
+def test_the_report_s_animation_is_legible_at_the_page_s_scale(world):
+    """Its legend's words at least 9 px high, and the frame no wider than the page shows
+    it (so that it is not shrunk)."""
+    from bodyexp import Settings
+    from bodyexp.views.draw import figure_size
+    from bodyexp.views.page import STYLE
+    from bodyexp.views.report import ANIMATION_DPI
+
+    page = int(STYLE.split("max-width:", 1)[1].split("px", 1)[0])
+    width, _ = figure_size(Settings().replace(**{"world.name": world}).build_world())
+    assert width * ANIMATION_DPI <= page
+    assert 7 * ANIMATION_DPI / 72 >= 9

@@ -131,6 +131,11 @@ def _claims_md(claims: list[Claim]) -> list[str]:
     return lines
 
 
+#: Dots per inch of the report's animation: its legend's 7-point words are 10 pixels high,
+#: readable where the page shows the frame at its own size (within the page's 1100 px).
+ANIMATION_DPI = 100
+
+
 def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) -> Path | None:
     """A GIF of case A's converged solution at the narrowest width where A converged."""
     from ..model.runs.replay import ReplayMismatch, record_of, replay, replayable
@@ -152,7 +157,8 @@ def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) ->
             except ReplayMismatch as e:
                 raise StoreError(f"{store.path}: table runs, row {r['id']}, column seed: "
                                  f"{e}") from None  # fmt: skip
-            return animate(rep, out / safe_name(f"{spec.name}_A_{p.width:g}.gif"), fps=12, dpi=70)
+            return animate(rep, out / safe_name(f"{spec.name}_A_{p.width:g}.gif"), fps=12,
+                           dpi=ANIMATION_DPI)  # fmt: skip
     return None
 
 
