@@ -355,8 +355,8 @@ def search(study: SearchStudy, store_path: str | Path, run, progress=None,
         left = budget - spent(opt.trials, opt) if budget else None
         t0 = time.perf_counter()
         code = run([study.spec(reading, w, rung=0) for w in study.screened(0)], left)
-        trial.set_user_attr("seconds", time.perf_counter() - t0)
         if code != 0:
+            trial.set_user_attr("seconds", time.perf_counter() - t0)
             opt.tell(trial, state=optuna.trial.TrialState.FAIL)
             if code == timed_out:
                 stopped = True
@@ -364,6 +364,8 @@ def search(study: SearchStudy, store_path: str | Path, run, progress=None,
             return code, []
         with Store(store_path, readonly=True) as st:
             probs = score(st, study, reading, rung=0)
+        # the budget counts a reading's runs and its scoring
+        trial.set_user_attr("seconds", time.perf_counter() - t0)
         trial.set_user_attr("scores", probs)
         opt.tell(trial, probs["score"])
         if progress is not None:
@@ -426,11 +428,12 @@ def _rung(study: SearchStudy, opt, store_path, rung: int, run, budget: float, un
         left = budget - spent(opt.trials, opt) if budget else None
         t0 = time.perf_counter()
         code = run([study.spec(reading, w, rung=rung) for w in study.screened(rung)], left)
-        record = {"seconds": float(record["seconds"]) + time.perf_counter() - t0,
-                  "complete": code == 0, "scores": None}  # fmt: skip
+        scores = None
         if code == 0:
             with Store(store_path, readonly=True) as st:
-                record["scores"] = score(st, study, reading, rung=rung)
+                scores = score(st, study, reading, rung=rung)
+        record = {"seconds": float(record["seconds"]) + time.perf_counter() - t0,
+                  "complete": code == 0, "scores": scores}  # fmt: skip
         opt.set_user_attr(key, record)
         if code == timed_out:
             return 0, True
