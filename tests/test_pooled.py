@@ -90,6 +90,24 @@ settings = {{ "adjustment.rule" = "both" }}
 """
 
 
+def test_a_reading_may_change_each_case_apart():
+    import tomllib
+
+    from bodyexp.studies.verdict import parse_verdict
+
+    extra = ('[[readings]]\nlabel = "a and b"\ncases = ["A"]\n'
+             'settings = { "learning.selection" = "move-or-speak" }\n'
+             'by_case = { B = { "case.request_lifetime" = 2 } }\n')  # fmt: skip
+    study = parse_verdict(tomllib.loads(VERDICT.format(extra=extra)))
+    short, _, ab = (study.spec(r, "sim1") for r in study.readings)
+    got = {}
+    for s, _ in ab.tasks():
+        got.setdefault(s.case.name, set()).add((s.learning.selection, s.case.request_lifetime))
+    assert got == {"A": {("move-or-speak", 0)}, "B": {("flat", 2)}, "C": {("flat", 0)}}
+    c = {(s.hash, seed) for s, seed in short.tasks() if s.case.name == "C"}
+    assert c == {(s.hash, seed) for s, seed in ab.tasks() if s.case.name == "C"}
+
+
 def test_a_reading_limited_to_a_case_shares_the_other_cases_runs():
     import tomllib
 
@@ -143,6 +161,11 @@ def test_a_bad_verdict_file_is_refused_naming_the_setting(tmp_path):
             "adjustment.rule",
         ),
         ({"readings": [{"label": "x"}, {"label": "x"}]}, "readings[1].label"),
+        ({"readings": [{"label": "x", "by_case": {"Z": {}}}]}, "readings[0].by_case"),
+        (
+            {"readings": [{"label": "x", "by_case": {"B": {"case.request_lifetime": -1}}}]},
+            "readings[0].by_case.B",
+        ),
     ]:
         bad = {**good, **change}
         with pytest.raises(SettingsError, match=named.replace("[", r"\[").replace(".", r"\.")):

@@ -31,6 +31,12 @@ and search studies score. A file::
     cases = ["A"]              # optional: the settings apply to these cases only
     settings = { "adjustment.rule" = "both" }
 
+    [[readings]]
+    label = "a reading of A and B"
+    cases = ["A"]
+    settings = { "learning.selection" = "move-or-speak" }
+    by_case = { B = { "case.request_lifetime" = 2 } }   # optional: more, case by case
+
 It writes ``<name>.csv`` (a row per reading, statement set and statement: probability,
 interval, seed sets' range, verdict), ``<name>.json`` (the same, and the share of
 requests obeyed) and ``<name>.md``.
@@ -64,7 +70,7 @@ STUDY_KEYS = (
     "experiments",
     "resamples",
 )
-READING_KEYS = ("label", "cases", "settings")
+READING_KEYS = ("label", "cases", "settings", "by_case")
 SIMULATIONS = ("sim1", "sim2")
 SETS = {"worded": WORDED, "strict": STRICT}
 MAX_READINGS = 50
@@ -75,6 +81,8 @@ class Reading:
     label: str
     settings: dict[str, Any] = field(default_factory=dict)
     cases: tuple[str, ...] | None = None
+    #: Settings of some cases only, beside ``settings`` (a case's on top of them).
+    by_case: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -102,6 +110,8 @@ class VerdictStudy:
             for c in reading.cases:
                 overrides[f"case.name={c}"] = {**overrides.get(f"case.name={c}", {}),
                                                **reading.settings}  # fmt: skip
+        for c, more in reading.by_case.items():
+            overrides[f"case.name={c}"] = {**overrides.get(f"case.name={c}", {}), **more}
         slug = re.sub(r"[^a-z0-9]+", "-", reading.label.lower()).strip("-") or "reading"
         spec = SweepSpec(f"{self.name}/{slug}/{sim}", paper.axes, self.runs, self.seed,
                          settings, overrides)  # fmt: skip
@@ -171,7 +181,15 @@ def parse_verdict(data: dict[str, Any], source: str = "verdict file") -> Verdict
                                   or any(c not in LEARNING_CASES for c in cases)):  # fmt: skip
             raise SettingsError(f"{source}: {where}cases = {cases!r} is not allowed: a list of "
                                 f"{', '.join(LEARNING_CASES)}")  # fmt: skip
-        readings.append(Reading(label, dict(settings), None if cases is None else tuple(cases)))
+        by_case = r.get("by_case", {})
+        if not isinstance(by_case, dict) or any(c not in LEARNING_CASES for c in by_case):
+            raise SettingsError(f"{source}: {where}by_case = {by_case!r} is not allowed: a table "
+                                f"of cases ({', '.join(LEARNING_CASES)}), each a table of "
+                                "settings")  # fmt: skip
+        more = {c: dict(_settings_table(v, f"{where}by_case.{c}", source))
+                for c, v in by_case.items()}  # fmt: skip
+        readings.append(Reading(label, dict(settings), None if cases is None else tuple(cases),
+                                more))  # fmt: skip
     common = _settings_table(data.get("settings", {}), "[settings]", source)
     study = VerdictStudy(name, tuple(sims), seed, runs, sets, need, quick, tuple(readings),
                          dict(common), experiments, resamples)  # fmt: skip
