@@ -203,11 +203,12 @@ def test_every_pooled_number_the_docs_quote_is_a_stored_one():
             for r in json.loads((root / "docs" / name / f"{name}.json").read_text())]  # fmt: skip
     stored = {(f"{r['probability']:.2f}", f"{r['lo']:.2f}", f"{r['hi']:.2f}") for r in rows}
     obeyed = {f"{round(100 * r['obeyed'])}%" for r in rows if r["obeyed"] is not None}
-    pages = {"README.md": None, "docs/readings.md": "### The verdict, pooled",
-             "docs/reproduction.md": "pooled over 64", "docs/reproduction_discussion.md":
-             "pooled over 64"}  # fmt: skip
+    pages = [("README.md", None), ("docs/readings.md", "### The verdict, pooled"),
+             ("docs/readings.md", "(seeds 16-79, `bodyexp study verdict`, whose readings"),
+             ("docs/reproduction.md", "pooled over 64"),
+             ("docs/reproduction_discussion.md", "pooled over 64")]  # fmt: skip
     found = 0
-    for page, marker in pages.items():
+    for page, marker in pages:
         text = (root / page).read_text()
         if marker is not None:  # only the paragraph that quotes the study
             text = text.split(marker, 1)[1].split("\n\n", 1)[0]
