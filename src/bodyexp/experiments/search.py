@@ -146,10 +146,9 @@ class SearchStudy:
         """The screening widths of ``world`` at ``rung`` (None: the last); [] where the
         world is not screened at that rung."""
         w = self.worlds[world]
-        if rung is None or rung >= len(self.rungs) or "screen" not in w:
+        if rung is None or rung >= len(self.rungs):
             return list(w["widths"])
-        screen = w["screen"]
-        return list(screen[rung]) if screen and isinstance(screen[0], list) else list(screen)
+        return list(_widths_at(w, rung))
 
     def screened(self, rung: int | None = None) -> list[str]:
         """The worlds screened at ``rung`` (None: the last)."""

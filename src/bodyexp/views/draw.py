@@ -197,8 +197,9 @@ class Scene:
 
     def update(self, robots: list[RobotView], requests: list[RequestView] = (),
                text: str = "") -> None:  # fmt: skip
-        """Move the artists to ``robots``; draw each standing request (at most one per
-        sender) as an arrow from sender to receiver with what it asks and its answer."""
+        """Move the artists to ``robots``; draw each standing request as an arrow from
+        sender to each receiver (one, or every hearer where the scheme's requests are heard
+        in range) with what it asks and the answers."""
         for i, r in enumerate(robots):
             self.bodies[i].center = (r.x, r.y)
             self.bodies[i].set_alpha(0.8 if r.active else 0.35)

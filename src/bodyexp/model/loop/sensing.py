@@ -342,7 +342,7 @@ def _hears_request(j, i, rf, ri, p):
     if by == HEAR_ADDRESSEE:
         if ri[j, TARGET] != i:
             return False
-    elif by == HEAR_WITHIN and not _within(j, i, rf, p):
+    elif by == HEAR_WITHIN and not _in_range(j, i, rf, p):
         return False
     return int(p[ANSWER]) != ANSWER_ONCE or ri[i, ANSWERED + j] != ri[j, SPOKEN]
 
@@ -352,8 +352,12 @@ def _within(j, i, rf, p):
     """Whether robot i is within hearing of robot j: always, but where the scheme's
     messages are heard within ``case.hearing_range`` (the distance of the two centres at
     most that)."""
-    if int(p[HEARD_BY]) != HEAR_WITHIN:
-        return True
+    return int(p[HEARD_BY]) != HEAR_WITHIN or _in_range(j, i, rf, p)
+
+
+@jit_inline
+def _in_range(j, i, rf, p):
+    """Whether the centres of robots i and j are at most ``case.hearing_range`` apart."""
     return distance(rf[j, X], rf[j, Y], rf[i, X], rf[i, Y]) <= p[HEAR_RANGE]
 
 
