@@ -77,10 +77,10 @@ def _layer(m: str, layers: list) -> int | None:
 
 
 #: The modules of the model's base, which import nothing of the model above them: the
-#: words, errors, files, compiled-code decorator, package data, the schemes' declarations
-#: and the learners' names.
-BASE = tuple(f"bodyexp.model.{m}" for m in ("errors", "files", "jit", "registered", "schemes",
-                                            "shipped", "tomlfile", "words"))  # fmt: skip
+#: words, errors, files, compiled-code decorator, package data, a setting's declaration,
+#: the schemes' declarations and the learners' (their settings sections among them).
+BASE = tuple(f"bodyexp.model.{m}" for m in ("declare", "errors", "files", "jit", "registered",
+                                            "schemes", "shipped", "tomlfile", "words"))  # fmt: skip
 
 
 @pytest.mark.parametrize("layers", [

@@ -4,6 +4,7 @@ of two robots whose paths never meet, a fixed seed gives the same numbers twice 
 CPU, and its runs are sweep runs (stored, exported with their learner, figured)."""
 
 import csv
+import re
 
 import numpy as np
 import pytest
@@ -93,16 +94,69 @@ trials = 100
 
 
 @pytest.mark.parametrize("name", [*NAMES, "orca"])
-def test_every_learner_declares_the_extra_its_registration_names(name):
-    """The registration (read without importing a learner) and the learner's own
-    declaration name one extra, and the package declares that extra."""
+def test_every_learner_is_what_its_declaration_says(name):
+    """The implementation a learner's declaration names is that declaration's (read
+    without importing a learner), and the package declares its extra."""
     import tomllib
     from pathlib import Path
 
-    from bodyexp.model.registered import EXTRAS
+    from bodyexp.model.registered import DECLARED
 
-    declared = learner(name).extra
-    assert declared == EXTRAS.get(name, ""), name
-    if declared:
+    declared = DECLARED[name]
+    assert learner(name).declared is declared
+    assert learner(name).tables == declared.tables and learner(name).extra == declared.extra
+    if declared.extra:
         meta = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
-        assert declared in meta["project"]["optional-dependencies"], declared
+        assert declared.extra in meta["project"]["optional-dependencies"], declared.extra
+
+
+def test_the_settings_are_the_models_sections_and_each_learners_own():
+    """A learner's section is its declaration's: the settings gather every declared
+    section, and ``config.py`` names none of them (a new learner's section is its
+    declaration only)."""
+    import dataclasses
+    from pathlib import Path
+
+    from bodyexp.model import config
+    from bodyexp.model.registered import DECLARED
+
+    own = {d.section: d.settings for d in DECLARED.values() if d.section}
+    assert own == {"orca": own["orca"], "deep": own["deep"], "ppo": own["ppo"]}
+    sections = {f.name: f.default_factory for f in dataclasses.fields(config.Settings)}
+    core = ["world", "robot", "sensing", "learning", "adjustment", "case", "run"]
+    assert list(sections) == [*core, *own]
+    assert all(sections[k] is cls for k, cls in own.items())
+    text = (Path(config.__file__)).read_text()
+    for section, cls in own.items():
+        assert cls.__name__ not in text and f'"{section}"' not in text, section
+        assert section in config.ADDED_LATER
+
+
+@pytest.mark.parametrize("name", [n for n in [*NAMES, "orca"] if n != "q-table"])
+def test_a_learners_own_setting_is_checked_and_keys_a_run_once_changed(name):
+    """Each setting of a learner's own section: refused out of its range or choices
+    (naming them), out of the hash at its default, in it once changed."""
+    import dataclasses
+
+    from bodyexp.model.registered import DECLARED
+
+    d = DECLARED[name]
+    base = Settings()
+    for f in dataclasses.fields(d.settings):
+        key, m = f"{d.section}.{f.name}", f.metadata
+        if not m or (m["choices"] is None and m["lo"] is None):
+            continue
+        if m["choices"] is not None:
+            bad, other = "no-such-value", next(c for c in m["choices"] if c != f.default)
+        else:
+            bad = m["hi"] * 2 + 1
+            if isinstance(f.default, int):
+                other = f.default + 1 if f.default < m["hi"] else f.default - 1
+            else:
+                other = f.default / 2 if f.default else m["hi"] / 2
+        with pytest.raises(SettingsError, match=re.escape(key)):
+            base.replace(**{key: bad})
+        changed = base.replace(**{key: other})
+        assert d.section not in base.hashed()
+        assert changed.hashed()[d.section][f.name] == other
+        assert changed.hash != base.hash

@@ -6,6 +6,7 @@ import bodyexp
 from bodyexp import Settings
 from bodyexp.model.config import SettingsError
 from bodyexp.model.learners import NAMES, Learner, learner, learner_of, registry
+from bodyexp.model.registered import Declared
 
 
 def test_the_registered_learners_and_the_baseline():
@@ -32,7 +33,8 @@ def test_run_plays_a_setting_with_its_learner(monkeypatch):
         calls.append((model.settings.case.name, seed, trajectory_of, len(rng)))
         return "the learner's result"
 
-    fake = Learner("q-table", "a learner of the test", run=play, tables=False)
+    declared = Declared("q-table", "tabular", "a learner of the test", tables=False)
+    fake = Learner("q-table", run=play, declared=declared)
     monkeypatch.setattr(registry, "learner", lambda name: fake)
     s = Settings().replace(**{"case.name": "B", "run.trials": 50})
     assert bodyexp.run(s, 7, trajectory_of=3) == "the learner's result"

@@ -18,9 +18,21 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from .declare import (
+    MAX_INT,
+    MAX_LENGTH,
+    MAX_REWARD,
+    MAX_STEPS,
+    Section,
+    _check,
+    _declared,
+    _within,
+    setting,
+)
 from .errors import SettingsError
-from .registered import BASELINES
+from .registered import BASELINES, KEYED
 from .registered import NAMES as LEARNER_NAMES
+from .registered import SECTIONS as LEARNER_SECTIONS
 from .schemes import NAMES as SCHEME_NAMES
 from .tomlfile import read_toml
 
@@ -43,88 +55,23 @@ DECISIONS = ("on-change", "every-cycle")
 REQUEST_ANSWERS = ("each-decision", "once")
 SPEAKER_BODIES = ("keep-motion", "last-move")
 STEPS_MEASURES = ("streak-mean", "all-steps", "first-goal")
-OBSERVATIONS = ("table-2", "rich")
-#: Critics of the policy-gradient learner: each robot's value of its own observation
-#: (IPPO), or of every robot's (MAPPO).
-CRITICS = ("local", "central")
-#: Where a network learner trains.
-DEVICES = ("cpu", "cuda")
 
 #: Settings (a dotted key, or a whole section) added after results databases of schema 3
 #: were written: left out of the settings hash while they hold their defaults, so that a
 #: run stored before they existed keeps its identity (and is not computed again).
-ADDED_LATER = ("robot.speed_change", "case.request_answer", "case.speaker_body", "orca",
-               "robot.decide", "learning.learner", "deep", "learning.selection", "ppo",
+#: Every learner's own section (``orca``, ``deep``, ``ppo``) is one of them.
+ADDED_LATER = ("robot.speed_change", "case.request_answer", "case.speaker_body",
+               "robot.decide", "learning.learner", "learning.selection",
                "run.evaluation_trials", "run.evaluation_temperature",
-               "case.hearing_range")  # fmt: skip
+               "case.hearing_range", *LEARNER_SECTIONS)  # fmt: skip
 #: Settings added after runs of one learner were stored, that change what that learner
 #: computes at their defaults: part of the hash of that learner's runs even at their
 #: defaults (so that its earlier runs are not taken for new ones), left out of the others'
-#: as ``ADDED_LATER`` says.
-CHANGES_LEARNER = {"deep.temperature": "dqn"}
+#: as ``ADDED_LATER`` says (declared by the learner: ``Declared.keyed``).
+CHANGES_LEARNER = KEYED
 #: Settings that choose how a stored run is summarised, not what is computed: never
 #: part of the settings hash.
 ANALYSIS_ONLY = ("run.steps_measure",)
-
-
-#: Largest length of a map, mm (10 km), and largest speed or body size: beyond them
-#: squared distances could overflow.
-MAX_LENGTH = 1e7
-#: Largest magnitude of a reward-like setting (keeps every Q value finite).
-MAX_REWARD = 1e6
-#: Largest step limit of a trial, and largest integer setting otherwise.
-MAX_STEPS = 10_000_000
-MAX_INT = 10**9
-
-
-def _check(cond: bool, key: str, allowed: str, value: Any) -> None:
-    if not cond:
-        raise SettingsError(f"{key} = {value!r} is not allowed: {allowed}")
-
-
-def _num(v: float) -> str:
-    return str(int(v)) if float(v).is_integer() and abs(v) < 1e15 else f"{v:g}"
-
-
-def _within(key: str, value: Any, lo: float, hi: float, *, lo_open: bool = False,
-            hi_open: bool = False, unit: str = "") -> None:  # fmt: skip
-    """value in the interval (lo, hi], [lo, hi), ... as the flags say."""
-    ok = (lo < value if lo_open else lo <= value) and (value < hi if hi_open else value <= hi)
-    interval = f"{'(' if lo_open else '['}{_num(lo)}, {_num(hi)}{')' if hi_open else ']'}"
-    _check(ok, key, f"a number in {interval}{' ' + unit if unit else ''}", value)
-
-
-def setting(default: Any, *, lo: float | None = None, hi: float | None = None,
-            lo_open: bool = False, unit: str = "", note: str = "",
-            choices: tuple[str, ...] | None = None, kernel: bool = False) -> Any:  # fmt: skip
-    """A setting's declaration: its default, the values it may take (a number or an
-    integer in [lo, hi], ``lo_open`` for (lo, hi]; or one of ``choices``), its unit, a
-    note on a special value, and whether the compiled code reads it (``kernel``: it then
-    has a slot of the parameter vector, ``bodyexp.model.loop.layout.SLOT``). Its meaning
-    and source are the docstring under it. Checks that involve other settings are the
-    section's ``validate``."""
-    return field(default=default, metadata={"lo": lo, "hi": hi, "lo_open": lo_open,
-                                            "unit": unit, "note": note, "choices": choices,
-                                            "kernel": kernel})  # fmt: skip
-
-
-def _declared(section: str, obj: Any) -> None:
-    """Check each setting of a section against its declaration (:func:`setting`)."""
-    for f in fields(obj):
-        m = f.metadata
-        if not m:
-            continue
-        key, value = f"{section}.{f.name}", getattr(obj, f.name)
-        if m["choices"] is not None:
-            _check(value in m["choices"], key, f"one of {', '.join(m['choices'])}", value)
-        elif m["lo"] is not None:
-            if f.type in (int, "int"):
-                ok = m["lo"] <= value <= m["hi"]
-                unit = f" {m['unit']}" if m["unit"] else ""
-                note = f" ({m['note']})" if m["note"] else ""
-                _check(ok, key, f"an integer in [{m['lo']}, {m['hi']}]{unit}{note}", value)
-            else:
-                _within(key, value, m["lo"], m["hi"], lo_open=m["lo_open"], unit=m["unit"])
 
 
 def kernel_settings(cls: type | None = None) -> tuple[tuple[str, Callable[[Any], float]], ...]:
@@ -145,14 +92,6 @@ def kernel_settings(cls: type | None = None) -> tuple[tuple[str, Callable[[Any],
 
             out.append((f"{sec.name}.{f.name}", value))
     return tuple(out)
-
-
-class Section:
-    """A section of the settings: its fields are :func:`setting` declarations, checked
-    by :func:`_declared`; ``validate`` adds the checks that involve several of them."""
-
-    def validate(self) -> None:
-        """Checks that involve several settings of the section (none by default)."""
 
 
 @dataclass(frozen=True)
@@ -353,98 +292,6 @@ class CaseSettings(Section):
 
 
 @dataclass(frozen=True)
-class OrcaSettings(Section):
-    """The ORCA baseline (case 'ORCA'; D throughout: the paper has no baseline)."""
-
-    neighbor_distance: float = setting(1500.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm")
-    """Other robots within this distance are taken into account, mm (D)."""
-    max_neighbors: int = setting(10, lo=1, hi=1000)
-    """At most this many other robots are taken into account (D)."""
-    time_horizon: float = setting(10.0, lo=0, hi=3600, lo_open=True, unit="s")
-    """Velocities are kept free of collisions with other robots for this long, s (D)."""
-    time_horizon_obstacles: float = setting(5.0, lo=0, hi=3600, lo_open=True, unit="s")
-    """Velocities are kept free of collisions with walls for this long, s (D)."""
-    margin: float = setting(5.0, lo=0, hi=MAX_LENGTH, unit="mm")
-    """Added to the radius in ORCA's planning (not in bodyexp's collision test), mm (D)."""
-    perturbation: float = setting(0.5, lo=0, hi=MAX_LENGTH, unit="mm/s")
-    """Largest random change of a preferred velocity per step (from the run's seed),
-    mm/s; breaks perfect symmetry (D)."""
-
-
-@dataclass(frozen=True)
-class DeepSettings(Section):
-    """The deep learner (``learning.learner = "dqn"``; D throughout: not in the paper)."""
-
-    worlds: int = setting(32, lo=1, hi=100_000)
-    """Worlds trained on at once (a batched world); trials are counted as they end. (D)"""
-    hidden: int = setting(64, lo=1, hi=4096)
-    """Units of each of the Q-network's two hidden layers. (D)"""
-    lr: float = setting(1e-3, lo=0, hi=1, lo_open=True)
-    """Adam's learning rate. (D)"""
-    batch: int = setting(128, lo=1, hi=1_000_000)
-    """Transitions per gradient step (drawn from the replay buffer). (D)"""
-    replay: int = setting(50_000, lo=1, hi=100_000_000)
-    """Transitions the replay buffer keeps (the oldest are dropped). (D)"""
-    train_every: int = setting(4, lo=1, hi=1_000_000)
-    """Steps of the batched world between gradient steps. (D)"""
-    target_every: int = setting(250, lo=1, hi=100_000_000)
-    """Gradient steps between copies of the network into the target network. (D)"""
-    warmup: int = setting(1000, lo=0, hi=100_000_000)
-    """Transitions stored before the first gradient step. (D)"""
-    device: str = setting("cpu", choices=DEVICES)
-    """Where the network trains: 'cpu', or 'cuda' where a CUDA device is present. (D)"""
-    observation: str = setting("table-2", choices=OBSERVATIONS)
-    """The network's input: 'table-2', Table 2's state one-hot per component (D: the
-    paper's state); 'rich', that and, in the robot's frame, the vector to its goal, its
-    speed, the nearest deep.neighbours robots (vector and relative velocity) and the
-    nearest points of the deep.walls nearest walls (bodyexp.model.loop.features). (D)"""
-    neighbours: int = setting(2, lo=0, hi=64)
-    """Other robots in a rich observation, nearest first. (D)"""
-    walls: int = setting(2, lo=0, hi=64)
-    """Walls in a rich observation, nearest first. (D)"""
-    double: bool = False
-    """Double DQN: the target's next action chosen by the network, valued by the target
-    network (Eq. 2's max otherwise). (D)"""
-    temperature: float = setting(0.02, lo=0, hi=MAX_REWARD, lo_open=True)
-    """Boltzmann temperature of the network's selection and action adjustment while it
-    learns, > 0. (D: the paper's T = 0.2 is a table's, whose values grow from 0 and
-    part early; the network's values are near their true level from the first updates,
-    where most actions differ by a tenth or two, so that at T = 0.2 it explores almost
-    at random: docs/deep.md.)"""
-
-
-@dataclass(frozen=True)
-class PolicySettings(Section):
-    """The policy-gradient learner (``learning.learner = "ppo"``; D throughout: not in
-    the paper): TorchRL's PPO losses on the batched world's decision epochs."""
-
-    worlds: int = setting(64, lo=1, hi=100_000)
-    """Worlds trained on at once; trials are counted as they end. (D)"""
-    horizon: int = setting(16, lo=1, hi=100_000)
-    """Decision epochs of every world collected between updates. (D)"""
-    passes: int = setting(4, lo=1, hi=1000)
-    """Passes of PPO over each collected batch. (D)"""
-    minibatch: int = setting(1024, lo=1, hi=10_000_000)
-    """Robot decisions per gradient step. (D)"""
-    lr: float = setting(3e-4, lo=0, hi=1, lo_open=True)
-    """Adam's learning rate. (D)"""
-    hidden: int = setting(64, lo=1, hi=4096)
-    """Units of each of the two hidden layers of the policy and of the critic. (D)"""
-    clip: float = setting(0.2, lo=0, hi=1, lo_open=True)
-    """PPO's clipping of the probability ratio. (D)"""
-    entropy: float = setting(0.01, lo=0, hi=MAX_REWARD)
-    """Weight of the policy's entropy in the loss. (D)"""
-    lmbda: float = setting(0.95, lo=0, hi=1)
-    """GAE's lambda; its discount per epoch is gamma to the power of the epoch's cycles
-    (learning.gamma, P). (D)"""
-    critic: str = setting("local", choices=CRITICS)
-    """'local': each robot's value of its own observation (IPPO); 'central': of every
-    robot's observation, its own first (MAPPO). (D)"""
-    device: str = setting("cpu", choices=DEVICES)
-    """Where the networks train: 'cpu', or 'cuda' where a CUDA device is present. (D)"""
-
-
-@dataclass(frozen=True)
 class RunSettings(Section):
     """One learning run: trial budget and convergence."""
 
@@ -486,9 +333,14 @@ class Settings:
     adjustment: AdjustmentSettings = field(default_factory=AdjustmentSettings)
     case: CaseSettings = field(default_factory=CaseSettings)
     run: RunSettings = field(default_factory=RunSettings)
-    orca: OrcaSettings = field(default_factory=OrcaSettings)
-    deep: DeepSettings = field(default_factory=DeepSettings)
-    ppo: PolicySettings = field(default_factory=PolicySettings)
+    # then each learner's own section, as the learner declares it (orca.*, deep.*, ppo.*:
+    # bodyexp.model.registered)
+    for _name, _cls in LEARNER_SECTIONS.items():
+        if _name in __annotations__:
+            raise ImportError(f"a learner declares the model's own section {_name!r}")
+        __annotations__[_name] = _cls.__name__
+        vars()[_name] = field(default_factory=_cls)
+    del _name, _cls
 
     def validate(self, world: bool = True) -> Settings:
         """Check every section and (``world``) the geometry of the scenario; return self,

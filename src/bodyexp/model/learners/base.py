@@ -14,25 +14,42 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from ..registered import DECLARED, Declared
+
 
 @dataclass(frozen=True)
 class Learner:
-    """A learner, or a baseline that plays without learning."""
+    """A learner, or a baseline that plays without learning: what it does; what it is
+    (its title, extra and capabilities) is its declaration, ``declared``
+    (:mod:`bodyexp.model.registered`)."""
 
-    #: Its name: a value of ``learning.learner`` (or, for a baseline, its case's name).
+    #: Its name, as declared.
     name: str
-    #: One line: what it is.
-    title: str
     #: ``run(model, seed, rng, trajectory_of, progress) -> RunResult``.
     run: Callable[..., Any]
-    #: Whether it keeps Q-tables of Table 2's states (their memory is checked first).
-    tables: bool = True
-    #: The extra that its dependencies come with, if any ("" none).
-    extra: str = ""
-    #: Whether one of its trials can be played again, recorded step by step (replay,
-    #: animations, trajectory plots).
-    replays: bool = True
     #: ``evaluate(model, result, rng) -> Evaluation``: the learned policy played for
     #: ``run.evaluation_trials`` trials without learning (None: it has no learned policy
     #: to play apart from its run, as ORCA).
     evaluate: Callable[..., Any] | None = None
+    #: Its declaration (by default the one registered under its name).
+    declared: Declared | None = None
+
+    def __post_init__(self) -> None:
+        if self.declared is None:
+            object.__setattr__(self, "declared", DECLARED[self.name])
+
+    @property
+    def title(self) -> str:
+        return self.declared.title
+
+    @property
+    def tables(self) -> bool:
+        return self.declared.tables
+
+    @property
+    def extra(self) -> str:
+        return self.declared.extra
+
+    @property
+    def replays(self) -> bool:
+        return self.declared.replays

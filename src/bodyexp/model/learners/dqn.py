@@ -401,10 +401,6 @@ def _evaluate_network(s, net, rng) -> Evaluation:
 
 LEARNER = Learner(
     name="dqn",
-    title="SMDP Q-learning with one Q-network shared by the robots, on a batched world",
     run=run_dqn,
-    tables=False,
-    extra="deep",
-    replays=False,  # its trials run in parallel worlds, one network learning from all
     evaluate=evaluate_dqn,
 )

@@ -179,8 +179,5 @@ def run_orca_model(model, seed: int, rng, trajectory_of: int | None, progress):
 
 LEARNER = Learner(
     name="orca",
-    title="ORCA (optimal reciprocal collision avoidance), no learning: one trial per seed",
     run=run_orca_model,
-    tables=False,
-    extra="orca",
 )

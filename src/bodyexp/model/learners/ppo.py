@@ -286,11 +286,6 @@ def evaluate_ppo(model, result: RunResult, rng: np.ndarray) -> Evaluation:
 
 LEARNER = Learner(
     name="ppo",
-    title="PPO (TorchRL's ClipPPOLoss and GAE) with one policy shared by the robots, on the "
-    "batched world's decision epochs",
     run=run_ppo,
-    tables=False,
-    extra="deep",
-    replays=False,  # its trials run in parallel worlds
     evaluate=evaluate_ppo,
 )

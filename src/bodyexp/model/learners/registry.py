@@ -1,11 +1,12 @@
 """The learners there are: each a module of this package with a ``LEARNER``.
 
-A new learner is a module beside these and one line of
-:data:`bodyexp.model.registered.LEARNERS` (its name, its module; :data:`REGISTERED`
-here); its name is then a value of ``learning.learner``. ORCA, the baseline that does
-not learn, is chosen by its case (``case.name = "ORCA"``), the way it is stored and drawn
-beside the cases. A learner's module is imported when a run needs it (its dependencies
-may be an extra's).
+A new learner is a module beside these (what it does), its declaration in
+:mod:`bodyexp.model.registered` (its name, module, extra, capabilities and settings
+section) and that declaration's line of :data:`bodyexp.model.registered.DECLARED`; its
+name is then a value of ``learning.learner``. A baseline that does not learn, as ORCA, is
+chosen by the case its declaration names (``case.name = "ORCA"``), the way it is stored
+and drawn beside the cases. A learner's module is imported when a run needs it (its
+dependencies may be an extra's).
 """
 
 from __future__ import annotations
@@ -30,9 +31,11 @@ def learner(name: str) -> Learner:
             raise
         raise SettingsError(f"the learner {name!r} needs the extra: pip install "
                             f"'bodyexp[{EXTRAS[name]}]' ({e})") from None  # fmt: skip
-    if found.name != name:
-        raise ImportError(f"learner module {REGISTERED[name]} declares {found.name!r}, "
-                          f"registered as {name!r}")  # fmt: skip
+    if found.name != name or found.declared.module != REGISTERED[name]:
+        raise ImportError(
+            f"learner module {REGISTERED[name]} declares {found.name!r} (module "
+            f"{found.declared.module!r}), registered as {name!r}"
+        )
     return found
 
 

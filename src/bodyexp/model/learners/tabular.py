@@ -102,7 +102,6 @@ def play_table(model, q: np.ndarray, rng: np.ndarray,
 
 LEARNER = Learner(
     name="q-table",
-    title="SMDP Q-learning with a table of Table 2's states (Eqs. 1-2), Boltzmann selection",
     run=run_tabular,
     evaluate=evaluate_table,
 )

@@ -1,0 +1,56 @@
+"""The policy-gradient learner: its settings ``ppo.*``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..declare import DEVICES, MAX_REWARD, Section, setting
+from .base import Declared
+
+#: Critics of the policy-gradient learner: each robot's value of its own observation
+#: (IPPO), or of every robot's (MAPPO).
+CRITICS = ("local", "central")
+
+
+@dataclass(frozen=True)
+class PolicySettings(Section):
+    """The policy-gradient learner (``learning.learner = "ppo"``; D throughout: not in
+    the paper): TorchRL's PPO losses on the batched world's decision epochs."""
+
+    worlds: int = setting(64, lo=1, hi=100_000)
+    """Worlds trained on at once; trials are counted as they end. (D)"""
+    horizon: int = setting(16, lo=1, hi=100_000)
+    """Decision epochs of every world collected between updates. (D)"""
+    passes: int = setting(4, lo=1, hi=1000)
+    """Passes of PPO over each collected batch. (D)"""
+    minibatch: int = setting(1024, lo=1, hi=10_000_000)
+    """Robot decisions per gradient step. (D)"""
+    lr: float = setting(3e-4, lo=0, hi=1, lo_open=True)
+    """Adam's learning rate. (D)"""
+    hidden: int = setting(64, lo=1, hi=4096)
+    """Units of each of the two hidden layers of the policy and of the critic. (D)"""
+    clip: float = setting(0.2, lo=0, hi=1, lo_open=True)
+    """PPO's clipping of the probability ratio. (D)"""
+    entropy: float = setting(0.01, lo=0, hi=MAX_REWARD)
+    """Weight of the policy's entropy in the loss. (D)"""
+    lmbda: float = setting(0.95, lo=0, hi=1)
+    """GAE's lambda; its discount per epoch is gamma to the power of the epoch's cycles
+    (learning.gamma, P). (D)"""
+    critic: str = setting("local", choices=CRITICS)
+    """'local': each robot's value of its own observation (IPPO); 'central': of every
+    robot's observation, its own first (MAPPO). (D)"""
+    device: str = setting("cpu", choices=DEVICES)
+    """Where the networks train: 'cpu', or 'cuda' where a CUDA device is present. (D)"""
+
+
+DECLARED = Declared(
+    name="ppo",
+    module="ppo",
+    title="PPO (TorchRL's ClipPPOLoss and GAE) with one policy shared by the robots, on the "
+    "batched world's decision epochs",
+    extra="deep",
+    tables=False,
+    replays=False,  # its trials run in parallel worlds
+    section="ppo",
+    settings=PolicySettings,
+)
