@@ -51,3 +51,18 @@ def test_the_networks_train_on_a_cuda_device(learner):
                               "world.width": 2400})  # fmt: skip
     r = run(s, 0)
     assert len(r.records) == 200
+
+
+@pytest.mark.parametrize("activation", ["tanh", "relu"])
+def test_the_activation_setting_is_the_networks(activation):
+    """``ppo.activation`` is the activation of both hidden layers of the policy and of
+    the critic, and a run with either learns its runs' numbers the same way twice."""
+    s = Settings().replace(**{"learning.learner": "ppo", "ppo.activation": activation,
+                              "run.trials": 60, "world.width": 2400})  # fmt: skip
+    r = run(s, 0)
+    kind = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[activation]
+    for net in (r.policy.actor.module[0].module, r.policy.critic.module):
+        acts = [m for m in net.modules() if isinstance(m, (torch.nn.Tanh, torch.nn.ReLU))]
+        assert len(acts) == 2 and all(isinstance(m, kind) for m in acts)
+    again = run(s, 0)
+    assert np.array_equal(r.records["steps"], again.records["steps"])

@@ -67,8 +67,9 @@ class Agents:
         c = settings.ppo
         self.central = c.critic == "central"
         self.width, self.robots, self.dev = width, robots, dev
+        act = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[c.activation]
         logits = MLP(in_features=width, out_features=n_act, num_cells=[c.hidden, c.hidden],
-                     activation_class=torch.nn.Tanh, device=dev)  # fmt: skip
+                     activation_class=act, device=dev)  # fmt: skip
         self.actor = ProbabilisticActor(
             TensorDictModule(logits, in_keys=["observation"], out_keys=["logits"]),
             in_keys={"logits": "logits", "mask": "action_mask"},
@@ -78,7 +79,7 @@ class Agents:
         )
         inputs = width * robots if self.central else width
         value = MLP(in_features=inputs, out_features=1, num_cells=[c.hidden, c.hidden],
-                    activation_class=torch.nn.Tanh, device=dev)  # fmt: skip
+                    activation_class=act, device=dev)  # fmt: skip
         self.critic = ValueOperator(value, in_keys=["critic_input"])
 
     def critic_input(self, obs: torch.Tensor) -> torch.Tensor:

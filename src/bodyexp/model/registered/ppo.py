@@ -10,6 +10,8 @@ from .base import Declared
 #: Critics of the policy-gradient learner: each robot's value of its own observation
 #: (IPPO), or of every robot's (MAPPO).
 CRITICS = ("local", "central")
+#: The activation between the hidden layers of the policy and the critic.
+ACTIVATIONS = ("tanh", "relu")
 
 
 @dataclass(frozen=True)
@@ -29,6 +31,9 @@ class PolicySettings(Section):
     """Adam's learning rate. (D)"""
     hidden: int = setting(64, lo=1, hi=4096)
     """Units of each of the two hidden layers of the policy and of the critic. (D)"""
+    activation: str = setting("tanh", choices=ACTIVATIONS)
+    """The activation of those layers: 'tanh' (D: as TorchRL's PPO tutorials), or 'relu',
+    which on a CPU costs a fraction of tanh's time (``benchmarks/bench_learners.py``). (D)"""
     clip: float = setting(0.2, lo=0, hi=1, lo_open=True)
     """PPO's clipping of the probability ratio. (D)"""
     entropy: float = setting(0.01, lo=0, hi=MAX_REWARD)
