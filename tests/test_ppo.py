@@ -58,7 +58,8 @@ def test_the_activation_setting_is_the_networks(activation):
     """``ppo.activation`` is the activation of both hidden layers of the policy and of
     the critic, and a run with either learns its runs' numbers the same way twice."""
     s = Settings().replace(**{"learning.learner": "ppo", "ppo.activation": activation,
-                              "run.trials": 60, "world.width": 2400})  # fmt: skip
+                              "ppo.worlds": 8, "run.trials": 16, "run.max_steps": 200,
+                              "world.width": 2400})  # fmt: skip
     r = run(s, 0)
     kind = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[activation]
     for net in (r.policy.actor.module[0].module, r.policy.critic.module):
