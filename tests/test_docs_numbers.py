@@ -26,9 +26,19 @@ def _tables(text: str):
             yield scene, cells[1], case, cell
 
 
+#: The section of docs/deep.md whose table is the learners-narrow-100k study's.
+COLLISION = "## The collision reward"
+
+
+def _without(text: str, heading: str) -> str:
+    """``text`` without the section under ``heading``."""
+    head, _, rest = text.partition(heading)
+    return head + ("\n## " + rest.split("\n## ", 1)[1] if "\n## " in rest else "")
+
+
 def test_the_learners_tables_of_docs_deep_are_the_studys():
     stored = _stored()
-    text = (ROOT / "docs" / "deep.md").read_text()
+    text = _without((ROOT / "docs" / "deep.md").read_text(), COLLISION)
     checked = 0
     for scene, learners, case, cell in _tables(text):
         label = re.sub(r" \([\d.,]+\)$", "", scene)
@@ -103,3 +113,56 @@ def test_the_hearing_table_of_docs_deep_is_the_studys():
             assert cells[4] == p[(scene, cells[1])], (scene, cells[1])
         checked += 1
     assert checked == 5  # A and C at one range (the same at every range), E at each
+
+
+def test_the_collision_reward_table_of_docs_deep_is_the_studys():
+    """The table of the narrow scenes at 100,000 trials, with the paper's collision
+    reward and with -20, is the stored learners-narrow-100k table, cell by cell."""
+    path = ROOT / "docs" / "learners-narrow-100k" / "learners-narrow-100k.csv"
+    with open(path, newline="") as f:
+        stored = {(r["scene"], r["learner"], r["case"]): r for r in csv.DictReader(f)}
+    text = (ROOT / "docs" / "deep.md").read_text()
+    part = text.split(COLLISION, 1)[1].split("\n## ", 1)[0]
+    checked = 0
+    for scene, learner, case, cell in _tables(part):
+        row = stored[(scene, learner, case)]
+        m = CELL.match(cell)
+        assert m, (scene, case, cell)
+        assert f"{float(row['greedy']):.2f}" == m.group(1), (scene, case)
+        assert row["solved_runs"] == m.group(2), (scene, case)
+        if m.group(3):
+            assert f"{float(row['greedy_steps']):.1f}" == m.group(3), (scene, case)
+        checked += 1
+    assert checked == len(stored) == 6 * 4  # every scene and case of the study
+
+
+def test_the_collision_reward_table_of_three_and_four_robots_is_the_studys():
+    path = ROOT / "docs" / "three-robots-collision" / "three-robots-collision.csv"
+    with open(path, newline="") as f:
+        stored = {(r["scene"], r["case"]): r for r in csv.DictReader(f)}
+    with open(path.with_name("three-robots-collision-vs-c.md")) as f:
+        p = {(c[0], c[2]): c[5] for line in f
+             for c in [[x.strip() for x in line.strip().strip("|").split("|")]]
+             if len(c) == 7 and c[0] not in ("scene", "---")}  # fmt: skip
+    text = (ROOT / "docs" / "deep.md").read_text()
+    part = text.split("## Three and four robots with a collision reward of -20", 1)[1]
+    part = part.split("\n## ", 1)[0]
+    scenes = {"3 robots, 10,000 trials": "straightway 1200, 3 robots, collision -20",
+              "4 robots, 10,000 trials": "straightway 1200, 4 robots, collision -20",
+              "4 robots, 30,000 trials":
+                  "straightway 1200, 4 robots, 30,000 trials, collision -20"}  # fmt: skip
+    scene, checked = None, 0
+    for line in part.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 7 or cells[0] in ("scene", "---"):
+            continue
+        scene = scenes[cells[0]] if cells[0] else scene
+        row = stored[(scene, cells[1])]
+        g, lo, hi = (float(row[k]) for k in ("greedy", "greedy_low", "greedy_high"))
+        assert cells[2] == f"{g:.2f} [{lo:.2f}, {hi:.2f}]", (scene, cells[1])
+        assert cells[3] == row["solved_runs"] and cells[6] == row["converged"]
+        steps = f"{float(row['greedy_steps']):.1f}" if row["greedy_steps"] else "–"
+        assert cells[5] == steps, (scene, cells[1])
+        assert cells[4] == p.get((scene, cells[1]), ""), (scene, cells[1])
+        checked += 1
+    assert checked == 15  # three scenes, five cases
