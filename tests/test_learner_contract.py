@@ -121,7 +121,7 @@ def test_the_settings_are_the_models_sections_and_each_learners_own():
     from bodyexp.model.registered import DECLARED
 
     own = {d.section: d.settings for d in DECLARED.values() if d.section}
-    assert own == {"orca": own["orca"], "deep": own["deep"], "ppo": own["ppo"]}
+    assert {"orca", "deep", "ppo", "vdn"} <= set(own)
     sections = {f.name: f.default_factory for f in dataclasses.fields(config.Settings)}
     core = ["world", "robot", "sensing", "learning", "adjustment", "case", "run"]
     assert list(sections) == [*core, *own]

@@ -84,12 +84,13 @@ class Encoder:
     component, then (``deep.observation = "rich"``) its rich observation
     (:mod:`bodyexp.model.loop.features`)."""
 
-    def __init__(self, settings, device):
+    def __init__(self, settings, device, rich: bool | None = None):
+        """``rich``: with the rich observation (default: as ``deep.observation`` says)."""
         d = settings.deep
         self.shape = state_shape(settings)
         self.onehot = int(sum(self.shape))
-        self.features = (feature_size(d.neighbours, d.walls) if d.observation == "rich"
-                         else 0)  # fmt: skip
+        rich = d.observation == "rich" if rich is None else rich
+        self.features = feature_size(d.neighbours, d.walls) if rich else 0
         self.size = self.onehot + self.features
         self.offsets = np.concatenate([[0], np.cumsum(self.shape)[:-1]]).astype(np.int64)
         self.device = device

@@ -11,12 +11,12 @@ run needs it. A new learner is its implementation, its declaration here and one 
 
 from __future__ import annotations
 
-from . import dqn, orca, ppo, q_table
+from . import dqn, orca, ppo, q_table, vdn
 from .base import Declared
 
 #: Every learner's declaration, by name.
 DECLARED: dict[str, Declared] = {
-    d.name: d for d in (q_table.DECLARED, orca.DECLARED, dqn.DECLARED, ppo.DECLARED)
+    d.name: d for d in (q_table.DECLARED, orca.DECLARED, dqn.DECLARED, ppo.DECLARED, vdn.DECLARED)
 }
 #: Each learner's name and its module in ``bodyexp.model.learners``.
 LEARNERS = {name: d.module for name, d in DECLARED.items()}
