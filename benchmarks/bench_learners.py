@@ -8,7 +8,7 @@ include every decision, transition and gradient step (``RunResult.seconds``; the
 of the trial loop and the batched world is done before the timing).
 
 Usage: python benchmarks/bench_learners.py [--trials 3000] [--case A] [--width 1500]
-       [--learners q-table,dqn,ppo] [--worlds N] [--set KEY=VALUE ...]
+       [--learners q-table,dqn,ppo,vdn] [--worlds N] [--set KEY=VALUE ...]
 Prints one JSON object.
 """
 
@@ -24,7 +24,7 @@ from bodyexp.model.loop.batch import BatchedWorld
 from bodyexp.model.loop.layout import RUNNING
 
 #: Where each learner keeps its number of worlds.
-WORLDS = {"dqn": "deep.worlds", "ppo": "ppo.worlds"}
+WORLDS = {"dqn": "deep.worlds", "ppo": "ppo.worlds", "vdn": "vdn.worlds"}
 
 
 def env_alone(settings: Settings, batch: int, steps: int = 2000) -> float:
@@ -62,8 +62,8 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=3000)
     ap.add_argument("--case", default="A")
     ap.add_argument("--width", type=float, default=1500.0)
-    ap.add_argument("--learners", default="q-table,dqn,ppo")
-    ap.add_argument("--worlds", type=int, default=None, help="worlds of dqn and ppo")
+    ap.add_argument("--learners", default="q-table,dqn,ppo,vdn")
+    ap.add_argument("--worlds", type=int, default=None, help="worlds of dqn, ppo and vdn")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = ap.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
