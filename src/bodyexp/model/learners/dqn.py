@@ -68,6 +68,7 @@ from ..loop.learning import (
     reset_learner,
 )
 from .base import Learner
+from .device import device
 from .results import Evaluation, RunResult
 from .tabular import GREEDY, evaluate_table
 from .trials import TrialBook
@@ -171,13 +172,6 @@ class Options:
                                          p, *self.out), robots, feats)  # fmt: skip
 
 
-def _device(name: str) -> torch.device:
-    if name == "cuda" and not torch.cuda.is_available():
-        raise SettingsError("deep.device = 'cuda' is not allowed here: no CUDA device is "
-                            "present (use 'cpu')")  # fmt: skip
-    return torch.device(name)
-
-
 def run_dqn(model, seed: int, rng: np.ndarray, trajectory_of: int | None,
             progress) -> RunResult:  # fmt: skip
     """Train the shared Q-network until convergence or the trial budget (on one CPU
@@ -238,7 +232,7 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
                             "its trials run in parallel worlds")  # fmt: skip
     s = model.settings
     d = s.deep
-    dev = _device(d.device)
+    dev = device("deep.device", d.device)
     torch.manual_seed(seed)
     world = BatchedWorld(s, d.worlds)
     p = world.model.p

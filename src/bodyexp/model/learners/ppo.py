@@ -49,15 +49,9 @@ from ..loop.epochs import EpochWorld
 from ..loop.kernel import NO_EVENT
 from ..loop.layout import MESSAGE, MESSAGE_REQUEST, R_OUTCOME, R_STEPS, RUNNING, SEEN, rec_int
 from .base import Learner
+from .device import device
 from .results import Evaluation, RunResult
 from .trials import TrialBook
-
-
-def _device(name: str) -> torch.device:
-    if name == "cuda" and not torch.cuda.is_available():
-        raise SettingsError("ppo.device = 'cuda' is not allowed here: no CUDA device is "
-                            "present (use 'cpu')")  # fmt: skip
-    return torch.device(name)
 
 
 class Agents:
@@ -120,7 +114,7 @@ def _run_ppo(model, seed, trajectory_of, progress) -> RunResult:
                             "its trials run in parallel worlds")  # fmt: skip
     s = model.settings
     c = s.ppo
-    dev = _device(c.device)
+    dev = device("ppo.device", c.device)
     torch.manual_seed(seed)
     gen = torch.Generator(device=dev).manual_seed(seed)
     world = EpochWorld(s, c.worlds)

@@ -60,17 +60,11 @@ from ..loop.layout import (
 )
 from ..loop.learning import carries_value, choose_many
 from .base import Learner
+from .device import device
 from .dqn import Encoder
 from .results import RunResult
 from .tabular import evaluate_table
 from .trials import TrialBook
-
-
-def _device(name: str) -> torch.device:
-    if name == "cuda" and not torch.cuda.is_available():
-        raise SettingsError("vdn.device = 'cuda' is not allowed here: no CUDA device is "
-                            "present (use 'cpu')")  # fmt: skip
-    return torch.device(name)
 
 
 class Team:
@@ -120,7 +114,7 @@ def _run_vdn(model, seed, rng, trajectory_of, progress) -> RunResult:
                             "its trials run in parallel worlds")  # fmt: skip
     s = model.settings
     v = s.vdn
-    dev = _device(v.device)
+    dev = device("vdn.device", v.device)
     torch.manual_seed(seed)
     world = EpochWorld(s, v.worlds)
     p = world.world.model.p
