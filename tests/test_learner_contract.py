@@ -104,7 +104,6 @@ def test_every_learner_is_what_its_declaration_says(name):
 
     declared = DECLARED[name]
     assert learner(name).declared is declared
-    assert learner(name).tables == declared.tables and learner(name).extra == declared.extra
     if declared.extra:
         meta = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
         assert declared.extra in meta["project"]["optional-dependencies"], declared.extra

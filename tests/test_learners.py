@@ -11,7 +11,7 @@ from bodyexp.model.registered import Declared
 
 def test_the_registered_learners_and_the_baseline():
     assert NAMES == ("q-table", "dqn", "ppo", "vdn")
-    assert learner("q-table").tables and not learner("orca").tables
+    assert learner("q-table").declared.tables and not learner("orca").declared.tables
     assert learner_of("A", "q-table").name == "q-table"
     assert learner_of("ORCA", "q-table").name == "orca"  # the baseline is its case's
     # the default learner is today's: the settings hash of the defaults is unchanged

@@ -37,19 +37,3 @@ class Learner:
     def __post_init__(self) -> None:
         if self.declared is None:
             object.__setattr__(self, "declared", DECLARED[self.name])
-
-    @property
-    def title(self) -> str:
-        return self.declared.title
-
-    @property
-    def tables(self) -> bool:
-        return self.declared.tables
-
-    @property
-    def extra(self) -> str:
-        return self.declared.extra
-
-    @property
-    def replays(self) -> bool:
-        return self.declared.replays

@@ -101,11 +101,10 @@ def run_vdn(model, seed: int, rng: np.ndarray, trajectory_of: int | None,
 
 def _observe(world: EpochWorld, enc: Encoder):
     """Every robot's one-hot state (B, n, width) as a tensor, and its action mask (B, n,
-    actions)."""
+    actions) as an array."""
     out, _ = world.world.outputs(reward=False, mask=True)
-    mask = out[9]
     hot = enc(world.world.state.reshape(-1)).reshape(world.batch, world.robots, -1)
-    return hot, torch.from_numpy(mask).to(enc.device)
+    return hot, out[9]
 
 
 def _run_vdn(model, seed, rng, trajectory_of, progress) -> RunResult:
@@ -146,7 +145,7 @@ def _run_vdn(model, seed, rng, trajectory_of, progress) -> RunResult:
     while not book.finished:
         live = world.world.active.copy()
         running = world.status == RUNNING
-        decide = mask[:, :, 1:].any(-1).cpu().numpy() if n_act > 1 else live
+        decide = mask[:, :, 1:].any(-1) if n_act > 1 else live
         idx = np.flatnonzero(decide.reshape(-1))
         actions = np.zeros(nb * n, np.int64)
         if idx.size:
@@ -170,11 +169,13 @@ def _run_vdn(model, seed, rng, trajectory_of, progress) -> RunResult:
             m = b.numel()
             act = torch.from_numpy(actions.reshape(nb, n)).to(dev)[b]
             buffer.extend(TensorDict({
-                "agents": TensorDict({"observation": hot[b], "action_mask": mask[b],
+                "agents": TensorDict({"observation": hot[b],
+                                      "action_mask": torch.from_numpy(mask).to(dev)[b],
                                       "action": act}, batch_size=[m, n]),
                 "steps_to_next_obs": torch.from_numpy(world.cycles).to(dev, torch.float32)[b, None],
-                "next": {"agents": TensorDict({"observation": nxt[b],
-                                               "action_mask": next_mask[b]}, batch_size=[m, n]),
+                "next": {"agents": TensorDict({
+                    "observation": nxt[b], "action_mask": torch.from_numpy(next_mask).to(dev)[b],
+                }, batch_size=[m, n]),
                          "reward": reward, "done": done, "terminated": done & ~cut},
             }, batch_size=[m], device=dev))  # fmt: skip
             stored += b.numel()
@@ -201,14 +202,8 @@ def _run_vdn(model, seed, rng, trajectory_of, progress) -> RunResult:
     return result
 
 
-def evaluate_vdn(model, result: RunResult, rng: np.ndarray):
-    """The learner interface's ``evaluate``: the network's Q-table (``result.q``) played
-    by the trial loop as the tabular learner's."""
-    return evaluate_table(model, result, rng)
-
-
 LEARNER = Learner(
     name="vdn",
     run=run_vdn,
-    evaluate=evaluate_vdn,
+    evaluate=evaluate_table,  # the network's Q-table (RunResult.q), played by the trial loop
 )

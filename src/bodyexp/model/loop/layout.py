@@ -50,7 +50,8 @@ from ..world.world import MAX_ROBOTS
 #: settings' declarations (those declared with ``kernel=True``,
 #: :func:`bodyexp.model.declare.setting`; a number as it is, a bool as 0 or 1, a choice
 #: as its index), keyed by its dotted name; then the values derived from settings, the
-#: scheme and the world, keyed by their names here. ``pack`` fills them; the names below index them.
+#: scheme and the world, keyed by their names here. ``pack`` fills them; the names below
+#: index them.
 _DECLARED = kernel_settings()
 _DERIVED = (
     "RADIUS",  # robot.diameter / 2

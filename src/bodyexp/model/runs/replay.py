@@ -56,7 +56,7 @@ def resolve_trial(choice: str | int, trials_run: int, trials_to_convergence: int
 
 def replayable(settings: Settings) -> bool:
     """Whether a run of ``settings`` can be replayed (its learner's ``replays``)."""
-    return learner_of(settings.case.name, settings.learning.learner).replays
+    return learner_of(settings.case.name, settings.learning.learner).declared.replays
 
 
 def record_of(records: dict[str, np.ndarray], trial: int) -> dict[str, float]:

@@ -47,7 +47,7 @@ def run(
                 f"trajectory_of = {trajectory_of} is not allowed: a trial in 1..{s.run.trials}"
             )
     player = learner_of(s.case.name, s.learning.learner)
-    if player.tables:
+    if player.declared.tables:
         check_memory(s, trajectory=trajectory_of is not None, robots=model.robots)
     result = player.run(model, int(seed), rng, trajectory_of, progress)
     if s.run.evaluation_trials and player.evaluate is not None:
