@@ -57,6 +57,26 @@ def test_torchrl_checks_the_env_specs(case, scenario, robots, steps):
 
 
 @pytest.mark.parametrize("steps", ["cycle", "epoch"])
+def test_every_spec_indexes_to_one_world_and_one_robot(steps):
+    """The specs are TorchRL's batched specs of a [B] env with a [B, n] group: indexing
+    them to one world (``*_spec_unbatched``, as BenchMARL and the collectors read them)
+    and to one robot keeps every entry's per-robot shape, and one world's rollout is in
+    the unbatched specs."""
+    env = _env(Settings().replace(**{"case.name": "A"}), 3, steps=steps, features=True)
+    one = env.full_observation_spec_unbatched
+    td = env.rollout(5, break_when_any_done=False)
+    for key, spec in env.full_observation_spec["robot"].items():
+        assert one["robot", key].shape == spec.shape[1:], key
+        assert spec[0][0].shape == spec.shape[2:], key  # robot 0 of world 0
+        assert one["robot", key].is_in(td[0, 0]["robot", key]), key
+    for spec in (env.full_action_spec_unbatched, env.full_reward_spec_unbatched,
+                 env.full_done_spec_unbatched):  # fmt: skip
+        for key, leaf in spec.items(True, True):
+            assert leaf.is_in(td[0, 0]["next"][key] if key != ("robot", "action")
+                              else td[0, 0][key]), key  # fmt: skip
+
+
+@pytest.mark.parametrize("steps", ["cycle", "epoch"])
 def test_a_finished_world_stepped_without_a_reset_stays_done_with_no_reward(steps):
     env = _env(Settings().replace(**{"world.width": 800}), 3, steps=steps)
     td = env.reset()

@@ -102,12 +102,16 @@ class BatchedRobotEnv(EnvBase):
         k = int(self.world.sizes.sum())
         shape = torch.Size([b, n])
         a = self.world.n_actions
+
+        def per_robot():  # one boolean per robot (not a vector of n bits: Binary's last dim)
+            return Categorical(2, shape=shape, dtype=torch.bool)
+
         robot = {
             "observation": Categorical(states, shape=shape, dtype=torch.int64),
             "onehot": Bounded(0.0, 1.0, shape=(b, n, k), dtype=torch.float32),
-            "decision": Binary(n=n, shape=shape, dtype=torch.bool),
+            "decision": per_robot(),
             "action_mask": Binary(n=a, shape=(b, n, a), dtype=torch.bool),
-            "active": Binary(n=n, shape=shape, dtype=torch.bool),
+            "active": per_robot(),
             "event": Categorical(3, shape=shape, dtype=torch.int64),
         }
         if features:
@@ -116,7 +120,7 @@ class BatchedRobotEnv(EnvBase):
         if self.epochs:
             robot["duration"] = Unbounded(shape=shape, dtype=torch.int64)
             robot["discount"] = Bounded(0.0, 1.0, shape=shape, dtype=torch.float32)
-            robot["option_ended"] = Binary(n=n, shape=shape, dtype=torch.bool)
+            robot["option_ended"] = per_robot()
         self.observation_spec = Composite(robot=Composite(**robot, shape=shape),
                                           shape=torch.Size([b]))  # fmt: skip
         self.action_spec = Composite(
