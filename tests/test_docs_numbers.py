@@ -166,3 +166,34 @@ def test_the_collision_reward_table_of_three_and_four_robots_is_the_studys():
         assert cells[4] == p.get((scene, cells[1]), ""), (scene, cells[1])
         checked += 1
     assert checked == 15  # three scenes, five cases
+
+
+def test_the_four_robot_temperature_table_is_the_studys():
+    path = ROOT / "docs" / "four-robots-temperature" / "four-robots-temperature.csv"
+    with open(path, newline="") as f:
+        stored = {(r["scene"], r["case"]): r for r in csv.DictReader(f)
+                  if r["learner"] == "q-table"}  # fmt: skip
+    with open(path.with_name("four-robots-temperature-vs-c.md")) as f:
+        p = {(c[0], c[2]): c[5] for line in f
+             for c in [[x.strip() for x in line.strip().strip("|").split("|")]]
+             if len(c) == 7 and c[0] not in ("scene", "---")}  # fmt: skip
+    text = (ROOT / "docs" / "deep.md").read_text()
+    part = text.split("## Four robots: the budget and the temperature", 1)[1]
+    part = part.split("\n## ", 1)[0]
+    scenes = {"T = 0.2 (the paper's)": "straightway 1200, 4 robots, T = 0.2",
+              "T = 0.05": "straightway 1200, 4 robots, T = 0.05"}  # fmt: skip
+    scene, checked = None, 0
+    for line in part.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 7 or cells[0] in ("scene", "---"):
+            continue
+        scene = scenes[cells[0]] if cells[0] else scene
+        row = stored[(scene, cells[1])]
+        g, lo, hi = (float(row[k]) for k in ("greedy", "greedy_low", "greedy_high"))
+        assert cells[2] == f"{g:.2f} [{lo:.2f}, {hi:.2f}]", (scene, cells[1])
+        assert cells[3] == row["solved_runs"] and cells[6] == row["converged"]
+        steps = f"{float(row['greedy_steps']):.1f}" if row["greedy_steps"] else "–"
+        assert cells[5] == steps, (scene, cells[1])
+        assert cells[4] == p.get((scene, cells[1]), ""), (scene, cells[1])
+        checked += 1
+    assert checked == len(stored) == 8  # two scenes, four cases
