@@ -27,7 +27,8 @@ def main() -> None:
                     choices=["mappo", "ippo", "qmix", "vdn", "iql"])  # fmt: skip
     ap.add_argument("--task", default="STRAIGHTWAY", help="a member of BodyexpTask")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="a bodyexp setting of the task (world.name=FILE.toml with --task FILE)")
+                    help="a bodyexp setting of the task (world.name=FILE.toml with "
+                    "--task FILE)")  # fmt: skip
     ap.add_argument("--steps", default="cycle", choices=["cycle", "epoch"])
     ap.add_argument("--frames", type=int, default=60_000)
     ap.add_argument("--fast", action="store_true")
