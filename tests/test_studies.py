@@ -133,3 +133,28 @@ def test_every_shipped_study_has_a_quick_variant():
         found, _, variant = registry.load(config_path(name), quick=True)
         assert variant.endswith("-quick"), (name, variant)  # stored apart from the full one
         assert found.kind == files[name]
+
+
+def test_a_learning_curve_runs_to_the_longest_run_holding_each_stopped_run_s_last_share():
+    """A run that stopped early (the paper's convergence test) is neither dropped nor cuts
+    the curve: its last window (partial where it ended inside one) is held to the longest
+    run's end, and it spends no more frames."""
+    import numpy as np
+
+    from bodyexp.studies.learners import WINDOW, _carried, _windows
+
+    n = 2 * WINDOW + 50
+    goal = np.zeros(n, bool)
+    goal[WINDOW : WINDOW + 20] = True
+    goal[-10:] = True
+    frames = np.full(n, 3.0)
+    share, f, t = _windows(goal, frames, seconds=9.0)
+    np.testing.assert_allclose(share, [0.0, 20 / WINDOW, 10 / 50])
+    np.testing.assert_allclose(f, [3.0 * WINDOW, 6.0 * WINDOW, 3.0 * n])
+    np.testing.assert_allclose(t, f / (3.0 * n) * 9.0)
+    short, fs, _ = _windows(np.ones(30, bool), np.full(30, 2.0), seconds=1.0)
+    np.testing.assert_allclose(short, [1.0])
+    np.testing.assert_allclose(fs, [60.0])
+    mean = _carried([share, short]).mean(0)
+    np.testing.assert_allclose(mean, [(0.0 + 1.0) / 2, (20 / WINDOW + 1.0) / 2, (0.2 + 1.0) / 2])
+    np.testing.assert_allclose(_carried([f, fs]).mean(0), (f + 60.0) / 2)

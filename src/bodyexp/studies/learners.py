@@ -189,10 +189,32 @@ def comparisons(rows, study: LearnersStudy) -> list[dict[str, Any]]:
     return out
 
 
+def _windows(goal: np.ndarray, frames: np.ndarray, seconds: float):
+    """One run's share of goal trials in windows of :data:`WINDOW` trials (the last one
+    partial where the run ended inside it), and the frames and seconds it had spent at
+    each window's end."""
+    k = -(-len(goal) // WINDOW)
+    ends = np.minimum(np.arange(1, k + 1) * WINDOW, len(goal)) - 1
+    share = np.add.reduceat(goal.astype(float), np.arange(0, len(goal), WINDOW))
+    share /= np.diff(np.append(np.arange(0, len(goal), WINDOW), len(goal)))
+    cum = np.cumsum(frames)
+    return share, cum[ends], cum[ends] / cum[-1] * seconds
+
+
+def _carried(values: list[np.ndarray]) -> np.ndarray:
+    """Runs' window values as one array, each run's last value carried on to the
+    longest run's end."""
+    k = max(len(v) for v in values)
+    return np.array([np.append(v, np.full(k - len(v), v[-1])) for v in values])
+
+
 def curves(store, study: LearnersStudy) -> dict[tuple[str, str, str], dict[str, np.ndarray]]:
     """Per (scene, learner, case): the share of goal trials in windows of :data:`WINDOW`
     trials, averaged over runs, against the mean frames (robot-steps) and the mean wall
-    seconds of learning at each window's end."""
+    seconds of learning each run had spent at each window's end. A run that stopped
+    before the longest (the paper's convergence test, ``run.stop_at_convergence``) counts
+    with its last window's share from then on and spends no more frames or seconds, so
+    that a curve is not cut at the first run to stop nor lifted by the runs that go on."""
     from ..model.words import GOAL
 
     out = {}
@@ -205,23 +227,19 @@ def curves(store, study: LearnersStudy) -> dict[tuple[str, str, str], dict[str, 
                 shares, frames, seconds = [], [], []
                 for r in runs:
                     rec = store.records(r["id"])
-                    goal = rec["outcome"] == GOAL
-                    steps = rec["steps"].astype(float) * settings.build_world().robots
-                    k = len(goal) // WINDOW
-                    if k == 0:
+                    if len(rec["outcome"]) == 0:
                         continue
-                    shares.append(goal[: k * WINDOW].reshape(k, WINDOW).mean(1))
-                    cum = np.cumsum(steps)
-                    ends = cum[WINDOW - 1 :: WINDOW][:k]
-                    frames.append(ends)
-                    seconds.append(ends / cum[-1] * float(r["seconds"]))
+                    steps = rec["steps"].astype(float) * settings.build_world().robots
+                    share, f, t = _windows(rec["outcome"] == GOAL, steps, float(r["seconds"]))
+                    shares.append(share)
+                    frames.append(f)
+                    seconds.append(t)
                 if not shares:
                     continue
-                m = min(len(x) for x in shares)
                 out[(sc.label, learner, settings.case.name)] = {
-                    "share": np.mean([x[:m] for x in shares], 0),
-                    "frames": np.mean([x[:m] for x in frames], 0),
-                    "seconds": np.mean([x[:m] for x in seconds], 0),
+                    "share": _carried(shares).mean(0),
+                    "frames": _carried(frames).mean(0),
+                    "seconds": _carried(seconds).mean(0),
                 }
     return out
 
