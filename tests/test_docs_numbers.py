@@ -197,3 +197,37 @@ def test_the_four_robot_temperature_table_is_the_studys():
         assert cells[4] == p.get((scene, cells[1]), ""), (scene, cells[1])
         checked += 1
     assert checked == len(stored) == 8  # two scenes, four cases
+
+
+def test_the_temperature_table_is_the_studys():
+    """docs/deep.md's table of the learners-temperature study: every scene and
+    temperature, each case's runs solving, its p against C, its greedy steps and ORCA's,
+    as the study stored them."""
+    path = ROOT / "docs" / "learners-temperature" / "learners-temperature.csv"
+    with open(path, newline="") as f:
+        stored = {(r["scene"], r["case"]): r for r in csv.DictReader(f)}
+    with open(path.with_name("learners-temperature-vs-c.md")) as f:
+        p = {(c[0], c[2]): c[5] for line in f
+             for c in [[x.strip() for x in line.strip().strip("|").split("|")]]
+             if len(c) == 7 and c[0] not in ("scene", "---")}  # fmt: skip
+    text = (ROOT / "docs" / "deep.md").read_text()
+    part = text.split("## The temperature: how greedily the tables explore", 1)[1]
+    part = part.split("\n## ", 1)[0]
+    checked = 0
+    for line in part.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 8 or cells[0] in ("scene", "---"):
+            continue
+        scene = f"{cells[0]}, T = {cells[1]}"
+        steps = []
+        for case, cell in zip("ABCD", cells[2:6], strict=True):
+            row = stored[(scene, case)]
+            want = row["solved_runs"] if case == "C" else (
+                f"{row['solved_runs']} (p = {p[(scene, case)]})")  # fmt: skip
+            assert cell == want, (scene, case)
+            g = row["greedy_steps"]
+            steps.append(f"{float(g):.1f}" if g else "–")
+        assert cells[6] == ", ".join(steps), scene
+        assert cells[7] == f"{float(stored[(scene, 'ORCA')]['steps']):.1f}", scene
+        checked += 1
+    assert checked == 15  # five scenes, three temperatures
