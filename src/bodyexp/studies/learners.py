@@ -331,8 +331,8 @@ def plot_curves(lines, study: LearnersStudy, out: Path) -> list[Path]:
         handles, labels = axes[0, 0].get_legend_handles_labels()
         if handles:
             legend_outside(axes[0, cols - 1], handles, labels)
-        fig.suptitle(f"{study.name}: learning curves against {label} (mean over runs)",
-                     fontsize=9)  # fmt: skip
+        fig.suptitle(f"{study.name}: learning curves against {label} (mean over runs; "
+                     "a run that stopped holds its last share)", fontsize=9)  # fmt: skip
         fig.tight_layout()
         try:
             files += save_figure(fig, out, f"{study.name}-{stem}")
