@@ -158,3 +158,41 @@ def test_a_learning_curve_runs_to_the_longest_run_holding_each_stopped_run_s_las
     mean = _carried([share, short]).mean(0)
     np.testing.assert_allclose(mean, [(0.0 + 1.0) / 2, (20 / WINDOW + 1.0) / 2, (0.2 + 1.0) / 2])
     np.testing.assert_allclose(_carried([f, fs]).mean(0), (f + 60.0) / 2)
+
+
+def test_the_learning_curve_figures_tell_every_case_apart_and_label_seconds(monkeypatch, tmp_path):
+    """Five cases get five line styles, the legend lists what any panel draws (not only
+    the first panel's), and the wall-time axis carries its unit (80 ms, not "80m")."""
+    pytest.importorskip("matplotlib")
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from bodyexp.studies import learners as ls
+    from bodyexp.views import draw
+
+    seen = {}
+
+    def capture(fig, out, stem):
+        fig.canvas.draw()
+        seen[stem] = fig
+        return []
+
+    monkeypatch.setattr(draw, "save_figure", capture)
+    curve = {"share": np.array([0.0, 0.5]), "frames": np.array([1e3, 2e3]),
+             "seconds": np.array([0.04, 0.08])}  # fmt: skip
+    lines = {("one", "q-table", c): curve for c in "ABCDE"}
+    lines[("two", "dqn", "A")] = curve  # a learner only the second panel has
+    study = SimpleNamespace(name="t", learners=["q-table", "dqn"], cases=list("ABCDE"))
+    import matplotlib.pyplot as plt
+
+    monkeypatch.setattr(plt, "close", lambda fig: None)
+    ls.plot_curves(lines, study, tmp_path)
+    frames, time = seen["t-curves-frames"], seen["t-curves-time"]
+    styles = {ln.get_label(): (ln.get_linestyle(), ln.get_marker())
+              for ln in frames.axes[0].get_lines()}  # fmt: skip
+    assert len(set(styles.values())) == 5, styles
+    legend = next(ax.get_legend() for ax in frames.axes if ax.get_legend() is not None)
+    assert "dqn, case A" in [t.get_text() for t in legend.get_texts()]
+    ticks = [t.get_text() for t in time.axes[0].get_xticklabels() if t.get_text()]
+    assert ticks and all(t.endswith("s") for t in ticks), ticks

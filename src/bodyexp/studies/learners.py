@@ -301,10 +301,12 @@ def plot_curves(lines, study: LearnersStudy, out: Path) -> list[Path]:
     scenes = list(dict.fromkeys(k[0] for k in lines)) or ["(no runs)"]
     colours = dict(zip(study.learners, plt.rcParams["axes.prop_cycle"].by_key()["color"],
                        strict=False))  # fmt: skip
-    styles = dict(zip(study.cases, ["-", "--", ":", "-."], strict=False))
+    # a line style per case, with a marker from the fifth case on (four named dashes)
+    dashes = [(d, m) for m in ("", "o", "s", "^") for d in ("-", "--", ":", "-.")]
+    styles = {case: dashes[k % len(dashes)] for k, case in enumerate(study.cases)}
     files = []
     for x, label, stem in (("frames", "frames (robot-steps)", "curves-frames"),
-                           ("seconds", "wall time of learning, s", "curves-time")):  # fmt: skip
+                           ("seconds", "wall time of learning", "curves-time")):  # fmt: skip
         cols = min(3, len(scenes))
         rows = math.ceil(len(scenes) / cols)
         fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols + 2.4, 2.8 * rows),
@@ -313,22 +315,29 @@ def plot_curves(lines, study: LearnersStudy, out: Path) -> list[Path]:
             ax = axes[j // cols, j % cols]
             for (sc, learner, case), c in lines.items():
                 if sc == scene:
-                    ax.plot(c[x], c["share"], color=colours.get(learner),
-                            linestyle=styles.get(case, "-"),
+                    dash, marker = styles.get(case, ("-", ""))
+                    ax.plot(c[x], c["share"], color=colours.get(learner), linestyle=dash,
+                            marker=marker or None, markevery=0.1, markersize=3,
                             label=f"{learner}, case {case}")  # fmt: skip
             ax.set_title(scene, fontsize=8)
             ax.set_ylim(-0.02, 1.02)
             ax.grid(alpha=0.3)
             ax.tick_params(labelsize=7)
             ax.xaxis.set_major_locator(MaxNLocator(4))
-            ax.xaxis.set_major_formatter(EngFormatter(sep=""))
+            # seconds with their unit (80 ms, 1.2 s), so that "m" is not read as minutes
+            ax.xaxis.set_major_formatter(EngFormatter(unit="s" if x == "seconds" else "",
+                                                      sep=""))  # fmt: skip
             if j // cols == rows - 1 or j + cols >= len(scenes):
                 ax.set_xlabel(label, fontsize=8)
             if j % cols == 0:
                 ax.set_ylabel(f"share of goal trials\n(windows of {WINDOW})", fontsize=8)
         for j in range(len(scenes), rows * cols):
             axes[j // cols, j % cols].set_visible(False)
-        handles, labels = axes[0, 0].get_legend_handles_labels()
+        seen = {}  # every learner and case of any panel, once
+        for ax in axes.flat:
+            for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+                seen.setdefault(lab, h)
+        handles, labels = list(seen.values()), list(seen)
         if handles:
             legend_outside(axes[0, cols - 1], handles, labels)
         fig.suptitle(f"{study.name}: learning curves against {label} (mean over runs; "
