@@ -10,27 +10,13 @@ pytest.importorskip("benchmarl")
 torch = pytest.importorskip("torch")
 
 from bodyexp.model.config import SettingsError  # noqa: E402
+from helpers import LANES  # noqa: E402
 
 # BenchMARL's and its dependencies' own warnings (hydra, torchrl's deprecations) are not
 # bodyexp's
 pytestmark = [pytest.mark.filterwarnings("ignore::DeprecationWarning"),
               pytest.mark.filterwarnings("ignore::FutureWarning"),
               pytest.mark.filterwarnings("ignore::UserWarning")]  # fmt: skip
-
-LANES = """
-# two robots in lanes far apart: their paths never meet
-[scenario]
-name = "lanes"
-size = [3000, 3000]
-
-[[robots]]
-start = [500, 750]
-goal = [2500, 750]
-
-[[robots]]
-start = [500, 2250]
-goal = [2500, 2250]
-"""
 
 
 def _experiment(task, algorithm: str, tmp_path, frames: int, seed: int = 0, **changes):

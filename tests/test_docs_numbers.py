@@ -136,67 +136,53 @@ def test_the_collision_reward_table_of_docs_deep_is_the_studys():
     assert checked == len(stored) == 6 * 4  # every scene and case of the study
 
 
-def test_the_collision_reward_table_of_three_and_four_robots_is_the_studys():
-    path = ROOT / "docs" / "three-robots-collision" / "three-robots-collision.csv"
+def _check_study_table(study: str, heading: str, scenes: dict[str, str]) -> int:
+    """docs/deep.md's table under ``heading`` of a learners study's runs (scene, case,
+    greedy success with its interval, runs solving, p against C, greedy steps, runs
+    converged), each cell against the study's stored CSV and its table against C; the
+    first column names the scene by ``scenes``' keys. Returns the rows checked."""
+    path = ROOT / "docs" / study / f"{study}.csv"
     with open(path, newline="") as f:
-        stored = {(r["scene"], r["case"]): r for r in csv.DictReader(f)}
-    with open(path.with_name("three-robots-collision-vs-c.md")) as f:
+        stored = {(r["scene"], r["case"]): r for r in csv.DictReader(f)
+                  if r["case"] != "ORCA"}  # fmt: skip
+    with open(path.with_name(f"{study}-vs-c.md")) as f:
         p = {(c[0], c[2]): c[5] for line in f
              for c in [[x.strip() for x in line.strip().strip("|").split("|")]]
              if len(c) == 7 and c[0] not in ("scene", "---")}  # fmt: skip
     text = (ROOT / "docs" / "deep.md").read_text()
-    part = text.split("## Three and four robots with a collision reward of -20", 1)[1]
-    part = part.split("\n## ", 1)[0]
+    part = text.split(heading, 1)[1].split("\n## ", 1)[0]
+    scene, checked = None, 0
+    for line in part.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 7 or cells[0] in ("scene", "---"):
+            continue
+        scene = scenes[cells[0]] if cells[0] else scene
+        row = stored[(scene, cells[1])]
+        g, lo, hi = (float(row[k]) for k in ("greedy", "greedy_low", "greedy_high"))
+        assert cells[2] == f"{g:.2f} [{lo:.2f}, {hi:.2f}]", (scene, cells[1])
+        assert cells[3] == row["solved_runs"] and cells[6] == row["converged"]
+        steps = f"{float(row['greedy_steps']):.1f}" if row["greedy_steps"] else "–"
+        assert cells[5] == steps, (scene, cells[1])
+        assert cells[4] == p.get((scene, cells[1]), ""), (scene, cells[1])
+        checked += 1
+    assert checked == len(stored), (checked, len(stored))  # every scene and case
+    return checked
+
+
+def test_the_collision_reward_table_of_three_and_four_robots_is_the_studys():
     scenes = {"3 robots, 10,000 trials": "straightway 1200, 3 robots, collision -20",
               "4 robots, 10,000 trials": "straightway 1200, 4 robots, collision -20",
               "4 robots, 30,000 trials":
                   "straightway 1200, 4 robots, 30,000 trials, collision -20"}  # fmt: skip
-    scene, checked = None, 0
-    for line in part.splitlines():
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cells) != 7 or cells[0] in ("scene", "---"):
-            continue
-        scene = scenes[cells[0]] if cells[0] else scene
-        row = stored[(scene, cells[1])]
-        g, lo, hi = (float(row[k]) for k in ("greedy", "greedy_low", "greedy_high"))
-        assert cells[2] == f"{g:.2f} [{lo:.2f}, {hi:.2f}]", (scene, cells[1])
-        assert cells[3] == row["solved_runs"] and cells[6] == row["converged"]
-        steps = f"{float(row['greedy_steps']):.1f}" if row["greedy_steps"] else "–"
-        assert cells[5] == steps, (scene, cells[1])
-        assert cells[4] == p.get((scene, cells[1]), ""), (scene, cells[1])
-        checked += 1
-    assert checked == 15  # three scenes, five cases
+    heading = "## Three and four robots with a collision reward of -20"
+    assert _check_study_table("three-robots-collision", heading, scenes) == 15
 
 
 def test_the_four_robot_temperature_table_is_the_studys():
-    path = ROOT / "docs" / "four-robots-temperature" / "four-robots-temperature.csv"
-    with open(path, newline="") as f:
-        stored = {(r["scene"], r["case"]): r for r in csv.DictReader(f)
-                  if r["learner"] == "q-table"}  # fmt: skip
-    with open(path.with_name("four-robots-temperature-vs-c.md")) as f:
-        p = {(c[0], c[2]): c[5] for line in f
-             for c in [[x.strip() for x in line.strip().strip("|").split("|")]]
-             if len(c) == 7 and c[0] not in ("scene", "---")}  # fmt: skip
-    text = (ROOT / "docs" / "deep.md").read_text()
-    part = text.split("## Four robots: the budget and the temperature", 1)[1]
-    part = part.split("\n## ", 1)[0]
     scenes = {"T = 0.2 (the paper's)": "straightway 1200, 4 robots, T = 0.2",
               "T = 0.05": "straightway 1200, 4 robots, T = 0.05"}  # fmt: skip
-    scene, checked = None, 0
-    for line in part.splitlines():
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cells) != 7 or cells[0] in ("scene", "---"):
-            continue
-        scene = scenes[cells[0]] if cells[0] else scene
-        row = stored[(scene, cells[1])]
-        g, lo, hi = (float(row[k]) for k in ("greedy", "greedy_low", "greedy_high"))
-        assert cells[2] == f"{g:.2f} [{lo:.2f}, {hi:.2f}]", (scene, cells[1])
-        assert cells[3] == row["solved_runs"] and cells[6] == row["converged"]
-        steps = f"{float(row['greedy_steps']):.1f}" if row["greedy_steps"] else "–"
-        assert cells[5] == steps, (scene, cells[1])
-        assert cells[4] == p.get((scene, cells[1]), ""), (scene, cells[1])
-        checked += 1
-    assert checked == len(stored) == 8  # two scenes, four cases
+    heading = "## Four robots: the budget and the temperature"
+    assert _check_study_table("four-robots-temperature", heading, scenes) == 8
 
 
 def test_the_temperature_table_is_the_studys():

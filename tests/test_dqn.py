@@ -12,22 +12,7 @@ pytest.importorskip("torchrl")
 from bodyexp import Settings, run  # noqa: E402
 from bodyexp.model.learners.dqn import Options, smdp_target  # noqa: E402
 from bodyexp.model.loop.layout import pack  # noqa: E402
-
-LANES = """
-# two robots in lanes far apart: their paths never meet
-[scenario]
-name = "lanes"
-size = [3000, 3000]
-
-[[robots]]
-start = [500, 750]
-goal = [2500, 750]
-
-[[robots]]
-start = [500, 2250]
-goal = [2500, 2250]
-"""
-
+from helpers import LANES  # noqa: E402
 
 #: No rich observation: an empty row per robot.
 NONE = np.zeros((1, 0))

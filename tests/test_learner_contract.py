@@ -12,21 +12,7 @@ import pytest
 from bodyexp import Settings, run
 from bodyexp.model.errors import SettingsError
 from bodyexp.model.learners import NAMES, learner
-
-LANES = """
-# two robots in lanes far apart: their paths never meet
-[scenario]
-name = "lanes"
-size = [3000, 3000]
-
-[[robots]]
-start = [500, 750]
-goal = [2500, 750]
-
-[[robots]]
-start = [500, 2250]
-goal = [2500, 2250]
-"""
+from helpers import LANES
 
 
 def _available(name):
