@@ -198,7 +198,8 @@ def _windows(goal: np.ndarray, frames: np.ndarray, seconds: float):
     share = np.add.reduceat(goal.astype(float), np.arange(0, len(goal), WINDOW))
     share /= np.diff(np.append(np.arange(0, len(goal), WINDOW), len(goal)))
     cum = np.cumsum(frames)
-    return share, cum[ends], cum[ends] / cum[-1] * seconds
+    spent = cum[ends] / cum[-1] * seconds if cum[-1] > 0 else np.zeros(k)
+    return share, cum[ends], spent
 
 
 def _carried(values: list[np.ndarray]) -> np.ndarray:
