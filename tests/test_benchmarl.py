@@ -162,3 +162,16 @@ def test_a_seed_gives_the_same_policy_twice(tmp_path):
     a, b, c = trained(1, 0), trained(1, 1), trained(2, 2)
     assert torch.equal(a, b)
     assert not torch.equal(a, c)
+
+
+def test_a_task_reads_its_config_from_a_yaml_file(tmp_path):
+    from bodyexp.interfaces.benchmarl_task import BodyexpTask
+
+    f = tmp_path / "task.yaml"
+    f.write_text('"world.width": 900\n"case.name": B\nsteps: epoch\n')
+    task = BodyexpTask.STRAIGHTWAY.get_from_yaml(str(f))
+    assert (task.settings.world.width, task.settings.case.name, task.steps) == (900, "B", "epoch")
+    assert BodyexpTask.STRAIGHTWAY.get_task().settings.world.width == 1500  # the defaults
+    f.write_text("- 1\n- 2\n")
+    with pytest.raises(SettingsError, match="mapping"):
+        BodyexpTask.STRAIGHTWAY.get_from_yaml(str(f))
