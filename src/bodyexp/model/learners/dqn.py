@@ -68,7 +68,7 @@ from ..loop.learning import (
     reset_learner,
 )
 from .base import Learner
-from .device import device
+from .device import device, one_thread
 from .results import Evaluation, RunResult
 from .tabular import GREEDY, evaluate_table
 from .trials import TrialBook
@@ -176,12 +176,8 @@ def run_dqn(model, seed: int, rng: np.ndarray, trajectory_of: int | None,
             progress) -> RunResult:  # fmt: skip
     """Train the shared Q-network until convergence or the trial budget (on one CPU
     thread: the network is small, and a run is one task of a sweep's pool)."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
+    with one_thread():
         return _run_dqn(model, seed, rng, trajectory_of, progress)
-    finally:
-        torch.set_num_threads(threads)
 
 
 class Policy:
@@ -344,12 +340,8 @@ def evaluate_dqn(model, result: RunResult, rng: np.ndarray) -> Evaluation:
     s = model.settings
     if s.deep.observation != "rich":
         return evaluate_table(model, result, rng)
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
+    with one_thread():
         return _evaluate_network(s, result.network, rng)  # type: ignore[attr-defined]
-    finally:
-        torch.set_num_threads(threads)
 
 
 def _evaluate_network(s, net, rng) -> Evaluation:

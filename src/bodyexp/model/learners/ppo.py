@@ -49,7 +49,7 @@ from ..loop.epochs import EpochWorld
 from ..loop.kernel import NO_EVENT
 from ..loop.layout import MESSAGE, MESSAGE_REQUEST, R_OUTCOME, R_STEPS, RUNNING, SEEN, rec_int
 from .base import Learner
-from .device import device
+from .device import device, one_thread
 from .results import Evaluation, RunResult
 from .trials import TrialBook
 
@@ -100,12 +100,8 @@ def run_ppo(model, seed: int, rng: np.ndarray, trajectory_of: int | None,
             progress) -> RunResult:  # fmt: skip
     """Train the shared policy until convergence or the trial budget (on one CPU thread,
     as the dqn learner)."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
+    with one_thread():
         return _run_ppo(model, seed, trajectory_of, progress)
-    finally:
-        torch.set_num_threads(threads)
 
 
 def _run_ppo(model, seed, trajectory_of, progress) -> RunResult:

@@ -60,7 +60,7 @@ from ..loop.layout import (
 )
 from ..loop.learning import carries_value, choose_many
 from .base import Learner
-from .device import device
+from .device import device, one_thread
 from .dqn import Encoder
 from .results import RunResult
 from .tabular import evaluate_table
@@ -91,12 +91,8 @@ def run_vdn(model, seed: int, rng: np.ndarray, trajectory_of: int | None,
             progress) -> RunResult:  # fmt: skip
     """Train the shared network until convergence or the trial budget (on one CPU
     thread, as the other network learners)."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
+    with one_thread():
         return _run_vdn(model, seed, rng, trajectory_of, progress)
-    finally:
-        torch.set_num_threads(threads)
 
 
 def _observe(world: EpochWorld, enc: Encoder):
