@@ -38,11 +38,10 @@ def main() -> None:
 
     import torch
     from benchmarl.algorithms import IppoConfig, IqlConfig, MappoConfig, QmixConfig, VdnConfig
-    from benchmarl.experiment import Experiment, ExperimentConfig
+    from benchmarl.experiment import Experiment
     from benchmarl.models.mlp import MlpConfig
-    from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-    from bodyexp.interfaces.benchmarl_task import BodyexpTask
+    from bodyexp.interfaces.benchmarl_task import BodyexpTask, experiment_config, greedy
 
     torch.set_num_threads(1)
     logging.getLogger("torchrl").setLevel(logging.WARNING)  # stdout is the JSON alone
@@ -53,39 +52,22 @@ def main() -> None:
     task = BodyexpTask[args.task].get_task(config)
     algorithm = {"mappo": MappoConfig, "ippo": IppoConfig, "qmix": QmixConfig,
                  "vdn": VdnConfig, "iql": IqlConfig}[args.algorithm]  # fmt: skip
-    cfg = ExperimentConfig.get_from_yaml()
-    cfg.loggers, cfg.render, cfg.evaluation = [], False, False
-    cfg.checkpoint_at_end, cfg.create_json = False, False
-    cfg.max_n_frames = args.frames
-    cfg.on_policy_collected_frames_per_batch = cfg.off_policy_collected_frames_per_batch = 6000
-    cfg.on_policy_n_envs_per_worker = cfg.off_policy_n_envs_per_worker = 60
-    if args.fast:
-        cfg.on_policy_n_minibatch_iters, cfg.on_policy_minibatch_size = 4, 2000
-        cfg.off_policy_n_optimizer_steps, cfg.off_policy_train_batch_size = 60, 256
-        cfg.lr = 3e-4
     with tempfile.TemporaryDirectory() as folder:
-        cfg.save_folder = folder
         exp = Experiment(task=task, algorithm_config=algorithm.get_from_yaml(),
                          model_config=MlpConfig.get_from_yaml(),
                          critic_model_config=MlpConfig.get_from_yaml(), seed=args.seed,
-                         config=cfg)  # fmt: skip
+                         config=experiment_config(args.frames, folder, fast=args.fast))  # fmt: skip
         t0 = time.perf_counter()
         exp.run()
         seconds = time.perf_counter() - t0
-        with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-            td = exp.test_env.rollout(task.settings.run.max_steps, policy=exp.policy,
-                                      break_when_any_done=True)  # fmt: skip
-    nxt = td["next"]
-    collided = (nxt["robot", "event"] == 1).any(-1).any(-1)
-    goals = nxt["terminated"][:, -1, 0] & ~collided
-    robots = td["robot", "action"].shape[-1]
+        goals, taken = greedy(exp, task.settings.run.max_steps)
+    robots = len(exp.group_map["robot"])
     print(json.dumps({
         "algorithm": args.algorithm, "task": args.task, "config": config, "fast": args.fast,
         "frames": exp.total_frames, "seconds": round(seconds, 2),
         "frames_per_s": round(exp.total_frames / seconds),
         "agent_steps_per_s": round(exp.total_frames * robots / seconds),
-        "greedy": {"worlds": int(goals.numel()), "goals": int(goals.sum()),
-                   "steps": int(td.shape[1])},
+        "greedy": {"worlds": int(goals.numel()), "goals": int(goals.sum()), "steps": taken},
     }, indent=1))  # fmt: skip
 
 

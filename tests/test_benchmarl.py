@@ -19,43 +19,19 @@ pytestmark = [pytest.mark.filterwarnings("ignore::DeprecationWarning"),
               pytest.mark.filterwarnings("ignore::UserWarning")]  # fmt: skip
 
 
-def _experiment(task, algorithm: str, tmp_path, frames: int, seed: int = 0, **changes):
+def _experiment(task, algorithm: str, tmp_path, frames: int, seed: int = 0):
     from benchmarl.algorithms import IppoConfig, IqlConfig, MappoConfig, QmixConfig, VdnConfig
-    from benchmarl.experiment import Experiment, ExperimentConfig
+    from benchmarl.experiment import Experiment
     from benchmarl.models.mlp import MlpConfig
+
+    from bodyexp.interfaces.benchmarl_task import experiment_config
 
     algorithms = {"mappo": MappoConfig, "ippo": IppoConfig, "qmix": QmixConfig,
                   "vdn": VdnConfig, "iql": IqlConfig}  # fmt: skip
-    cfg = ExperimentConfig.get_from_yaml()
-    cfg.loggers, cfg.render, cfg.evaluation = [], False, False
-    cfg.checkpoint_at_end, cfg.create_json = False, False
-    cfg.save_folder = str(tmp_path)
-    cfg.max_n_frames = frames
-    cfg.on_policy_collected_frames_per_batch = cfg.off_policy_collected_frames_per_batch = 6000
-    cfg.on_policy_n_envs_per_worker = cfg.off_policy_n_envs_per_worker = 60
-    cfg.on_policy_n_minibatch_iters, cfg.on_policy_minibatch_size = 4, 2000
-    cfg.off_policy_n_optimizer_steps, cfg.off_policy_train_batch_size = 60, 256
-    cfg.lr = 3e-4
-    for key, value in changes.items():
-        setattr(cfg, key, value)
     return Experiment(task=task, algorithm_config=algorithms[algorithm].get_from_yaml(),
                       model_config=MlpConfig.get_from_yaml(),
                       critic_model_config=MlpConfig.get_from_yaml(), seed=seed,
-                      config=cfg)  # fmt: skip
-
-
-def _greedy(experiment, steps: int = 300):
-    """The learned policy's deterministic rollout in the experiment's test env: the
-    worlds whose trial ended with every robot at its goal, and the steps it took."""
-    from torchrl.envs.utils import ExplorationType, set_exploration_type
-
-    with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-        td = experiment.test_env.rollout(steps, policy=experiment.policy,
-                                         break_when_any_done=True)  # fmt: skip
-    nxt = td["next"]
-    collided = (nxt["robot", "event"] == 1).any(-1).any(-1)
-    goals = nxt["terminated"][:, -1, 0] & ~collided
-    return goals, td.shape[1]
+                      config=experiment_config(frames, str(tmp_path)))  # fmt: skip
 
 
 def test_every_shipped_scenario_is_a_task_whose_env_benchmarl_reads():
@@ -116,7 +92,7 @@ def test_benchmarl_learns_both_goals_of_lanes_that_never_meet(algorithm, steps, 
     """BenchMARL's MAPPO (a policy gradient) and QMIX (value factorisation), 60,000
     frames: the greedy policy drives both robots to their goals in every test world, near
     the straight line's 47 steps (cycles) or epochs."""
-    from bodyexp.interfaces.benchmarl_task import BodyexpTask
+    from bodyexp.interfaces.benchmarl_task import BodyexpTask, greedy
 
     f = tmp_path / "lanes.toml"
     f.write_text(LANES)
@@ -124,7 +100,7 @@ def test_benchmarl_learns_both_goals_of_lanes_that_never_meet(algorithm, steps, 
     exp = _experiment(task, algorithm, tmp_path, frames=60_000)
     exp.run()
     assert exp.total_frames == 60_000
-    goals, taken = _greedy(exp)
+    goals, taken = greedy(exp, 300)
     assert goals.all(), goals
     assert taken < 70
 

@@ -97,6 +97,48 @@ def settings_of(name: str, config: dict[str, Any]) -> tuple[Settings, str, str]:
     return settings, own["steps"], own["observation"]
 
 
+def every_goal(step):
+    """Of a step's results (the ``"next"`` entries, any batch shape): whether the trial
+    ended there with every robot at its goal (terminated, and no robot collided)."""
+    collided = (step.get(("robot", "event")) == 1).any(-1)
+    return step.get("terminated")[..., 0] & ~collided
+
+
+def experiment_config(frames: int, folder: str, fast: bool = True):
+    """A BenchMARL ``ExperimentConfig`` for a short run on a laptop: ``frames`` frames in
+    batches of 6,000 from 60 worlds, no loggers, rendering or evaluation, outputs in
+    ``folder``; with ``fast`` (the tests' settings) 4 passes of minibatches of 2,000 for
+    the on-policy algorithms, 60 optimiser steps of 256 for the off-policy ones, lr 3e-4,
+    and otherwise BenchMARL's own defaults (``base_experiment.yaml``)."""
+    from benchmarl.experiment import ExperimentConfig
+
+    cfg = ExperimentConfig.get_from_yaml()
+    cfg.loggers, cfg.render, cfg.evaluation = [], False, False
+    cfg.checkpoint_at_end, cfg.create_json = False, False
+    cfg.save_folder = folder
+    cfg.max_n_frames = frames
+    cfg.on_policy_collected_frames_per_batch = cfg.off_policy_collected_frames_per_batch = 6000
+    cfg.on_policy_n_envs_per_worker = cfg.off_policy_n_envs_per_worker = 60
+    if fast:
+        cfg.on_policy_n_minibatch_iters, cfg.on_policy_minibatch_size = 4, 2000
+        cfg.off_policy_n_optimizer_steps, cfg.off_policy_train_batch_size = 60, 256
+        cfg.lr = 3e-4
+    return cfg
+
+
+def greedy(experiment, steps: int):
+    """The experiment's learned policy played deterministically in its test env (up to
+    ``steps`` steps, until a world's trial ends): whether each test world's trial ended
+    with every goal, and the steps taken."""
+    import torch
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+        td = experiment.test_env.rollout(steps, policy=experiment.policy,
+                                         break_when_any_done=True)  # fmt: skip
+    return every_goal(td["next"][:, -1]), td.shape[1]
+
+
 class BodyexpTaskClass(TaskClass):
     """A bodyexp scenario as BenchMARL's task: the batched world of its settings, one group
     ``"robot"``, discrete actions (Table 1's moves and the scheme's speech acts)."""
@@ -169,12 +211,10 @@ class BodyexpTaskClass(TaskClass):
         """The collected batch's trials: how many ended, and the share of them that
         ended with every robot at its goal (``bodyexp/goal_share``)."""
         nxt = batch.get("next")
-        done = nxt.get("done")[..., 0]
-        collided = (nxt.get(("robot", "event")) == 1).any(-1)
-        goals = done & nxt.get("terminated")[..., 0] & ~collided
-        trials = int(done.sum())
+        trials = int(nxt.get("done").sum())
+        goals = int(every_goal(nxt).sum())
         return {"bodyexp/trials": float(trials),
-                "bodyexp/goal_share": float(goals.sum()) / trials if trials else 0.0}  # fmt: skip
+                "bodyexp/goal_share": goals / trials if trials else 0.0}  # fmt: skip
 
 
 class _Tasks(Task):
