@@ -8,7 +8,7 @@ import pytest
 
 from bodyexp import SettingsError
 from bodyexp.experiments.scenes import load_beyond, parse_beyond, wilson
-from bodyexp.experiments.sweep import config_path
+from bodyexp.experiments.sweeps.sweep import config_path
 from bodyexp.interfaces.cli import main
 
 TINY = """
@@ -133,7 +133,7 @@ def test_the_shipped_deep_study_uses_the_deep_learner_in_the_issue_scenes(name, 
 
 
 def test_the_straight_line_bound_is_the_last_robot_s_straight_drive_at_full_speed():
-    from bodyexp.experiments.baseline import straight_line_bound
+    from bodyexp.experiments.sweeps.baseline import straight_line_bound
     from bodyexp.model.config import from_dict
 
     # the straightway's robots start 2000 mm apart and arrive within 150 mm: 1850 mm at

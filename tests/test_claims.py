@@ -3,8 +3,13 @@ the cases), a case missing or failing everywhere."""
 
 import pytest
 
-from bodyexp.experiments.claims import HOLDS, NOT, claim_a_fewest_steps, claim_c_fastest_when_wide
-from bodyexp.experiments.points import Point
+from bodyexp.experiments.analysis.claims import (
+    HOLDS,
+    NOT,
+    claim_a_fewest_steps,
+    claim_c_fastest_when_wide,
+)
+from bodyexp.experiments.analysis.points import Point
 
 
 def _pt(case, width, trials=None, steps=None, drawn=True):

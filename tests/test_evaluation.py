@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import bodyexp
-from bodyexp.experiments.store import SCHEMA_VERSION, Store, StoreError
-from bodyexp.experiments.sweep import parse_spec, run_sweep
+from bodyexp.experiments.storage.store import SCHEMA_VERSION, Store, StoreError
+from bodyexp.experiments.sweeps.sweep import parse_spec, run_sweep
 from bodyexp.interfaces.cli import main
 from bodyexp.model.config import from_dict
 from bodyexp.model.learners.tabular import evaluate_table, play_table

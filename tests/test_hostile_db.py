@@ -351,7 +351,7 @@ def test_a_database_with_objects_the_schema_lacks_is_refused_before_writing_or_r
         tmp_path, capsys, obj):  # fmt: skip
     """A trigger could rewrite the runs a sweep stores (or hang it), a view or another
     object could change what is read: such a file is refused untouched, naming it."""
-    from bodyexp.experiments.store import Store, StoreError
+    from bodyexp.experiments.storage.store import Store, StoreError
 
     db = tmp_path / "r.db"
     Store(db).close()
@@ -488,7 +488,7 @@ def _goal_counted_as_timeout(con):
 
 def _recreated_without_keys(con):
     """The runs table made again with the same columns but no UNIQUE key; a row twice."""
-    from bodyexp.experiments.store import SCHEMA
+    from bodyexp.experiments.storage.store import SCHEMA
 
     create = next(t for t in SCHEMA.split(";") if "CREATE TABLE runs (" in t)
     keyless = create.replace(",\n    UNIQUE (settings_hash, seed)", "")

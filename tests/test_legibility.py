@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from bodyexp import Settings
-from bodyexp.experiments.points import Point
+from bodyexp.experiments.analysis.points import Point
 
 pytest.importorskip("matplotlib")
 import matplotlib
@@ -127,7 +127,7 @@ def test_study_scenes_and_learning_figures_are_legible(checked, tmp_path):
 
 
 def test_the_replication_figure_is_legible(checked, tmp_path):
-    from bodyexp.experiments.replication import STATEMENTS
+    from bodyexp.experiments.analysis.replication import STATEMENTS
     from bodyexp.views.figures import plot_replication
 
     rng = np.random.default_rng(1)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from bodyexp import Settings, run
-from bodyexp.experiments.store import Store
+from bodyexp.experiments.storage.store import Store
 from bodyexp.interfaces.cli import main
 from bodyexp.model.world.geometry import wall_distance
 

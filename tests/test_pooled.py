@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 
 from bodyexp import SettingsError
-from bodyexp.experiments.pooled import (
+from bodyexp.experiments.analysis.pooled import (
     NOT_REPLICATED,
     REPLICATES,
     UNDECIDED,
     pooled,
     verdict_word,
 )
-from bodyexp.experiments.replication import PointRuns, point_probability
-from bodyexp.experiments.statements import WORDED
+from bodyexp.experiments.analysis.replication import PointRuns, point_probability
+from bodyexp.experiments.analysis.statements import WORDED
 
 
 def pr(case, width, converged, runs=64, order=None):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from bodyexp import Settings, SettingsError, run
-from bodyexp.experiments.points import solution_steps
+from bodyexp.experiments.analysis.points import solution_steps
 from bodyexp.model.loop.kernel import apply_action
 from bodyexp.model.loop.layout import (
     ACTIVE,
@@ -131,9 +131,9 @@ def test_the_crossroad_with_robots_on_two_arms():
 
 
 def test_fig8_steps_are_the_streak_mean_or_every_step_until_convergence(tmp_path):
-    from bodyexp.experiments.points import sweep_points
-    from bodyexp.experiments.store import Store
-    from bodyexp.experiments.sweep import parse_spec, run_sweep
+    from bodyexp.experiments.analysis.points import sweep_points
+    from bodyexp.experiments.storage.store import Store
+    from bodyexp.experiments.sweeps.sweep import parse_spec, run_sweep
 
     sweep = {"name": "m", "world": "straightway", "widths": [2000], "cases": ["C"], "runs": 2,
              "trials": 30000}  # fmt: skip

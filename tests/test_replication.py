@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from bodyexp.experiments.replication import (
+from bodyexp.experiments.analysis.replication import (
     STATEMENTS,
     PointRuns,
     experiment,

@@ -4,8 +4,8 @@ from html.parser import HTMLParser
 
 import pytest
 
-from bodyexp.experiments.claims import HOLDS, NOT, PARTLY, check_claims
-from bodyexp.experiments.points import Point
+from bodyexp.experiments.analysis.claims import HOLDS, NOT, PARTLY, check_claims
+from bodyexp.experiments.analysis.points import Point
 from bodyexp.interfaces.cli import main
 
 pytest.importorskip("matplotlib")
@@ -114,8 +114,8 @@ def test_after_the_readme_main_job_the_report_shows_the_quick_sweep(tmp_path, ca
 
 @pytest.mark.slow
 def test_a_report_of_16_runs_gives_the_replication_probabilities(tmp_path):
-    from bodyexp.experiments.replication import point_probability
-    from bodyexp.experiments.store import Store
+    from bodyexp.experiments.analysis.replication import point_probability
+    from bodyexp.experiments.storage.store import Store
 
     f = tmp_path / "sim1.toml"
     f.write_text('[sweep]\nname = "sim1-16runs"\nworld = "straightway"\nwidths = [800, 3000]\n'
@@ -148,7 +148,7 @@ def test_a_report_of_16_runs_gives_the_replication_probabilities(tmp_path):
 
 
 def test_a_quick_variant_is_named_so_whatever_its_number_of_runs():
-    from bodyexp.experiments.sweep import SweepSpec
+    from bodyexp.experiments.sweeps.sweep import SweepSpec
     from bodyexp.views.report import is_quick
 
     def named(name):

@@ -4,7 +4,7 @@ resumed."""
 import pytest
 
 from bodyexp.experiments.search import parse_search
-from bodyexp.experiments.sweep import config_path, study_variant
+from bodyexp.experiments.sweeps.sweep import config_path, study_variant
 from bodyexp.model.config import SettingsError
 from bodyexp.model.tomlfile import read_toml
 
@@ -323,7 +323,7 @@ def test_a_screening_reading_stopped_at_the_budget_is_not_counted(tmp_path):
 def test_a_sweep_of_the_command_line_stopped_at_its_budget_exits_with_124(tmp_path, capsys):
     import argparse
 
-    from bodyexp.experiments.sweep import parse_spec
+    from bodyexp.experiments.sweeps.sweep import parse_spec
     from bodyexp.interfaces.cli.experiment_commands import TIMED_OUT, _execute_sweep
 
     spec = parse_spec({"sweep": {"name": "b", "world": "straightway", "widths": [800],
@@ -361,8 +361,8 @@ def test_a_bad_rung_is_refused_naming_it(change, message):
 def _screen(tmp_path, name, **runner):
     """The tiny search with two rungs, screened into a database of its own."""
     from bodyexp.experiments import search as sr
-    from bodyexp.experiments.store import Store
-    from bodyexp.experiments.sweep import run_sweep
+    from bodyexp.experiments.storage.store import Store
+    from bodyexp.experiments.sweeps.sweep import run_sweep
 
     study = parse_search(read_toml_text(RUNGS))
     db = tmp_path / f"{name}.db"
@@ -388,7 +388,7 @@ def read_toml_text(text):
 def test_successive_halving_sends_the_best_of_a_rung_up_and_reuses_its_runs(tmp_path):
     pytest.importorskip("optuna")
     from bodyexp.experiments import search as sr
-    from bodyexp.experiments.store import Store
+    from bodyexp.experiments.storage.store import Store
 
     study, db, rows = _screen(tmp_path, "one", workers=1)
     first = [r for r in rows]

@@ -10,7 +10,7 @@ import pytest
     (1, 4, 3, 4, 34 / 70),
 ])  # fmt: skip
 def test_fishers_exact_test_on_hand_made_tables(a, n1, c, n2, want):
-    from bodyexp.experiments.significance import fisher_exact
+    from bodyexp.experiments.analysis.significance import fisher_exact
 
     assert fisher_exact(a, n1, c, n2) == pytest.approx(want, rel=1e-12)
     assert fisher_exact(c, n2, a, n1) == pytest.approx(want, rel=1e-12)  # symmetric

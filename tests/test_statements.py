@@ -3,9 +3,9 @@ and captions describe, each able to fail, ties counting for no case."""
 
 import pytest
 
-from bodyexp.experiments.points import Point
-from bodyexp.experiments.replication import STRICT, replication
-from bodyexp.experiments.statements import WORDED, relative_oscillation
+from bodyexp.experiments.analysis.points import Point
+from bodyexp.experiments.analysis.replication import STRICT, replication
+from bodyexp.experiments.analysis.statements import WORDED, relative_oscillation
 
 SIM1_WIDTHS = (800, 900, 1000, 1500, 2000, 2500, 3000)
 SIM2_WIDTHS = (600, 1000, 1400, 2000, 2600, 3000)
@@ -112,7 +112,7 @@ def test_a_statement_of_a_simulation_not_given_is_none_and_not_scored():
 def test_the_worded_set_scores_the_paper_pattern_one():
     import numpy as np
 
-    from bodyexp.experiments.replication import PointRuns
+    from bodyexp.experiments.analysis.replication import PointRuns
 
     def runs(p):
         conv = np.array([p.drawn] * 16)

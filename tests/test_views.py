@@ -6,7 +6,7 @@ import re
 import numpy as np
 import pytest
 
-from bodyexp.experiments.store import Store
+from bodyexp.experiments.storage.store import Store
 from bodyexp.interfaces.cli import main
 from bodyexp.model.runs.replay import replay, resolve_trial
 from helpers import whole_draw
@@ -246,7 +246,7 @@ def test_runs_lists_sweeps_and_runs_with_their_changed_settings(db, capsys):
 
 
 def test_paper_figures_mark_points_that_did_not_converge(tmp_path):
-    from bodyexp.experiments.points import Point
+    from bodyexp.experiments.analysis.points import Point
     from bodyexp.views.figures import plot_paper_figures
 
     def point(case, width, converged, drawn):

@@ -13,8 +13,8 @@ import json
 import sys
 
 from bodyexp.experiments import search as sr
-from bodyexp.experiments.store import Store
-from bodyexp.experiments.sweep import config_path, run_sweep
+from bodyexp.experiments.storage.store import Store
+from bodyexp.experiments.sweeps.sweep import config_path, run_sweep
 from bodyexp.model.config import read_toml
 
 

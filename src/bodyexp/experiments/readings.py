@@ -31,7 +31,7 @@ A readings file (TOML)::
 A factor whose setting is ``run.steps_measure`` (how a run is summarised, not what it
 computes) costs no runs: every design point is read under each of its values.
 
-Each claim's test is the one of :mod:`bodyexp.experiments.claims`, on the study's widths;
+Each claim's test is the one of :mod:`bodyexp.experiments.analysis.claims`, on the study's widths;
 a reading's score is the number of claims that hold, then the number that partly hold.
 """
 
@@ -48,13 +48,13 @@ import numpy as np
 from ..model.config import ANALYSIS_ONLY, SettingsError, read_toml
 from ..model.files import write_csv, write_text
 from ..model.schemes.registry import PAPER_CASES
-from .claims import HOLDS, PARTLY, check_claims
-from .design import design_points
-from .points import sweep_points
-from .replication import STATEMENTS, point_runs, replication
-from .space import flag, parse_entry, parse_worlds, simulations, sweep_of
-from .store import Store
-from .sweep import SweepSpec, check_keys, study_variant
+from .analysis.claims import HOLDS, PARTLY, check_claims
+from .analysis.points import sweep_points
+from .analysis.replication import STATEMENTS, point_runs, replication
+from .storage.store import Store
+from .sweeps.design import design_points
+from .sweeps.space import flag, parse_entry, parse_worlds, simulations, sweep_of
+from .sweeps.sweep import SweepSpec, check_keys, study_variant
 
 STUDY_KEYS = ("kind", "name", "cases", "design", "runs", "seed", "heldout_runs", "heldout_seed",
               "best", "worlds", "heldout_quick")  # fmt: skip

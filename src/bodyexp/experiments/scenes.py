@@ -37,10 +37,10 @@ from ..model.config import SettingsError, read_toml
 from ..model.files import safe_name, write_csv, write_text
 from ..model.registered import BASELINES
 from ..model.schemes.registry import PAPER_CASES
-from .baseline import straight_line_bound
-from .points import _bootstrap
-from .store import Store
-from .sweep import SweepSpec, check_keys, parse_spec, study_variant
+from .analysis.points import _bootstrap
+from .storage.store import Store
+from .sweeps.baseline import straight_line_bound
+from .sweeps.sweep import SweepSpec, check_keys, parse_spec, study_variant
 
 STUDY_KEYS = ("kind", "name", "cases", "runs", "seed", "trials")
 SCENE_KEYS = ("label", "world", "width", "robots", "settings")
@@ -128,7 +128,7 @@ def summarise(store: Store, study: BeyondStudy) -> list[dict[str, Any]]:
     95% bootstrap intervals); where runs were evaluated (``run.evaluation_trials``), the
     mean share of evaluation trials in which every robot reached its goal (95% bootstrap
     interval over the runs) and their mean length; the scene's straight-line bound
-    (:func:`bodyexp.experiments.baseline.straight_line_bound`)."""
+    (:func:`bodyexp.experiments.sweeps.baseline.straight_line_bound`)."""
     rows = []
     for k, scene in enumerate(study.scenes):
         for j, settings in enumerate(scene.spec.points()):

@@ -37,7 +37,7 @@ held-out stage::
 
 Each reading evaluated is a sweep of the screening grid, stored in the results database
 like any sweep (resumable); its score is the mean replication probability of the
-paper's statements (:mod:`bodyexp.experiments.replication`, docs/readings.md). The search
+paper's statements (:mod:`bodyexp.experiments.analysis.replication`, docs/readings.md). The search
 is Optuna's TPE sampler, its study stored in SQLite beside the results database
 (``<db>.search.sqlite``), so a search stopped at any point resumes where it stopped;
 each suggestion is a function of the readings evaluated before it (the sampler is seeded
@@ -77,10 +77,10 @@ from typing import Any
 
 from ..model.config import SettingsError
 from ..model.schemes.registry import PAPER_CASES
-from .replication import STATEMENTS, point_runs, replication
-from .space import WORLD_KEYS, Entry, flag, parse_entry, parse_worlds, simulations, sweep_of
-from .store import Store
-from .sweep import SweepSpec, check_keys
+from .analysis.replication import STATEMENTS, point_runs, replication
+from .storage.store import Store
+from .sweeps.space import WORLD_KEYS, Entry, flag, parse_entry, parse_worlds, simulations, sweep_of
+from .sweeps.sweep import SweepSpec, check_keys
 
 STUDY_KEYS = ("kind", "name", "cases", "runs", "seed", "trials", "minutes", "sampler_seed",
               "need", "best", "heldout_seeds", "heldout_runs", "worlds", "heldout_quick",

@@ -104,8 +104,8 @@ class LocalRunner:
         self._say(text)
 
     def sweep(self, specs, name: str, seconds: float | None = None) -> int:
-        from ..experiments.store import Store
-        from ..experiments.sweep import Executors, run_sweep
+        from ..experiments.storage.store import Store
+        from ..experiments.sweeps.sweep import Executors, run_sweep
 
         executors = Executors(self.workers, self.scheduler)
         try:
@@ -127,7 +127,7 @@ class LocalRunner:
 
     @contextlib.contextmanager
     def store(self) -> Iterator:
-        from ..experiments.store import Store
+        from ..experiments.storage.store import Store
 
         store = Store(self._db, readonly=True)
         try:

@@ -1,11 +1,11 @@
 """The verdict study: readings of the paper's model on held-out seeds, each of the paper's
-statements judged on all of their runs at once (:mod:`bodyexp.experiments.pooled`).
+statements judged on all of their runs at once (:mod:`bodyexp.experiments.analysis.pooled`).
 
 Each reading is the paper's sweeps (its simulations, widths and budgets) with the
 reading's settings, run on the held-out seeds ``seed .. seed + runs - 1``; a reading's
 ``cases`` limits its settings to those cases (the others are the defaults' runs, shared
 with the defaults reading, not run again). Both statement sets are judged: as the paper
-words them (:data:`bodyexp.experiments.statements.WORDED`) and the strict one the readings
+words them (:data:`bodyexp.experiments.analysis.statements.WORDED`) and the strict one the readings
 and search studies score. A file::
 
     [study]
@@ -50,10 +50,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..experiments.pooled import RESAMPLES, THRESHOLD, pooled
-from ..experiments.replication import EXPERIMENTS, STRICT, point_runs
-from ..experiments.statements import WORDED
-from ..experiments.sweep import SweepSpec, check_keys, config_path, load_spec
+from ..experiments.analysis.pooled import RESAMPLES, THRESHOLD, pooled
+from ..experiments.analysis.replication import EXPERIMENTS, STRICT, point_runs
+from ..experiments.analysis.statements import WORDED
+from ..experiments.sweeps.sweep import SweepSpec, check_keys, config_path, load_spec
 from ..model.config import LEARNING_CASES, SettingsError, from_dict
 from ..model.files import write_csv, write_text
 from .base import DONE, Outcome, Study, example_of

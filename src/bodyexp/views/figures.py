@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..experiments.points import MIN_CONVERGED_SHARE, Point
+from ..experiments.analysis.points import MIN_CONVERGED_SHARE, Point
 from ..experiments.sensitivity import Study
 from ..model.config import LEARNING_CASES
 from ..model.schemes import SCHEMES
@@ -255,7 +255,7 @@ def plot_replication(held: list[dict[str, Any]], out: Path, name: str) -> list[P
     and seed set (bars; docs/readings.md); PNG and SVG."""
     plt = pyplot()
 
-    from ..experiments.replication import STATEMENTS
+    from ..experiments.analysis.replication import STATEMENTS
 
     names = list(STATEMENTS)
     bars = [(h["label"], seed, v) for h in held for seed, v in h["sets"].items()]

@@ -12,12 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..experiments.claims import Claim, check_claims
-from ..experiments.points import CI_MIN_RUNS, Point, sweep_points, write_tables
-from ..experiments.replication import point_runs, replication
-from ..experiments.statements import WORDED
-from ..experiments.store import Store, StoreError
-from ..experiments.sweep import SweepSpec
+from ..experiments.analysis.claims import Claim, check_claims
+from ..experiments.analysis.points import CI_MIN_RUNS, Point, sweep_points, write_tables
+from ..experiments.analysis.replication import point_runs, replication
+from ..experiments.analysis.statements import WORDED
+from ..experiments.storage.store import Store, StoreError
+from ..experiments.sweeps.sweep import SweepSpec
 from ..model.config import LEARNING_CASES
 from ..model.files import safe_name, subfolder, write_text
 from .figures import plot_paper_figures
@@ -191,14 +191,14 @@ def _replication_md(replicated: dict[int, dict], source: str) -> list[str]:
 
 def _worded_md(worded: dict[int, dict]) -> list[str]:
     """The same experiments read by the statements as the paper words them
-    (:data:`bodyexp.experiments.statements.WORDED`)."""
+    (:data:`bodyexp.experiments.analysis.statements.WORDED`)."""
 
     md = ["### The statements as the paper words them", "",
           "The set above is the strict one the readings and search studies score (claim 4 "
           "with the clause \"and wherever they are\", asked of the crossroad too, where every "
           "point is drawn: \"all\" is 0 there by construction). Each statement below is one "
           "sentence of the paper, tested as said beside it; together they can all hold "
-          "(`bodyexp.experiments.statements`).", "",
+          "(`bodyexp.experiments.analysis.statements`).", "",
           "| statement | tested | 3 of 4 | 4 of 4 |", "|---|---|---:|---:|"]  # fmt: skip
     for name, st in WORDED.items():
         quote, tested = (t.replace("|", "\\|") for t in (st.quote, st.tested))  # our own text
@@ -229,7 +229,7 @@ def _reference(store: Store, sim: str, spec, points: dict[str, list[Point]]):
     ORCA's steps where a sweep ``orca-<sim>`` or ``orca-<sim>-<N>runs`` (``bodyexp
     baseline orca <sim>``) is stored (the one of most runs); and a sentence on how far
     each case's solutions are from them."""
-    from ..experiments.baseline import straight_line_bound
+    from ..experiments.sweeps.baseline import straight_line_bound
 
     bound = {s.world.width: float(straight_line_bound(s)) for s in spec.points()}
     ref: dict[str, dict[float, float | None]] = {}

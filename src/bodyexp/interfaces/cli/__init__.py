@@ -7,7 +7,7 @@ import os
 import sys
 from collections.abc import Sequence
 
-from ...experiments.store import StoreError
+from ...experiments.storage.store import StoreError
 from ...model.config import SettingsError
 from ...model.files import one_line
 from .common import EXIT_USAGE, CLIError

@@ -156,7 +156,7 @@ def output_file(option: str, path: str | os.PathLike, suffixes: tuple[str, ...])
 def open_store(path: str, readonly: bool = False):
     """The results database at ``path``: for reading only (it must exist; nothing is
     written), or for a sweep (created if missing)."""
-    from ...experiments.store import Store, StoreError
+    from ...experiments.storage.store import Store, StoreError
 
     try:
         return Store(path, readonly=readonly)

@@ -7,7 +7,7 @@ import contextlib
 import sys
 from pathlib import Path
 
-from ...experiments.sweep import config_path
+from ...experiments.sweeps.sweep import config_path
 from ...model.config import SettingsError
 from ...model.files import json_text, safe_name
 from .common import (
@@ -27,7 +27,7 @@ TIMED_OUT = 124
 def _execute_sweep(spec, args, name: str | None = None, seconds: float | None = None) -> int:
     """Run (or resume) ``spec`` into --db: 0 when complete, 130 after Ctrl-C, and
     :data:`TIMED_OUT` when ``seconds`` (a time budget) ran out first."""
-    from ...experiments.sweep import Executors, run_sweep
+    from ...experiments.sweeps.sweep import Executors, run_sweep
 
     name = name or spec.name
     for sp in spec if isinstance(spec, list) else [spec]:
@@ -76,7 +76,7 @@ def _check_execution(args) -> None:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from ...experiments.sweep import load_spec
+    from ...experiments.sweeps.sweep import load_spec
 
     _check_execution(args)
     spec = load_spec(_experiment(args.file), quick=args.quick, runs=args.runs)
@@ -109,8 +109,8 @@ def _experiment(name: str) -> Path:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from ...experiments.points import sweep_points, write_tables
-    from ...experiments.sweep import load_spec
+    from ...experiments.analysis.points import sweep_points, write_tables
+    from ...experiments.sweeps.sweep import load_spec
 
     _check_execution(args)
     require("figures")
@@ -194,7 +194,7 @@ def cmd_study(args: argparse.Namespace) -> int:
 
 def cmd_baseline(args: argparse.Namespace) -> int:
     """ORCA in a paper's simulation (its widths) or in a scenario, stored like a case."""
-    from ...experiments.baseline import baseline_rows, baseline_spec
+    from ...experiments.sweeps.baseline import baseline_rows, baseline_spec
 
     _check_execution(args)
     positive("--seed", args.seed, 0, 2**63 - 1)
@@ -284,7 +284,7 @@ def _file_format(module) -> str:
 
 
 def register(sub) -> None:
-    from ...experiments import sweep as sweep_module
+    from ...experiments.sweeps import sweep as sweep_module
 
     p = sub.add_parser(
         "sweep",

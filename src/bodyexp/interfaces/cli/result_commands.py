@@ -25,7 +25,7 @@ def _table(rows: list[dict], cols: list[str]) -> str:
 
 
 def cmd_runs(args: argparse.Namespace) -> int:
-    from ...experiments import catalog
+    from ...experiments.storage import catalog
 
     store = open_store(args.db, readonly=True)
     try:
@@ -61,7 +61,7 @@ def cmd_runs(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    from ...experiments.export import export
+    from ...experiments.storage.export import export
 
     if args.format == "parquet":
         require("parquet")

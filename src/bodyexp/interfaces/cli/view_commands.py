@@ -21,7 +21,7 @@ SHOWN = ("world.name", "world.width", "case.name")
 
 
 def _stored_run(store, run_id: int):
-    from ...experiments.store import StoreError
+    from ...experiments.storage.store import StoreError
 
     try:
         return store.run(run_id)

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..storage.store import Store
+from ..sweeps.sweep import SweepSpec
 from .claims import (
     HOLDS,
     claim_a_fewest_steps,
@@ -27,8 +29,6 @@ from .claims import (
 )
 from .points import Point, solution_steps
 from .statements import drawn_sim2
-from .store import Store
-from .sweep import SweepSpec
 
 #: Runs of one experiment per point (the paper's), and experiments drawn per estimate.
 DRAW = 4
@@ -134,7 +134,7 @@ def _drawn_sim1(sim1, _sim2) -> bool | None:
 #: readings and search studies give: claim 4 adds "and at no width is B or C drawn where A
 #: is not" and is asked of the crossroad too, where drawn-sim2 asks every point drawn, so
 #: "all" is 0 by construction wherever the crossroad is given. The set as the paper words
-#: it: :data:`bodyexp.experiments.statements.WORDED`.
+#: it: :data:`bodyexp.experiments.analysis.statements.WORDED`.
 STATEMENTS: dict[str, Callable] = {
     "claim1": _every_sim(claim_c_fastest_when_wide),
     "claim2": lambda s1, s2: _holds(claim_b_fails_narrow, s1),

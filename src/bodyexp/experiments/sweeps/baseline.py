@@ -6,9 +6,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ..model.config import SettingsError
-from .points import sweep_points
-from .store import Store
+from ...model.config import SettingsError
+from ..analysis.points import sweep_points
+from ..storage.store import Store
 from .sweep import SweepSpec, config_path, load_spec, parse_spec
 
 PAPER = ("sim1", "sim2")

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..model.schemes.registry import PAPER_CASES
+from ...model.schemes.registry import PAPER_CASES
 from .points import Point
 
 HOLDS, PARTLY, NOT = "holds", "partly", "does not hold"

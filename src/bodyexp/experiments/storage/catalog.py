@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..model.config import non_defaults
+from ...model.config import non_defaults
 from .store import Store
 
 #: Settings shown as columns of their own, left out of a run's "changed" settings.

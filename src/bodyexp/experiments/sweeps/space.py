@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from ..model.config import ANALYSIS_ONLY, Settings, SettingsError, from_dict
+from ...model.config import ANALYSIS_ONLY, Settings, SettingsError, from_dict
 from .sweep import SweepSpec, check_keys, config_path, load_spec, parse_spec
 
 ENTRY_KEYS = ("setting", "values", "cases", "worlds", "paper")

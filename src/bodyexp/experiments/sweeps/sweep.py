@@ -45,7 +45,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from ..model.config import (
+from ...model.config import (
     CASES,
     LearningSettings,
     Settings,
@@ -54,11 +54,11 @@ from ..model.config import (
     from_dict,
     read_toml,
 )
-from ..model.loop.rng import MAX_SEED
-from ..model.schemes.registry import PAPER_CASES
-from ..model.shipped import folder
-from ..version import __version__
-from .store import Store, pack_records
+from ...model.loop.rng import MAX_SEED
+from ...model.schemes.registry import PAPER_CASES
+from ...model.shipped import folder
+from ...version import __version__
+from ..storage.store import Store, pack_records
 
 SWEEP_KEYS = ("name", "world", "widths", "robots", "cases", "runs", "trials", "seed", "axes")
 TOP_KEYS = ("sweep", "settings", "overrides", "quick")
@@ -102,7 +102,7 @@ class SweepSpec:
 
     def extras(self) -> list[str]:
         """The extras the learners of its runs need (``bodyexp[orca]``, ``bodyexp[deep]``)."""
-        from ..model.registered import extra_of
+        from ...model.registered import extra_of
 
         # read from the axes, settings and overrides, without building every point
         key = "learning.learner"
@@ -286,8 +286,8 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
     size = math.prod(len(v) for v in axes.values()) * n_runs
     if size > MAX_RUNS:
         raise SettingsError(f"{source}: the sweep has {size} runs; at most {MAX_RUNS} are allowed")
-    from ..model.learners import learner_of
-    from ..model.runs.memory import check_memory
+    from ...model.learners import learner_of
+    from ...model.runs.memory import check_memory
 
     players = set()
     for point in spec.points():  # validates every point's settings now, before anything runs
@@ -324,8 +324,8 @@ def execute(settings_json: str, seed: int, settings_hash: str | None = None) -> 
     A scenario file must be the same on the worker as where the sweep was made (on a
     cluster: at the same path on every machine); ``settings_hash`` checks it.
     """
-    from ..model.runs.run import run
-    from ..model.world.scenario import resolve
+    from ...model.runs.run import run
+    from ...model.world.scenario import resolve
 
     settings = from_dict(json.loads(settings_json))
     if settings_hash is not None and settings.hash != settings_hash:
@@ -361,7 +361,7 @@ def _worker_init() -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="bodyexp-watch-parent", daemon=True).start()
-    from ..model.runs.run import run
+    from ...model.runs.run import run
 
     run(Settings().replace(**{"run.trials": 1}), 0)
 

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.files import write_csv, write_text
-from ..model.words import GOAL
-from .store import Store
-from .sweep import SweepSpec
+from ...model.files import write_csv, write_text
+from ...model.words import GOAL
+from ..storage.store import Store
+from ..sweeps.sweep import SweepSpec
 
 MIN_CONVERGED_SHARE = 0.75
 CI_MIN_RUNS = 16

@@ -21,14 +21,14 @@ from typing import Any
 
 import numpy as np
 
-from ..model.config import ADJUSTMENT_RULES, CASES, RunSettings, from_dict
-from ..model.errors import SettingsError
-from ..model.learners import BASELINES
-from ..model.learners.results import Records
-from ..model.loop.layout import rec_float, rec_int
-from ..model.words import GOAL, MOVE_NAMES, OUTCOMES
-from ..model.world.scenario import text_digest
-from ..model.world.world import MAX_ROBOTS
+from ...model.config import ADJUSTMENT_RULES, CASES, RunSettings, from_dict
+from ...model.errors import SettingsError
+from ...model.learners import BASELINES
+from ...model.learners.results import Records
+from ...model.loop.layout import rec_float, rec_int
+from ...model.words import GOAL, MOVE_NAMES, OUTCOMES
+from ...model.world.scenario import text_digest
+from ...model.world.world import MAX_ROBOTS
 
 #: Bounds of the counts a run may hold (a run's trials are at most run.trials' limit).
 MAX_TRIALS = 10**9
@@ -267,7 +267,7 @@ def records(blob: Any, run_id: int, trials: int, robots: int,
     anything is decompressed: the columns of ``robots`` robots, ``trials`` rows each, no
     member larger than that, known outcome codes, finite returns; ``memory`` bytes (when
     given) must hold the decompressed columns. Given the run's checked row (``run``, a
-    :class:`~bodyexp.experiments.store.StoredRun`), the records must also agree with it
+    :class:`~bodyexp.experiments.storage.store.StoredRun`), the records must also agree with it
     (:func:`records_agree`)."""
     t, c = "trials", "records"
     if not isinstance(blob, bytes):

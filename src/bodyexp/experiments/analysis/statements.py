@@ -9,7 +9,7 @@ the fewest steps) satisfy every statement (a test checks it). Where a sentence i
 the reading chosen is said with it. Ties count for no case: whole-number measures tie
 often, and the order of the cases must not decide.
 
-The older, stricter set (:data:`bodyexp.experiments.replication.STRICT`) adds to the
+The older, stricter set (:data:`bodyexp.experiments.analysis.replication.STRICT`) adds to the
 claim "A converges where the others do not" the clause "and at no width is B or C drawn
 where A is not", and asks it of the crossroad too, where the paper draws every point:
 that set cannot hold all at once.
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.schemes.registry import PAPER_CASES
+from ...model.schemes.registry import PAPER_CASES
 from .claims import HOLDS, claim_a_fewest_steps, claim_c_fails_800, claim_c_fastest_when_wide
 from .points import Point
 

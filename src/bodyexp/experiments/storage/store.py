@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.files import one_line
-from ..model.words import OUTCOMES
+from ...model.files import one_line
+from ...model.words import OUTCOMES
 from . import integrity
 from .integrity import BadValue
 
@@ -519,11 +519,11 @@ class Store:
 
     def records(self, run_id: int) -> dict[str, np.ndarray]:
         """The per-trial records of a run, checked against its row (see
-        :func:`bodyexp.experiments.integrity.records`)."""
+        :func:`bodyexp.experiments.storage.integrity.records`)."""
         return self._records(self.run(run_id))
 
     def _records(self, run: StoredRun) -> dict[str, np.ndarray]:
-        from ..model.runs.memory import available_memory
+        from ...model.runs.memory import available_memory
 
         row = self.db.execute("SELECT records FROM trials WHERE run_id = ?",
                               (run["id"],)).fetchone()  # fmt: skip
