@@ -12,7 +12,8 @@ import pytest
 
 import bodyexp
 from bodyexp.experiments.storage.store import SCHEMA_VERSION, Store, StoreError
-from bodyexp.experiments.sweeps.sweep import parse_spec, run_sweep
+from bodyexp.experiments.sweeps.spec import parse_spec
+from bodyexp.experiments.sweeps.sweep import run_sweep
 from bodyexp.interfaces.cli import main
 from bodyexp.model.config import from_dict
 from bodyexp.model.learners.tabular import evaluate_table, play_table

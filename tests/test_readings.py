@@ -133,7 +133,8 @@ def test_the_crossroad_with_robots_on_two_arms():
 def test_fig8_steps_are_the_streak_mean_or_every_step_until_convergence(tmp_path):
     from bodyexp.experiments.analysis.points import sweep_points
     from bodyexp.experiments.storage.store import Store
-    from bodyexp.experiments.sweeps.sweep import parse_spec, run_sweep
+    from bodyexp.experiments.sweeps.spec import parse_spec
+    from bodyexp.experiments.sweeps.sweep import run_sweep
 
     sweep = {"name": "m", "world": "straightway", "widths": [2000], "cases": ["C"], "runs": 2,
              "trials": 30000}  # fmt: skip

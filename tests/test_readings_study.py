@@ -12,7 +12,7 @@ import pytest
 from bodyexp import SettingsError
 from bodyexp.experiments.readings import effects, load_readings, parse_readings
 from bodyexp.experiments.sweeps.design import design_points, resolution
-from bodyexp.experiments.sweeps.sweep import config_path
+from bodyexp.experiments.sweeps.spec import config_path
 from bodyexp.interfaces.cli import main
 
 #: The fewest points of a regular two-level design of resolution V or more.

@@ -14,7 +14,8 @@ import sys
 
 from bodyexp.experiments import search as sr
 from bodyexp.experiments.storage.store import Store
-from bodyexp.experiments.sweeps.sweep import config_path, run_sweep
+from bodyexp.experiments.sweeps.spec import config_path
+from bodyexp.experiments.sweeps.sweep import run_sweep
 from bodyexp.model.config import read_toml
 
 

@@ -54,7 +54,7 @@ from .analysis.replication import STATEMENTS, point_runs, replication
 from .storage.store import Store
 from .sweeps.design import design_points
 from .sweeps.space import flag, parse_entry, parse_worlds, simulations, sweep_of
-from .sweeps.sweep import SweepSpec, check_keys, study_variant
+from .sweeps.spec import SweepSpec, check_keys, study_variant
 
 STUDY_KEYS = ("kind", "name", "cases", "design", "runs", "seed", "heldout_runs", "heldout_seed",
               "best", "worlds", "heldout_quick")  # fmt: skip

@@ -40,7 +40,7 @@ from ..model.schemes.registry import PAPER_CASES
 from .analysis.points import _bootstrap
 from .storage.store import Store
 from .sweeps.baseline import straight_line_bound
-from .sweeps.sweep import SweepSpec, check_keys, parse_spec, study_variant
+from .sweeps.spec import SweepSpec, check_keys, parse_spec, study_variant
 
 STUDY_KEYS = ("kind", "name", "cases", "runs", "seed", "trials")
 SCENE_KEYS = ("label", "world", "width", "robots", "settings")

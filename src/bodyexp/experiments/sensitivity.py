@@ -38,7 +38,7 @@ from ..model.config import SettingsError, flatten, read_toml
 from ..model.files import safe_name, write_csv, write_text
 from ..model.schemes.registry import PAPER_CASES
 from .storage.store import Store
-from .sweeps.sweep import MAX_POINTS, SweepSpec, check_keys, parse_spec, shown, study_variant
+from .sweeps.spec import MAX_POINTS, SweepSpec, check_keys, parse_spec, shown, study_variant
 
 STUDY_KEYS = ("kind", "name", "runs", "cases", "seed", "worlds")
 

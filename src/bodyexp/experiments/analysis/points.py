@@ -17,7 +17,7 @@ import numpy as np
 from ...model.files import write_csv, write_text
 from ...model.words import GOAL
 from ..storage.store import Store
-from ..sweeps.sweep import SweepSpec
+from ..sweeps.spec import SweepSpec
 
 MIN_CONVERGED_SHARE = 0.75
 CI_MIN_RUNS = 16

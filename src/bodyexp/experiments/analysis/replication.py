@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..storage.store import Store
-from ..sweeps.sweep import SweepSpec
+from ..sweeps.spec import SweepSpec
 from .claims import (
     HOLDS,
     claim_a_fewest_steps,

@@ -9,7 +9,7 @@ from typing import Any
 from ...model.config import SettingsError
 from ..analysis.points import sweep_points
 from ..storage.store import Store
-from .sweep import SweepSpec, config_path, load_spec, parse_spec
+from .spec import SweepSpec, config_path, load_spec, parse_spec
 
 PAPER = ("sim1", "sim2")
 

@@ -1,30 +1,6 @@
-"""Grids of learning runs, run on a local process pool or a Dask cluster, resumable.
-
-A sweep file (TOML) names the world, the widths, the cases, the runs per point, the trial
-budget and any other setting, for every run or per axis value::
-
-    [sweep]
-    name = "sim1"
-    world = "straightway"          # a scenario, or a list of them (an axis)
-    widths = { start = 800, stop = 3000, step = 100 }   # or a list; optional
-    robots = [2, 3, 4]             # optional: an axis over the number of robots
-    cases = ["A", "B", "C"]
-    runs = 4
-    trials = 30000
-    seed = 0                       # run r of every point uses seed + r
-
-    [sweep.axes]                   # more axes, crossed with widths and cases
-    "learning.temperature" = [0.1, 0.2]
-
-    [settings]                     # for every run
-    sensing.wall_range = 500.0
-
-    [overrides."case.name=A"]      # for the runs of one axis value
-    "adjustment.rule" = "greedy"
-
-    [quick]                        # what --quick changes in [sweep]
-    widths = [800, 1500, 3000]
-    trials = 5000
+"""Running a sweep (:mod:`.spec`): on a local process pool or a Dask cluster, each run
+stored in the results database when it finishes; resumable after Ctrl-C, a crash or
+``kill -9``.
 
 A run's seed depends only on the sweep's seed and the run's number within its point, so
 its numbers do not depend on which worker ran it, or when; ``bodyexp run --seed S``
@@ -34,34 +10,19 @@ with the same settings gives the same run.
 from __future__ import annotations
 
 import concurrent.futures as cf
-import itertools
 import json
-import math
 import multiprocessing
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from datetime import UTC, datetime
-from pathlib import Path
 from typing import Any
 
-from ...model.config import (
-    CASES,
-    LearningSettings,
-    Settings,
-    SettingsError,
-    flatten,
-    from_dict,
-    read_toml,
-)
-from ...model.loop.rng import MAX_SEED
-from ...model.schemes.registry import PAPER_CASES
-from ...model.shipped import folder
+from ...model.config import Settings, SettingsError, from_dict
 from ...version import __version__
 from ..storage.store import Store, pack_records
+from .spec import SweepSpec
 
-SWEEP_KEYS = ("name", "world", "widths", "robots", "cases", "runs", "trials", "seed", "axes")
-TOP_KEYS = ("sweep", "settings", "overrides", "quick")
 SCHEDULER_ENV = "BODYEXP_SCHEDULER"
 #: Seconds to wait for a Dask scheduler to answer.
 SCHEDULER_TIMEOUT = 20
@@ -69,249 +30,6 @@ SCHEDULER_TIMEOUT = 20
 MAX_RESTARTS = 5
 #: Seconds between a worker's checks that the sweep's process is still alive.
 WATCH_SECONDS = 0.5
-#: Most values of one axis, and most runs of one sweep.
-MAX_POINTS = 10_000
-MAX_RUNS = 1_000_000
-
-
-@dataclass(frozen=True)
-class SweepSpec:
-    """A grid of runs: every combination of the axes, ``runs`` seeds each."""
-
-    name: str
-    axes: dict[str, list[Any]]
-    runs: int = 4
-    seed: int = 0
-    settings: dict[str, Any] = field(default_factory=dict)
-    overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
-
-    def points(self) -> list[Settings]:
-        """The settings of every grid point, validated, in axis order."""
-        base = from_dict(self.settings)
-        keys = list(self.axes)
-        out = []
-        for values in itertools.product(*(self.axes[k] for k in keys)):
-            changes = dict(zip(keys, values, strict=True))
-            for key, value in zip(keys, values, strict=True):
-                changes.update(self.overrides.get(f"{key}={value}", {}))
-            out.append(from_dict(changes, base))
-        return out
-
-    def tasks(self) -> list[tuple[Settings, int]]:
-        return [(s, self.seed + r) for s in self.points() for r in range(self.runs)]
-
-    def extras(self) -> list[str]:
-        """The extras the learners of its runs need (``bodyexp[orca]``, ``bodyexp[deep]``)."""
-        from ...model.registered import extra_of
-
-        # read from the axes, settings and overrides, without building every point
-        key = "learning.learner"
-        learners = {self.settings.get(key, LearningSettings().learner), *self.axes.get(key, []),
-                    *(o[key] for o in self.overrides.values() if key in o)}  # fmt: skip
-        need = {extra_of(c, str(n)) for c in self.axes.get("case.name", []) for n in learners}
-        return sorted(e for e in need if e is not None)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "name": self.name, "axes": self.axes, "runs": self.runs, "seed": self.seed,
-            "settings": self.settings, "overrides": self.overrides,
-        }  # fmt: skip
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> SweepSpec:
-        return cls(d["name"], d["axes"], d["runs"], d["seed"], d["settings"], d["overrides"])
-
-
-def _widths(value: Any) -> list[float]:
-    if isinstance(value, dict):
-        unknown = set(value) - {"start", "stop", "step"}
-        if unknown or not {"start", "stop", "step"} <= set(value):
-            raise SettingsError(
-                f"sweep.widths = {value!r} is not allowed: a list of widths or "
-                "{ start = ..., stop = ..., step = ... } (stop included)"
-            )
-        nums = [value[k] for k in ("start", "stop", "step")]
-        if not all(_finite(v) for v in nums):
-            raise SettingsError(f"sweep.widths = {value!r} is not allowed: finite numbers")
-        start, stop, step = (float(v) for v in nums)
-        if step <= 0 or stop < start:
-            raise SettingsError(f"sweep.widths = {value!r}: needs step > 0 and stop >= start")
-        if (stop - start) / step >= MAX_POINTS:
-            raise SettingsError(
-                f"sweep.widths = {value!r} is not allowed: at most {MAX_POINTS} widths"
-            )
-        n = int(round((stop - start) / step)) + 1
-        return [start + k * step for k in range(n) if start + k * step <= stop + 1e-9]
-    if isinstance(value, list) and len(value) > MAX_POINTS:
-        raise SettingsError(f"sweep.widths is a list of {len(value)} widths; at most "
-                            f"{MAX_POINTS} are allowed")  # fmt: skip
-    if isinstance(value, list) and value and all(_finite(v) for v in value):
-        return [float(v) for v in value]
-    raise SettingsError(f"sweep.widths = {shown(value)} is not allowed: a non-empty list of "
-                        "numbers")  # fmt: skip
-
-
-def shown(value: Any, limit: int = 80) -> str:
-    """``repr(value)``, cut to ``limit`` characters (a list of thousands is not echoed)."""
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def _table(value: Any, what: str, source: str) -> dict[str, Any]:
-    if not isinstance(value, dict):
-        raise SettingsError(f"{source}: {what} = {value!r} is not allowed: a table")
-    return value
-
-
-def check_keys(table: Any, allowed: tuple[str, ...], where: str, source: str) -> dict[str, Any]:
-    """``table`` (a table of a TOML file) when every key is in ``allowed``; else a
-    SettingsError naming the first unknown one. ``where`` is '' for the file's sections,
-    else the table's dotted prefix ('study.')."""
-    table = _table(table, where.rstrip(".") or "the file", source)
-    for key in table:
-        if key not in allowed:
-            what = f"key {where}{key}" if where else f"section [{key}]"
-            raise SettingsError(f"{source}: unknown {what}: allowed are {', '.join(allowed)}")
-    return table
-
-
-def _finite(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def _int(key: str, value: Any, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value < MAX_SEED:
-        raise SettingsError(f"{key} = {value!r} is not allowed: an integer in [{low}, 2**63)")
-    return value
-
-
-def _merged(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
-    out = dict(base)
-    for key, value in over.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = _merged(out[key], value)
-        else:
-            out[key] = value
-    return out
-
-
-def study_variant(data: dict[str, Any], quick: bool, source: str) -> dict[str, Any]:
-    """A study file's contents as run: with ``quick``, its ``[quick]`` table's keys replace
-    those of ``[study]`` (tables such as ``[quick.worlds.straightway]`` are merged key by
-    key; ``name`` becomes ``<name>-quick`` unless given); without, ``[quick]`` is dropped."""
-    data = dict(data)
-    variant = _table(data.pop("quick", {}), "[quick]", source)
-    if not quick:
-        return data
-    if not variant:
-        raise SettingsError(f"--quick: {source} has no [quick] table (what --quick changes)")
-    study = _table(data.get("study", {}), "[study]", source)
-    variant.setdefault("name", f"{study.get('name', 'study')}-quick")
-    data["study"] = _merged(study, variant)
-    return data
-
-
-def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = None,
-               source: str = "sweep file") -> SweepSpec:  # fmt: skip
-    """A sweep from the contents of a sweep file; every setting is validated here."""
-    for key in data:
-        if key not in TOP_KEYS:
-            raise SettingsError(
-                f"{source}: unknown section [{key}]: allowed are {', '.join(TOP_KEYS)}"
-            )
-    sw = dict(_table(data.get("sweep", {}), "[sweep]", source))
-    if quick:
-        for key, value in _table(data.get("quick", {}), "[quick]", source).items():
-            sw[key] = value
-    for key in sw:
-        if key not in SWEEP_KEYS:
-            raise SettingsError(
-                f"{source}: unknown key sweep.{key}: allowed are {', '.join(SWEEP_KEYS)}"
-            )
-    if "name" not in sw:
-        raise SettingsError(f"{source}: sweep.name is missing")
-    worlds = sw.get("world", "straightway")
-    worlds = worlds if isinstance(worlds, list) else [worlds]
-    if not worlds or not all(isinstance(w, str) for w in worlds):
-        raise SettingsError(
-            f"sweep.world = {sw.get('world')!r} is not allowed: a scenario name or file, or a "
-            "non-empty list of them"
-        )
-    axes: dict[str, list[Any]] = {"world.name": worlds}
-    if "widths" in sw:
-        axes["world.width"] = _widths(sw["widths"])
-    if "robots" in sw:
-        robots = sw["robots"] if isinstance(sw["robots"], list) else [sw["robots"]]
-        axes["world.robots"] = [_int("sweep.robots", r, 2) for r in robots]
-    cases = sw.get("cases", list(PAPER_CASES))
-    if not isinstance(cases, list) or not cases:
-        raise SettingsError(
-            f"sweep.cases = {shown(cases)} is not allowed: a non-empty list of {', '.join(CASES)}"
-        )
-    axes["case.name"] = cases
-    for key, values in _table(sw.get("axes", {}), "sweep.axes", source).items():
-        if not isinstance(values, list) or not values:
-            raise SettingsError(f"sweep.axes.{key} = {shown(values)} is not allowed: a "
-                                "non-empty list")  # fmt: skip
-        if len(values) > MAX_POINTS:
-            raise SettingsError(f"sweep.axes.{key} is a list of {len(values)} values; at most "
-                                f"{MAX_POINTS} are allowed")  # fmt: skip
-        axes[key] = values
-    settings = flatten(_table(data.get("settings", {}), "[settings]", source))
-    if "trials" in sw:
-        settings["run.trials"] = _int("sweep.trials", sw["trials"], 1)
-    overrides = {}
-    for sel, changes in _table(data.get("overrides", {}), "[overrides]", source).items():
-        key, sep, _ = sel.partition("=")
-        if not sep or key not in axes:
-            raise SettingsError(
-                f"{source}: overrides.{sel!r} must be AXIS=VALUE with AXIS one of {', '.join(axes)}"
-            )
-        overrides[sel] = flatten(_table(changes, f"overrides.{sel!r}", source))
-    file_runs = _int("sweep.runs", sw.get("runs", 4), 1)
-    n_runs = file_runs if runs is None else _int("--runs", runs, 1)
-    name = sw["name"]
-    if not isinstance(name, str) or not name.strip():
-        raise SettingsError(f"sweep.name = {name!r} is not allowed: a non-empty string")
-    if n_runs != file_runs:  # more (or fewer) seeds: a sweep of its own name, own outputs
-        name = f"{name}-{n_runs}runs"
-    seed = _int("sweep.seed", sw.get("seed", 0), 0)
-    if seed + n_runs > MAX_SEED:
-        raise SettingsError(
-            f"sweep.seed = {seed} is not allowed: the runs use seeds sweep.seed .. sweep.seed "
-            f"+ runs - 1, which must stay below 2**63"
-        )
-    spec = SweepSpec(name=name, axes=axes, runs=n_runs, seed=seed, settings=settings,
-                     overrides=overrides)  # fmt: skip
-    size = math.prod(len(v) for v in axes.values()) * n_runs
-    if size > MAX_RUNS:
-        raise SettingsError(f"{source}: the sweep has {size} runs; at most {MAX_RUNS} are allowed")
-    from ...model.learners import learner_of
-    from ...model.runs.memory import check_memory
-
-    players = set()
-    for point in spec.points():  # validates every point's settings now, before anything runs
-        check_memory(point)
-        players.add((point.case.name, point.learning.learner))
-    for case, name in players:  # a learner's missing extra is named before any run
-        learner_of(case, name)
-    return spec
-
-
-def load_spec(path: str | Path, **kw: Any) -> SweepSpec:
-    return parse_spec(read_toml(path, "sweep file"), source=str(path), **kw)
-
-
-def config_path(name: str) -> Path:
-    """A shipped experiment (sim1, sim2, sensitivity) by name, or a path to a file."""
-    shipped = folder("bodyexp.experiments", "configs")
-    here = shipped / f"{name}.toml"
-    if here.exists():
-        return here
-    if Path(name).exists():
-        return Path(name)
-    names = ", ".join(sorted(p.stem for p in shipped.glob("*.toml")))
-    raise SettingsError(f"experiment {name!r} is not allowed: one of {names}, or a file")
 
 
 def _now() -> str:

@@ -7,7 +7,7 @@ import contextlib
 import sys
 from pathlib import Path
 
-from ...experiments.sweeps.sweep import config_path
+from ...experiments.sweeps.spec import config_path
 from ...model.config import SettingsError
 from ...model.files import json_text, safe_name
 from .common import (
@@ -76,7 +76,7 @@ def _check_execution(args) -> None:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from ...experiments.sweeps.sweep import load_spec
+    from ...experiments.sweeps.spec import load_spec
 
     _check_execution(args)
     spec = load_spec(_experiment(args.file), quick=args.quick, runs=args.runs)
@@ -110,7 +110,7 @@ def _experiment(name: str) -> Path:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from ...experiments.analysis.points import sweep_points, write_tables
-    from ...experiments.sweeps.sweep import load_spec
+    from ...experiments.sweeps.spec import load_spec
 
     _check_execution(args)
     require("figures")
@@ -284,7 +284,7 @@ def _file_format(module) -> str:
 
 
 def register(sub) -> None:
-    from ...experiments.sweeps import sweep as sweep_module
+    from ...experiments.sweeps import spec as sweep_module
 
     p = sub.add_parser(
         "sweep",
