@@ -83,13 +83,15 @@ BASE = tuple(f"bodyexp.model.{m}" for m in ("declare", "errors", "files", "jit",
                                             "schemes", "shipped", "tomlfile", "words"))  # fmt: skip
 
 
-@pytest.mark.parametrize("layers", [
-    LAYERS,
-    # inside the model: its base, the world, the settings, the compiled loop, the
-    # learners, the runs (every module of the model in one of them: checked below)
-    [BASE, "bodyexp.model.world", "bodyexp.model.config", "bodyexp.model.loop",
-     "bodyexp.model.learners", "bodyexp.model.runs"],
-])  # fmt: skip
+#: Inside the model: its base, the world, who reads each setting and a run's key, the
+#: settings, the compiled loop, the learners, the runs (every module of the model in one
+#: of them: checked below).
+MODEL_LAYERS = [BASE, "bodyexp.model.world", ("bodyexp.model.readers", "bodyexp.model.keys"),
+                "bodyexp.model.config", "bodyexp.model.loop", "bodyexp.model.learners",
+                "bodyexp.model.runs"]  # fmt: skip
+
+
+@pytest.mark.parametrize("layers", [LAYERS, MODEL_LAYERS])
 def test_a_layer_imports_only_the_layers_below_it(layers):
     wrong = [(a, b) for a, deps in GRAPH.items() for b in deps
              if _layer(a, layers) is not None and _layer(b, layers) is not None
@@ -104,7 +106,6 @@ def test_a_scheme_declares_and_imports_nothing_of_the_model():
 
 
 def test_every_module_of_the_model_is_in_one_of_its_layers():
-    layers = [BASE, "bodyexp.model.world", "bodyexp.model.config", "bodyexp.model.loop",
-              "bodyexp.model.learners", "bodyexp.model.runs"]  # fmt: skip
-    loose = [m for m in GRAPH if m.startswith("bodyexp.model.") and _layer(m, layers) is None]
+    loose = [m for m in GRAPH
+             if m.startswith("bodyexp.model.") and _layer(m, MODEL_LAYERS) is None]  # fmt: skip
     assert not loose, loose

@@ -8,7 +8,7 @@ import pytest
 
 from bodyexp import SettingsError
 from bodyexp.experiments.scenes import load_beyond, parse_beyond, wilson
-from bodyexp.experiments.sweeps.spec import config_path
+from bodyexp.experiments.spec import config_path
 from bodyexp.interfaces.cli import main
 
 TINY = """

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import bodyexp
+from bodyexp.experiments.spec import parse_spec
 from bodyexp.experiments.storage.store import SCHEMA_VERSION, Store, StoreError
-from bodyexp.experiments.sweeps.spec import parse_spec
 from bodyexp.experiments.sweeps.sweep import run_sweep
 from bodyexp.interfaces.cli import main
 from bodyexp.model.config import from_dict
@@ -129,15 +129,16 @@ def _as_schema_3(db):
         con.execute("DROP TABLE evaluations")
         con.execute("UPDATE meta SET value = '3' WHERE key = 'schema'")
         con.execute("UPDATE runs SET settings = json_remove(settings, '$.run.evaluation_trials')")
-        # a run of schema 3 had the hash of its settings, which had no evaluation
+        # a run of schema 3 had the key (of version 1) of its settings, which had no
+        # evaluation
         import json
 
         from bodyexp.model.config import from_dict
-        from bodyexp.model.world.scenario import text_digest
+        from bodyexp.model.keys import key_v1
 
         rows = con.execute("SELECT id, settings_hash, settings, scenario FROM runs").fetchall()
         for rid, old, settings, scenario in rows:
-            new = from_dict(json.loads(settings), world=False).hash_with(text_digest(scenario))
+            new = key_v1(from_dict(json.loads(settings), world=False), scenario)
             con.execute("UPDATE runs SET settings_hash = ? WHERE id = ?", (new, rid))
             con.execute("UPDATE sweep_runs SET settings_hash = ? WHERE settings_hash = ?",
                         (new, old))  # fmt: skip
@@ -158,7 +159,9 @@ def test_a_schema_3_database_is_read_as_it_is_and_upgraded_when_written(evaluate
         run_sweep(parse_spec(later), st, workers=1, progress=False)  # evaluated runs join
         assert sorted(r["eval_trials"] is None for r in st.runs()) == [False, False, True, True]
     with sqlite3.connect(db) as con:
-        assert con.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone() == ("4",)
+        assert con.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone() == (
+            str(SCHEMA_VERSION),
+        )
 
 
 @pytest.mark.parametrize("sql, words", [

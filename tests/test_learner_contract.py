@@ -114,19 +114,22 @@ def test_the_settings_are_the_models_sections_and_each_learners_own():
     text = (Path(config.__file__)).read_text()
     for section, cls in own.items():
         assert cls.__name__ not in text and f'"{section}"' not in text, section
-        assert section in config.ADDED_LATER
 
 
 @pytest.mark.parametrize("name", [n for n in [*NAMES, "orca"] if n != "q-table"])
 def test_a_learners_own_setting_is_checked_and_keys_a_run_once_changed(name):
     """Each setting of a learner's own section: refused out of its range or choices
-    (naming them), out of the hash at its default, in it once changed."""
+    (naming them); out of the key of another learner's run, and refused there once
+    changed (that run does not read it); in the key of the learner's own runs, which
+    change with it."""
     import dataclasses
 
     from bodyexp.model.registered import DECLARED
 
     d = DECLARED[name]
-    base = Settings()
+    other_learner = Settings()
+    base = (Settings().replace(**{"case.name": d.baseline}) if d.baseline
+            else Settings().replace(**{"learning.learner": name}))  # fmt: skip
     for f in dataclasses.fields(d.settings):
         key, m = f"{d.section}.{f.name}", f.metadata
         if not m or (m["choices"] is None and m["lo"] is None):
@@ -142,6 +145,15 @@ def test_a_learners_own_setting_is_checked_and_keys_a_run_once_changed(name):
         with pytest.raises(SettingsError, match=re.escape(key)):
             base.replace(**{key: bad})
         changed = base.replace(**{key: other})
-        assert d.section not in base.hashed()
+        if m.get("given") is not None:  # read only given another setting's value
+            given, value = m["given"]
+            changed = changed.replace(**{given: value})
+            base = base.replace(**{given: value})
+        assert d.section not in other_learner.hashed()
+        assert base.hashed()[d.section][f.name] == f.default
         assert changed.hashed()[d.section][f.name] == other
         assert changed.hash != base.hash
+        elsewhere = other_learner.replace(**{key: other})
+        assert elsewhere.hash == other_learner.hash and elsewhere.unread() == [key]
+        with pytest.raises(SettingsError, match=re.escape(f"{key} = {other!r} is not read")):
+            elsewhere.check_read()

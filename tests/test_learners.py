@@ -8,14 +8,18 @@ from bodyexp.model.config import SettingsError
 from bodyexp.model.learners import NAMES, Learner, learner, learner_of, registry
 from bodyexp.model.registered import Declared
 
+#: The key of the default settings: a change would make every stored run of them a run
+#: of other settings (computed again, stored twice).
+DEFAULTS_KEY = "a1e25308ca0179a1"
+
 
 def test_the_registered_learners_and_the_baseline():
     assert NAMES == ("q-table", "dqn", "ppo", "vdn")
     assert learner("q-table").declared.tables and not learner("orca").declared.tables
     assert learner_of("A", "q-table").name == "q-table"
     assert learner_of("ORCA", "q-table").name == "orca"  # the baseline is its case's
-    # the default learner is today's: the settings hash of the defaults is unchanged
-    assert Settings().hash == "1e0f631b5653490e"
+    # the default learner is today's: the key of the defaults is unchanged
+    assert Settings().hash == DEFAULTS_KEY
 
 
 def test_an_unknown_learner_is_refused_naming_the_allowed_ones():
@@ -57,12 +61,14 @@ def test_a_learner_whose_extra_is_missing_names_its_install_command(monkeypatch)
         bodyexp.run(s, 0)
 
 
-def test_a_setting_that_changed_a_learner_keys_its_runs_even_at_its_default():
-    """``deep.temperature`` changed what the dqn learner computes at its defaults: a dqn
-    run's hash holds it (a run stored before it existed is not taken for a new one), a
-    tabular run's does not (its hash is unchanged)."""
+def test_a_learners_section_keys_its_runs_and_no_other_learners():
+    """A dqn run reads its section (``deep.*``): its key holds every one of them, at its
+    default too; a tabular run reads none of them, nor a dqn run ``learning.temperature``
+    (it explores at ``deep.temperature``)."""
     dqn = Settings().replace(**{"learning.learner": "dqn"})
-    assert dqn.hashed()["deep"] == {"temperature": 0.02}
+    assert dqn.hashed()["deep"]["temperature"] == 0.02 and "learning" in dqn.hashed()
+    assert "temperature" not in dqn.hashed()["learning"] and "alpha" not in dqn.hashed()["learning"]
     assert "deep" not in Settings().hashed()
-    assert Settings().replace(**{"deep.temperature": 0.02}).hash == Settings().hash
+    assert Settings().replace(**{"deep.temperature": 0.2}).hash == Settings().hash
     assert dqn.replace(**{"deep.temperature": 0.2}).hash != dqn.hash
+    assert dqn.replace(**{"learning.temperature": 0.1}).hash == dqn.hash

@@ -11,8 +11,8 @@ import pytest
 
 from bodyexp import SettingsError
 from bodyexp.experiments.readings import effects, load_readings, parse_readings
+from bodyexp.experiments.spec import config_path
 from bodyexp.experiments.sweeps.design import design_points, resolution
-from bodyexp.experiments.sweeps.spec import config_path
 from bodyexp.interfaces.cli import main
 
 #: The fewest points of a regular two-level design of resolution V or more.

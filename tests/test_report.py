@@ -148,7 +148,7 @@ def test_a_report_of_16_runs_gives_the_replication_probabilities(tmp_path):
 
 
 def test_a_quick_variant_is_named_so_whatever_its_number_of_runs():
-    from bodyexp.experiments.sweeps.spec import SweepSpec
+    from bodyexp.experiments.spec import SweepSpec
     from bodyexp.views.report import is_quick
 
     def named(name):

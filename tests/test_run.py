@@ -113,7 +113,7 @@ import sys
 sys.path.insert(0, {tests!r})
 from test_run import GOLDEN, SEED, fingerprint
 from bodyexp import run
-many = GOLDEN.replace(**{{"world.name": "circle-6", "run.trials": 20}})
+many = GOLDEN.replace(**{{"world.name": "circle-6", "world.width": 1500, "run.trials": 20}})
 for which in {order!r}:
     print(which, fingerprint(run(GOLDEN.replace(**{{"run.trials": 50}}) if which == 2 else many,
                                  SEED)))
@@ -130,7 +130,7 @@ def test_the_two_loops_give_the_same_numbers_whichever_a_process_ran_first():
     # both loops compiled (and cached) here first: the new processes load them, as the
     # processes that meet the name clash do, instead of compiling them again
     run(GOLDEN.replace(**{"run.trials": 5}), SEED)
-    run(GOLDEN.replace(**{"world.name": "circle-6", "run.trials": 5}), SEED)
+    run(GOLDEN.replace(**{"world.name": "circle-6", "world.width": 1500, "run.trials": 5}), SEED)
     # each loop's numbers as the first a process ran, and as the second
     assert in_new_process([2, 0]) == in_new_process([0, 2])
 

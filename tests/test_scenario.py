@@ -83,7 +83,9 @@ def test_the_paper_worlds_are_what_they_were(name, legacy, width):
 
 @pytest.mark.parametrize("name", scenario.shipped())
 def test_every_shipped_scenario_runs_and_draws(name, tmp_path):
-    s = settings(**{"world.name": name, "world.width": 1000, "run.trials": 30})
+    # the width only where the scenario uses it (else a run refuses it as unread)
+    width = {"world.width": 1000} if "width" in scenario.parameters_used(name) else {}
+    s = settings(**{"world.name": name, **width, "run.trials": 30})
     r = run(s, 0)
     assert r.trials_run == 30 and r.records.robots == s.build_world().robots
     assert r.q.shape[0] == r.records.robots  # one table per robot
@@ -332,9 +334,10 @@ def test_the_worked_examples_of_the_scenario_docs_build_and_run(tmp_path, name, 
 
     path = tmp_path / name
     path.write_text(body)
-    for width in (400.0, 800.0):
-        s = Settings().replace(**{"world.name": str(path), "world.width": width,
-                                  "run.trials": 20})  # fmt: skip
+    uses_width = "width" in scenario.parameters_used(str(path))
+    for width in (400.0, 800.0) if uses_width else (None,):
+        changes = {"world.width": width} if width else {}
+        s = Settings().replace(**{"world.name": str(path), **changes, "run.trials": 20})
         world = s.build_world()
         assert world.robots >= 2 and len(world.segments) >= 1
         assert run(s, seed=0).records["outcome"].shape == (20,)

@@ -4,7 +4,7 @@ resumed."""
 import pytest
 
 from bodyexp.experiments.search import parse_search
-from bodyexp.experiments.sweeps.spec import config_path, study_variant
+from bodyexp.experiments.spec import config_path, study_variant
 from bodyexp.model.config import SettingsError
 from bodyexp.model.tomlfile import read_toml
 
@@ -323,7 +323,7 @@ def test_a_screening_reading_stopped_at_the_budget_is_not_counted(tmp_path):
 def test_a_sweep_of_the_command_line_stopped_at_its_budget_exits_with_124(tmp_path, capsys):
     import argparse
 
-    from bodyexp.experiments.sweeps.spec import parse_spec
+    from bodyexp.experiments.spec import parse_spec
     from bodyexp.interfaces.cli.experiment_commands import TIMED_OUT, _execute_sweep
 
     spec = parse_spec({"sweep": {"name": "b", "world": "straightway", "widths": [800],

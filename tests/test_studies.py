@@ -7,7 +7,7 @@ import types
 
 import pytest
 
-from bodyexp.experiments.sweeps.spec import config_path
+from bodyexp.experiments.spec import config_path
 from bodyexp.interfaces.cli import main
 from bodyexp.model.errors import SettingsError
 from bodyexp.model.tomlfile import read_toml
@@ -124,7 +124,7 @@ def test_the_learners_study_runs_from_python_and_writes_its_tables_and_curves(tm
 
 
 def test_every_shipped_study_has_a_quick_variant():
-    from bodyexp.experiments.sweeps.spec import config_path
+    from bodyexp.experiments.spec import config_path
     from bodyexp.studies import registry
 
     files = registry.shipped()

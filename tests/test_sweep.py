@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from bodyexp import SettingsError
+from bodyexp.experiments.spec import load_spec, parse_spec
 from bodyexp.experiments.storage.store import Store, StoreError
-from bodyexp.experiments.sweeps.spec import load_spec, parse_spec
 from bodyexp.experiments.sweeps.sweep import run_sweep
 
 SWEEP = """
@@ -73,7 +73,7 @@ def test_spec_grid_seeds_and_overrides(tmp_path):
 
 
 def test_shipped_experiments_match_the_paper():
-    from bodyexp.experiments.sweeps.spec import config_path
+    from bodyexp.experiments.spec import config_path
 
     s1 = load_spec(config_path("sim1"))
     assert s1.axes["world.width"] == [800.0 + 100 * k for k in range(23)]
@@ -417,8 +417,8 @@ def test_numbers_from_a_database_do_not_depend_on_the_order_runs_were_stored(tmp
     import sqlite3
 
     from bodyexp.experiments.analysis.points import sweep_points
+    from bodyexp.experiments.spec import load_spec
     from bodyexp.experiments.storage.store import Store
-    from bodyexp.experiments.sweeps.spec import load_spec
     from bodyexp.interfaces.cli import main
 
     f = tmp_path / "s.toml"
@@ -480,7 +480,7 @@ def test_a_sweep_stops_at_its_time_budget_keeps_its_finished_runs_and_resumes(tm
 
 
 def test_a_sweep_names_the_extras_its_learners_need():
-    from bodyexp.experiments.sweeps.spec import parse_spec
+    from bodyexp.experiments.spec import parse_spec
 
     def spec(cases, learner=None):
         sweep = {"name": "x", "world": "straightway", "widths": [1500], "cases": cases}

@@ -14,7 +14,7 @@ import sys
 
 from bodyexp.experiments import search as sr
 from bodyexp.experiments.storage.store import Store
-from bodyexp.experiments.sweeps.spec import config_path
+from bodyexp.experiments.spec import config_path
 from bodyexp.experiments.sweeps.sweep import run_sweep
 from bodyexp.model.config import read_toml
 

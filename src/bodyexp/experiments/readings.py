@@ -51,10 +51,10 @@ from ..model.schemes.registry import PAPER_CASES
 from .analysis.claims import HOLDS, PARTLY, check_claims
 from .analysis.points import sweep_points
 from .analysis.replication import STATEMENTS, point_runs, replication
+from .spec import SweepSpec, check_keys, study_variant
 from .storage.store import Store
 from .sweeps.design import design_points
 from .sweeps.space import flag, parse_entry, parse_worlds, simulations, sweep_of
-from .sweeps.spec import SweepSpec, check_keys, study_variant
 
 STUDY_KEYS = ("kind", "name", "cases", "design", "runs", "seed", "heldout_runs", "heldout_seed",
               "best", "worlds", "heldout_quick")  # fmt: skip

@@ -38,9 +38,9 @@ from ..model.files import safe_name, write_csv, write_text
 from ..model.registered import BASELINES
 from ..model.schemes.registry import PAPER_CASES
 from .analysis.points import _bootstrap
+from .spec import SweepSpec, check_keys, parse_spec, study_variant
 from .storage.store import Store
 from .sweeps.baseline import straight_line_bound
-from .sweeps.spec import SweepSpec, check_keys, parse_spec, study_variant
 
 STUDY_KEYS = ("kind", "name", "cases", "runs", "seed", "trials")
 SCENE_KEYS = ("label", "world", "width", "robots", "settings")

@@ -78,9 +78,9 @@ from typing import Any
 from ..model.config import SettingsError
 from ..model.schemes.registry import PAPER_CASES
 from .analysis.replication import STATEMENTS, point_runs, replication
+from .spec import SweepSpec, check_keys
 from .storage.store import Store
 from .sweeps.space import WORLD_KEYS, Entry, flag, parse_entry, parse_worlds, simulations, sweep_of
-from .sweeps.spec import SweepSpec, check_keys
 
 STUDY_KEYS = ("kind", "name", "cases", "runs", "seed", "trials", "minutes", "sampler_seed",
               "need", "best", "heldout_seeds", "heldout_runs", "worlds", "heldout_quick",

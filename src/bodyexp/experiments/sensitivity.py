@@ -37,8 +37,8 @@ import numpy as np
 from ..model.config import SettingsError, flatten, read_toml
 from ..model.files import safe_name, write_csv, write_text
 from ..model.schemes.registry import PAPER_CASES
+from .spec import MAX_POINTS, SweepSpec, check_keys, parse_spec, shown, study_variant
 from .storage.store import Store
-from .sweeps.spec import MAX_POINTS, SweepSpec, check_keys, parse_spec, shown, study_variant
 
 STUDY_KEYS = ("kind", "name", "runs", "cases", "seed", "worlds")
 

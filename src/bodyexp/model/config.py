@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import hashlib
 import itertools
 import json
 import math
@@ -18,6 +17,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from . import keys as _keys
+from . import readers as _readers
 from .declare import (
     MAX_INT,
     MAX_LENGTH,
@@ -30,7 +31,7 @@ from .declare import (
     setting,
 )
 from .errors import SettingsError
-from .registered import BASELINES, KEYED
+from .registered import BASELINES
 from .registered import NAMES as LEARNER_NAMES
 from .registered import SECTIONS as LEARNER_SECTIONS
 from .schemes import NAMES as SCHEME_NAMES
@@ -56,21 +57,8 @@ REQUEST_ANSWERS = ("each-decision", "once")
 SPEAKER_BODIES = ("keep-motion", "last-move")
 STEPS_MEASURES = ("streak-mean", "all-steps", "first-goal")
 
-#: Settings (a dotted key, or a whole section) added after results databases of schema 3
-#: were written: left out of the settings hash while they hold their defaults, so that a
-#: run stored before they existed keeps its identity (and is not computed again).
-#: Every learner's own section (``orca``, ``deep``, ``ppo``) is one of them.
-ADDED_LATER = ("robot.speed_change", "case.request_answer", "case.speaker_body",
-               "robot.decide", "learning.learner", "learning.selection",
-               "run.evaluation_trials", "run.evaluation_temperature",
-               "case.hearing_range", *LEARNER_SECTIONS)  # fmt: skip
-#: Settings added after runs of one learner were stored, that change what that learner
-#: computes at their defaults: part of the hash of that learner's runs even at their
-#: defaults (so that its earlier runs are not taken for new ones), left out of the others'
-#: as ``ADDED_LATER`` says (declared by the learner: ``Declared.keyed``).
-CHANGES_LEARNER = KEYED
-#: Settings that choose how a stored run is summarised, not what is computed: never
-#: part of the settings hash.
+#: Settings that choose how a stored run is summarised, not what is computed (declared
+#: ``by = "analysis"``): never part of a run's key.
 ANALYSIS_ONLY = ("run.steps_measure",)
 
 
@@ -133,23 +121,27 @@ class RobotSettings(Section):
 
     diameter: float = setting(300.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm", kernel=True)
     """Disc diameter, mm (P)."""
-    speed_min: float = setting(10.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm/s", kernel=True)
+    speed_min: float = setting(
+        10.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm/s", kernel=True, by="learners"
+    )
     """Minimum speed, mm/s (P)."""
     speed_max: float = setting(40.0, kernel=True)
     """Maximum speed, mm/s (P)."""
-    speed_step: float = setting(2.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm/s", kernel=True)
+    speed_step: float = setting(
+        2.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm/s", kernel=True, by="learners"
+    )
     """Change of speed by actions 1 and 2, mm/s (P: Table 1)."""
     turn_step: float = setting(45.0, lo=1, hi=360, unit="degrees")
     """Change of direction by actions 3 and 4, degrees (P: Table 1)."""
-    initial_speed: float = setting(40.0, kernel=True)
+    initial_speed: float = setting(40.0, kernel=True, by="learners")
     """Speed at the start of a trial, mm/s (D: the maximum)."""
     dt: float = setting(1.0, lo=0, hi=3600, lo_open=True, unit="s", kernel=True)
     """Decision cycle, s (P)."""
-    speed_change: str = setting("once", choices=SPEED_CHANGES, kernel=True)
+    speed_change: str = setting("once", choices=SPEED_CHANGES, kernel=True, by="learners")
     """What 'slower' and 'faster' do (D; Table 1 gives -2 and +2 mm/s): 'once' changes
     the speed by speed_step at the decision; 'every-step' accelerates by speed_step at
     every step until the robot's next decision (within the speed limits)."""
-    decide: str = setting("on-change", choices=DECISIONS, kernel=True)
+    decide: str = setting("on-change", choices=DECISIONS, kernel=True, by="learners")
     """When a robot decides (D; "dt is cycle time for decision making"): 'on-change' when
     its discrete state differs from its state at its previous decision (an option of the
     SMDP lasts until then); 'every-cycle' at every cycle dt (options of one step)."""
@@ -183,26 +175,26 @@ class SensingSettings(Section):
     """The discrete state of Table 2 and its thresholds."""
 
     near_distance: float = setting(
-        1000.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm", kernel=True
+        1000.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm", kernel=True, by="learners"
     )
     """The other robot looks 'large' when the centre distance is below this, mm (D)."""
-    other_sectors: int = setting(6, lo=1, hi=360, kernel=True)
+    other_sectors: int = setting(6, lo=1, hi=360, kernel=True, by="learners")
     """Sectors for the direction of the other robot (P: 6)."""
-    goal_sectors: int = setting(6, lo=1, hi=360, kernel=True)
+    goal_sectors: int = setting(6, lo=1, hi=360, kernel=True, by="learners")
     """Sectors for the direction of the goal (P: 6)."""
-    wall_sectors: int = setting(4, lo=1, hi=360, kernel=True)
+    wall_sectors: int = setting(4, lo=1, hi=360, kernel=True, by="learners")
     """Sectors for the direction of the nearest wall; one more value means none (P: 4+1)."""
-    sectors_centred: bool = setting(True, kernel=True)
+    sectors_centred: bool = setting(True, kernel=True, by="learners")
     """Sector 0 is centred on the heading (D); False: sector 0 starts at the heading."""
-    wall_range: float = setting(500.0, lo=0, hi=MAX_LENGTH, unit="mm", kernel=True)
+    wall_range: float = setting(500.0, lo=0, hi=MAX_LENGTH, unit="mm", kernel=True, by="learners")
     """Walls and boundary are sensed within this distance of the centre, mm (D)."""
-    fast_speed: float = setting(25.0, lo=0, hi=MAX_LENGTH, unit="mm/s", kernel=True)
+    fast_speed: float = setting(25.0, lo=0, hi=MAX_LENGTH, unit="mm/s", kernel=True, by="learners")
     """Own speed counts as 'fast' at or above this, mm/s (D)."""
     goal_tolerance: float = setting(
         150.0, lo=0, hi=MAX_LENGTH, lo_open=True, unit="mm", kernel=True
     )
     """A goal is reached when the centre is within this distance of it, mm (D)."""
-    perceive: str = setting("nearest", choices=PERCEPTIONS, kernel=True)
+    perceive: str = setting("nearest", choices=PERCEPTIONS, kernel=True, by="learners")
     """With more than two robots, the "other robot" of Table 2: 'nearest' (D), or
     'nearest-ahead' (the nearest one less than 90 degrees off the heading; the nearest
     one when none is)."""
@@ -212,30 +204,36 @@ class SensingSettings(Section):
 class LearningSettings(Section):
     """SMDP Q-learning (Eq. 1-2), Boltzmann selection (Eq. 3) and reward (Eq. 4)."""
 
-    alpha: float = setting(0.04, lo=0, hi=1, lo_open=True, kernel=True)
+    alpha: float = setting(0.04, lo=0, hi=1, lo_open=True, kernel=True, by="declared")
     """Learning rate, in (0, 1] (P)."""
-    gamma: float = setting(0.9, lo=0, hi=1, kernel=True)
+    gamma: float = setting(0.9, lo=0, hi=1, kernel=True, by="learners")
     """Discount factor, in [0, 1] (P)."""
-    temperature: float = setting(0.2, lo=0, hi=MAX_REWARD, lo_open=True, kernel=True)
-    """Boltzmann temperature T, > 0 (P)."""
-    mu: float = setting(0.1, lo=-MAX_REWARD, hi=MAX_REWARD)
+    temperature: float = setting(0.2, lo=0, hi=MAX_REWARD, lo_open=True, kernel=True, by="declared")
+    """Boltzmann temperature T, > 0 (P), of the tables' selection and action adjustment
+    while they learn (a network learner explores at a temperature of its own:
+    deep.temperature, vdn.temperature)."""
+    mu: float = setting(0.1, lo=-MAX_REWARD, hi=MAX_REWARD, by="learners")
     """Weight of the progress reward per distance unit (P)."""
-    distance_unit: float = setting(10.0, lo=1e-6, hi=MAX_LENGTH, unit="mm")
+    distance_unit: float = setting(10.0, lo=1e-6, hi=MAX_LENGTH, unit="mm", by="learners")
     """Length of the reward's distance unit, mm (D: 10 = progress measured in cm; 1 = mm,
     1000 = m). See docs/sensitivity.md for why cm."""
-    collision_reward: float = setting(-5.0, lo=-MAX_REWARD, hi=MAX_REWARD, kernel=True)
+    collision_reward: float = setting(
+        -5.0, lo=-MAX_REWARD, hi=MAX_REWARD, kernel=True, by="learners"
+    )
     """Reward of a robot that collides with the other robot or a wall (P)."""
-    q_init: float = setting(0.0, lo=-MAX_REWARD, hi=MAX_REWARD)
+    q_init: float = setting(0.0, lo=-MAX_REWARD, hi=MAX_REWARD, by="declared")
     """Initial value of every Q-table entry (D)."""
-    shared_table: bool = setting(False, kernel=True)
+    shared_table: bool = setting(False, kernel=True, by="declared")
     """One Q-table shared by all robots instead of one each (D: one each, P for two
     robots)."""
-    learner: str = setting("q-table", choices=LEARNER_NAMES)
+    learner: str = setting("q-table", choices=LEARNER_NAMES, by="learners")
     """Which learner plays the communication cases (bodyexp.model.learners): 'q-table'
     the paper's SMDP Q-learning with a table per robot (P); 'dqn' SMDP Q-learning with one
     Q-network shared by the robots (deep.*; the extra bodyexp[deep]). The ORCA baseline is
     its case, 'ORCA', and takes no learner."""
-    selection: str = setting("flat", choices=SELECTIONS, kernel=True)
+    selection: str = setting(
+        "flat", choices=SELECTIONS, kernel=True, by="declared", scheme="speech"
+    )
     """How a robot with speech acts draws its own (selfish) action: 'flat', Eq. 3 over its
     moves and speech acts at once (D); 'move-or-speak', first between moving and speaking
     (Boltzmann over the best Q-value of each group), then Eq. 3 within the chosen group
@@ -246,7 +244,9 @@ class LearningSettings(Section):
 class AdjustmentSettings(Section):
     """The action adjustment function of case A (D: the paper's Fig. 4/5 are missing)."""
 
-    rule: str = setting("boltzmann", choices=ADJUSTMENT_RULES, kernel=True)
+    rule: str = setting(
+        "boltzmann", choices=ADJUSTMENT_RULES, kernel=True, by="declared", scheme="requests"
+    )
     """How a robot answers a request: 'boltzmann' (Boltzmann over the selfish and the
     requested action, D), 'greedy' (accept iff Q(s, request) >= Q(s, selfish)),
     'always' (obey every request), 'never' (ignore every request), 'joint' (a request
@@ -273,18 +273,26 @@ class CaseSettings(Section):
         unit="steps",
         note="0 = until the sender's next decision",
         kernel=True,
+        by="learners",
+        scheme="messages",
     )
     """Steps a request (case A) or broadcast (case B) stays visible; 0 = until the
     sender's next decision (D)."""
-    request_answer: str = setting("each-decision", choices=REQUEST_ANSWERS, kernel=True)
+    request_answer: str = setting(
+        "each-decision", choices=REQUEST_ANSWERS, kernel=True, by="learners", scheme="requests"
+    )
     """How a request is answered (case A, D): 'each-decision' offers a standing request
     at every decision of its receiver (it can be obeyed several times); 'once' lets the
     receiver answer it at one decision (obeyed or refused), after which that request is
     gone for it (a new speech act of the sender is a new request)."""
-    speaker_body: str = setting("keep-motion", choices=SPEAKER_BODIES, kernel=True)
+    speaker_body: str = setting(
+        "keep-motion", choices=SPEAKER_BODIES, kernel=True, by="learners", scheme="speech"
+    )
     """What the speaker's body does at a speech decision (case A, D): 'keep-motion' keeps
     its speed and heading; 'last-move' executes its latest move (Table 1) again."""
-    hearing_range: float = setting(1000.0, lo=0, hi=MAX_LENGTH, unit="mm", kernel=True)
+    hearing_range: float = setting(
+        1000.0, lo=0, hi=MAX_LENGTH, unit="mm", kernel=True, by="learners", scheme="range"
+    )
     """How far a message is heard, mm, for a scheme whose messages every robot within a
     range hears (``hearers = "range"``, case E): a robot hears a standing message while
     it is at most this far from the speaker (D: `sensing.near_distance`, the distance
@@ -295,27 +303,29 @@ class CaseSettings(Section):
 class RunSettings(Section):
     """One learning run: trial budget and convergence."""
 
-    trials: int = setting(30000, lo=1, hi=MAX_INT)
+    trials: int = setting(30000, lo=1, hi=MAX_INT, by="learners")
     """Trial budget (P: 30,000 in Sim. 1, 100,000 in Sim. 2)."""
     max_steps: int = setting(3000, lo=1, hi=MAX_STEPS, kernel=True)
     """A trial ends at this step (P)."""
-    convergence_streak: int = setting(100, lo=1, hi=MAX_INT, kernel=True)
+    convergence_streak: int = setting(100, lo=1, hi=MAX_INT, kernel=True, by="learners")
     """Convergence = this many trials in a row where both robots reach their goals (P)."""
-    stop_at_convergence: bool = setting(True, kernel=True)
+    stop_at_convergence: bool = setting(True, kernel=True, by="learners")
     """Stop the run at convergence (D); False runs the whole budget."""
-    steps_measure: str = setting("streak-mean", choices=STEPS_MEASURES)
+    steps_measure: str = setting("streak-mean", choices=STEPS_MEASURES, by="analysis")
     """What Fig. 8's "number of steps" of a converged run is (D; a reading, not part of
     the run): 'streak-mean' the mean trial length over the converged streak; 'all-steps'
     every environment step of every trial until convergence; 'first-goal' the steps of
     the run's first trial in which every robot reached its goal. Not in the settings
     hash: a stored run has them all."""
-    evaluation_trials: int = setting(0, lo=0, hi=MAX_INT, note="0 = no evaluation")
+    evaluation_trials: int = setting(0, lo=0, hi=MAX_INT, note="0 = no evaluation", by="learners")
     """Trials the learned Q-values are played after learning, with no learning (alpha 0)
     and the choices of ``run.evaluation_temperature``: the share of them in which every
     robot reached its goal is the run's success rate (D: not in the paper, whose
     convergence test judges the learning policy; 0 = no evaluation). ORCA, which does not
     learn, takes none: its run is its evaluation."""
-    evaluation_temperature: float = setting(0.0, lo=0, hi=MAX_REWARD)
+    evaluation_temperature: float = setting(
+        0.0, lo=0, hi=MAX_REWARD, by="learners", given=("run.evaluation_trials", "positive")
+    )
     """Boltzmann temperature of the evaluation's selection and action adjustment; 0 = the
     greedy policy: the action of the highest Q-value, ties broken at random, and a request
     answered by adjustment.rule at that temperature ('boltzmann': obeyed when its value is
@@ -379,42 +389,39 @@ class Settings:
 
     @functools.cached_property
     def hash(self) -> str:
-        """A stable 16-hex-digit hash of every setting and of the scenario's text (but
-        those of ``ANALYSIS_ONLY``, and those of ``ADDED_LATER`` at their defaults, as
-        :meth:`hashed` gives them); computed once per value (its scenario is read once
-        per process)."""
-        from .world.scenario import digest
+        """The run's key: a stable 16-hex-digit hash of the settings a run of these reads
+        and of the scenario's text (:mod:`bodyexp.model.keys`); computed once per value (its
+        scenario is read once per process). Two settings that differ only in what their
+        run does not read have one key."""
+        return _keys.key(self)
 
-        return self.hash_with(digest(self.world.name))
-
-    def hash_with(self, scenario_digest: str) -> str:
-        """The hash of these settings in a scenario of the given digest (the stored
-        scenario's text, :func:`bodyexp.model.world.scenario.text_digest`, rather than the
-        file of that name here)."""
-        text = json.dumps(self.hashed(), sort_keys=True, separators=(",", ":"))
-        text += scenario_digest
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+    def key_with(self, scenario_text: str) -> str:
+        """The key of a run of these settings in the scenario of the stored text
+        ``scenario_text`` (rather than the file of that name here)."""
+        return _keys.key(self, scenario_text)
 
     def hashed(self) -> dict:
-        """The settings the hash is taken of: all but those of ``ANALYSIS_ONLY``, and
-        but those of ``ADDED_LATER`` at their defaults unless ``CHANGES_LEARNER`` names
-        them for this run's learner."""
-        d = self.to_dict()
-        for key in ANALYSIS_ONLY:
-            section, _, name = key.partition(".")
-            del d[section][name]
-        default = _defaults_dict()
-        learner = self.learning.learner
-        for key in ADDED_LATER:
-            section, _, name = key.partition(".")
-            for k in [name] if name else list(d[section]):
-                if CHANGES_LEARNER.get(f"{section}.{k}") == learner:
-                    continue
-                if d[section][k] == default[section][k]:
-                    del d[section][k]
-            if not d[section]:
-                del d[section]
-        return d
+        """The settings the key is taken of (:func:`bodyexp.model.keys.read_dict`)."""
+        return _keys.read_dict(self)
+
+    def reads(self, key: str, learner: str | None = "run") -> bool:
+        """Does a run of these settings read setting ``key``? (``learner``: the one these
+        settings name, or None for a learner from outside, as an environment's.)"""
+        return _readers.reads(self, key, _readers.reading(self, learner=learner))
+
+    def unread(self, learner: str | None = "run") -> list[str]:
+        """The settings changed from their defaults that a run of these does not read."""
+        return _readers.unread(self, _readers.reading(self, learner=learner))
+
+    def normalised(self, learner: str | None = "run") -> Settings:
+        """These settings with every one their run does not read at its default."""
+        return _readers.normalised(self, _readers.reading(self, learner=learner))
+
+    def check_read(self, learner: str | None = "run") -> Settings:
+        """Return self, or raise SettingsError naming a changed setting that a run of
+        these settings does not read and what would read it."""
+        _readers.check_read(self, _readers.reading(self, learner=learner))
+        return self
 
     def replace(self, **changes: Any) -> Settings:
         """A copy with dotted keys changed, e.g. ``replace(**{"world.width": 900})``."""

@@ -44,18 +44,42 @@ def _within(key: str, value: Any, lo: float, hi: float, *, lo_open: bool = False
     _check(ok, key, f"a number in {interval}{' ' + unit if unit else ''}", value)
 
 
+#: Who reads a setting (``by``): every run, the baselines' too; every learner of the
+#: communication schemes (not a baseline); only the learners whose declaration names it
+#: (``Declared.reads``); or no run at all, only the summaries of stored runs (never part
+#: of a run's key). A learner's own section is read by that learner alone, whatever its
+#: fields say. See :mod:`bodyexp.model.readers`.
+BY = ("runs", "learners", "declared", "analysis")
+#: What a run's scheme must do for a setting to be read (``scheme``; "" any scheme).
+SCHEME_PARTS = ("messages", "requests", "speech", "range")
+
+
 def setting(default: Any, *, lo: float | None = None, hi: float | None = None,
             lo_open: bool = False, unit: str = "", note: str = "",
-            choices: tuple[str, ...] | None = None, kernel: bool = False) -> Any:  # fmt: skip
+            choices: tuple[str, ...] | None = None, kernel: bool = False,
+            by: str = "runs", scheme: str = "", given: tuple[str, Any] | None = None,
+            later: bool = False) -> Any:  # fmt: skip
     """A setting's declaration: its default, the values it may take (a number or an
     integer in [lo, hi], ``lo_open`` for (lo, hi]; or one of ``choices``), its unit, a
     note on a special value, and whether the compiled code reads it (``kernel``: it then
     has a slot of the parameter vector, ``bodyexp.model.loop.layout.SLOT``). Its meaning
     and source are the docstring under it. Checks that involve other settings are the
-    section's ``validate``."""
+    section's ``validate``.
+
+    Who reads it: ``by`` (one of :data:`BY`), only under a scheme that does ``scheme``
+    (one of :data:`SCHEME_PARTS`), and only ``given`` another setting's value (``(key,
+    value)``, or ``(key, "positive")`` for a number above 0). A run's key holds the
+    settings it reads and no other; ``later`` marks a setting added after the keys of
+    stored runs were made (version 2): left out of a key while it holds its default, so
+    that those runs keep their keys."""
+    if by not in BY:
+        raise ValueError(f"by = {by!r}: one of {', '.join(BY)}")
+    if scheme and scheme not in SCHEME_PARTS:
+        raise ValueError(f"scheme = {scheme!r}: one of {', '.join(SCHEME_PARTS)}")
     return field(default=default, metadata={"lo": lo, "hi": hi, "lo_open": lo_open,
                                             "unit": unit, "note": note, "choices": choices,
-                                            "kernel": kernel})  # fmt: skip
+                                            "kernel": kernel, "by": by, "scheme": scheme,
+                                            "given": given, "later": later})  # fmt: skip
 
 
 def _declared(section: str, obj: Any) -> None:

@@ -49,7 +49,7 @@ import numpy as np
 
 from ..experiments.analysis.significance import fisher_exact
 from ..experiments.scenes import BeyondStudy, parse_beyond, summarise
-from ..experiments.sweeps.spec import check_keys
+from ..experiments.spec import check_keys
 from ..model.config import SettingsError
 from ..model.files import safe_name, write_csv, write_text
 from ..model.learners import NAMES as LEARNERS

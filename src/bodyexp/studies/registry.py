@@ -57,7 +57,7 @@ def declared(data: dict[str, Any], source: str) -> tuple[Study, dict[str, Any]]:
 def load(path: str | Path, quick: bool = False) -> tuple[Study, dict[str, Any], str]:
     """A study file's study, its contents as run (its quick variant with ``quick``) and
     its name."""
-    from ..experiments.sweeps.spec import study_variant
+    from ..experiments.spec import study_variant
     from ..model.config import read_toml
 
     data = study_variant(read_toml(Path(path), "study file"), quick, str(path))
@@ -68,7 +68,7 @@ def load(path: str | Path, quick: bool = False) -> tuple[Study, dict[str, Any], 
 
 def shipped() -> dict[str, str]:
     """The shipped study files (``configs/*.toml`` with a [study] table): name -> kind."""
-    from ..experiments.sweeps.spec import folder
+    from ..experiments.spec import folder
     from ..model.config import read_toml
 
     out = {}

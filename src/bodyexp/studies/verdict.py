@@ -53,7 +53,7 @@ from typing import Any
 from ..experiments.analysis.pooled import RESAMPLES, THRESHOLD, pooled
 from ..experiments.analysis.replication import EXPERIMENTS, STRICT, point_runs
 from ..experiments.analysis.statements import WORDED
-from ..experiments.sweeps.spec import SweepSpec, check_keys, config_path, load_spec
+from ..experiments.spec import SweepSpec, check_keys, config_path, load_spec
 from ..model.config import LEARNING_CASES, SettingsError, from_dict
 from ..model.files import write_csv, write_text
 from .base import DONE, Outcome, Study, example_of

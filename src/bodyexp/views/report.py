@@ -16,8 +16,8 @@ from ..experiments.analysis.claims import Claim, check_claims
 from ..experiments.analysis.points import CI_MIN_RUNS, Point, sweep_points, write_tables
 from ..experiments.analysis.replication import point_runs, replication
 from ..experiments.analysis.statements import WORDED
+from ..experiments.spec import SweepSpec
 from ..experiments.storage.store import Store, StoreError
-from ..experiments.sweeps.spec import SweepSpec
 from ..model.config import LEARNING_CASES
 from ..model.files import safe_name, subfolder, write_text
 from .figures import plot_paper_figures

@@ -16,8 +16,8 @@ import numpy as np
 
 from ...model.files import write_csv, write_text
 from ...model.words import GOAL
+from ..spec import SweepSpec
 from ..storage.store import Store
-from ..sweeps.spec import SweepSpec
 
 MIN_CONVERGED_SHARE = 0.75
 CI_MIN_RUNS = 16

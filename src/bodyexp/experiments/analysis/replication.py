@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..spec import SweepSpec
 from ..storage.store import Store
-from ..sweeps.spec import SweepSpec
 from .claims import (
     HOLDS,
     claim_a_fewest_steps,

@@ -23,11 +23,11 @@ import numpy as np
 
 from ...model.config import ADJUSTMENT_RULES, CASES, RunSettings, from_dict
 from ...model.errors import SettingsError
+from ...model.keys import KEY_VERSION, key, key_v1
 from ...model.learners import BASELINES
 from ...model.learners.results import Records
 from ...model.loop.layout import rec_float, rec_int
 from ...model.words import GOAL, MOVE_NAMES, OUTCOMES
-from ...model.world.scenario import text_digest
 from ...model.world.world import MAX_ROBOTS
 
 #: Bounds of the counts a run may hold (a run's trials are at most run.trials' limit).
@@ -121,23 +121,43 @@ def _settings_of(settings_text: str):
     return from_dict(json.loads(settings_text), world=False)
 
 
-@functools.lru_cache(maxsize=4096)
-def _hashes_of(settings_text: str, scenario_text: str) -> tuple[str, ...]:
-    """The settings hashes a run of these stored settings and scenario text has: the
-    hash of the text's bytes, and, for a run stored before the scenario's bytes were
-    kept as they are, of the same text with Windows line ends."""
-    s = _settings_of(settings_text)
-    out = [s.hash_with(text_digest(scenario_text))]
+def scenario_variants(scenario_text: str) -> tuple[str, ...]:
+    """The texts a stored scenario may have had when its run's key of version 1 was
+    taken: its own, and, for a run stored before the scenario's bytes were kept as they
+    are, the same text with Windows line ends."""
     if "\n" in scenario_text and "\r\n" not in scenario_text:
-        out.append(s.hash_with(text_digest(scenario_text.replace("\n", "\r\n"))))
-    return tuple(out)
+        return scenario_text, scenario_text.replace("\n", "\r\n")
+    return (scenario_text,)
 
 
-def run_row(row: dict[str, Any], settings_text: Any,
-            scenario_text: Any = None) -> tuple[dict[str, Any], dict[str, Any]]:  # fmt: skip
+@functools.lru_cache(maxsize=4096)
+def keys_of(settings_text: str, scenario_text: str, version: int = KEY_VERSION) -> tuple[str, ...]:
+    """The keys a run of these stored settings and scenario text may have (of
+    ``version``: 2, the settings it reads, :func:`bodyexp.model.keys.key`; 1, those of
+    bodyexp 0.3.0 and before, for each of :func:`scenario_variants`)."""
+    s = _settings_of(settings_text)
+    if version == KEY_VERSION:
+        return (key(s, scenario_text),)
+    return tuple(key_v1(s, text) for text in scenario_variants(scenario_text))
+
+
+@functools.lru_cache(maxsize=4096)
+def key_now(settings_text: str, scenario_text: str, stored: str) -> str:
+    """The key (of version 2) of a run stored with a key of version 1, ``stored``: in the
+    scenario text its old key was taken of."""
+    s = _settings_of(settings_text)
+    for text in scenario_variants(scenario_text):
+        if key_v1(s, text) == stored:
+            return key(s, text)
+    return key(s, scenario_text)
+
+
+def run_row(row: dict[str, Any], settings_text: Any, scenario_text: Any = None,
+            keys: int = KEY_VERSION) -> tuple[dict[str, Any], dict[str, Any]]:  # fmt: skip
     """A row of the runs table (columns by name) and its settings, checked, each cell on
-    its own and against the others: the settings hash is the hash of the stored settings
-    and scenario (when ``scenario_text`` is given), the world, width, case and rule are
+    its own and against the others: the settings hash is the run's key of the stored
+    settings and scenario (when ``scenario_text`` is given; of version ``keys``, and then
+    given as the key of version 2), the world, width, case and rule are
     the settings', the counts are within the settings' budget and bounds, a convergence
     is one the convergence test can give, the run finished after it started. Returns
     the row with ``outcomes`` and ``request_types`` parsed, and the settings."""
@@ -175,10 +195,16 @@ def run_row(row: dict[str, Any], settings_text: Any,
                        f"the run's setting ({value!r} in column settings)")  # fmt: skip
     if scenario_text is not None:
         text(t, r, "scenario", scenario_text, limit=10**7)
-        hashes = _hashes_of(settings_text, scenario_text)
+        hashes = keys_of(settings_text, scenario_text, keys)
         if row["settings_hash"] not in hashes:
-            want = f"the hash of the run's settings and scenario ({hashes[0]})"
+            want = f"the key of the run's settings and scenario ({hashes[0]})"
             raise _bad(t, r, "settings_hash", row["settings_hash"], want)
+        if keys != KEY_VERSION:
+            row = {**row, "settings_hash": key_now(settings_text, scenario_text,
+                                                   row["settings_hash"])}  # fmt: skip
+    baseline = s.case.name in BASELINES
+    if baseline and trials != 1:  # a baseline plays one trial, whatever run.trials says
+        raise _bad(t, r, "trials_run", trials, f"1 (case {s.case.name} plays one trial)")
     if trials > s.run.trials:
         raise _bad(t, r, "trials_run", trials,
                    f"at most the run's budget ({s.run.trials} in column settings)")  # fmt: skip
@@ -189,7 +215,7 @@ def run_row(row: dict[str, Any], settings_text: Any,
     ttc, sac = row["trials_to_convergence"], row["steps_at_convergence"]
     if row["converged"]:
         # a baseline, which does not learn, "converges" when its one trial reaches the goals
-        streak = 1 if s.case.name in BASELINES else s.run.convergence_streak
+        streak = 1 if baseline else s.run.convergence_streak
         integer(t, r, "trials_to_convergence", ttc, 1, trials)
         if ttc < streak:
             raise _bad(t, r, "trials_to_convergence", ttc, f"at least the convergence streak "
@@ -202,7 +228,7 @@ def run_row(row: dict[str, Any], settings_text: Any,
             raise _bad(t, r, "trials_run", trials, f"the trial of convergence ({ttc}): the run "
                        "stops there (run.stop_at_convergence in column settings)")  # fmt: skip
     else:
-        if trials != s.run.trials:
+        if trials != s.run.trials and not baseline:
             raise _bad(t, r, "trials_run", trials, f"the run's budget ({s.run.trials} in column "
                        "settings): a run that did not converge runs all its trials")  # fmt: skip
         if ttc is not None:

@@ -30,11 +30,16 @@ from . import integrity
 from .integrity import BadValue
 
 APP = "bodyexp"
-SCHEMA_VERSION = 4
-#: Older schemas this bodyexp reads: 3 is 4 without the evaluations table (a file of
-#: schema 3 is read as one whose runs have no evaluation, and gains the empty table, and
-#: schema 4, when it is opened for writing).
+SCHEMA_VERSION = 5
+#: Older schemas this bodyexp reads, each brought to this one when its file is opened
+#: for writing: 4 is 5 with keys of version 1 (every setting in a run's key, read or not:
+#: :mod:`.migrate`); 3 is 4 without the evaluations table (read as a file whose runs have
+#: no evaluation; it gains the empty table).
+OLDER = ("3", "4")
+#: The table each older schema lacks.
 UPGRADES = {"3": "evaluations"}
+#: The schemas whose runs' keys are of version 1 (read as their keys of version 2).
+KEYS_V1 = ("3", "4")
 SQLITE_HEADER = b"SQLite format 3\x00"
 
 SCHEMA = """
@@ -198,6 +203,9 @@ class Store:
         self._beside = beside
         self.db: sqlite3.Connection | None = None
         self.schema = str(SCHEMA_VERSION)
+        #: What the database's runs hold: version 1 keys are read as their version 2 keys
+        #: (old key -> key, filled as rows are read).
+        self._rekeyed: dict[str, str] = {}
         try:
             if existed:
                 # look before touching: read-only, so a foreign file stays byte-identical
@@ -208,6 +216,8 @@ class Store:
                     blank = not readonly and self._blank()
                     if not blank:
                         self._check()
+                    if not blank and not readonly and self.schema in KEYS_V1:
+                        self._migratable()
                 except sqlite3.DatabaseError as e:
                     raise StoreError(f"{self.path} is damaged or not a database: {e}") from None
                 if readonly:
@@ -228,7 +238,7 @@ class Store:
                     self._create()
             if exists and not existed:  # made by another process a moment ago
                 self._check()
-            if self.schema in UPGRADES:
+            if self.schema != str(SCHEMA_VERSION):
                 self._upgrade()
         except (sqlite3.DatabaseError, StoreError) as e:
             self._abandon(beside)
@@ -259,16 +269,38 @@ class Store:
                         (APP, str(SCHEMA_VERSION)))  # fmt: skip
         self.schema = str(SCHEMA_VERSION)
 
+    def _migratable(self) -> None:
+        """Refuse, before anything is written, a file whose keys cannot be migrated."""
+        from .migrate import MigrationError, migrate_keys
+
+        try:
+            migrate_keys(self.db, write=False)
+        except MigrationError as e:
+            raise StoreError(f"{self.path}: {e}") from None
+
+    @property
+    def keys(self) -> int:
+        """The version of the keys the file's runs are stored under (1 or 2)."""
+        return 1 if self.schema in KEYS_V1 else 2
+
     def _upgrade(self) -> None:
         """An older schema's file brought to this one (in one transaction: another
-        process may be doing the same at this moment)."""
+        process may be doing the same at this moment): the table it lacks, and its runs'
+        keys migrated to version 2 (:func:`.migrate.migrate_keys`)."""
+        from .migrate import MigrationError, migrate_keys
+
         with self.transaction():
             schema = self.db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone()[0]
-            if schema in UPGRADES:
+            if schema in UPGRADES and not self._evaluations:
                 create = f"CREATE TABLE {UPGRADES[schema]} "
-                if not self._evaluations:
-                    self.db.execute(next(s for s in SCHEMA.split(";")
-                                         if s.strip().startswith(create)))  # fmt: skip
+                self.db.execute(next(s for s in SCHEMA.split(";")
+                                     if s.strip().startswith(create)))  # fmt: skip
+            if schema in KEYS_V1:
+                try:
+                    migrate_keys(self.db)
+                except MigrationError as e:
+                    raise StoreError(f"{self.path}: {e}") from None
+            if schema in OLDER:
                 self.db.execute("UPDATE meta SET value = ? WHERE key = 'schema'",
                                 (str(SCHEMA_VERSION),))  # fmt: skip
         self.schema = str(SCHEMA_VERSION)
@@ -296,7 +328,7 @@ class Store:
                 "refusing to touch it (name another database)"
             )
         self.schema = meta.get("schema")
-        if self.schema != str(SCHEMA_VERSION) and self.schema not in UPGRADES:
+        if self.schema != str(SCHEMA_VERSION) and self.schema not in OLDER:
             raise StoreError(
                 f"{self.path} has schema {meta.get('schema')} (an older bodyexp, whose runs "
                 f"differ); this bodyexp reads schema {SCHEMA_VERSION}: name another database"
@@ -460,6 +492,8 @@ class Store:
             raise StoreError(f"{self.path}: {e}") from None
 
     def done_keys(self) -> set[tuple[str, int]]:
+        if self.keys != 2:
+            return {(r["settings_hash"], r["seed"]) for r in self.runs()}
         rows = self.db.execute("SELECT id, settings_hash, seed FROM runs WHERE status = 'done'")
         out = set()
         for rid, h, seed in rows:
@@ -478,12 +512,17 @@ class Store:
         sql = self._select()
         want = set(keys) if keys is not None else None
         params: list = []
-        if want is not None:
+        if want is not None and self.keys == 2:
             hashes = sorted({h for h, _ in want})
             sql += f" WHERE runs.settings_hash IN ({', '.join('?' * len(hashes))})"
             params = hashes
         rows = self.db.execute(sql + " ORDER BY runs.id", params).fetchall()
-        runs = [self._checked(_stored, r) for r in rows]
+        runs = [self._stored(r) for r in rows]
+        if self.keys != 2:  # runs that are one under today's keys: the first stored
+            first: dict[tuple[str, int], StoredRun] = {}
+            for r in runs:
+                first.setdefault((r["settings_hash"], r["seed"]), r)
+            runs = [r for r in runs if first[r["settings_hash"], r["seed"]] is r]
         if want is not None:
             runs = [r for r in runs if (r["settings_hash"], r["seed"]) in want]
         if against_records:
@@ -508,7 +547,14 @@ class Store:
         r = self.db.execute(self._select() + " WHERE runs.id = ?", (run_id,)).fetchone()
         if r is None:
             raise StoreError(f"no run with id {run_id} in {self.path}")
-        return self._checked(_stored, r)
+        return self._stored(r)
+
+    def _stored(self, r: tuple) -> StoredRun:
+        """A runs-table row as a StoredRun, checked (with its key of version 2)."""
+        run = self._checked(_stored, r, self.keys)
+        if self.keys != 2:
+            self._rekeyed[r[RUN_COLUMNS.index("settings_hash")]] = run["settings_hash"]
+        return run
 
     def scenario(self, run_id: int) -> str:
         """The text of the scenario file the run was made in."""
@@ -554,8 +600,19 @@ class Store:
         return out
 
     def sweep_keys(self, name: str) -> set[tuple[str, int]]:
-        """(settings hash, seed) of every run of sweep ``name`` (stored or not)."""
-        return {(h, seed) for _, h, seed in self._members(name)}
+        """(settings hash, seed) of every run of sweep ``name`` (stored or not), under
+        today's keys."""
+        members = {(h, seed) for _, h, seed in self._members(name)}
+        if self.keys == 2:
+            return members
+        from .migrate import spec_members
+
+        self.runs()  # every stored run's old key and its key now
+        spec = self.db.execute("SELECT spec FROM sweeps WHERE name = ?", (name,)).fetchone()
+        now = spec_members(spec[0]) if spec is not None else None
+        if now is not None:
+            return now
+        return {(self._rekeyed.get(h, h), seed) for h, seed in members}
 
     def memberships(self) -> dict[int, list[str]]:
         """Run id -> the sweeps it belongs to, in the order they were recorded."""
@@ -574,12 +631,12 @@ class Store:
             yield run["id"], self._records(run)
 
 
-def _stored(r: tuple) -> StoredRun:
+def _stored(r: tuple, keys: int = 2) -> StoredRun:
     """A runs-table row (RUN_COLUMNS, settings, scenario, then EVALUATION_COLUMNS) as a
-    StoredRun, checked."""
+    StoredRun, checked; its key of version ``keys`` given as of version 2."""
     k = len(RUN_COLUMNS)
     row = dict(zip(RUN_COLUMNS, r[:k], strict=True))
-    row, settings = integrity.run_row(row, r[k], r[k + 1])
+    row, settings = integrity.run_row(row, r[k], r[k + 1], keys)
     row.update(integrity.evaluation(row["id"], settings, row["case_name"], *r[k + 2 :]))
     return StoredRun(row, settings)
 

@@ -8,8 +8,8 @@ from typing import Any
 
 from ...model.config import SettingsError
 from ..analysis.points import sweep_points
+from ..spec import SweepSpec, config_path, load_spec, parse_spec
 from ..storage.store import Store
-from .spec import SweepSpec, config_path, load_spec, parse_spec
 
 PAPER = ("sim1", "sim2")
 
@@ -33,8 +33,7 @@ def baseline_spec(where: str | None, scenario: str | None, widths: list[float] |
         if robots:
             name += f"-{robots}robots"
     sweep: dict[str, Any] = {"name": name, "world": world, "widths": list(widths),
-                             "cases": ["ORCA"], "runs": runs, "seed": seed,
-                             "trials": 1}  # fmt: skip
+                             "cases": ["ORCA"], "runs": runs, "seed": seed}  # fmt: skip
     if robots:
         sweep["robots"] = robots
     if runs != 4:

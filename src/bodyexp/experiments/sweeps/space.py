@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ...model.config import ANALYSIS_ONLY, Settings, SettingsError, from_dict
-from .spec import SweepSpec, check_keys, config_path, load_spec, parse_spec
+from ..spec import SweepSpec, check_keys, config_path, load_spec, parse_spec
 
 ENTRY_KEYS = ("setting", "values", "cases", "worlds", "paper")
 WORLD_KEYS = ("widths", "trials", "paper")

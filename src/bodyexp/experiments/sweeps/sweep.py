@@ -20,8 +20,8 @@ from typing import Any
 
 from ...model.config import Settings, SettingsError, from_dict
 from ...version import __version__
+from ..spec import SweepSpec
 from ..storage.store import Store, pack_records
-from .spec import SweepSpec
 
 SCHEDULER_ENV = "BODYEXP_SCHEDULER"
 #: Seconds to wait for a Dask scheduler to answer.
@@ -227,7 +227,8 @@ def run_sweep(spec: SweepSpec | list[SweepSpec], store: Store, *, workers: int |
         while todo:
             ex = executors.make()
             try:
-                futures = {ex.submit(execute, s.to_json(), seed, key[0]): key
+                # each run as it is: every setting it does not read at its default
+                futures = {ex.submit(execute, s.normalised().to_json(), seed, key[0]): key
                            for key, (s, seed) in todo.items()}  # fmt: skip
                 left = None if seconds is None else seconds - (time.perf_counter() - t0)
                 for fut in cf.as_completed(futures, timeout=left):

@@ -7,7 +7,7 @@ import contextlib
 import sys
 from pathlib import Path
 
-from ...experiments.sweeps.spec import config_path
+from ...experiments.spec import config_path
 from ...model.config import SettingsError
 from ...model.files import json_text, safe_name
 from .common import (
@@ -33,6 +33,8 @@ def _execute_sweep(spec, args, name: str | None = None, seconds: float | None = 
     for sp in spec if isinstance(spec, list) else [spec]:
         for extra in sp.extras():
             require(extra)
+        for note in sp.notes:
+            print(f"{sp.name}: {note}", file=sys.stderr)
     executors = Executors(args.workers, args.scheduler)  # refused options write nothing
     try:
         store = open_store(args.db)
@@ -76,11 +78,13 @@ def _check_execution(args) -> None:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from ...experiments.sweeps.spec import load_spec
+    from ...experiments.spec import load_spec
 
     _check_execution(args)
     spec = load_spec(_experiment(args.file), quick=args.quick, runs=args.runs)
     if args.dry_run:
+        for note in spec.notes:
+            print(f"{spec.name}: {note}", file=sys.stderr)
         for s, seed in spec.tasks():
             print(f"{s.hash} seed {seed}: {s.world.name} width {s.world.width:g} "
                   f"case {s.case.name}")  # fmt: skip
@@ -110,7 +114,7 @@ def _experiment(name: str) -> Path:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from ...experiments.analysis.points import sweep_points, write_tables
-    from ...experiments.sweeps.spec import load_spec
+    from ...experiments.spec import load_spec
 
     _check_execution(args)
     require("figures")
@@ -284,7 +288,7 @@ def _file_format(module) -> str:
 
 
 def register(sub) -> None:
-    from ...experiments.sweeps import spec as sweep_module
+    from ...experiments import spec as sweep_module
 
     p = sub.add_parser(
         "sweep",

@@ -102,17 +102,26 @@ def readable(s: dict, settings=None) -> str:
 
 
 def cmd_settings(args: argparse.Namespace) -> int:
+    from ...model import readers
+
     settings = settings_from_args(args)
+    reading = readers.reading(settings)
+    read = set(readers.read_keys(settings, reading))
     if args.json:
-        print(json_text({"settings": settings.to_dict(), "settings_hash": settings.hash},
-                         indent=2, sort_keys=True))  # fmt: skip
+        print(json_text({"settings": settings.to_dict(), "settings_hash": settings.hash,
+                         "read": sorted(read), "unread_changed": settings.unread()},
+                        indent=2, sort_keys=True))  # fmt: skip
         return 0
     flat = {f"{sec}.{k}": v for sec, d in settings.to_dict().items() for k, v in d.items()}
     for key, typ, default, doc in describe():
         value = flat[key]
         mark = "" if value == default else f"   (default {default!r})"
-        print(f"{key} = {value!r}  [{typ}]{mark}\n    {doc}")
-    print(f"settings hash: {settings.hash}")
+        here = "" if key in read else f"; not by a run of these settings ({reading.describe()})"
+        print(f"{key} = {value!r}  [{typ}]{mark}\n    {doc}\n"
+              f"    read by {readers.readers_of(settings, key)}{here}")  # fmt: skip
+    print(f"run key (of the settings a run of these reads): {settings.hash}")
+    for key in settings.unread():
+        print(f"note: {readers.why_unread(settings, key, reading)}: a run refuses it")
     return 0
 
 

@@ -54,8 +54,8 @@ from ..loop.layout import (
     RUNNING,
     SEEN,
     SENDER,
-    TEMP,
     n_states,
+    pack,
     rec_int,
     state_shape,
 )
@@ -70,7 +70,7 @@ from ..loop.learning import (
 from .base import Learner
 from .device import device, one_thread
 from .results import Evaluation, RunResult
-from .tabular import GREEDY, evaluate_table
+from .tabular import evaluate_table
 from .trials import TrialBook
 
 
@@ -245,9 +245,7 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
                                     batch_size=d.batch)  # fmt: skip
     options = Options(m, enc.features)
     observer = Observer(world, enc)
-    explore = p.copy()  # the selection's temperature is the network's own
-    explore[TEMP] = d.temperature
-    policy = Policy(world, net, enc, options, explore)
+    policy = Policy(world, net, enc, options, p)  # at deep.temperature: pack's slot
     book = TrialBook(s, nb, n)
     steps = 0
     updates = 0
@@ -349,8 +347,7 @@ def _evaluate_network(s, net, rng) -> Evaluation:
     world = BatchedWorld(s, min(s.deep.worlds, trials))
     nb, n = world.batch, world.robots
     share = np.full(nb, trials // nb) + (np.arange(nb) < trials % nb)
-    p = world.model.p.copy()
-    p[TEMP] = s.run.evaluation_temperature or GREEDY
+    p = pack(s, world.robots, evaluation=True)
     enc = Encoder(s, next(net.parameters()).device)
     options = Options(nb * n, enc.features)
     observer = Observer(world, enc)

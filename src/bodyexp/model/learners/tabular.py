@@ -10,13 +10,11 @@ import numpy as np
 
 from ..loop.kernel import run_trials
 from ..loop.layout import (
-    ALPHA,
     N_MOVES,
     N_TRAJ,
     R_STEPS,
-    STOP_AT_CONV,
-    TEMP,
     n_tables,
+    pack,
     rec_float,
     rec_int,
 )
@@ -63,11 +61,6 @@ def run_tabular(model, seed: int, rng: np.ndarray, trajectory_of: int | None,
     return result
 
 
-#: The temperature that stands for 0 in the compiled code: exp((Q - max Q) / T) is then 1
-#: for the highest values and 0 for every lower one, so Eq. 3 draws among the best.
-GREEDY = 1e-300
-
-
 def evaluate_table(model, result: RunResult, rng: np.ndarray) -> Evaluation:
     """The learner interface's ``evaluate``: ``run.evaluation_trials`` trials of
     :func:`play_table` with the run's final Q-values (``result.q``), summed up."""
@@ -87,10 +80,7 @@ def play_table(model, q: np.ndarray, rng: np.ndarray,
     q = np.array(q, dtype=np.float64, order="C")
     if q.shape[0] == 1 and tables > 1:  # one set of values for every robot (a shared network)
         q = np.ascontiguousarray(np.repeat(q, tables, axis=0))
-    p = model.p.copy()
-    p[ALPHA] = 0.0
-    p[TEMP] = s.run.evaluation_temperature or GREEDY
-    p[STOP_AT_CONV] = 0.0
+    p = pack(s, n, evaluation=True)
     rec_i = np.zeros((trials, len(rec_int(n))), dtype=np.int64)
     rec_f = np.zeros((trials, len(rec_float(n))))
     w = model.world

@@ -54,7 +54,6 @@ from ..loop.layout import (
     N_ACTIONS,
     RUNNING,
     SEEN,
-    TEMP,
     TIMEOUT,
     n_states,
 )
@@ -128,8 +127,6 @@ def _run_vdn(model, seed, rng, trajectory_of, progress) -> RunResult:
     opt = torch.optim.Adam(loss.parameters(), lr=v.lr)
     buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(v.replay, device=dev),
                                     batch_size=v.batch)  # fmt: skip
-    explore = p.copy()
-    explore[TEMP] = v.temperature
     requests = int(p[MESSAGE]) == MESSAGE_REQUEST
     w = np.zeros(n_act)
     chosen = np.zeros(nb * n, np.int64)
@@ -151,7 +148,7 @@ def _run_vdn(model, seed, rng, trajectory_of, progress) -> RunResult:
             seen = (world.world.ri[:, :, SEEN].reshape(-1)[idx] if requests
                     else np.full(idx.size, -1, np.int64))  # fmt: skip
             k = idx.size
-            choose_many(qv, seen, np.zeros(k), explore, rng, w, chosen[:k], selfish[:k])
+            choose_many(qv, seen, np.zeros(k), p, rng, w, chosen[:k], selfish[:k])
             actions[idx] = chosen[:k]
             book.decided(idx, chosen[:k].copy(), seen)
         world.step(actions.reshape(nb, n))

@@ -26,6 +26,7 @@ from ..config import (
     kernel_settings,
 )
 from ..errors import SettingsError
+from ..registered import DECLARED, playing
 from ..schemes import HEARERS, MESSAGES, NAMES, Scheme, scheme
 from ..words import (  # noqa: F401 (the loop and the learners name them from here too)
     FASTER,
@@ -213,8 +214,19 @@ def n_headings(settings: Settings) -> int:
     return round(360.0 / settings.robot.turn_step)
 
 
-def pack(settings: Settings, n_robots: int = 2) -> np.ndarray:
-    """The parameter vector ``p`` for ``settings`` and ``n_robots`` robots."""
+#: The temperature that stands for 0 in the compiled code: exp((Q - max Q) / T) is then 1
+#: for the highest values and 0 for every lower one, so Eq. 3 draws among the best.
+GREEDY = 1e-300
+
+
+def pack(settings: Settings, n_robots: int = 2, *, evaluation: bool = False) -> np.ndarray:
+    """The parameter vector ``p`` for ``settings`` and ``n_robots`` robots, each slot
+    filled once: a setting's slot from that setting, or from the setting that the run's
+    learner reads in its place (``Declared.instead``: the dqn learner's
+    ``deep.temperature`` in the slot of ``learning.temperature``). With ``evaluation``,
+    the vector of the learned policy's evaluation (``run.evaluation_trials``): no
+    learning (alpha 0), the temperature ``run.evaluation_temperature`` (0: greedy), no
+    stop at convergence."""
     s = settings
     sn = s.sensing
     n_head = n_headings(s)
@@ -222,8 +234,18 @@ def pack(settings: Settings, n_robots: int = 2) -> np.ndarray:
               for n in (sn.other_sectors, sn.goal_sectors, sn.wall_sectors)]  # fmt: skip
     tables.append(boundary_table(1, False, n_head))  # boundary 0 of one sector: the heading
     p = np.zeros(N_PARAMS + sum(len(t) for t in tables), dtype=np.float64)
+    instead = {i.model: i.own for i in DECLARED[playing(s.case.name, s.learning.learner)].instead
+               if i.slot}  # fmt: skip
     for key, value in _DECLARED:
-        p[SLOT[key]] = value(s)
+        if key in instead:
+            section, _, name = instead[key].partition(".")
+            p[SLOT[key]] = float(getattr(getattr(s, section), name))
+        else:
+            p[SLOT[key]] = value(s)
+    if evaluation:
+        p[ALPHA] = 0.0
+        p[TEMP] = s.run.evaluation_temperature or GREEDY
+        p[STOP_AT_CONV] = 0.0
     p[RADIUS] = s.robot.diameter / 2
     p[MU_MM] = s.learning.mu / s.learning.distance_unit
     sch = scheme_of(s)

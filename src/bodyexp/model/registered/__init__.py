@@ -12,7 +12,7 @@ run needs it. A new learner is its implementation, its declaration here and one 
 from __future__ import annotations
 
 from . import dqn, orca, ppo, q_table, vdn
-from .base import Declared
+from .base import Declared, Instead
 
 #: Every learner's declaration, by name.
 DECLARED: dict[str, Declared] = {
@@ -28,12 +28,9 @@ BASELINES = {d.baseline: name for name, d in DECLARED.items() if d.baseline}
 NAMES: tuple[str, ...] = tuple(name for name, d in DECLARED.items() if d.learns)
 #: The learners' sections of the settings: each name and its declaration.
 SECTIONS: dict[str, type] = {d.section: d.settings for d in DECLARED.values() if d.section}
-#: The settings of a learner's section that key its runs even at their defaults, and
-#: that learner.
-KEYED = {f"{d.section}.{k}": name for name, d in DECLARED.items() for k in d.keyed}
 
-__all__ = ["BASELINES", "DECLARED", "EXTRAS", "KEYED", "LEARNERS", "NAMES", "SECTIONS",
-           "Declared", "extra_of", "playing"]  # fmt: skip
+__all__ = ["BASELINES", "DECLARED", "EXTRAS", "LEARNERS", "NAMES", "SECTIONS",
+           "Declared", "Instead", "extra_of", "playing"]  # fmt: skip
 
 if len(SECTIONS) != sum(bool(d.section) for d in DECLARED.values()):
     raise ImportError("two learners declare one section of the settings")

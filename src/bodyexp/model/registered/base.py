@@ -4,6 +4,23 @@ name, the module that implements it, its extra, what it can do and its settings.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
+
+
+class Instead(NamedTuple):
+    """A setting of a learner's own that it reads in the place of a model's setting."""
+
+    #: The model's setting (``learning.temperature``).
+    model: str
+    #: The learner's own (``deep.temperature``).
+    own: str
+    #: What the learner does with it, as a refusal of the model's setting says it: "dqn
+    #: explores at deep.temperature".
+    verb: str
+    #: Whether its value fills the model's slot of the parameter vector (where the
+    #: compiled code reads the model's setting for this learner too, as the temperature
+    #: of Eq. 3's selection).
+    slot: bool = False
 
 
 @dataclass(frozen=True)
@@ -28,14 +45,17 @@ class Declared:
     #: by ``learning.learner``).
     baseline: str = ""
     #: Its section of the settings (``<section>.*``; "" none), declared by ``settings``:
-    #: a frozen dataclass of :func:`bodyexp.model.declare.setting` fields. A learner's
-    #: section is left out of the settings hash while it holds its defaults (a run stored
-    #: before the learner existed keeps its identity).
+    #: a frozen dataclass of :func:`bodyexp.model.declare.setting` fields, read by this
+    #: learner alone.
     section: str = ""
     settings: type | None = None
-    #: The settings of its section that changed what it computes at their defaults after
-    #: its runs were stored: part of the hash of its runs even at their defaults.
-    keyed: tuple[str, ...] = ()
+    #: The model's settings declared ``by = "declared"`` that it reads (as the paper's
+    #: tables read ``learning.alpha``): no other learner reads them.
+    reads: tuple[str, ...] = ()
+    #: Settings of its own that it reads in the place of a model's setting
+    #: (:class:`Instead`): a refusal of the model's setting names them, and where the
+    #: compiled code reads the model's slot for this learner, its own fills it.
+    instead: tuple[Instead, ...] = ()
 
     @property
     def learns(self) -> bool:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..declare import DEVICES, MAX_REWARD, Section, setting
-from .base import Declared
+from .base import Declared, Instead
 
 OBSERVATIONS = ("table-2", "rich")
 
@@ -37,9 +37,9 @@ class DeepSettings(Section):
     paper's state); 'rich', that and, in the robot's frame, the vector to its goal, its
     speed, the nearest deep.neighbours robots (vector and relative velocity) and the
     nearest points of the deep.walls nearest walls (bodyexp.model.loop.features). (D)"""
-    neighbours: int = setting(2, lo=0, hi=64)
+    neighbours: int = setting(2, lo=0, hi=64, given=("deep.observation", "rich"))
     """Other robots in a rich observation, nearest first. (D)"""
-    walls: int = setting(2, lo=0, hi=64)
+    walls: int = setting(2, lo=0, hi=64, given=("deep.observation", "rich"))
     """Walls in a rich observation, nearest first. (D)"""
     double: bool = False
     """Double DQN: the target's next action chosen by the network, valued by the target
@@ -61,5 +61,9 @@ DECLARED = Declared(
     replays=False,  # its trials run in parallel worlds, one network learning from all
     section="deep",
     settings=DeepSettings,
-    keyed=("temperature",),
+    reads=("learning.selection", "adjustment.rule"),
+    instead=(
+        Instead("learning.temperature", "deep.temperature", "explores at", slot=True),
+        Instead("learning.alpha", "deep.lr", "learns at the rate"),
+    ),
 )

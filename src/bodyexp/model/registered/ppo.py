@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..declare import DEVICES, MAX_REWARD, Section, setting
-from .base import Declared
+from .base import Declared, Instead
 
 #: Critics of the policy-gradient learner: each robot's value of its own observation
 #: (IPPO), or of every robot's (MAPPO).
@@ -58,4 +58,12 @@ DECLARED = Declared(
     replays=False,  # its trials run in parallel worlds
     section="ppo",
     settings=PolicySettings,
+    instead=(
+        Instead(
+            "learning.temperature",
+            "ppo.entropy",
+            "draws its actions from its policy, whose spread is weighted by",
+        ),
+        Instead("learning.alpha", "ppo.lr", "learns at the rate"),
+    ),
 )

@@ -7,4 +7,12 @@ DECLARED = Declared(
     name="q-table",
     module="tabular",
     title="SMDP Q-learning with a table of Table 2's states (Eqs. 1-2), Boltzmann selection",
+    reads=(
+        "learning.alpha",
+        "learning.temperature",
+        "learning.q_init",
+        "learning.shared_table",
+        "learning.selection",
+        "adjustment.rule",
+    ),
 )

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..declare import DEVICES, MAX_REWARD, Section, setting
-from .base import Declared
+from .base import Declared, Instead
 
 
 @dataclass(frozen=True)
@@ -47,4 +47,9 @@ DECLARED = Declared(
     replays=False,  # its trials run in parallel worlds
     section="vdn",
     settings=VdnSettings,
+    reads=("learning.selection", "adjustment.rule"),
+    instead=(
+        Instead("learning.temperature", "vdn.temperature", "explores at", slot=True),
+        Instead("learning.alpha", "vdn.lr", "learns at the rate"),
+    ),
 )

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import numpy as np
 
+from .. import readers as _readers
 from ..config import Settings, SettingsError
 from ..learners import learner_of
 from ..learners.results import Records, RunResult, trajectory_table, write_records_csv
@@ -38,6 +40,8 @@ def run(
     """
     model = Model.build(settings, world)
     s = model.settings
+    _readers.check_read(s, _readers.reading(s) if world is None else
+                        dataclasses.replace(_readers.reading(s), parameters=None))  # fmt: skip
     rng = seed_state(seed)
     if trajectory_of is not None:
         if isinstance(trajectory_of, bool) or not isinstance(trajectory_of, (int, np.integer)):

@@ -475,6 +475,53 @@ def _names(expr: Any) -> list[str]:
     return list(dict.fromkeys(n.id for n in ast.walk(tree) if isinstance(n, ast.Name)))
 
 
+#: Keys of a scenario file whose strings are not expressions.
+_NOT_EXPRESSIONS = ("name", "description", "faces")
+
+
+def _used(value: Any) -> set[str]:
+    """The names the expressions of a scenario file's contents use."""
+    if isinstance(value, str):
+        return set(_names(value))
+    if isinstance(value, list):
+        return set().union(*(_used(v) for v in value)) if value else set()
+    if isinstance(value, dict):
+        return set().union(*(_used(v) for k, v in value.items()
+                             if k not in _NOT_EXPRESSIONS)) if value else set()  # fmt: skip
+    return set()
+
+
+@lru_cache(maxsize=256)
+def _used_in_text(text: str) -> frozenset[str] | None:
+    import tomllib
+
+    try:
+        return frozenset(_used(tomllib.loads(text)))
+    except (tomllib.TOMLDecodeError, ValueError, RecursionError, MemoryError):
+        return None
+
+
+@lru_cache(maxsize=256)
+def _used_in_file(path: Path, version: tuple[int, int]) -> frozenset[str] | None:
+    try:
+        return frozenset(_used(_read(path, version)))
+    except (SettingsError, OSError, RecursionError, MemoryError):
+        return None
+
+
+def parameters_used(name: str, text: str | None = None) -> frozenset[str] | None:
+    """The names a scenario's expressions use (its parameters among them), from its text
+    as a results database stores it, or else from its file; None where it cannot be read
+    (then every parameter counts as used)."""
+    if text is not None:
+        return _used_in_text(text)
+    try:
+        path = resolve(name)
+        return _used_in_file(path, _version(path))
+    except (SettingsError, OSError):
+        return None
+
+
 def _names_robots(expr: Any) -> bool:
     """Does a count expression depend on the parameter ``robots``?"""
     return "robots" in _names(expr)

@@ -31,13 +31,14 @@ Running it is :mod:`.sweep`'s.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ...model.config import (
+from ..model.config import (
     CASES,
     LearningSettings,
     Settings,
@@ -46,9 +47,9 @@ from ...model.config import (
     from_dict,
     read_toml,
 )
-from ...model.loop.rng import MAX_SEED
-from ...model.schemes.registry import PAPER_CASES
-from ...model.shipped import folder
+from ..model.loop.rng import MAX_SEED
+from ..model.schemes.registry import PAPER_CASES
+from ..model.shipped import folder
 
 SWEEP_KEYS = ("name", "world", "widths", "robots", "cases", "runs", "trials", "seed", "axes")
 TOP_KEYS = ("sweep", "settings", "overrides", "quick")
@@ -67,6 +68,9 @@ class SweepSpec:
     seed: int = 0
     settings: dict[str, Any] = field(default_factory=dict)
     overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
+    #: What the sweep's settings mean for its runs: a setting that only some of them
+    #: read (:func:`reading_notes`); not part of the stored spec.
+    notes: tuple[str, ...] = field(default=(), compare=False)
 
     def points(self) -> list[Settings]:
         """The settings of every grid point, validated, in axis order."""
@@ -81,11 +85,22 @@ class SweepSpec:
         return out
 
     def tasks(self) -> list[tuple[Settings, int]]:
+        """Every run: the settings of its point (as asked: a setting its run does not read
+        keeps the axis value; the run's key, ``settings.hash``, leaves it out, and it is
+        run and stored with ``settings.normalised()``) and its seed."""
         return [(s, self.seed + r) for s in self.points() for r in range(self.runs)]
+
+    def given(self) -> list[str]:
+        """The settings the sweep gives (its axes, settings and overrides), but the axes
+        of the world and the case, which every run reads."""
+        keys = [*self.axes, *self.settings, *(k for o in self.overrides.values() for k in o)]
+        return [
+            k for k in dict.fromkeys(keys) if k not in ("world.name", "case.name", "world.robots")
+        ]
 
     def extras(self) -> list[str]:
         """The extras the learners of its runs need (``bodyexp[orca]``, ``bodyexp[deep]``)."""
-        from ...model.registered import extra_of
+        from ..model.registered import extra_of
 
         # read from the axes, settings and overrides, without building every point
         key = "learning.learner"
@@ -269,16 +284,44 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
     size = math.prod(len(v) for v in axes.values()) * n_runs
     if size > MAX_RUNS:
         raise SettingsError(f"{source}: the sweep has {size} runs; at most {MAX_RUNS} are allowed")
-    from ...model.learners import learner_of
-    from ...model.runs.memory import check_memory
+    from ..model.learners import learner_of
+    from ..model.runs.memory import check_memory
 
     players = set()
-    for point in spec.points():  # validates every point's settings now, before anything runs
+    points = spec.points()  # validates every point's settings now, before anything runs
+    for point in points:
         check_memory(point)
         players.add((point.case.name, point.learning.learner))
     for case, name in players:  # a learner's missing extra is named before any run
         learner_of(case, name)
-    return spec
+    return dataclasses.replace(spec, notes=reading_notes(spec, points, source))
+
+
+def reading_notes(spec: SweepSpec, points: list[Settings], source: str) -> tuple[str, ...]:
+    """Check that each setting the sweep gives is read by one of its runs at least
+    (SettingsError naming it and what would read it: a sweep of no run that reads it is a
+    mistake), and say of each setting that only some of its runs read which runs those
+    are: the others are run once for all its values."""
+    from ..model.readers import reading, reads, why_unread
+
+    notes = []
+    readings = [reading(p) for p in points]
+    for key in spec.given():
+        section, _, name = key.partition(".")
+        default = getattr(type(getattr(points[0], section))(), name)
+        given = [(p, r) for p, r in zip(points, readings, strict=True)
+                 if getattr(getattr(p, section), name) != default]  # fmt: skip
+        unread = [(p, r) for p, r in given if not reads(p, key, r)]
+        if not given or not unread:
+            continue
+        if len(unread) == len(given):
+            p, r = unread[0]
+            raise SettingsError(f"{source}: no run of the sweep reads {key}: "
+                                f"{why_unread(p, key, r)}")  # fmt: skip
+        who = sorted({r.describe() for _, r in unread})
+        notes.append(f"{key} is not read by the runs of {'; '.join(who)}: each of those is one "
+                     "run for all its values")  # fmt: skip
+    return tuple(notes)
 
 
 def load_spec(path: str | Path, **kw: Any) -> SweepSpec:
