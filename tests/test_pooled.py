@@ -143,7 +143,7 @@ def test_the_verdict_study_end_to_end(tmp_path):
         assert r["lo"] <= r["probability"] <= r["hi"] and r["runs"] == 4
     md = (out / "v.md").read_text()
     assert "## The statements as the paper words them" in md and "| c-fails-800 |" in md
-    assert (out / "v.csv").read_text().splitlines()[0].startswith("reading,set,statement")
+    assert (out / "v.csv").read_text().splitlines()[0].startswith("reading,need,set,statement")
 
 
 def test_a_bad_verdict_file_is_refused_naming_the_setting(tmp_path):

@@ -87,7 +87,6 @@ runs = 2
 trials = 300
 baseline = false
 solved = 0.9
-solved_runs = 1
 
 [settings]
 "run.evaluation_trials" = 10
@@ -113,9 +112,10 @@ def test_the_learners_study_runs_from_python_and_writes_its_tables_and_curves(tm
     assert {"tiny-learners.csv", "tiny-learners-vs-c.md", "tiny-learners-curves-frames.png",
             "tiny-learners-curves-time.svg"} <= names  # fmt: skip
     text = out.summary.read_text()
-    for learner in ("q-table", "ppo"):
+    for learner, explores in (("q-table", "learning.temperature = 0.2"),
+                              ("ppo", "ppo.entropy = 0.01")):  # fmt: skip
         for case in ("A", "C"):
-            assert f"| wide straightway | 2 | {learner} | {case} | 2 |" in text
+            assert f"| wide straightway | 2 | {learner} ({explores}) | {case} | 2 |" in text
     assert said == ["tiny-learners: 8 of 8 runs stored (8 run now)"]
     # run again: every run is stored, nothing is computed again
     said.clear()

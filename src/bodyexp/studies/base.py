@@ -77,6 +77,11 @@ class Study:
     takes: frozenset[str] = frozenset()
     #: The extras it needs beyond figures ("" none; "search" for Optuna, ...).
     extras: tuple[str, ...] = ()
+    #: For a kind whose files state hypotheses (:mod:`.confirm`): ``hypotheses(data,
+    #: source) -> list`` checks them, ``judge(data, source, store, hypotheses,
+    #: complete=False) -> list[Judged]`` judges them on the runs of ``data``'s seeds.
+    hypotheses: Callable[..., list] | None = None
+    judge: Callable[..., list] | None = None
 
 
 def example_of(doc: str | None) -> str:

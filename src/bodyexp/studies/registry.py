@@ -86,14 +86,20 @@ def refused_options(found: Study, options: Options) -> list[str]:
 
 
 def run_study(path: str | Path, runner: Runner, *, quick: bool = False,
-              out: str | Path | None = None,
-              options: Options | None = None) -> Outcome:  # fmt: skip
+              out: str | Path | None = None, options: Options | None = None,
+              confirm: bool = False, ledger: str | Path | None = None) -> Outcome:  # fmt: skip
     """Run the study of file ``path`` with ``runner``; its tables and figures go to
-    ``out`` (default ``results/<name>``)."""
+    ``out`` (default ``results/<name>``). With ``confirm``, its hypotheses are judged on
+    the confirmation block of the seed ledger (``ledger``, default the shipped one):
+    :func:`bodyexp.studies.confirm.confirm`."""
     options = options or Options()
     found, data, name = load(path, quick)
     wrong = refused_options(found, options)
     if wrong:
         raise SettingsError(f"{', '.join(wrong)} is not an option of a {found.kind} study")
     folder = Path(out) if out is not None else Path("results") / safe_name(name)
+    if confirm:
+        from .confirm import confirm as confirm_study
+
+        return confirm_study(found, data, str(path), folder, runner, options, ledger)
     return found.run(data, str(path), folder, runner, options)

@@ -15,7 +15,8 @@ and search studies score. A file::
     seed = 16                  # the held-out seeds: seed .. seed + runs - 1
     runs = 64                  # runs per point
     sets = 4                   # seed sets of runs / sets each, for the spread between them
-    need = 3                   # a point is drawn at this many converged runs of 4
+    need = [3, 4]              # a point is drawn at this many converged runs of 4: "more
+                               # than 3 out of 4" read as 3 of 4, and literally (4 of 4)
     experiments = 2000         # 4-run experiments drawn for each probability
     resamples = 100            # bootstrap resamples of the runs (200 experiments each)
     paper_quick = false        # true: the simulations' quick variants (fewer widths, trials)
@@ -37,8 +38,15 @@ and search studies score. A file::
     settings = { "learning.selection" = "move-or-speak" }
     by_case = { B = { "case.request_lifetime" = 2 } }   # optional: more, case by case
 
-It writes ``<name>.csv`` (a row per reading, statement set and statement: probability,
-interval, seed sets' range, verdict), ``<name>.json`` (the same, and the share of
+    [[hypotheses]]             # optional: what --confirm tests on fresh seeds
+    statement = "a-where-others-fail"
+    reading = "the paper's acceptance rule"
+    expect = "replicates"      # or "does not replicate"
+    need = 3                   # default the first of study.need
+    set = "worded"             # or "strict"
+
+It writes ``<name>.csv`` (a row per reading, drawing rule, statement set and statement:
+probability, interval, seed sets' range, verdict), ``<name>.json`` (the same, and the share of
 requests obeyed) and ``<name>.md``.
 """
 
@@ -50,7 +58,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..experiments.analysis.pooled import RESAMPLES, THRESHOLD, pooled
+from ..experiments.analysis.pooled import (
+    NOT_REPLICATED,
+    REPLICATES,
+    RESAMPLES,
+    THRESHOLD,
+    pooled,
+)
 from ..experiments.analysis.replication import EXPERIMENTS, STRICT, point_runs
 from ..experiments.analysis.statements import WORDED
 from ..experiments.spec import SweepSpec, check_keys, config_path, load_spec
@@ -71,6 +85,8 @@ STUDY_KEYS = (
     "resamples",
 )
 READING_KEYS = ("label", "cases", "settings", "by_case")
+HYPOTHESIS_KEYS = ("name", "statement", "reading", "expect", "need", "set")
+EXPECTS = (REPLICATES, NOT_REPLICATED)
 SIMULATIONS = ("sim1", "sim2")
 SETS = {"worded": WORDED, "strict": STRICT}
 MAX_READINGS = 50
@@ -92,7 +108,8 @@ class VerdictStudy:
     seed: int
     runs: int
     sets: int
-    need: int
+    #: The drawing rules: a point is drawn at this many converged runs of 4, each judged.
+    need: tuple[int, ...]
     paper_quick: bool
     readings: tuple[Reading, ...]
     settings: dict[str, Any] = field(default_factory=dict)
@@ -142,7 +159,7 @@ def _settings_table(value: Any, where: str, source: str) -> dict[str, Any]:
 
 
 def parse_verdict(data: dict[str, Any], source: str = "verdict file") -> VerdictStudy:
-    check_keys(data, ("study", "readings", "settings"), "", source)
+    check_keys(data, ("study", "readings", "settings", "hypotheses", "confirmation"), "", source)
     st = check_keys(data.get("study", {}), STUDY_KEYS, "study.", source)
     name = st.get("name", "verdict")
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", name):
@@ -155,7 +172,13 @@ def parse_verdict(data: dict[str, Any], source: str = "verdict file") -> Verdict
                             f"{', '.join(SIMULATIONS)}")  # fmt: skip
     runs = _int(st, "runs", 64, 4, 100_000, source)
     sets = _int(st, "sets", 4, 1, runs // 4, source)
-    need = _int(st, "need", 3, 1, 4, source)
+    needs = st.get("need", 3)
+    needs = needs if isinstance(needs, list) else [needs]
+    if (not needs or len(set(map(str, needs))) != len(needs)
+            or any(isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 4
+                   for v in needs)):  # fmt: skip
+        raise SettingsError(f"{source}: study.need = {st.get('need')!r} is not allowed: an "
+                            "integer in [1, 4], or a list of them")  # fmt: skip
     seed = _int(st, "seed", 16, 0, 2**62, source)
     experiments = _int(st, "experiments", EXPERIMENTS, 100, 1_000_000, source)
     resamples = _int(st, "resamples", RESAMPLES, 10, 10_000, source)
@@ -191,34 +214,137 @@ def parse_verdict(data: dict[str, Any], source: str = "verdict file") -> Verdict
         readings.append(Reading(label, dict(settings), None if cases is None else tuple(cases),
                                 more))  # fmt: skip
     common = _settings_table(data.get("settings", {}), "[settings]", source)
-    study = VerdictStudy(name, tuple(sims), seed, runs, sets, need, quick, tuple(readings),
+    study = VerdictStudy(name, tuple(sims), seed, runs, sets, tuple(needs), quick, tuple(readings),
                          dict(common), experiments, resamples)  # fmt: skip
     study.specs()
     return study
 
 
-def judge(store, study: VerdictStudy) -> list[dict[str, Any]]:
-    """A row per reading, statement set and statement."""
-    rows = []
+def judge(store, study: VerdictStudy, complete: bool = False) -> list[dict[str, Any]]:
+    """A row per reading, drawing rule, statement set and statement (with ``complete``,
+    :class:`bodyexp.studies.confirm.MissingRuns` where a point lacks runs)."""
+    return [row for row, _ in _judged(store, study, complete)]
+
+
+#: Judged studies of this process: (database, its runs, study) -> rows (the study's tables
+#: and its hypotheses judge the same runs).
+_JUDGED: dict[tuple[str, str, str], list] = {}
+
+
+def _judged(store, study: VerdictStudy, complete: bool = False):
+    """(row, its Pooled) of every reading, drawing rule, statement set and statement."""
+    stored = store.db.execute("SELECT count(*), max(id) FROM runs").fetchone()
+    key = (str(Path(store.path).resolve()), repr(stored), repr(study))
+    if key in _JUDGED:
+        return _JUDGED[key]
+    out = []
     for k, reading in enumerate(study.readings):
         specs = {sim: study.spec(reading, sim) for sim in study.simulations}
         given = {sim: point_runs(store, spec) for sim, spec in specs.items()}
+        if complete and any(p.runs < study.runs for pts in given.values() for p in pts):
+            from .confirm import MissingRuns
+
+            raise MissingRuns(f"{reading.label}: not every run of {study.runs} a point stored")
         obeyed = _obeyed(store, list(specs.values()))
-        for set_name, statements in SETS.items():
-            got = pooled(given.get("sim1"), given.get("sim2"), statements, need=study.need,
-                         sets=study.sets, seed=k, resamples=study.resamples,
-                         experiments=study.experiments)  # fmt: skip
-            for name, v in got.items():
-                if v is None:
-                    continue
-                rows.append({"reading": reading.label, "set": set_name, "statement": name,
-                             "probability": round(v.p, 4), "lo": round(v.lo, 4),
-                             "hi": round(v.hi, 4),
-                             "set_min": None if v.set_min is None else round(v.set_min, 4),
-                             "set_max": None if v.set_max is None else round(v.set_max, 4),
-                             "verdict": v.verdict, "runs": study.runs, "sets": study.sets,
-                             "obeyed": obeyed})  # fmt: skip
-    return rows
+        for need in study.need:
+            for set_name, statements in SETS.items():
+                got = pooled(given.get("sim1"), given.get("sim2"), statements, need=need,
+                             sets=study.sets, seed=k, resamples=study.resamples,
+                             experiments=study.experiments)  # fmt: skip
+                for name, v in got.items():
+                    if v is None:
+                        continue
+                    out.append(({"reading": reading.label, "need": need, "set": set_name,
+                                 "statement": name, "probability": round(v.p, 4),
+                                 "lo": round(v.lo, 4), "hi": round(v.hi, 4),
+                                 "set_min": None if v.set_min is None else round(v.set_min, 4),
+                                 "set_max": None if v.set_max is None else round(v.set_max, 4),
+                                 "verdict": v.verdict, "runs": study.runs, "sets": study.sets,
+                                 "obeyed": obeyed}, v))  # fmt: skip
+    _JUDGED[key] = out
+    return out
+
+
+@dataclass(frozen=True)
+class Hypothesis:
+    """A statement's verdict under a reading, stated before it is tested."""
+
+    name: str
+    statement: str
+    reading: str
+    expect: str
+    need: int
+    set: str
+
+    @property
+    def claim(self) -> str:
+        return (f"{self.statement} {self.expect} ({self.reading}; {self.need} of 4; "
+                f"{self.set})")  # fmt: skip
+
+
+def parse_hypotheses(data: dict[str, Any], source: str) -> list[Hypothesis]:
+    """The file's ``[[hypotheses]]``, each checked against the study's readings, drawing
+    rules and statements."""
+    study = parse_verdict(data, source)
+    given = data.get("hypotheses", [])
+    if not isinstance(given, list) or not all(isinstance(h, dict) for h in given):
+        raise SettingsError(f"{source}: hypotheses must be [[hypotheses]] tables")
+    labels = [r.label for r in study.readings]
+    out, names = [], set()
+    for k, h in enumerate(given):
+        where = f"hypotheses[{k}]."
+        check_keys(h, HYPOTHESIS_KEYS, where, source)
+        set_name = h.get("set", "worded")
+        if set_name not in SETS:
+            raise SettingsError(f"{source}: {where}set = {set_name!r} is not allowed: one of "
+                                f"{', '.join(SETS)}")  # fmt: skip
+        names_of = [*SETS[set_name], "all"]
+        statement = h.get("statement")
+        if statement not in names_of:
+            raise SettingsError(f"{source}: {where}statement = {statement!r} is not allowed: one "
+                                f"of {', '.join(names_of)}")  # fmt: skip
+        reading = h.get("reading", labels[0])
+        if reading not in labels:
+            raise SettingsError(f"{source}: {where}reading = {reading!r} is not allowed: one of "
+                                f"the study's readings ({'; '.join(labels)})")  # fmt: skip
+        expect = h.get("expect")
+        if expect not in EXPECTS:
+            raise SettingsError(f"{source}: {where}expect = {expect!r} is not allowed: one of "
+                                f"{', '.join(EXPECTS)}")  # fmt: skip
+        need = h.get("need", study.need[0])
+        if need not in study.need:
+            raise SettingsError(f"{source}: {where}need = {need!r} is not allowed: one of the "
+                                f"study's drawing rules ({study.need})")  # fmt: skip
+        hyp = Hypothesis("", statement, reading, expect, need, set_name)
+        name = h.get("name", hyp.claim)
+        if not isinstance(name, str) or not name.strip() or name in names:
+            raise SettingsError(f"{source}: {where}name = {name!r} is not allowed: a text, one "
+                                "per hypothesis")  # fmt: skip
+        names.add(name)
+        out.append(Hypothesis(name, statement, reading, expect, need, set_name))
+    return out
+
+
+def judge_hypotheses(data, source, store, hypotheses: list[Hypothesis],
+                     complete: bool = False) -> list:  # fmt: skip
+    """Each hypothesis on the stored runs of ``data``'s seeds: the statement's
+    replication probability with its 95% bootstrap interval, and the one-sided bootstrap
+    p-value of its expected verdict."""
+    from .confirm import Judged
+
+    study = parse_verdict(data, source)
+    pooled_of = {(r["reading"], r["need"], r["set"], r["statement"]): v
+                 for r, v in _judged(store, study, complete)}  # fmt: skip
+    out = []
+    for h in hypotheses:
+        v = pooled_of[(h.reading, h.need, h.set, h.statement)]
+        out.append(Judged(h.name, h.claim, "replication probability", v.p, v.lo, v.hi,
+                          v.p_value(h.expect),
+                          detail={"statement": h.statement, "reading": h.reading,
+                                  "need": h.need, "set": h.set, "expect": h.expect,
+                                  "verdict": v.verdict, "resamples": v.resamples},
+                          difference=False))  # fmt: skip
+    return out
 
 
 def _obeyed(store, specs: list[SweepSpec]) -> float | None:
@@ -233,12 +359,16 @@ def _obeyed(store, specs: list[SweepSpec]) -> float | None:
     return round(accepted / seen, 4) if seen else None
 
 
-def summary_table(rows: list[dict[str, Any]], set_name: str = "worded") -> list[str]:
-    """The Markdown table of one statement set: a row per statement, a column per reading,
-    each cell "probability [interval] (seed sets' range) **verdict**". The README's and
-    the docs' tables are this function's output for the stored rows (a test checks it)."""
+def summary_table(rows: list[dict[str, Any]], set_name: str = "worded",
+                  need: int | None = None) -> list[str]:  # fmt: skip
+    """The Markdown table of one statement set and drawing rule (``need``, default the
+    first of the rows'): a row per statement, a column per reading, each cell
+    "probability [interval] (seed sets' range) **verdict**". The README's and the docs'
+    tables are this function's output for the stored rows (a test checks it)."""
     labels = list(dict.fromkeys(r["reading"] for r in rows))
-    mine = [r for r in rows if r["set"] == set_name]
+    needs = list(dict.fromkeys(int(r.get("need", 3)) for r in rows))
+    need = needs[0] if need is None and needs else need
+    mine = [r for r in rows if r["set"] == set_name and int(r.get("need", 3)) == need]
     names = list(dict.fromkeys(r["statement"] for r in mine))
     cell = {(r["reading"], r["statement"]): r for r in mine}
     out = ["| statement | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
@@ -265,15 +395,19 @@ def write_tables(study: VerdictStudy, rows: list[dict[str, Any]], out: Path) -> 
     md = [f"# {study.name}: the paper's statements on {study.runs} held-out runs per point", "",
           f"Simulations {sims}{' (quick variants)' if study.paper_quick else ''}; seeds "
           f"{study.seed}..{study.seed + study.runs - 1}, in {study.sets} sets; a point drawn at "
-          f"{study.need} of 4. Each number is the probability that the paper's 4-run experiment "
+          f"{' or '.join(map(str, study.need))} of 4 (a table each). Each number is the "
+          "probability that the paper's 4-run experiment "
           "shows the statement, from all the runs; [95% bootstrap interval over runs]; "
           "(lowest - highest of the seed sets). The verdict, by the rule fixed before the "
           f"numbers: replicates when the interval's lower end is at least {THRESHOLD}, does "
           f"not replicate when its upper end is below {THRESHOLD}, undecided otherwise.",
           ""]  # fmt: skip
-    for set_name in SETS:
-        title = "statements as the paper words them" if set_name == "worded" else "strict set"
-        md += [f"## The {title}", "", *summary_table(rows, set_name), ""]
+    for need in study.need:
+        rule = "a point drawn at 4 of 4 (\"more than 3\" read literally)" if need == 4 else (
+            f"a point drawn at {need} of 4")  # fmt: skip
+        for set_name in SETS:
+            title = "statements as the paper words them" if set_name == "worded" else "strict set"
+            md += [f"## The {title}, {rule}", "", *summary_table(rows, set_name, need), ""]
     share = {r["reading"]: r["obeyed"] for r in rows}
     md += ["Share of seen requests that case A's robots obeyed: "
            + ", ".join(f"{label} {'–' if v is None else f'{v:.2f}'}" for label, v in share.items()),
@@ -298,4 +432,6 @@ STUDY = Study(
     title="the paper's statements judged on every held-out run of each reading, with intervals",
     run=run,
     format=example_of(__doc__),
+    hypotheses=parse_hypotheses,
+    judge=judge_hypotheses,
 )

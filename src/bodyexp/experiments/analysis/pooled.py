@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from statistics import NormalDist
 
 import numpy as np
 
@@ -36,6 +37,22 @@ class Pooled:
     set_min: float | None
     set_max: float | None
     verdict: str
+    #: Bootstrap resamples, and the standard error of the probability among them.
+    resamples: int = 0
+    se: float = 0.0
+
+    def p_value(self, claim: str) -> float:
+        """The one-sided p-value of the claim ``replicates`` (the probability is above the
+        threshold) or ``does not replicate`` (below it): the normal tail of the distance
+        to the threshold in bootstrap standard errors (the bootstrap's standard error,
+        Efron and Tibshirani 1993, ch. 6); where every resample gave one value, 0 on the
+        claimed side and 1 otherwise."""
+        if claim not in (REPLICATES, NOT_REPLICATED):
+            raise ValueError(f"claim = {claim!r}: {REPLICATES!r} or {NOT_REPLICATED!r}")
+        gap = self.p - THRESHOLD if claim == REPLICATES else THRESHOLD - self.p
+        if self.se <= 0:
+            return 0.0 if gap > 0 else 1.0
+        return NormalDist().cdf(-gap / self.se)
 
 
 def verdict_word(lo: float, hi: float, threshold: float = THRESHOLD) -> str:
@@ -104,5 +121,5 @@ def pooled(sim1: list[PointRuns] | None, sim2: list[PointRuns] | None,
         s = per_set[name]
         word = "" if name == "score" else verdict_word(lo, hi)  # a mean, not a statement
         out[name] = Pooled(float(p), lo, hi, min(s) if s else None, max(s) if s else None,
-                           word)  # fmt: skip
+                           word, resamples, float(np.std(boots[name], ddof=1)))  # fmt: skip
     return out

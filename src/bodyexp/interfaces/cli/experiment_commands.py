@@ -184,7 +184,18 @@ def cmd_study(args: argparse.Namespace) -> int:
     for extra in found.extras:
         require(extra)
     out = output_dir("--out", args.out or Path("results") / safe_name(name))
-    outcome = found.run(data, str(path), out, _Runner(args), options)
+    if args.ledger and not args.confirm:
+        raise CLIError("--ledger goes with --confirm (the seeds a confirmation runs on)")
+    if args.confirm:
+        from ...studies.confirm import confirm
+
+        if args.quick or args.runs is not None:
+            raise CLIError("--confirm runs the study on its ledger block's seeds: not with "
+                           f"{'--quick' if args.quick else '--runs'}")  # fmt: skip
+        ledger = input_file("--ledger", Path(args.ledger)) if args.ledger else None
+        outcome = confirm(found, data, str(path), out, _Runner(args), options, ledger)
+    else:
+        outcome = found.run(data, str(path), out, _Runner(args), options)
     if outcome.code != 0:
         return outcome.code
     for f in outcome.files:
@@ -357,6 +368,24 @@ def register(sub) -> None:
         "--screening-only",
         action="store_true",
         help="a study with a screening (readings): stop after it (no held-out runs)",
+    )
+    p.add_argument(
+        "--confirm",
+        action="store_true",
+        help="confirm the file's [[hypotheses]] on fresh seeds: run the study unchanged but "
+        "for its seeds, the seed ledger's confirmation block of the study (seeds no study "
+        "has used), stored apart under <name>-confirm; judge each hypothesis there (its "
+        "effect with a 95%% interval, its one-sided test, Holm's correction over the "
+        "file's hypotheses) and write <name>-confirm-confirmation.md/.csv/.json: each one "
+        "confirmed or not, the exploration's numbers beside where its runs are stored "
+        "(kinds learners and verdict)",
+    )
+    p.add_argument(
+        "--ledger",
+        metavar="FILE",
+        default=None,
+        help="with --confirm: the seed ledger to take the confirmation block from (default "
+        "the one bodyexp ships: bodyexp/studies/ledger.toml)",
     )
     p.set_defaults(func=cmd_study)
 

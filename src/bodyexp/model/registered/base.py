@@ -56,6 +56,9 @@ class Declared:
     #: (:class:`Instead`): a refusal of the model's setting names them, and where the
     #: compiled code reads the model's slot for this learner, its own fills it.
     instead: tuple[Instead, ...] = ()
+    #: The setting that says how it explores while it learns (its Boltzmann temperature,
+    #: its policy's entropy weight): named beside its numbers in the studies' tables.
+    explores: str = ""
 
     @property
     def learns(self) -> bool:

@@ -66,4 +66,5 @@ DECLARED = Declared(
         Instead("learning.temperature", "deep.temperature", "explores at", slot=True),
         Instead("learning.alpha", "deep.lr", "learns at the rate"),
     ),
+    explores="deep.temperature",
 )

@@ -15,4 +15,5 @@ DECLARED = Declared(
         "learning.selection",
         "adjustment.rule",
     ),
+    explores="learning.temperature",
 )

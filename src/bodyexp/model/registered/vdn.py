@@ -52,4 +52,5 @@ DECLARED = Declared(
         Instead("learning.temperature", "vdn.temperature", "explores at", slot=True),
         Instead("learning.alpha", "vdn.lr", "learns at the rate"),
     ),
+    explores="vdn.temperature",
 )
