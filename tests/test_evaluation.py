@@ -194,3 +194,19 @@ def test_bodyexp_run_says_how_the_learned_policy_plays(capsys):
             f"of 20 trials") in out  # fmt: skip
     assert main(["run", "--width", "1500"]) == 0
     assert "learned policy" not in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("sql", "words"), [
+    ("INSERT INTO evaluations SELECT run_id, 'sampled', trials, goals, steps FROM evaluations "
+     "WHERE run_id = 1", "table evaluations, row 3, column play: 'sampled'"),
+    ("UPDATE evaluations SET play = 'boltzmann' WHERE run_id = 1",
+     "table evaluations, row 1, column play: 'boltzmann'"),
+    ("UPDATE evaluations SET play = 'cheat' WHERE run_id = 2", "column play: 'cheat'"),
+])  # fmt: skip
+def test_an_evaluation_of_a_play_the_run_has_not_is_refused(evaluated_db, capsys, sql, words):
+    """A table's run has one play, its run.evaluation_temperature's (greedy at 0): a row of
+    another play, or a second one, is not one of its evaluations."""
+    with sqlite3.connect(evaluated_db) as con:
+        con.execute(sql)
+    assert main(["runs", str(evaluated_db)]) == 2
+    assert words in capsys.readouterr().err

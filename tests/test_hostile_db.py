@@ -346,6 +346,14 @@ def test_a_missing_table_or_column_is_refused_naming_it(source, tmp_path, capsys
     "CREATE VIEW runs_seen AS SELECT * FROM runs",
     "CREATE TABLE notes (x)",
     "CREATE INDEX runs_seed ON runs (seed)",
+    # named like the schema's own objects: compared whole (type, name, table, SQL)
+    "CREATE TRIGGER trials AFTER INSERT ON runs BEGIN DELETE FROM sweeps; END",
+    "CREATE TRIGGER sweep_runs_run BEFORE INSERT ON sweep_runs BEGIN SELECT 1; END",
+    "CREATE VIEW meta_rows AS SELECT * FROM meta",
+    # made through writable_schema, under the name of an index SQLite makes itself
+    "PRAGMA writable_schema = ON; INSERT INTO sqlite_master VALUES ('trigger', "
+    "'sqlite_autoindex_lock_9', 'runs', 0, 'CREATE TRIGGER sqlite_autoindex_lock_9 AFTER "
+    "INSERT ON runs BEGIN DELETE FROM sweeps; END'); PRAGMA writable_schema = OFF",
 ])  # fmt: skip
 def test_a_database_with_objects_the_schema_lacks_is_refused_before_writing_or_reading(
         tmp_path, capsys, obj):  # fmt: skip
@@ -356,11 +364,11 @@ def test_a_database_with_objects_the_schema_lacks_is_refused_before_writing_or_r
     db = tmp_path / "r.db"
     Store(db).close()
     con = sqlite3.connect(db)
-    con.execute(obj)
+    con.executescript(obj)
     con.commit()
     con.close()
     before = db.read_bytes()
-    name = obj.split()[2]
+    name = obj.split()[2] if not obj.startswith("PRAGMA") else "sqlite_autoindex_lock_9"
     for readonly in (False, True):
         with pytest.raises(StoreError, match=rf"has a \w+ '{name}' that a bodyexp database"):
             Store(db, readonly=readonly)

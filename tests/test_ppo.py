@@ -67,3 +67,37 @@ def test_the_activation_setting_is_the_networks(activation):
         assert len(acts) == 2 and all(isinstance(m, kind) for m in acts)
     again = run(s, 0)
     assert np.array_equal(r.records["steps"], again.records["steps"])
+
+
+def test_a_policy_is_scored_both_ways_and_both_are_stored(tmp_path):
+    """A policy learner's run is evaluated with its most probable actions ("greedy") and
+    with its own draws ("sampled"); a sweep stores both plays, a table's run one."""
+    from bodyexp.experiments.spec import parse_spec
+    from bodyexp.experiments.storage.store import Store
+    from bodyexp.experiments.sweeps.sweep import run_sweep
+
+    s = Settings().replace(**{"learning.learner": "ppo", "ppo.worlds": 8, "run.trials": 16,
+                              "run.max_steps": 200, "world.width": 2400,
+                              "run.evaluation_trials": 12})  # fmt: skip
+    r = run(s, 0)
+    assert r.evaluation.trials == r.sampled.trials == 12
+    assert run(s, 0).sampled == r.sampled  # its draws are seeded
+    table = run(Settings().replace(**{"run.trials": 16, "run.evaluation_trials": 12}), 0)
+    assert table.evaluation.trials == 12 and table.sampled is None
+    spec = parse_spec({"sweep": {"name": "both", "world": "straightway", "widths": [2400],
+                                 "cases": ["C"], "runs": 1, "trials": 16,
+                                 "axes": {"learning.learner": ["q-table", "ppo"]}},
+                       "settings": {"run.evaluation_trials": 12, "run.max_steps": 200,
+                                    "ppo.worlds": 8}})  # fmt: skip
+    with Store(tmp_path / "x.db") as st:
+        run_sweep(spec, st, workers=1, progress=False)
+        rows = {r.settings["learning"]["learner"]: r for r in st.runs()}
+        plays = dict(
+            st.db.execute(
+                "SELECT r.case_name || ' ' || e.play, count(*) FROM "
+                "evaluations e JOIN runs r ON r.id = e.run_id GROUP BY 1"
+            )
+        )
+    assert rows["ppo"]["eval_trials"] == rows["ppo"]["eval_sampled_trials"] == 12
+    assert rows["q-table"]["eval_trials"] == 12 and rows["q-table"]["eval_sampled_trials"] is None
+    assert plays == {"C greedy": 2, "C sampled": 1}

@@ -237,6 +237,9 @@ def test_a_database_of_version_1_keys_is_migrated_when_written_losing_no_run(tmp
         for rid, b in con.execute("SELECT run_id, records FROM trials"):
             assert b in blobs.values(), rid  # every kept record is one stored before
         assert con.execute("PRAGMA integrity_check").fetchone() == ("ok",)
+        # the evaluations table of schema 4 (one play a run) gained each row's play
+        plays = con.execute("SELECT play, count(*) FROM evaluations GROUP BY play").fetchall()
+        assert plays == [("greedy", 12)]  # the 12 table runs kept, evaluated greedily
     # every sweep of the files resumed: nothing to compute, every run already there
     import tomllib
 

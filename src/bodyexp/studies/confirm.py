@@ -35,9 +35,9 @@ from typing import Any
 from ..experiments.analysis.stats import ALPHA, detectable, holm, runs_needed
 from ..model.errors import SettingsError
 from ..model.files import safe_name, write_csv, write_text
+from .base import DONE, Options, Outcome, Runner, Study
 from .ledger import Block
 from .ledger import load as load_ledger
-from .base import DONE, Options, Outcome, Runner, Study
 
 CONFIRMATION_KEYS = ("alpha", "power", "effect")
 #: The suffix of a confirmation's name (its sweeps, tables, and files).

@@ -259,15 +259,59 @@ def run_row(row: dict[str, Any], settings_text: Any, scenario_text: Any = None,
     return {**row, "outcomes": outcomes, "request_types": types}, settings
 
 
-def evaluation(
-    run_id: int, settings: dict[str, Any], case: str, trials: Any, goals: Any, steps: Any
-) -> dict[str, Any]:
-    """A run's row of the evaluations table (all None: there is none), checked against
-    the run's settings: a run has one iff its ``run.evaluation_trials`` is not 0 and its
-    learner evaluates (not the ORCA baseline). Returned as the run's ``eval_*`` columns."""
-    t = "evaluations"
+#: The plays of a learned policy an evaluation row names: its most probable or
+#: highest-valued action ("greedy", ``run.evaluation_temperature`` 0), Boltzmann at that
+#: temperature ("boltzmann"), a policy learner's own draws ("sampled").
+GREEDY, BOLTZMANN, SAMPLED = "greedy", "boltzmann", "sampled"
+
+
+def primary_play(temperature: float) -> str:
+    """The play of ``run.evaluation_temperature``."""
+    return GREEDY if not temperature else BOLTZMANN
+
+
+def evaluations(run_id: int, settings: dict[str, Any], case: str,
+                plays: list[tuple]) -> dict[str, Any]:  # fmt: skip
+    """A run's rows of the evaluations table ((rowid, play, trials, goals, steps); play
+    None in a file of one play a run), checked against the run's settings: a run has the
+    play of its ``run.evaluation_temperature`` iff its ``run.evaluation_trials`` is not 0
+    and its learner evaluates (not the ORCA baseline), and a policy learner's run the
+    "sampled" play too; no other row. Returned as the run's ``eval_*`` and
+    ``eval_sampled_*`` columns."""
+    from ...model.registered import DECLARED, playing
+
     run = settings.get("run", {})
     want = 0 if case in BASELINES else run.get("evaluation_trials", 0)
+    primary = primary_play(run.get("evaluation_temperature", 0.0))
+    learner = settings.get("learning", {}).get("learner", "q-table")
+    declared = DECLARED.get(playing(case, learner))
+    expected = [primary] + ([SAMPLED] if want and declared is not None and declared.samples
+                            else [])  # fmt: skip
+    by_play: dict[str, tuple] = {}
+    for rowid, play, trials, goals, steps in plays:
+        play = primary if play is None else play
+        if play not in expected or play in by_play:
+            raise _bad("evaluations", rowid, "play", play,
+                       f"one of the run's plays ({', '.join(expected)}), once each"
+                       if want else "a row of a run with an evaluation")  # fmt: skip
+        by_play[play] = (trials, goals, steps)
+    out = _evaluation(run_id, run, want, *by_play.get(primary, (None, None, None)))
+    if SAMPLED in expected:
+        if SAMPLED not in by_play and by_play:
+            raise BadValue(f"table evaluations has no {SAMPLED} row for run {run_id}, a "
+                           "policy learner's")  # fmt: skip
+        got = _evaluation(run_id, run, want, *by_play.get(SAMPLED, (None, None, None)))
+        out.update({f"eval_sampled_{k[5:]}": v for k, v in got.items()})
+    else:
+        out.update({"eval_sampled_trials": None, "eval_sampled_goals": None,
+                    "eval_sampled_steps": None})  # fmt: skip
+    return out
+
+
+def _evaluation(run_id: int, run: dict[str, Any], want: int, trials: Any, goals: Any,
+                steps: Any) -> dict[str, Any]:  # fmt: skip
+    """One play's row, checked against the run's ``run.evaluation_trials`` (``want``)."""
+    t = "evaluations"
     if trials is None and goals is None and steps is None:
         if want:
             raise BadValue(f"table {t} has no row for run {run_id}, whose run.evaluation_trials is "

@@ -9,10 +9,10 @@ partial run.
 
 from __future__ import annotations
 
+import collections
 import io
 import json
 import os
-import re
 import socket
 import sqlite3
 import stat
@@ -38,6 +38,9 @@ SCHEMA_VERSION = 5
 OLDER = ("3", "4")
 #: The table each older schema lacks.
 UPGRADES = {"3": "evaluations"}
+#: The schemas whose evaluations table has no ``play`` column (one play a run, the
+#: one of ``run.evaluation_temperature``): rebuilt with it when migrated.
+ONE_PLAY = ("4",)
 #: The schemas whose runs' keys are of version 1 (read as their keys of version 2).
 KEYS_V1 = ("3", "4")
 SQLITE_HEADER = b"SQLite format 3\x00"
@@ -74,10 +77,12 @@ CREATE TABLE runs (
 );
 CREATE TABLE trials (run_id INTEGER PRIMARY KEY REFERENCES runs(id), records BLOB NOT NULL);
 CREATE TABLE evaluations (
-    run_id INTEGER PRIMARY KEY REFERENCES runs(id),
+    run_id INTEGER NOT NULL REFERENCES runs(id),
+    play TEXT NOT NULL,
     trials INTEGER NOT NULL,
     goals INTEGER NOT NULL,
-    steps REAL
+    steps REAL,
+    PRIMARY KEY (run_id, play)
 );
 CREATE TABLE sweeps (name TEXT PRIMARY KEY, spec TEXT NOT NULL, created TEXT NOT NULL);
 CREATE TABLE sweep_runs (
@@ -104,35 +109,60 @@ RUN_COLUMNS = (
     "requests_accepted", "outcomes", "request_types", "seconds", "robots",
 )  # fmt: skip
 #: The evaluation of a run (``run.evaluation_trials``), as the columns of its row: None
-#: where the run has none.
-EVALUATION_COLUMNS = ("eval_trials", "eval_goals", "eval_steps")
+#: where the run has none. ``eval_*`` is the play of ``run.evaluation_temperature`` (its
+#: most probable or highest-valued action at 0: "greedy"; else "boltzmann"),
+#: ``eval_sampled_*`` a policy learner's own draws ("sampled").
+EVALUATION_COLUMNS = ("eval_trials", "eval_goals", "eval_steps", "eval_sampled_trials",
+                      "eval_sampled_goals", "eval_sampled_steps")  # fmt: skip
 #: Seconds a writer waits for another one to finish its transaction.
 BUSY_TIMEOUT = 30.0
 
 
-def _expected_schema() -> dict[str, list[tuple[str, str, int]]]:
-    """(column, declared type, not null) of every table of :data:`SCHEMA`."""
+#: The evaluations table of schema 4: one play a run, keyed by the run.
+EVALUATIONS_4 = """CREATE TABLE evaluations (
+    run_id INTEGER PRIMARY KEY REFERENCES runs(id),
+    trials INTEGER NOT NULL,
+    goals INTEGER NOT NULL,
+    steps REAL
+)"""
+
+
+def _evaluations_ddl(schema: str) -> str:
+    return next(s for s in schema.split(";") if s.strip().startswith("CREATE TABLE evaluations "))
+
+
+#: The schema of each version this bodyexp reads: 5 (this one), 4 (the evaluations table of
+#: one play a run) and 3 (no evaluations table).
+SCHEMAS = {
+    "5": SCHEMA,
+    "4": SCHEMA.replace(_evaluations_ddl(SCHEMA), "\n" + EVALUATIONS_4),
+    "3": SCHEMA.replace(_evaluations_ddl(SCHEMA) + ";", ""),
+}
+
+
+def _sql_of(text: str | None) -> str | None:
+    return None if text is None else " ".join(text.split())
+
+
+def _master(schema: str) -> list[tuple]:
+    """Every object of ``sqlite_master`` that ``schema`` makes, in the order it makes them:
+    (type, name, table, SQL with its whitespace collapsed; None for SQLite's own indexes
+    of keys)."""
     db = sqlite3.connect(":memory:")
     try:
-        db.executescript(SCHEMA)
-        tables = [r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type='table'")]
-        return {t: [(c[1], c[2], c[3]) for c in db.execute(f"PRAGMA table_info({t})")]
-                for t in tables}  # fmt: skip
+        db.executescript(schema)
+        return [(t, n, tb, _sql_of(sql)) for t, n, tb, sql in
+                db.execute("SELECT type, name, tbl_name, sql FROM sqlite_master")]  # fmt: skip
     finally:
         db.close()
 
 
-EXPECTED = _expected_schema()
-
-
-def _sql_of(text: str | None) -> str:
-    return " ".join((text or "").split())
-
-
-#: Each table's and index's CREATE statement as SCHEMA gives it, whitespace collapsed:
-#: its keys and constraints (UNIQUE, PRIMARY KEY, CHECK, REFERENCES) are part of it.
-EXPECTED_SQL = {name: _sql_of(stmt) for stmt in SCHEMA.split(";") if stmt.strip()
-                for name in re.findall(r"CREATE (?:TABLE|INDEX) (\w+)", stmt)}  # fmt: skip
+#: The objects of each schema version's file, in the order they are made, and as a whole
+#: (compared with a file's before any use: a table, index, trigger or view that is not one
+#: of them, whatever its name and made through ``writable_schema`` too, or one declared
+#: otherwise, is refused).
+ORDERS = {version: _master(text) for version, text in SCHEMAS.items()}
+MASTERS = {version: collections.Counter(objs) for version, objs in ORDERS.items()}
 
 
 class StoreError(Exception):
@@ -162,10 +192,6 @@ def pack_records(columns: dict[str, np.ndarray]) -> bytes:
             small[name] = a
     np.savez_compressed(buf, **small)
     return buf.getvalue()
-
-
-#: The names of the objects (tables, indexes) that the schema creates.
-SCHEMA_OBJECTS = frozenset(re.findall(r"CREATE (?:TABLE|INDEX) (\w+)", SCHEMA))
 
 
 def _clean(text: str, limit: int = 60) -> str:
@@ -291,10 +317,20 @@ class Store:
 
         with self.transaction():
             schema = self.db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone()[0]
+            create = next(s for s in SCHEMA.split(";")
+                          if s.strip().startswith("CREATE TABLE evaluations "))  # fmt: skip
             if schema in UPGRADES and not self._evaluations:
-                create = f"CREATE TABLE {UPGRADES[schema]} "
-                self.db.execute(next(s for s in SCHEMA.split(";")
-                                     if s.strip().startswith(create)))  # fmt: skip
+                self.db.execute(create)
+            elif schema in ONE_PLAY:  # the table rebuilt with each row's play named
+                self.db.execute("ALTER TABLE evaluations RENAME TO evaluations_one_play")
+                self.db.execute(create)
+                self.db.execute(
+                    "INSERT INTO evaluations SELECT e.run_id, CASE WHEN coalesce(json_extract("
+                    "r.settings, '$.run.evaluation_temperature'), 0) = 0 THEN 'greedy' ELSE "
+                    "'boltzmann' END, e.trials, e.goals, e.steps FROM evaluations_one_play e "
+                    "JOIN runs r ON r.id = e.run_id"
+                )  # fmt: skip
+                self.db.execute("DROP TABLE evaluations_one_play")
             if schema in KEYS_V1:
                 try:
                     migrate_keys(self.db)
@@ -336,41 +372,58 @@ class Store:
         ok = self.db.execute("PRAGMA quick_check").fetchone()[0]
         if ok != "ok":
             raise StoreError(f"{self.path} failed its integrity check: {' '.join(ok.split())}")
-        for kind, name in self.db.execute("SELECT type, name FROM sqlite_master"):
-            # a trigger or a view could change what is written or read: only the schema's
-            # own objects (and SQLite's) are allowed
-            if name not in SCHEMA_OBJECTS and not name.startswith("sqlite_autoindex_"):
+        self._check_objects()
+
+    def _check_objects(self) -> None:
+        """Every object of the file's ``sqlite_master`` against those its schema version
+        makes (:data:`MASTERS`): type, name, table and SQL, as a whole."""
+        have = collections.Counter(
+            (t, n, tb, _sql_of(sql)) for t, n, tb, sql in
+            self.db.execute("SELECT type, name, tbl_name, sql FROM sqlite_master"))  # fmt: skip
+        want = MASTERS[self.schema]
+        if have == want:
+            return
+        names = {(obj[0], obj[1]) for obj in want}
+        for kind, name, *_ in sorted(have - want, key=repr):
+            if (kind, name) not in names:
+                # a trigger or a view could change what is written or read: only the
+                # schema's own objects (and SQLite's) are allowed
                 raise StoreError(
-                    f"{self.path}: has a {kind} {_clean(name)!r} that a bodyexp database does "
-                    "not have (it could change what is stored or read): refusing to use it"
+                    f"{self.path}: has a {_clean(str(kind))} {_clean(str(name))!r} that a "
+                    "bodyexp database does not have (it could change what is stored or read): "
+                    "refusing to use it"
                 )
-        declared = dict(self.db.execute("SELECT name, sql FROM sqlite_master "
-                                        "WHERE type IN ('table', 'index')"))  # fmt: skip
-        for table, columns in EXPECTED.items():
-            have = [(c[1], c[2], c[3]) for c in self.db.execute(f"PRAGMA table_info({table})")]
-            if not have and table == UPGRADES.get(self.schema):
-                continue  # added by a later schema
-            if not have:
-                raise StoreError(f"{self.path}: table {table} is missing (a damaged or altered "
+        order = {obj[:2]: k for k, obj in enumerate(ORDERS[self.schema])}
+        for kind, name, *_ in sorted(want - have, key=lambda o: order[o[:2]]):
+            if not any(h[0] == kind and h[1] == name for h in have):
+                raise StoreError(f"{self.path}: {kind} {name} is missing (a damaged or altered "
                                  "database)")  # fmt: skip
-            if have != columns:
-                missing = [c[0] for c in columns if c not in have]
-                extra = [c[0] for c in have if c not in columns]
-                raise StoreError(
-                    f"{self.path}: table {table} does not have the columns of a bodyexp "
-                    f"database (missing or of another type: {', '.join(missing) or 'none'}; "
-                    f"unknown: {', '.join(extra) or 'none'})"
-                )
-        for name, sql in EXPECTED_SQL.items():
-            if name not in declared and name == UPGRADES.get(self.schema):
-                continue
-            if _sql_of(declared.get(name)) != sql:
-                kind = "index" if sql.startswith("CREATE INDEX") else "table"
-                raise StoreError(
-                    f"{self.path}: {kind} {name} is not declared as in a bodyexp database (its "
-                    "keys or constraints differ: a table recreated without them could hold "
-                    "duplicated or unrelated rows); refusing to use it"
-                )
+            if kind == "table":
+                expected = self._columns_of(SCHEMAS[self.schema], name)
+                got = [(c[1], c[2], c[3]) for c in self.db.execute(f"PRAGMA table_info({name})")]
+                missing = [c[0] for c in expected if c not in got]
+                extra = [c[0] for c in got if c not in expected]
+                if missing or extra:
+                    raise StoreError(
+                        f"{self.path}: table {name} does not have the columns of a bodyexp "
+                        f"database (missing or of another type: {', '.join(missing) or 'none'}"
+                        f"; unknown: {', '.join(extra) or 'none'})"
+                    )
+            raise StoreError(
+                f"{self.path}: {kind} {name} is not declared as in a bodyexp database (its keys "
+                "or constraints differ: a table recreated without them could hold duplicated "
+                "or unrelated rows); refusing to use it"
+            )
+
+    @staticmethod
+    def _columns_of(schema: str, table: str) -> list[tuple]:
+        """(name, type, not null) of each column of ``table`` in ``schema``."""
+        db = sqlite3.connect(":memory:")
+        try:
+            db.executescript(schema)
+            return [(c[1], c[2], c[3]) for c in db.execute(f"PRAGMA table_info({table})")]
+        finally:
+            db.close()
 
     def transaction(self):
         return _Transaction(self.db)
@@ -439,8 +492,14 @@ class Store:
                             (cur.lastrowid, payload["records"]))  # fmt: skip
             ev = s.get("evaluation")
             if ev is not None:
-                row = (cur.lastrowid, ev["trials"], ev["goals"], ev["steps"])
-                self.db.execute("INSERT INTO evaluations VALUES (?, ?, ?, ?)", row)
+                play = integrity.primary_play(st["run"].get("evaluation_temperature", 0.0))
+                row = (cur.lastrowid, play, ev["trials"], ev["goals"], ev["steps"])
+                self.db.execute("INSERT INTO evaluations VALUES (?, ?, ?, ?, ?)", row)
+            sampled = s.get("sampled")
+            if sampled is not None:
+                row = (cur.lastrowid, integrity.SAMPLED, sampled["trials"], sampled["goals"],
+                       sampled["steps"])  # fmt: skip
+                self.db.execute("INSERT INTO evaluations VALUES (?, ?, ?, ?, ?)", row)
         return True
 
     def add_sweep(self, name: str, spec: dict, created: str,
@@ -517,7 +576,8 @@ class Store:
             sql += f" WHERE runs.settings_hash IN ({', '.join('?' * len(hashes))})"
             params = hashes
         rows = self.db.execute(sql + " ORDER BY runs.id", params).fetchall()
-        runs = [self._stored(r) for r in rows]
+        plays = self._plays()
+        runs = [self._stored(r, plays) for r in rows]
         if self.keys != 2:  # runs that are one under today's keys: the first stored
             first: dict[tuple[str, int], StoredRun] = {}
             for r in runs:
@@ -535,23 +595,35 @@ class Store:
         return sorted(runs, key=lambda r: (r["settings_hash"], r["seed"]))
 
     def _select(self) -> str:
-        """SELECT of the runs' rows: RUN_COLUMNS, settings, EVALUATION_COLUMNS."""
+        """SELECT of the runs' rows: RUN_COLUMNS, settings, scenario."""
         cols = ", ".join(f"runs.{c}" for c in (*RUN_COLUMNS, "settings", "scenario"))
+        return f"SELECT {cols} FROM runs"
+
+    def _plays(self, run_id: int | None = None) -> dict[int, list[tuple]]:
+        """The evaluations table's rows (of one run, or all), by run: (rowid, play,
+        trials, goals, steps); a file of one play a run (schema 3, 4) names none."""
         if not self._evaluations:
-            return f"SELECT {cols}, NULL, NULL, NULL FROM runs"
-        return (f"SELECT {cols}, e.trials, e.goals, e.steps FROM runs "
-                "LEFT JOIN evaluations e ON e.rowid = "
-                "(SELECT min(rowid) FROM evaluations WHERE run_id = runs.id)")  # fmt: skip
+            return {}
+        play = "play" if self.schema not in ONE_PLAY else "NULL"
+        sql = f"SELECT rowid, run_id, {play}, trials, goals, steps FROM evaluations"
+        where = "" if run_id is None else " WHERE run_id = ?"
+        args = () if run_id is None else (run_id,)
+        rows = self.db.execute(f"{sql}{where} ORDER BY rowid", args)
+        out: dict[int, list[tuple]] = {}
+        for rowid, rid, *rest in rows:
+            out.setdefault(rid, []).append((rowid, *rest))
+        return out
 
     def run(self, run_id: int) -> StoredRun:
         r = self.db.execute(self._select() + " WHERE runs.id = ?", (run_id,)).fetchone()
         if r is None:
             raise StoreError(f"no run with id {run_id} in {self.path}")
-        return self._stored(r)
+        return self._stored(r, self._plays(run_id))
 
-    def _stored(self, r: tuple) -> StoredRun:
-        """A runs-table row as a StoredRun, checked (with its key of version 2)."""
-        run = self._checked(_stored, r, self.keys)
+    def _stored(self, r: tuple, plays: dict[int, list[tuple]]) -> StoredRun:
+        """A runs-table row as a StoredRun, checked (with its key of version 2) with its
+        evaluations."""
+        run = self._checked(_stored, r, plays.get(r[0], []), self.keys)
         if self.keys != 2:
             self._rekeyed[r[RUN_COLUMNS.index("settings_hash")]] = run["settings_hash"]
         return run
@@ -631,13 +703,14 @@ class Store:
             yield run["id"], self._records(run)
 
 
-def _stored(r: tuple, keys: int = 2) -> StoredRun:
-    """A runs-table row (RUN_COLUMNS, settings, scenario, then EVALUATION_COLUMNS) as a
-    StoredRun, checked; its key of version ``keys`` given as of version 2."""
+def _stored(r: tuple, plays: list[tuple], keys: int = 2) -> StoredRun:
+    """A runs-table row (RUN_COLUMNS, settings, scenario) and its evaluations (rowid,
+    play, trials, goals, steps) as a StoredRun, checked; its key of version ``keys``
+    given as of version 2."""
     k = len(RUN_COLUMNS)
     row = dict(zip(RUN_COLUMNS, r[:k], strict=True))
     row, settings = integrity.run_row(row, r[k], r[k + 1], keys)
-    row.update(integrity.evaluation(row["id"], settings, row["case_name"], *r[k + 2 :]))
+    row.update(integrity.evaluations(row["id"], settings, row["case_name"], plays))
     return StoredRun(row, settings)
 
 

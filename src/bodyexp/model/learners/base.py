@@ -31,6 +31,9 @@ class Learner:
     #: ``run.evaluation_trials`` trials without learning (None: it has no learned policy
     #: to play apart from its run, as ORCA).
     evaluate: Callable[..., Any] | None = None
+    #: ``sample(model, result, rng) -> Evaluation``, for a learner that ``samples``: the
+    #: learned policy played with its own draws (None: it has no policy of its own).
+    sample: Callable[..., Any] | None = None
     #: Its declaration (by default the one registered under its name).
     declared: Declared | None = None
 

@@ -235,12 +235,13 @@ def _learn(agents, loss, opt, gen, dev, gamma, c, obs_t, mask_t, act_t, logp_t, 
             opt.step()
 
 
-def evaluate_ppo(model, result: RunResult, rng: np.ndarray) -> Evaluation:
+def evaluate_ppo(model, result: RunResult, rng: np.ndarray,
+                 temperature: float | None = None) -> Evaluation:  # fmt: skip
     """The learner interface's ``evaluate``: ``run.evaluation_trials`` trials shared out
     among at most ``ppo.worlds`` worlds (a world's next trial begins only while its share
     is not played), no learning, the most probable available action at each decision
-    (``run.evaluation_temperature`` > 0: drawn from the policy's probabilities at that
-    temperature)."""
+    (``run.evaluation_temperature`` > 0, or ``temperature``: drawn from the policy's
+    probabilities at that temperature)."""
     s = model.settings
     agents = result.policy  # type: ignore[attr-defined]
     trials = s.run.evaluation_trials
@@ -248,7 +249,7 @@ def evaluate_ppo(model, result: RunResult, rng: np.ndarray) -> Evaluation:
     nb = world.batch
     share = np.full(nb, trials // nb) + (np.arange(nb) < trials % nb)
     rec_i = np.zeros((trials, len(rec_int(world.robots))), dtype=np.int64)
-    temp = s.run.evaluation_temperature
+    temp = s.run.evaluation_temperature if temperature is None else temperature
     gen = torch.Generator().manual_seed(int(rng[0]) % (2**63))
     played = 0
     while played < trials:
@@ -275,8 +276,15 @@ def evaluate_ppo(model, result: RunResult, rng: np.ndarray) -> Evaluation:
     return Evaluation.of(rec_i)
 
 
+def sample_ppo(model, result: RunResult, rng: np.ndarray) -> Evaluation:
+    """The learner interface's ``sample``: the learned policy played as it acts while it
+    learns, each action drawn from its own probabilities (temperature 1)."""
+    return evaluate_ppo(model, result, rng, temperature=1.0)
+
+
 LEARNER = Learner(
     name="ppo",
     run=run_ppo,
     evaluate=evaluate_ppo,
+    sample=sample_ppo,
 )

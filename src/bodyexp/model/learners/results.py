@@ -111,6 +111,9 @@ class RunResult:
     version: str = field(default=__version__)
     #: The learned values played without learning (``run.evaluation_trials``), or None.
     evaluation: Evaluation | None = None
+    #: A policy learner's learned policy played with its own draws (beside
+    #: ``evaluation``'s most probable actions), or None.
+    sampled: Evaluation | None = None
 
     @property
     def converged(self) -> bool:
@@ -150,6 +153,7 @@ class RunResult:
             "case": self.settings.case.name,
             "version": self.version,
             "evaluation": None if self.evaluation is None else self.evaluation.to_dict(),
+            "sampled": None if self.sampled is None else self.sampled.to_dict(),
         }
 
     def save(self, out: str | Path) -> Path:

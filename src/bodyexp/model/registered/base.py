@@ -56,6 +56,11 @@ class Declared:
     #: (:class:`Instead`): a refusal of the model's setting names them, and where the
     #: compiled code reads the model's slot for this learner, its own fills it.
     instead: tuple[Instead, ...] = ()
+    #: Whether its learned behaviour is a policy's own draw (a policy learner): its
+    #: evaluation then plays the policy both ways, its most probable action ("greedy",
+    #: at ``run.evaluation_temperature`` 0) and drawn from its own probabilities
+    #: ("sampled"), and both are stored.
+    samples: bool = False
     #: The setting that says how it explores while it learns (its Boltzmann temperature,
     #: its policy's entropy weight): named beside its numbers in the studies' tables.
     explores: str = ""

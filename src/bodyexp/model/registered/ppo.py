@@ -67,4 +67,5 @@ DECLARED = Declared(
         Instead("learning.alpha", "ppo.lr", "learns at the rate"),
     ),
     explores="ppo.entropy",
+    samples=True,
 )

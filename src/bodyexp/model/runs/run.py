@@ -56,4 +56,6 @@ def run(
     result = player.run(model, int(seed), rng, trajectory_of, progress)
     if s.run.evaluation_trials and player.evaluate is not None:
         result.evaluation = player.evaluate(model, result, rng)
+        if player.sample is not None:
+            result.sampled = player.sample(model, result, rng)
     return result
