@@ -127,6 +127,7 @@ def _as_schema_3(db):
     with sqlite3.connect(db) as con:
         con.execute("PRAGMA journal_mode=DELETE")
         con.execute("DROP TABLE evaluations")
+        con.execute("DROP TABLE verified")  # nor the verified table of schema 6
         con.execute("UPDATE meta SET value = '3' WHERE key = 'schema'")
         con.execute("UPDATE runs SET settings = json_remove(settings, '$.run.evaluation_trials')")
         # a run of schema 3 had the key (of version 1) of its settings, which had no

@@ -370,14 +370,17 @@ class Settings:
             self.build_world()  # the scenario with these parameters: refused here if unusable
         return self
 
-    def build_world(self):
-        """The world of ``world.name`` with these settings' parameters (checked)."""
-        from .world.scenario import build
+    def build_world(self, scenario_text: str | None = None):
+        """The world of ``world.name`` with these settings' parameters (checked); of the
+        scenario of the stored text ``scenario_text`` where given (no file is opened)."""
+        from .world.scenario import build, build_text
 
         ws = self.world
-        return build(ws.name, {"width": ws.width, "length": ws.length,
-                               "offset": ws.start_offset, "robots": ws.robots or None},
-                     self.robot.diameter, self.robot.turn_step)  # fmt: skip
+        params = {"width": ws.width, "length": ws.length, "offset": ws.start_offset,
+                  "robots": ws.robots or None}  # fmt: skip
+        if scenario_text is not None:
+            return build_text(scenario_text, params, self.robot.diameter, self.robot.turn_step)
+        return build(ws.name, params, self.robot.diameter, self.robot.turn_step)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
         # every setting is a bool, int, float or str (immutable): no deep copy is needed

@@ -135,10 +135,20 @@ FORMULA_START = ("=", "+", "-", "@", "\t", "\r", "\n")
 
 def csv_cell(value: object) -> object:
     """A cell as a CSV file holds it: a text that a spreadsheet would read as a formula
-    (``=...``, ``+...``, ``-...``, ``@...``) gets a leading ``'``; numbers stay numbers."""
-    if isinstance(value, str) and value.startswith(FORMULA_START):
+    (``=...``, ``+...``, ``-...``, ``@...``) gets a leading ``'``; numbers stay numbers,
+    a number written as text (``-4.62``) too."""
+    if isinstance(value, str) and value.startswith(FORMULA_START) and not _number(value):
         return "'" + value
     return value
+
+
+def _number(text: str) -> bool:
+    """Whether ``text`` is a number as a CSV reader parses one (``-4.62``, ``-1e-05``)."""
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return text.strip() == text and text.lower() not in ("-inf", "+inf", "-nan", "+nan")
 
 
 def write_csv(out: str | os.PathLike, header: list[str], rows) -> Path:

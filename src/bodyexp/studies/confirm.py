@@ -157,12 +157,14 @@ def power_note(judged: list[Judged], proto: Protocol, runs: int) -> list[str]:
             continue
         base = min(base, 1 - 1e-9)
         d = detectable(runs, base, alpha=level, target=proto.power)
-        need = runs_needed(proto.effect, base, alpha=level, target=proto.power) \
-            if proto.effect <= 1 - base else None  # fmt: skip
-        needs = need if need else "more than 512"
+        if proto.effect > 1 - base:
+            needs = f"a rise of {proto.effect:g} is more than the {1 - base:.2f} above it"
+        else:
+            need = runs_needed(proto.effect, base, alpha=level, target=proto.power)
+            needs = f"a rise of {proto.effect:g} needs {need or 'more than 512'} seeds"
         lines.append(f"- {j.name}: from {base:.2f}, {runs} seeds a case detect a rise of "
-                     f"{_fmt(d)} or more with power {proto.power:g} at alpha {level:.3g}; a rise "
-                     f"of {proto.effect:g} needs {needs} seeds")  # fmt: skip
+                     f"{_fmt(d)} or more with power {proto.power:g} at alpha {level:.3g}; "
+                     f"{needs}")  # fmt: skip
     return lines
 
 

@@ -112,7 +112,7 @@ def figure(rep: Replay, note: str = ""):
     plt = pyplot()
 
     s = rep.settings
-    world = s.build_world()
+    world = rep.world if rep.world is not None else s.build_world()
     traj = rep.trajectory
     steps = rep.steps
     fig, ax = plt.subplots(figsize=figure_size(world))

@@ -100,6 +100,11 @@ def request_types(types: dict[str, dict[str, int]], title: str, out: Path) -> li
     return paths
 
 
+def _world(rep):
+    """The map a replay was played in (its run's stored scenario), else its settings'."""
+    return rep.world if rep.world is not None else rep.settings.build_world()
+
+
 def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str,
                               notes: dict[str, str] | None = None) -> list[Path]:  # fmt: skip
     """One panel per case: the world and every robot's path in a replayed trial, one
@@ -115,7 +120,7 @@ def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str,
     if not present:
         raise ValueError("no converged run to draw at this width")
     first = present[0]
-    w, h = first.settings.build_world().size
+    w, h = _world(first).size
     size = (5 * len(cases) + SIDE, max(3.0, 5 * h / w + 1.6))
     fig, axes = plt.subplots(1, len(cases), squeeze=False, figsize=size)
     for ax, case in zip(axes[0], cases, strict=True):
@@ -125,7 +130,7 @@ def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str,
             ax.axis("off")
             continue
         s = rep.settings
-        world = s.build_world()
+        world = _world(rep)
         title = f"case {case}, seed {rep.seed}, trial {rep.trial}: {rep.steps} steps"
         if case in notes:
             title += "\n" + notes[case].replace("; ", ";\n")
@@ -137,7 +142,7 @@ def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str,
     fig.suptitle(f"Converged trajectories: {s.world.name}, width {s.world.width:g} mm",
                  fontsize=10)  # fmt: skip
     fig.tight_layout(rect=(0, 0, 1 - SIDE / fig.get_size_inches()[0], 1))
-    fig.legend(handles=legend_handles(first.settings.build_world().robots), fontsize=7,
+    fig.legend(handles=legend_handles(_world(first).robots), fontsize=7,
                loc="upper right", frameon=False)  # fmt: skip
     paths = save_figure(fig, out, stem)
     plt.close(fig)

@@ -153,7 +153,7 @@ def _animation(store: Store, spec: SweepSpec, points: list[Point], out: Path) ->
             n = r["trials_to_convergence"]
             stored = record_of(store.records(r["id"]), n)
             try:
-                rep = replay(r.settings, r["seed"], n, r["settings_hash"], stored)
+                rep = replay(r.settings, r["seed"], n, r["settings_hash"], stored, r.scenario)
             except ReplayMismatch as e:
                 raise StoreError(f"{store.path}: table runs, row {r['id']}, column seed: "
                                  f"{e}") from None  # fmt: skip
@@ -214,14 +214,23 @@ def _relative(paths, out: Path) -> set[str]:
     return {p.relative_to(out).as_posix() for p in paths}
 
 
-def _sweep_line(store: Store, spec: SweepSpec) -> str:
+def _sweep_line(store: Store, spec: SweepSpec, replayed: bool = False) -> str:
     wall, cpu = _span(store, spec)
     w = spec.axes.get("world.width") or [spec.points()[0].world.width]
     cases = md_text(", ".join(spec.axes["case.name"]))
+    keys = {(s.hash, seed) for s, seed in spec.tasks()}
+    runs = store.runs(keys)
+    marks = store.verified()
+    marked = sum(r["id"] in marks for r in runs)
+    trust = ("every one replayed now and agreeing (`bodyexp report --verify`)" if replayed
+             else f"{marked} of them recorded as verified by replay (`bodyexp verify --record`), "
+             "the others checked by reading only")  # fmt: skip
     return (f"{md_code(spec.name)}: widths {w[0]:g}..{w[-1]:g} mm, cases {cases}, budget "
             f"{spec.points()[0].run.trials} trials, "
             f"seeds {spec.seed}..{spec.seed + spec.runs - 1} ({spec.runs} runs per point; wall "
-            f"{wall:.0f} s from first start to last end, {cpu:.0f} s of compute)")  # fmt: skip
+            f"{wall:.0f} s from first start to last end, {cpu:.0f} s of the runs' own compute, "
+            f"the compile of the trial loop not counted); {len(runs)} of its {len(keys)} runs "
+            f"stored, {trust}")  # fmt: skip
 
 
 def _reference(store: Store, sim: str, spec, points: dict[str, list[Point]]):
@@ -273,12 +282,13 @@ def _reference(store: Store, sim: str, spec, points: dict[str, list[Point]]):
 
 
 def build_report(db: str | Path, out: str | Path, notes: str | None = None,
-                 animations: bool = True,
-                 sweeps: dict[str, str | None] | None = None) -> list[Path]:  # fmt: skip
+                 animations: bool = True, sweeps: dict[str, str | None] | None = None,
+                 replayed: bool = False) -> list[Path]:  # fmt: skip
     """Write reproduction.md, reproduction.html and their figures into ``out``.
 
     ``notes`` (Markdown text) is appended; ``sweeps`` names the sweep to use per
-    simulation (see :func:`paper_sweeps`).
+    simulation (see :func:`paper_sweeps`); ``replayed``: every run of the database was
+    replayed just before and agreed (the report says so).
 
     Raises:
         ReportError: a simulation's sweeps are not in the database, or none is reported.
@@ -328,7 +338,7 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
                 if is_quick(spec)
                 else ""
             )
-            used.append(f"- {label}: {_sweep_line(store, spec)}{quick}")
+            used.append(f"- {label}: {_sweep_line(store, spec, replayed)}{quick}")
             title = (f"{label} ({world}){', quick variant' if quick else ''}, {spec.runs} runs "
                      "per point")  # fmt: skip
             ref, ref_text = _reference(store, sim, spec, {"4": p4})

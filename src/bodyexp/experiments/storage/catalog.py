@@ -31,6 +31,7 @@ def runs(store: Store, *, sweep: str | None = None, world: str | None = None,
     """A row per stored run that matches every filter given."""
     member = store.memberships()
     keys = store.sweep_keys(sweep) if sweep is not None else None
+    marks = store.verified()
     rows = []
     for r in store.runs(keys, against_records=True):
         if world is not None and r["world"] != world:
@@ -51,5 +52,8 @@ def runs(store: Store, *, sweep: str | None = None, world: str | None = None,
             "changed": non_defaults(r.settings, COLUMNS), "settings_hash": r["settings_hash"],
             "version": r["version"], "eval_trials": r["eval_trials"],
             "eval_goals": r["eval_goals"], "eval_steps": r["eval_steps"],
+            "eval_sampled_trials": r["eval_sampled_trials"],
+            "eval_sampled_goals": r["eval_sampled_goals"],
+            "verified": marks.get(r["id"]),
         })  # fmt: skip
     return rows

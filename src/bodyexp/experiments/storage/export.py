@@ -18,9 +18,11 @@ FORMATS = ("parquet", "csv")
 
 
 def _tables(store: Store) -> tuple[dict[str, list], dict[str, np.ndarray]]:
-    columns = (*RUN_COLUMNS, *EVALUATION_COLUMNS, "learner", "sweeps", "settings")
+    columns = (*RUN_COLUMNS, *EVALUATION_COLUMNS, "learner", "sweeps", "settings",
+               "verified_version", "verified_at")  # fmt: skip
     runs: dict[str, list] = {c: [] for c in columns}
     member = store.memberships()
+    marks = store.verified()
     for r in store.runs():
         for c in (*RUN_COLUMNS, *EVALUATION_COLUMNS):
             v = r[c]
@@ -29,6 +31,9 @@ def _tables(store: Store) -> tuple[dict[str, list], dict[str, np.ndarray]]:
         runs["learner"].append(BASELINES.get(r["case_name"], name))
         runs["sweeps"].append(",".join(member.get(r["id"], [])))
         runs["settings"].append(json.dumps(r.settings, sort_keys=True))
+        mark = marks.get(r["id"]) or {}  # verified by replay (bodyexp verify --record), or not
+        runs["verified_version"].append(mark.get("version"))
+        runs["verified_at"].append(mark.get("at"))
     # runs of different numbers of robots: the columns of the most robots, padded with -1
     # (integers) and NaN (floats) where a run has fewer
     most = max(runs["robots"], default=2)

@@ -142,6 +142,16 @@ def keys_of(settings_text: str, scenario_text: str, version: int = KEY_VERSION) 
 
 
 @functools.lru_cache(maxsize=4096)
+def _normalised_text(settings_text: str) -> str:
+    return json.dumps(_settings_of(settings_text).normalised().to_dict(), sort_keys=True)
+
+
+def _normalised_dict(settings_text: str) -> dict[str, Any]:
+    """A run's stored settings with every one it does not read at its default."""
+    return json.loads(_normalised_text(settings_text))
+
+
+@functools.lru_cache(maxsize=4096)
 def key_now(settings_text: str, scenario_text: str, stored: str) -> str:
     """The key (of version 2) of a run stored with a key of version 1, ``stored``: in the
     scenario text its old key was taken of."""
@@ -256,6 +266,8 @@ def run_row(row: dict[str, Any], settings_text: Any, scenario_text: Any = None,
             row["request_types"],
             f"counts sent/seen/accepted per requested move ({', '.join(MOVE_NAMES)})",
         )
+    if keys != KEY_VERSION:  # a run keyed the old way: its settings as it was run
+        settings = _normalised_dict(settings_text)
     return {**row, "outcomes": outcomes, "request_types": types}, settings
 
 
@@ -427,13 +439,17 @@ def records_agree(cols: dict[str, np.ndarray], run: Any) -> None:
         raise _bad("runs", rid, "outcomes", json.dumps(stored),
                    f"the counts of the run's records ({shown} in table trials)")  # fmt: skip
     ttc = run["trials_to_convergence"]
-    if ttc is None:
-        return
     streak = (1 if run["case_name"] in BASELINES
               else s.get("convergence_streak", RunSettings().convergence_streak))  # fmt: skip
     goal = np.cumsum(cols["outcome"] == GOAL)
     window = goal[streak - 1 :] - np.concatenate(([0], goal[:-streak]))
     full = np.flatnonzero(window == streak)
+    if ttc is None:
+        if len(full):  # the records converged where the row says the run did not
+            raise _bad("runs", rid, "converged", run["converged"], f"1: the run's records hold "
+                       f"{streak} goal trials in a row, the first ending at trial "
+                       f"{full[0] + streak} (table trials)")  # fmt: skip
+        return
     if not len(full) or full[0] + streak != ttc:
         found = f"trial {full[0] + streak}" if len(full) else "there are none"
         want = f"the end of the first {streak} goal trials in a row in the run's records ({found})"

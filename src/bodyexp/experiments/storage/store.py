@@ -10,6 +10,7 @@ partial run.
 from __future__ import annotations
 
 import collections
+import hashlib
 import io
 import json
 import os
@@ -30,14 +31,15 @@ from . import integrity
 from .integrity import BadValue
 
 APP = "bodyexp"
-SCHEMA_VERSION = 5
+SCHEMA_VERSION = 6
 #: Older schemas this bodyexp reads, each brought to this one when its file is opened
-#: for writing: 4 is 5 with keys of version 1 (every setting in a run's key, read or not:
-#: :mod:`.migrate`); 3 is 4 without the evaluations table (read as a file whose runs have
-#: no evaluation; it gains the empty table).
-OLDER = ("3", "4")
-#: The table each older schema lacks.
-UPGRADES = {"3": "evaluations"}
+#: for writing: 5 is 6 without the verified table (no run recorded as replayed); 4 is 5
+#: with keys of version 1 (every setting in a run's key, read or not: :mod:`.migrate`) and
+#: an evaluations table of one play a run; 3 is 4 without the evaluations table (read as
+#: a file whose runs have no evaluation).
+OLDER = ("3", "4", "5")
+#: The tables each older schema lacks (made empty when it is migrated).
+UPGRADES = {"3": ("evaluations", "verified"), "4": ("verified",), "5": ("verified",)}
 #: The schemas whose evaluations table has no ``play`` column (one play a run, the
 #: one of ``run.evaluation_temperature``): rebuilt with it when migrated.
 ONE_PLAY = ("4",)
@@ -92,6 +94,12 @@ CREATE TABLE sweep_runs (
     PRIMARY KEY (sweep, settings_hash, seed)
 );
 CREATE INDEX sweep_runs_run ON sweep_runs (settings_hash, seed);
+CREATE TABLE verified (
+    run_id INTEGER PRIMARY KEY REFERENCES runs(id),
+    version TEXT NOT NULL,
+    at TEXT NOT NULL,
+    digest TEXT NOT NULL
+);
 CREATE TABLE lock (
     id INTEGER PRIMARY KEY CHECK (id = 1),
     pid INTEGER NOT NULL,
@@ -127,16 +135,20 @@ EVALUATIONS_4 = """CREATE TABLE evaluations (
 )"""
 
 
-def _evaluations_ddl(schema: str) -> str:
-    return next(s for s in schema.split(";") if s.strip().startswith("CREATE TABLE evaluations "))
+def _ddl(schema: str, table: str) -> str:
+    """The CREATE statement of ``table`` in ``schema``."""
+    return next(s for s in schema.split(";") if s.strip().startswith(f"CREATE TABLE {table} "))
 
 
-#: The schema of each version this bodyexp reads: 5 (this one), 4 (the evaluations table of
-#: one play a run) and 3 (no evaluations table).
+#: The schema of each version this bodyexp reads: 6 (this one), 5 (no verified table), 4
+#: (and the evaluations table of one play a run) and 3 (no evaluations table either).
+_SCHEMA_5 = SCHEMA.replace(_ddl(SCHEMA, "verified") + ";", "")
+_SCHEMA_4 = _SCHEMA_5.replace(_ddl(SCHEMA, "evaluations"), "\n" + EVALUATIONS_4)
 SCHEMAS = {
-    "5": SCHEMA,
-    "4": SCHEMA.replace(_evaluations_ddl(SCHEMA), "\n" + EVALUATIONS_4),
-    "3": SCHEMA.replace(_evaluations_ddl(SCHEMA) + ";", ""),
+    "6": SCHEMA,
+    "5": _SCHEMA_5,
+    "4": _SCHEMA_4,
+    "3": _SCHEMA_4.replace(_ddl(_SCHEMA_4, "evaluations") + ";", ""),
 }
 
 
@@ -206,6 +218,8 @@ class StoredRun:
 
     row: dict
     settings: dict
+    #: The text of the scenario the run was made in (a replay builds its world from it).
+    scenario: str = ""
 
     def __getitem__(self, key: str):
         return self.row[key]
@@ -317,13 +331,11 @@ class Store:
 
         with self.transaction():
             schema = self.db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone()[0]
-            create = next(s for s in SCHEMA.split(";")
-                          if s.strip().startswith("CREATE TABLE evaluations "))  # fmt: skip
-            if schema in UPGRADES and not self._evaluations:
-                self.db.execute(create)
-            elif schema in ONE_PLAY:  # the table rebuilt with each row's play named
+            for table in UPGRADES.get(schema, ()):
+                self.db.execute(_ddl(SCHEMA, table))
+            if schema in ONE_PLAY:  # the table rebuilt with each row's play named
                 self.db.execute("ALTER TABLE evaluations RENAME TO evaluations_one_play")
-                self.db.execute(create)
+                self.db.execute(_ddl(SCHEMA, "evaluations"))
                 self.db.execute(
                     "INSERT INTO evaluations SELECT e.run_id, CASE WHEN coalesce(json_extract("
                     "r.settings, '$.run.evaluation_temperature'), 0) = 0 THEN 'greedy' ELSE "
@@ -511,6 +523,41 @@ class Store:
             self.db.execute("DELETE FROM sweep_runs WHERE sweep = ?", (name,))
             self.db.executemany("INSERT OR IGNORE INTO sweep_runs VALUES (?, ?, ?)",
                                 [(name, h, seed) for h, seed in keys])  # fmt: skip
+
+    def record_verified(self, run_ids: Iterable[int], version: str) -> None:
+        """Mark runs as verified by replay (by bodyexp ``version``, now), each with the
+        digest of what was verified (:meth:`digest`)."""
+        at = _now()
+        with self.transaction():
+            rows = [(rid, version, at, self.digest(rid)) for rid in run_ids]
+            self.db.executemany("INSERT OR REPLACE INTO verified VALUES (?, ?, ?, ?)", rows)
+
+    def digest(self, run_id: int) -> str:
+        """A digest of everything stored of a run: its row, its records, its evaluations."""
+        h = hashlib.sha256()
+        row = self.db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()
+        rec = self.db.execute("SELECT records FROM trials WHERE run_id = ?", (run_id,)).fetchone()
+        h.update(json.dumps(row, default=str).encode())
+        h.update(rec[0] if rec and isinstance(rec[0], bytes) else b"")
+        if self._evaluations:
+            evs = self.db.execute("SELECT * FROM evaluations WHERE run_id = ? ORDER BY rowid",
+                                  (run_id,)).fetchall()  # fmt: skip
+            h.update(json.dumps(evs, default=str).encode())
+        return h.hexdigest()
+
+    def verified(self) -> dict[int, dict[str, str]]:
+        """The runs marked as verified by replay whose stored row, records and
+        evaluations are still those that were verified: id -> {version, at}. A mark is
+        what the bodyexp that replayed said; in a file from someone else, only a replay
+        of one's own proves a run."""
+        if self.schema in OLDER:
+            return {}
+        out = {}
+        for rid, version, at, digest in self.db.execute("SELECT * FROM verified"):
+            if isinstance(rid, int) and isinstance(version, str) and isinstance(at, str) \
+                    and digest == self.digest(rid):  # fmt: skip
+                out[rid] = {"version": _clean(version, 40), "at": _clean(at, 40)}
+        return out
 
     def claim(self, command: str) -> None:
         """Mark the database as written by this process (``command`` says by what).
@@ -711,7 +758,7 @@ def _stored(r: tuple, plays: list[tuple], keys: int = 2) -> StoredRun:
     row = dict(zip(RUN_COLUMNS, r[:k], strict=True))
     row, settings = integrity.run_row(row, r[k], r[k + 1], keys)
     row.update(integrity.evaluations(row["id"], settings, row["case_name"], plays))
-    return StoredRun(row, settings)
+    return StoredRun(row, settings, r[k + 1])
 
 
 class _Transaction:

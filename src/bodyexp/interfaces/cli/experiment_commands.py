@@ -234,6 +234,28 @@ def cmd_baseline(args: argparse.Namespace) -> int:
     return 0
 
 
+def _replay_all(store, args) -> None:
+    """Replay every run of ``store``; CLIError naming each disagreement."""
+    from ...experiments.sweeps.sweep import Executors
+    from ...experiments.sweeps.verify import verify
+
+    executors = Executors(getattr(args, "workers", None))
+    try:
+        report = verify(store, executors=executors, progress=True)
+    finally:
+        executors.close()
+    lines = [d.line(args.db) for v in report.runs for d in v.disagreements]
+    if report.interrupted:
+        raise KeyboardInterrupt
+    if lines:
+        for line in lines[1:]:
+            print(f"bodyexp: {line}", file=sys.stderr)
+        raise CLIError(f"--verify: {len(report.disagreeing)} runs do not replay as stored "
+                       f"(no report written): {lines[0]}")  # fmt: skip
+    print(f"{args.db}: every one of {len(report.runs)} runs replayed and agrees "
+          f"({len(report.skipped)} not replayed here)", file=sys.stderr)  # fmt: skip
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     require("report")
     from ...views.report import ReportError, build_report
@@ -241,10 +263,15 @@ def cmd_report(args: argparse.Namespace) -> int:
     notes = input_text("--notes", args.notes) if args.notes else None
     out = output_dir("--out", args.out)
     store = open_store(args.db, readonly=True)  # refused here, before anything is drawn
-    store.close()
+    try:
+        if args.verify:
+            _replay_all(store, args)
+    finally:
+        store.close()
     try:
         files = build_report(args.db, out, notes=notes, animations=not args.no_animations,
-                             sweeps={"sim1": args.sim1, "sim2": args.sim2})  # fmt: skip
+                             sweeps={"sim1": args.sim1, "sim2": args.sim2},
+                             replayed=args.verify)  # fmt: skip
     except ReportError as e:
         raise CLIError(str(e)) from None
     for f in files:
@@ -443,4 +470,9 @@ def register(sub) -> None:
     p.add_argument("--notes", default=None, metavar="FILE.md",
                    help="Markdown appended to the report (a discussion)")  # fmt: skip
     p.add_argument("--no-animations", action="store_true", help="skip the animations")
+    p.add_argument("--verify", action="store_true",
+                   help="replay every run of the database first (as `bodyexp verify`), and "
+                   "report only if every one agrees (exit 2 naming each disagreement)")  # fmt: skip
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="with --verify: local worker processes (default: the cores)")  # fmt: skip
     p.set_defaults(func=cmd_report)

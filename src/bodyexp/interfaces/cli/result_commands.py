@@ -6,7 +6,7 @@ import argparse
 
 from ...model.config import CASES, WORLDS
 from ...model.files import json_text, one_line
-from .common import CLIError, open_store, output_dir, require
+from .common import CLIError, open_store, output_dir, positive, require
 
 
 def _cell(v) -> str:
@@ -53,11 +53,78 @@ def cmd_runs(args: argparse.Namespace) -> int:
         r["trials"] = r["trials_to_convergence"] if r["converged"] else r["trials_run"]
         r["converged"] = "yes" if r["converged"] else "no"
         r["greedy"] = "–" if r["eval_trials"] is None else f"{r['eval_goals']}/{r['eval_trials']}"
+        r["sampled"] = ("–" if r["eval_sampled_trials"] is None
+                        else f"{r['eval_sampled_goals']}/{r['eval_sampled_trials']}")  # fmt: skip
+        r["verified"] = "no" if r["verified"] is None else f"yes ({r['verified']['version']})"
     evaluated = any(r["eval_trials"] is not None for r in shown)
+    sampled = any(r["eval_sampled_trials"] is not None for r in shown)
     if shown:
-        print(_table(shown, ["id", "sweeps", "world", "width", "case", "seed", "converged",
-                             "trials", *(["greedy"] if evaluated else []), "changed"]))  # fmt: skip
+        cols = ["id", "sweeps", "world", "width", "case", "seed", "converged", "trials",
+                *(["greedy"] if evaluated else []), *(["sampled"] if sampled else []),
+                "verified", "changed"]  # fmt: skip
+        print(_table(shown, cols))
+        print(
+            "verified: replayed by `bodyexp verify DB --record` (by that bodyexp, and nothing "
+            "of the run changed since); a run not verified is checked by reading only"
+        )
     return 0
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    import sys
+
+    from ...experiments.sweeps.sweep import Executors
+    from ...experiments.sweeps.verify import record, verify
+
+    if args.sample is not None and args.runs:
+        raise CLIError("give --runs or --sample, not both")
+    if args.sample is not None:
+        positive("--sample", args.sample, 1)
+    ids = _ids(args.runs) if args.runs else None
+    executors = Executors(args.workers, args.scheduler)
+    try:
+        store = open_store(args.db, readonly=True)
+        try:
+            report = verify(store, runs=ids, sample=args.sample, seed=args.seed,
+                            executors=executors, progress=not args.no_progress)  # fmt: skip
+        finally:
+            store.close()
+    finally:
+        executors.close()
+    for v in report.runs:
+        for d in v.disagreements:
+            print(one_line(d.line(args.db)))
+        if v.reason:
+            print(one_line(f"{args.db}: run {v.run_id}: not replayed: {v.reason}"))
+    n, bad = len(report.runs), len(report.disagreeing)
+    print(f"{args.db}: {n - bad - len(report.skipped)} of {n} runs replayed agree, {bad} "
+          f"disagree, {len(report.skipped)} not replayed ({report.seconds:.1f} s)",
+          file=sys.stderr)  # fmt: skip
+    if report.interrupted:
+        print("bodyexp: interrupted; nothing recorded", file=sys.stderr)
+        return 130
+    if args.record and not bad:
+        k = record(args.db, report)
+        print(f"{args.db}: {k} runs recorded as verified by this bodyexp", file=sys.stderr)
+    elif args.record:
+        print(f"{args.db}: nothing recorded: {bad} runs disagree", file=sys.stderr)
+    return 2 if bad else 0
+
+
+def _ids(text: str) -> list[int]:
+    """Run ids from "3,5,8-12"."""
+    out = []
+    for part in text.split(","):
+        lo, sep, hi = part.strip().partition("-")
+        try:
+            a = int(lo)
+            b = int(hi) if sep else a
+        except ValueError:
+            raise CLIError(f"--runs {text!r}: give run ids, e.g. 3,5,8-12") from None
+        if not 1 <= a <= b <= 2**63 - 1 or b - a > 1_000_000:
+            raise CLIError(f"--runs {text!r}: ids in [1, 2**63) and ranges low-high")
+        out.extend(range(a, b + 1))
+    return out
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -97,6 +164,36 @@ def register(sub) -> None:
     p.add_argument("--limit", type=int, metavar="N", help="show at most N runs")
     p.add_argument("--json", action="store_true", help="print {sweeps, runs} as one JSON object")
     p.set_defaults(func=cmd_runs)
+
+    p = sub.add_parser(
+        "verify",
+        help="replay the runs of a results database and compare them with what it stores",
+        description=(
+            "A run is a function of its settings, its seed and its scenario, all stored: "
+            "verify replays each run (in the scenario of its stored text: no file named "
+            "by the database is opened) on --workers local processes or a Dask cluster, "
+            "and compares every per-trial record, the summary columns and the evaluations "
+            "with the stored ones. One line per disagreement (file, table, row, column, "
+            "stored value, replayed value); exit 2 on any. Reading a database checks each "
+            "value and how the values of a run fit together; only a replay shows that a "
+            "run is the one its settings and seed give (a row forged whole reads as "
+            "right). A run trained on a CUDA device is not replayed here, and says so. "
+            "Reads the database only; --record then marks the runs that agree as verified "
+            "by this bodyexp (shown by runs, export, plot and report)."
+        ),
+    )
+    p.add_argument("db", metavar="DB", help="results database")
+    p.add_argument("--runs", metavar="IDS", help="only these run ids, e.g. 3,5,8-12")
+    p.add_argument("--sample", type=int, metavar="N", help="a sample of N runs (--seed)")
+    p.add_argument("--seed", type=int, default=0, help="the sample's seed (default 0)")
+    p.add_argument("--record", action="store_true",
+                   help="mark the runs that agree as verified, in the database")  # fmt: skip
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="local worker processes (default: the machine's cores)")  # fmt: skip
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="replay on this Dask scheduler instead")  # fmt: skip
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_verify)
 
     p = sub.add_parser(
         "export",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from ...model.config import LEARNING_CASES, WORLDS, SettingsError, non_defaults
 from ...model.files import subfolder
@@ -29,6 +30,18 @@ def _stored_run(store, run_id: int):
         raise CLIError(str(e)) from None
 
 
+def _say_verified(store, run_id: int, db) -> None:
+    """Say on stderr whether the run was verified by replay (a mark of ``bodyexp verify
+    --record``), or is checked by reading only."""
+    mark = store.verified().get(run_id)
+    if mark is None:
+        print(f"run {run_id}: not verified by replay (its values checked by reading; "
+              f"`bodyexp verify {db} --runs {run_id}` replays it)", file=sys.stderr)  # fmt: skip
+    else:
+        print(f"run {run_id}: verified by replay (bodyexp {mark['version']}, {mark['at']})",
+              file=sys.stderr)  # fmt: skip
+
+
 def describe_run(stored, sweeps: list[str]) -> str:
     """'run 12 (sweep sim1, seed 0; settings changed: run.trials=100000)'."""
     changed = non_defaults(stored.settings, SHOWN)
@@ -48,7 +61,9 @@ def _replay_of(stored, trial: str, records: dict):
         raise CLIError(str(e)) from None
     expect = record_of(records, n)
     try:
-        return replay(stored.settings, stored["seed"], n, stored["settings_hash"], expect)
+        return replay(
+            stored.settings, stored["seed"], n, stored["settings_hash"], expect, stored.scenario
+        )
     except ReplayMismatch as e:
         raise CLIError(
             f"run {stored['id']} (table runs, row {stored['id']}, column seed; "
@@ -79,6 +94,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
         stored = _stored_run(store, args.run)
         sweeps = store.memberships().get(args.run, [])
         records = store.records(args.run)
+        _say_verified(store, args.run, args.db)
     finally:
         store.close()
     rep = _replay_of(stored, args.trial, records)
@@ -121,6 +137,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
         if args.run is not None:
             stored = _stored_run(store, args.run)
             records = store.records(args.run)
+            _say_verified(store, args.run, args.db)
         else:
             keys = None
             if args.sweep is not None:

@@ -230,7 +230,7 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
     d = s.deep
     dev = device("deep.device", d.device)
     torch.manual_seed(seed)
-    world = BatchedWorld(s, d.worlds)
+    world = BatchedWorld(s, d.worlds, model.world)
     p = world.model.p
     nb, n = world.batch, world.robots
     m = nb * n
@@ -339,12 +339,12 @@ def evaluate_dqn(model, result: RunResult, rng: np.ndarray) -> Evaluation:
     if s.deep.observation != "rich":
         return evaluate_table(model, result, rng)
     with one_thread():
-        return _evaluate_network(s, result.network, rng)  # type: ignore[attr-defined]
+        return _evaluate_network(s, result.network, rng, model.world)  # type: ignore[attr-defined]
 
 
-def _evaluate_network(s, net, rng) -> Evaluation:
+def _evaluate_network(s, net, rng, map_) -> Evaluation:
     trials = s.run.evaluation_trials
-    world = BatchedWorld(s, min(s.deep.worlds, trials))
+    world = BatchedWorld(s, min(s.deep.worlds, trials), map_)
     nb, n = world.batch, world.robots
     share = np.full(nb, trials // nb) + (np.arange(nb) < trials % nb)
     p = pack(s, world.robots, evaluation=True)

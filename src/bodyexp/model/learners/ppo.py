@@ -113,7 +113,7 @@ def _run_ppo(model, seed, trajectory_of, progress) -> RunResult:
     dev = device("ppo.device", c.device)
     torch.manual_seed(seed)
     gen = torch.Generator(device=dev).manual_seed(seed)
-    world = EpochWorld(s, c.worlds)
+    world = EpochWorld(s, c.worlds, model.world)
     nb, n, n_act = world.batch, world.robots, world.n_actions
     width = int(world.world.sizes.sum())
     agents = Agents(s, width, n_act, n, dev)
@@ -245,7 +245,7 @@ def evaluate_ppo(model, result: RunResult, rng: np.ndarray,
     s = model.settings
     agents = result.policy  # type: ignore[attr-defined]
     trials = s.run.evaluation_trials
-    world = EpochWorld(s, min(s.ppo.worlds, trials))
+    world = EpochWorld(s, min(s.ppo.worlds, trials), model.world)
     nb = world.batch
     share = np.full(nb, trials // nb) + (np.arange(nb) < trials % nb)
     rec_i = np.zeros((trials, len(rec_int(world.robots))), dtype=np.int64)

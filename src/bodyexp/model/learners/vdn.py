@@ -110,7 +110,7 @@ def _run_vdn(model, seed, rng, trajectory_of, progress) -> RunResult:
     v = s.vdn
     dev = device("vdn.device", v.device)
     torch.manual_seed(seed)
-    world = EpochWorld(s, v.worlds)
+    world = EpochWorld(s, v.worlds, model.world)
     p = world.world.model.p
     if carries_value(p):
         raise SettingsError(f"adjustment.rule = {s.adjustment.rule!r} is not allowed with "

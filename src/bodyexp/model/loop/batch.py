@@ -148,7 +148,7 @@ class BatchedWorld:
         batch: the number of worlds B.
     """
 
-    def __init__(self, settings, batch: int):
+    def __init__(self, settings, batch: int, world=None):
         from .model import Model
 
         if (
@@ -157,7 +157,7 @@ class BatchedWorld:
             or not (1 <= batch <= 1_000_000)
         ):
             raise ValueError(f"batch = {batch!r} is not allowed: an integer in [1, 1000000]")
-        self.model = Model.build(settings)
+        self.model = Model.build(settings, world)  # world: a map instead of the named one
         self.settings = self.model.settings
         if self.settings.case.name not in LEARNING_CASES:
             raise ValueError(f"case.name = {self.settings.case.name!r}: a batched world "

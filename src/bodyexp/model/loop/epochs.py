@@ -119,8 +119,8 @@ class EpochWorld:
         batch: the number of worlds B.
     """
 
-    def __init__(self, settings, batch: int):
-        self.world = BatchedWorld(settings, batch)
+    def __init__(self, settings, batch: int, world=None):
+        self.world = BatchedWorld(settings, batch, world)
         b, n = self.world.batch, self.world.robots
         self.settings = self.world.settings
         self.batch, self.robots, self.n_actions = b, n, self.world.n_actions

@@ -34,7 +34,7 @@ class Model:
             )
         if world is not None and not isinstance(world, World):
             raise TypeError(f"world must be a bodyexp.World, not {type(world).__name__}")
-        settings = settings.validate()
+        settings = settings.validate(world=world is None)  # a given world: no file opened
         r = settings.robot.diameter / 2
         if world is None:
             world = settings.build_world()

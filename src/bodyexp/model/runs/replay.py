@@ -15,6 +15,7 @@ import numpy as np
 from ..config import Settings, from_dict
 from ..errors import SettingsError
 from ..learners import learner_of
+from ..world.world import World
 from .run import run
 
 TRIAL_CHOICES = ("first-converged", "last")
@@ -29,6 +30,8 @@ class Replay:
     trial: int
     record: dict[str, float]
     trajectory: dict[str, np.ndarray]
+    #: The map it was played in (of the run's stored scenario text, where it has one).
+    world: World | None = None
 
     @property
     def steps(self) -> int:
@@ -69,29 +72,36 @@ class ReplayMismatch(ValueError):
 
 
 def replay(settings: Settings | dict, seed: int, trial: int,
-           settings_hash: str | None = None,
-           expect: dict[str, float] | None = None) -> Replay:  # fmt: skip
+           settings_hash: str | None = None, expect: dict[str, float] | None = None,
+           scenario_text: str | None = None) -> Replay:  # fmt: skip
     """Trial ``trial`` (1-based) of the run (settings, seed), recorded step by step.
 
-    ``settings_hash`` (a stored run's) must be the hash of ``settings`` here: otherwise
-    the replay would not be that run (its scenario file differs on this machine, or its
+    ``scenario_text`` (a stored run's scenario) is the map the run is played in: no file
+    is opened then, whatever ``world.name`` says; without it, the scenario of that name
+    here. ``settings_hash`` (a stored run's) must be the key of ``settings`` in that
+    scenario: otherwise the replay would not be that run (its scenario differs, or its
     settings were altered), and it is refused. ``expect`` (the stored record of that
     trial, column by column) must equal the replayed record: otherwise the replay shows
     another trial than the stored one (a seed or records altered, or a machine whose
     arithmetic differs) and :class:`ReplayMismatch` names the first column that differs.
     """
-    s = settings if isinstance(settings, Settings) else from_dict(settings)
+    stored = scenario_text is not None
+    s = settings if isinstance(settings, Settings) else from_dict(settings, world=not stored)
+    s = s.normalised()  # the run as it was run (a database keyed the old way keeps more)
     if not replayable(s):
         raise ValueError(f"a run of the {s.learning.learner} learner has no replay: its "
                          "trials run in parallel worlds (animations and trajectories take "
                          "the q-table learner's runs and ORCA's)")  # fmt: skip
-    if settings_hash is not None and s.hash != settings_hash:
+    have = s.key_with(scenario_text) if stored else s.hash
+    if settings_hash is not None and have != settings_hash:
         raise SettingsError(
-            f"the run's settings give the hash {s.hash} here, not its stored {settings_hash}: "
-            f"its scenario ({s.world.name}) differs on this machine, or its settings were "
-            "altered; it cannot be replayed exactly"
+            f"the run's settings give the key {have} here, not its stored {settings_hash}: "
+            f"its scenario ({s.world.name}) differs, or its settings were altered; it "
+            "cannot be replayed exactly"
         )
-    result = run(s.replace(**{"run.trials": trial}), seed, trajectory_of=trial)
+    world = s.build_world(scenario_text) if stored else s.build_world()
+    short = from_dict({"run.trials": trial}, s, world=not stored)
+    result = run(short, seed, trajectory_of=trial, world=world)
     if result.trials_run < trial:
         raise ValueError(f"the run stopped at trial {result.trials_run}, before trial {trial}")
     record = record_of(result.records.columns, trial)
@@ -102,4 +112,4 @@ def replay(settings: Settings | dict, seed: int, trial: int,
                 f"trial {trial} replayed from seed {seed} gives {name} = {got}, not the stored "
                 f"{want}: the stored run is not what its settings and seed reproduce"
             )
-    return Replay(s, seed, trial, record, result.trajectory)  # type: ignore[attr-defined]
+    return Replay(s, seed, trial, record, result.trajectory, world)  # type: ignore[attr-defined]

@@ -302,7 +302,12 @@ def _build(name: str, version: tuple[int, int], overrides: tuple[tuple[str, floa
            diameter: float) -> tuple[World, tuple[tuple[str, float], ...]]:  # fmt: skip
     """The world (headings not yet set) and each robot's heading: ("fixed", degrees) or
     ("goal", the direction of its goal)."""
-    data = read(name)
+    return _build_data(read(name), name, overrides, diameter)
+
+
+def _build_data(data: dict[str, Any], name: str, overrides: tuple[tuple[str, float], ...],
+                diameter: float) -> tuple[World, tuple[tuple[str, float], ...]]:  # fmt: skip
+    """:func:`_build` of a scenario file's contents ``data``."""
     where = f"scenario {name}"
     for key in data:
         if key not in TOP_KEYS:
@@ -564,6 +569,32 @@ def build(name: str, overrides: dict[str, float], diameter: float, turn_step: fl
 def _checked(name: str, version: tuple[int, int], items: tuple[tuple[str, float], ...],
              diameter: float, turn_step: float) -> World:  # fmt: skip
     world, specs = _build(name, version, items, diameter)
+    return _headed(world, specs, diameter, turn_step)
+
+
+@lru_cache(maxsize=64)
+def _from_text(text: str, items: tuple[tuple[str, float], ...], diameter: float,
+               turn_step: float) -> World:  # fmt: skip
+    import tomllib
+
+    try:
+        data = tomllib.loads(text)
+    except (tomllib.TOMLDecodeError, ValueError, RecursionError) as e:
+        raise SettingsError(f"a stored scenario is not valid TOML: {e}") from None
+    world, specs = _build_data(data, "(stored)", items, diameter)
+    return _headed(world, specs, diameter, turn_step)
+
+
+def build_text(text: str, overrides: dict[str, float], diameter: float,
+               turn_step: float) -> World:  # fmt: skip
+    """The world of a scenario given by its text (as a results database stores it: no
+    file is opened), with ``overrides`` of its parameters, as :func:`build` makes it."""
+    items = tuple(sorted((k, float(v)) for k, v in overrides.items() if v is not None))
+    return _from_text(text, items, float(diameter), float(turn_step))
+
+
+def _headed(world: World, specs, diameter: float, turn_step: float) -> World:
+    """The world with each robot's initial heading, checked for robots of ``diameter``."""
     headings = []
     for k, (kind, value) in enumerate(specs):
         if kind == "goal":
