@@ -179,7 +179,7 @@ def test_every_path_option_refuses_what_it_cannot_use(capsys, paths, tmp_path):
         (["animate", "--db", str(d / "missing.db"), "--run", "1", "--out",
           str(tmp_path / "a.gif")], "does not exist"),
         (["plot", "--db", good, "--run", "1", "--out", str(d / "file")], "not a folder"),
-        (["reproduce", str(d / "missing.toml"), "--db", str(tmp_path / "a.db")], "not allowed"),
+        (["reproduce", str(d / "missing.toml"), "--db", str(tmp_path / "a.db")], "is not found"),
     ]  # fmt: skip
     before = {p.name: p.read_bytes() for p in d.iterdir() if p.is_file()}
     for argv, word in cases:

@@ -1,5 +1,6 @@
 import csv
 import json
+import re
 
 import pytest
 
@@ -55,7 +56,9 @@ def test_reproduce_with_16_runs_adds_intervals(tmp_path):
 def test_unknown_experiment_is_refused(capsys):
     assert main(["reproduce", "sim9"]) == 2
     err = capsys.readouterr().err
-    assert all(f" {name}," in err for name in ("sim1", "sim1-d", "sim2", "three-robots")), err
+    assert all(
+        re.search(rf"[ (]{name}[,)]", err) for name in ("sim1", "sim1-d", "sim2", "three-robots")
+    ), err
 
 
 @pytest.mark.slow

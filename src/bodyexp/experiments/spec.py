@@ -47,6 +47,7 @@ from ..model.config import (
     from_dict,
     read_toml,
 )
+from ..model.files import check_path_text, clipped
 from ..model.loop.rng import MAX_SEED
 from ..model.schemes.registry import PAPER_CASES
 from ..model.shipped import folder
@@ -56,6 +57,10 @@ TOP_KEYS = ("sweep", "settings", "overrides", "quick")
 #: Most values of one axis, and most runs of one sweep.
 MAX_POINTS = 10_000
 MAX_RUNS = 1_000_000
+#: Most runs (seeds) of one point, and the longest name of a sweep: what a results
+#: database holds (:func:`bodyexp.experiments.storage.integrity.sweep_spec`).
+MAX_RUNS_PER_POINT = 100_000
+MAX_NAME = 1000
 
 
 @dataclass(frozen=True)
@@ -73,7 +78,15 @@ class SweepSpec:
     notes: tuple[str, ...] = field(default=(), compare=False)
 
     def points(self) -> list[Settings]:
-        """The settings of every grid point, validated, in axis order."""
+        """The settings of every grid point, validated, in axis order (made once: a spec
+        does not change)."""
+        made = self.__dict__.get("_points")
+        if made is None:
+            made = self._points_now()
+            object.__setattr__(self, "_points", made)
+        return list(made)
+
+    def _points_now(self) -> list[Settings]:
         base = from_dict(self.settings)
         keys = list(self.axes)
         out = []
@@ -177,9 +190,11 @@ def _finite(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def _int(key: str, value: Any, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value < MAX_SEED:
-        raise SettingsError(f"{key} = {value!r} is not allowed: an integer in [{low}, 2**63)")
+def _int(key: str, value: Any, low: int, high: int | None = None) -> int:
+    top = MAX_SEED - 1 if high is None else high
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= top:
+        span = f"[{low}, 2**63)" if high is None else f"[{low}, {high}]"
+        raise SettingsError(f"{key} = {clipped(repr(value))} is not allowed: an integer in {span}")
     return value
 
 
@@ -218,9 +233,19 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
                 f"{source}: unknown section [{key}]: allowed are {', '.join(TOP_KEYS)}"
             )
     sw = dict(_table(data.get("sweep", {}), "[sweep]", source))
+    variant = _table(data.get("quick", {}), "[quick]", source)
+    for key in variant:  # checked whether it is run or not
+        if key not in SWEEP_KEYS:
+            raise SettingsError(
+                f"{source}: unknown key quick.{key}: allowed are {', '.join(SWEEP_KEYS)}"
+            )
     if quick:
-        for key, value in _table(data.get("quick", {}), "[quick]", source).items():
+        if not variant:
+            raise SettingsError(f"--quick: {source} has no [quick] table (what --quick changes)")
+        for key, value in variant.items():
             sw[key] = value
+        if "name" not in variant and isinstance(sw.get("name"), str):
+            sw["name"] = f"{sw['name']}-quick"  # apart from the full sweep's runs and record
     for key in sw:
         if key not in SWEEP_KEYS:
             raise SettingsError(
@@ -240,14 +265,26 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
         axes["world.width"] = _widths(sw["widths"])
     if "robots" in sw:
         robots = sw["robots"] if isinstance(sw["robots"], list) else [sw["robots"]]
+        if len(robots) > MAX_POINTS:
+            raise SettingsError(f"sweep.robots is a list of {len(robots)} values; at most "
+                                f"{MAX_POINTS} are allowed")  # fmt: skip
         axes["world.robots"] = [_int("sweep.robots", r, 2) for r in robots]
     cases = sw.get("cases", list(PAPER_CASES))
     if not isinstance(cases, list) or not cases:
         raise SettingsError(
             f"sweep.cases = {shown(cases)} is not allowed: a non-empty list of {', '.join(CASES)}"
         )
+    if len(cases) > MAX_POINTS:
+        raise SettingsError(f"sweep.cases is a list of {len(cases)} values; at most "
+                            f"{MAX_POINTS} are allowed")  # fmt: skip
     axes["case.name"] = cases
+    #: Where each axis comes from, to name both sides of a conflict.
+    given = {"world.name": "sweep.world", "world.width": "sweep.widths",
+             "world.robots": "sweep.robots", "case.name": "sweep.cases"}  # fmt: skip
     for key, values in _table(sw.get("axes", {}), "sweep.axes", source).items():
+        if key in axes:
+            raise SettingsError(f"{source}: {given[key]} and sweep.axes.{key!r} both give "
+                                f"{key}: give one of them")  # fmt: skip
         if not isinstance(values, list) or not values:
             raise SettingsError(f"sweep.axes.{key} = {shown(values)} is not allowed: a "
                                 "non-empty list")  # fmt: skip
@@ -255,22 +292,48 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
             raise SettingsError(f"sweep.axes.{key} is a list of {len(values)} values; at most "
                                 f"{MAX_POINTS} are allowed")  # fmt: skip
         axes[key] = values
+        given[key] = f"sweep.axes.{key!r}"
+    for key, values in axes.items():
+        seen: set[str] = set()
+        for v in values:
+            mark = repr(v)
+            if mark in seen:
+                raise SettingsError(f"{source}: {given[key]} lists {shown(v)} twice: each value "
+                                    "of an axis once")  # fmt: skip
+            seen.add(mark)
     settings = flatten(_table(data.get("settings", {}), "[settings]", source))
+    for key in settings:
+        if key in axes:
+            raise SettingsError(f"{source}: [settings] {key!r} and {given[key]} both give "
+                                f"{key}: give one of them")  # fmt: skip
     if "trials" in sw:
+        if "run.trials" in settings:
+            raise SettingsError(f"{source}: sweep.trials and [settings] 'run.trials' both give "
+                                "run.trials: give one of them")  # fmt: skip
         settings["run.trials"] = _int("sweep.trials", sw["trials"], 1)
     overrides = {}
     for sel, changes in _table(data.get("overrides", {}), "[overrides]", source).items():
-        key, sep, _ = sel.partition("=")
+        key, sep, value = sel.partition("=")
         if not sep or key not in axes:
             raise SettingsError(
                 f"{source}: overrides.{sel!r} must be AXIS=VALUE with AXIS one of {', '.join(axes)}"
             )
-        overrides[sel] = flatten(_table(changes, f"overrides.{sel!r}", source))
-    file_runs = _int("sweep.runs", sw.get("runs", 4), 1)
-    n_runs = file_runs if runs is None else _int("--runs", runs, 1)
+        if value not in {str(v) for v in axes[key]}:
+            raise SettingsError(f"{source}: overrides.{sel!r}: {value!r} is not a value of "
+                                f"{given[key]} ({', '.join(shown(str(v)) for v in axes[key][:8])}"
+                                f"{', ...' if len(axes[key]) > 8 else ''})")  # fmt: skip
+        changes = flatten(_table(changes, f"overrides.{sel!r}", source))
+        for k in changes:
+            if k in axes:
+                raise SettingsError(f"{source}: overrides.{sel!r} sets {k}, which {given[k]} "
+                                    "gives: give one of them")  # fmt: skip
+        overrides[sel] = changes
+    file_runs = _int("sweep.runs", sw.get("runs", 4), 1, MAX_RUNS_PER_POINT)
+    n_runs = file_runs if runs is None else _int("--runs", runs, 1, MAX_RUNS_PER_POINT)
     name = sw["name"]
-    if not isinstance(name, str) or not name.strip():
-        raise SettingsError(f"sweep.name = {name!r} is not allowed: a non-empty string")
+    if not isinstance(name, str) or not name.strip() or len(name) > MAX_NAME:
+        raise SettingsError(f"sweep.name = {clipped(repr(name))} is not allowed: a non-empty "
+                            f"text of at most {MAX_NAME} characters")  # fmt: skip
     if n_runs != file_runs:  # more (or fewer) seeds: a sweep of its own name, own outputs
         name = f"{name}-{n_runs}runs"
     seed = _int("sweep.seed", sw.get("seed", 0), 0)
@@ -294,7 +357,9 @@ def parse_spec(data: dict[str, Any], *, quick: bool = False, runs: int | None = 
         players.add((point.case.name, point.learning.learner))
     for case, name in players:  # a learner's missing extra is named before any run
         learner_of(case, name)
-    return dataclasses.replace(spec, notes=reading_notes(spec, points, source))
+    out = dataclasses.replace(spec, notes=reading_notes(spec, points, source))
+    object.__setattr__(out, "_points", points)  # the same grid: not made again
+    return out
 
 
 def reading_notes(spec: SweepSpec, points: list[Settings], source: str) -> tuple[str, ...]:
@@ -328,13 +393,45 @@ def load_spec(path: str | Path, **kw: Any) -> SweepSpec:
     return parse_spec(read_toml(path, "sweep file"), source=str(path), **kw)
 
 
-def config_path(name: str) -> Path:
-    """A shipped experiment (sim1, sim2, sensitivity) by name, or a path to a file."""
+#: The two kinds of experiment file: the table each declares itself by, and the command
+#: that runs it.
+FILE_KINDS = {"sweep": "bodyexp sweep", "study": "bodyexp study"}
+
+
+def file_kind(path: Path) -> str | None:
+    """Whether an experiment file is a sweep or a study (by its [sweep] or [study] table;
+    None where it is neither, or cannot be read)."""
+    try:
+        data = read_toml(path, "experiment file")
+    except SettingsError:
+        return None
+    return next((k for k in FILE_KINDS if isinstance(data.get(k), dict)), None)
+
+
+def shipped_files(kind: str | None = None) -> dict[str, Path]:
+    """The shipped experiment files (of ``kind``: sweep or study), by name."""
+    shipped = folder("bodyexp.experiments", "configs")
+    files = {p.stem: p for p in sorted(shipped.glob("*.toml"), key=lambda p: p.stem)}
+    return {n: p for n, p in files.items() if kind is None or file_kind(p) == kind}
+
+
+def config_path(name: str, kind: str | None = None) -> Path:
+    """A shipped experiment (sim1, sim2, sensitivity) by name, or a path to a file; with
+    ``kind`` (sweep or study), a shipped one of another kind is refused naming the
+    command that runs it, and a missing one names the shipped ones of that kind."""
+    check_path_text(name, "the file")
     shipped = folder("bodyexp.experiments", "configs")
     here = shipped / f"{name}.toml"
-    if here.exists():
-        return here
-    if Path(name).exists():
-        return Path(name)
-    names = ", ".join(sorted(p.stem for p in shipped.glob("*.toml")))
-    raise SettingsError(f"experiment {name!r} is not allowed: one of {names}, or a file")
+    found = here if here.exists() else Path(name) if Path(name).exists() else None
+    if found is not None:
+        other = file_kind(found) if kind is not None else None
+        if other is not None and other != kind:
+            raise SettingsError(f"{clipped(name)} is a {other} file, not a {kind}: run it with "
+                                f"`{FILE_KINDS[other]} {clipped(name)}`")  # fmt: skip
+        return found
+    names = ", ".join(shipped_files(kind))
+    what = f"shipped {kind} files" if kind else "shipped files"
+    raise SettingsError(
+        f"{kind or 'experiment'} file {clipped(repr(name))} is not found: no file of that "
+        f"name, and not one of the {what} ({names})"
+    )

@@ -12,6 +12,7 @@ import itertools
 import json
 import math
 import typing
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -352,10 +353,13 @@ class Settings:
         vars()[_name] = field(default_factory=_cls)
     del _name, _cls
 
-    def validate(self, world: bool = True) -> Settings:
-        """Check every section and (``world``) the geometry of the scenario; return self,
-        or raise SettingsError."""
+    def validate(self, world: bool = True, sections: set[str] | None = None) -> Settings:
+        """Check every section (or those named in ``sections``: the others are known to be
+        valid) and (``world``) the geometry of the scenario; return self, or raise
+        SettingsError."""
         for f in fields(self):
+            if sections is not None and f.name not in sections:
+                continue
             section = getattr(self, f.name)
             if not isinstance(section, SECTIONS[f.name]):
                 raise TypeError(
@@ -524,6 +528,11 @@ def flatten(data: dict[str, Any]) -> dict[str, Any]:
     return flat
 
 
+#: The Settings that :func:`from_dict` validated, while they live: a base among them is
+#: taken as valid (a Settings is frozen, and one equal to a valid one is valid).
+_VALID: weakref.WeakSet = weakref.WeakSet()
+
+
 def from_dict(data: dict[str, Any], base: Settings | None = None,
               world: bool = True) -> Settings:  # fmt: skip
     """Settings from nested or dotted keys over ``base``; validated (the scenario's world
@@ -533,6 +542,7 @@ def from_dict(data: dict[str, Any], base: Settings | None = None,
     Raises:
         SettingsError: an unknown key or a bad value, named in the message.
     """
+    given = base
     base = base or Settings()
     changes: dict[str, dict[str, Any]] = {}
     for key, value in flatten(data).items():
@@ -543,8 +553,14 @@ def from_dict(data: dict[str, Any], base: Settings | None = None,
         if name not in types:
             raise SettingsError(f"unknown setting {key!r}: {section}.* has {', '.join(types)}")
         changes.setdefault(section, {})[name] = _coerce(key, types[name], value)
-    new = {s: dataclasses.replace(getattr(base, s), **changes.get(s, {})) for s in SECTIONS}
-    return Settings(**new).validate(world)
+    new = {s: dataclasses.replace(getattr(base, s), **changes[s]) if s in changes
+           else getattr(base, s) for s in SECTIONS}  # fmt: skip
+    # a base of this module's own making was validated: only the changed sections are checked
+    # again (and the world, which takes the world's and the robot's)
+    known = given is not None and base in _VALID
+    out = Settings(**new).validate(world, sections=set(changes) if known else None)
+    _VALID.add(out)
+    return out
 
 
 def load_toml(path: str | Path, base: Settings | None = None) -> Settings:

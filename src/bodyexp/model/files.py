@@ -36,6 +36,32 @@ def safe_name(text: object, limit: int = NAME_LIMIT) -> str:
     return name or "_"
 
 
+#: The longest file name (a part of a path) and path a system takes, in bytes.
+NAME_MAX = 255
+PATH_MAX = 4096
+
+
+def clipped(text: object, limit: int = 300) -> str:
+    """``text`` on one line (:func:`one_line`), at most ``limit`` characters: a longer one
+    is cut and says its length (a name of thousands of characters is not echoed)."""
+    out = one_line(text)
+    return out if len(out) <= limit else f"{out[: limit - 20]}... ({len(str(text))} characters)"
+
+
+def check_path_text(path: str | os.PathLike, what: str) -> None:
+    """Refuse a path no system opens: a part longer than :data:`NAME_MAX` bytes, a whole
+    longer than :data:`PATH_MAX`, or a NUL character; before anything asks the system."""
+    text = os.fspath(path)
+    if "\x00" in text:
+        raise SettingsError(f"{what} {clipped(repr(text))} is not allowed: a path has no NUL "
+                            "character")  # fmt: skip
+    data = text.encode("utf-8", "surrogateescape")
+    longest = max((len(p) for p in data.split(b"/")), default=0)
+    if len(data) > PATH_MAX or longest > NAME_MAX:
+        raise SettingsError(f"{what} {clipped(repr(text))} is not allowed: a path of at most "
+                            f"{PATH_MAX} bytes, each name in it of at most {NAME_MAX}")  # fmt: skip
+
+
 def one_line(text: object) -> str:
     """``text`` for a terminal, on one line: every control character (newline, escape,
     the ANSI sequences they start) shown as its escape, ``\\n``, ``\\x1b``, not acted on."""
@@ -112,6 +138,7 @@ def regular_file(path: str | os.PathLike, what: str) -> Path:
     """``path`` when it is a regular file (following links); a FIFO, a device, a socket or
     a folder is refused naming it, before anything reads it (a FIFO would block, a device
     never end)."""
+    check_path_text(path, what)
     p = Path(path)
     try:
         mode = os.stat(p).st_mode

@@ -24,6 +24,7 @@ scenario files, so that the settings can use it.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -157,9 +158,32 @@ def keys(settings: Any) -> list[str]:
 
 
 def read_keys(settings: Any, r: Reading | None = None) -> list[str]:
-    """The settings a run of ``settings`` reads (readers ``r``, by default its own)."""
+    """The settings a run of ``settings`` reads (readers ``r``, by default its own): the
+    same for every settings of one reading and the same values of the settings that
+    readers are given (``given``), so found once for each."""
     r = r or reading(settings)
-    return [k for k in keys(settings) if reads(settings, k, r)]
+    conditions = tuple(_value(settings, k) for k in _given_keys(type(settings)))
+    cache = _READ_KEYS.setdefault((type(settings), r, conditions), None)
+    if cache is None:
+        cache = [k for k in keys(settings) if reads(settings, k, r)]
+        _READ_KEYS[type(settings), r, conditions] = cache
+    return list(cache)
+
+
+#: The settings each reading reads, by (Settings class, reading, given settings' values).
+_READ_KEYS: dict[tuple, list[str] | None] = {}
+
+
+@functools.cache
+def _given_keys(cls: type) -> tuple[str, ...]:
+    """The settings that a declaration's ``given`` names (their values decide readers)."""
+    out = []
+    for sec in dataclasses.fields(cls):
+        for f in dataclasses.fields(sec.default_factory):
+            given = f.metadata.get("given")
+            if given is not None and given[0] not in out:
+                out.append(given[0])
+    return tuple(out)
 
 
 def _default(settings: Any, key: str) -> Any:

@@ -14,6 +14,23 @@ from .files import regular_file
 MAX_BYTES = 4 * 2**20
 
 
+def loads(text: str, where: str) -> dict[str, Any]:
+    """The contents of a TOML text; one that is not TOML, or holds an integer of more
+    digits than Python converts (4300), or nests too deeply, is a SettingsError naming
+    ``where``."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise SettingsError(f"{where} is not valid TOML: {e}") from None
+    except ValueError as e:  # an integer of thousands of digits
+        if "digits" in str(e):
+            raise SettingsError(f"{where} holds an integer of more than 4300 digits: not "
+                                "allowed") from None  # fmt: skip
+        raise SettingsError(f"{where} is not valid TOML: {str(e)[:120]}") from None
+    except RecursionError:
+        raise SettingsError(f"{where} is nested too deeply") from None
+
+
 def read_toml(path: str | Path, what: str = "settings file") -> dict[str, Any]:
     """The contents of a TOML file; a file that is missing, a folder, a FIFO or a device,
     larger than :data:`MAX_BYTES`, unreadable, not text or not TOML is a SettingsError
@@ -24,7 +41,7 @@ def read_toml(path: str | Path, what: str = "settings file") -> dict[str, Any]:
             data = f.read(MAX_BYTES + 1)
         if len(data) > MAX_BYTES:
             raise SettingsError(f"{what} {str(p)!r} is larger than {MAX_BYTES // 2**20} MiB")
-        return tomllib.loads(data.decode("utf-8"))
+        return loads(data.decode("utf-8"), f"{what} {str(p)!r}")
     except FileNotFoundError:
         raise SettingsError(f"{what} {str(p)!r} does not exist") from None
     except IsADirectoryError:

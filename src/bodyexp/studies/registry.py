@@ -41,6 +41,9 @@ def declared(data: dict[str, Any], source: str) -> tuple[Study, dict[str, Any]]:
     """The study a file's contents declare (``[study] kind``), and the contents (its
     parser accepts the declaration)."""
     table = data.get("study")
+    if not isinstance(table, dict) and isinstance(data.get("sweep"), dict):
+        raise SettingsError(f"{source} is a sweep file ([sweep]), not a study: run it with "
+                            f"`bodyexp sweep {source}`")  # fmt: skip
     if not isinstance(table, dict):
         raise SettingsError(f"{source}: a study file needs a [study] table with its kind "
                             f"(kind = one of {', '.join(KINDS)})")  # fmt: skip

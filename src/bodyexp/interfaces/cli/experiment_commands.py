@@ -81,13 +81,21 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from ...experiments.spec import load_spec
 
     _check_execution(args)
-    spec = load_spec(_experiment(args.file), quick=args.quick, runs=args.runs)
+    spec = load_spec(_experiment(args.file, "sweep"), quick=args.quick, runs=args.runs)
     if args.dry_run:
         for note in spec.notes:
             print(f"{spec.name}: {note}", file=sys.stderr)
-        for s, seed in spec.tasks():
-            print(f"{s.hash} seed {seed}: {s.world.name} width {s.world.width:g} "
-                  f"case {s.case.name}")  # fmt: skip
+        import itertools
+
+        from ...model.files import one_line
+
+        keys = list(spec.axes)
+        grid = itertools.product(*(spec.axes[k] for k in keys))
+        for values, s in zip(grid, spec.points(), strict=True):
+            axes = " ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+                            for k, v in zip(keys, values, strict=True))  # fmt: skip
+            for r in range(spec.runs):
+                print(one_line(f"seed {spec.seed + r}: {axes} (key {s.hash})"))
         return 0
     return _execute_sweep(spec, args)
 
@@ -104,9 +112,9 @@ def _sweep_then_read(spec, args, read, name: str | None = None):
         store.close()
 
 
-def _experiment(name: str) -> Path:
+def _experiment(name: str, kind: str | None = None) -> Path:
     try:
-        path = config_path(name)
+        path = config_path(name, kind)
     except SettingsError as e:
         raise CLIError(str(e)) from None
     return input_file("FILE", path)
@@ -118,7 +126,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     _check_execution(args)
     require("figures")
-    spec = load_spec(_experiment(args.experiment), quick=args.quick, runs=args.runs)
+    spec = load_spec(_experiment(args.experiment, "sweep"), quick=args.quick, runs=args.runs)
     out = output_dir("--out", args.out or Path("results") / safe_name(spec.name))
     from ...views.figures import plot_paper_figures
 
@@ -172,7 +180,7 @@ def cmd_study(args: argparse.Namespace) -> int:
 
     _check_execution(args)
     require("figures")
-    path = _experiment(args.file)
+    path = _experiment(args.file, "study")
     found, data, name = registry.load(path, args.quick)
     options = Options(runs=args.runs, screening_only=args.screening_only)
     wrong = registry.refused_options(found, options)
@@ -339,9 +347,11 @@ def register(sub) -> None:
         epilog=_file_format(sweep_module),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    from ...experiments.spec import shipped_files
+
     p.add_argument("file", metavar="FILE.toml",
-                   help="sweep file, or a shipped sweep by name (sim1, sim2, sim1-d, sim1-rules, "
-                        "three-robots)")  # fmt: skip
+                   help="sweep file, or a shipped sweep by name ("
+                        + ", ".join(shipped_files("sweep")) + ")")  # fmt: skip
     _execution_args(p, "results/bodyexp.db")
     p.add_argument("--dry-run", action="store_true", help="list the runs, run nothing")
     p.set_defaults(func=cmd_sweep)

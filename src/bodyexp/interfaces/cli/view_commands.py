@@ -78,6 +78,7 @@ def _replay_of(stored, trial: str, records: dict):
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
+    positive("--run", args.run, 1, 2**63 - 1)  # a database's ids are 64-bit integers
     require("figures")
     out = output_file("--out", args.out, (".gif", ".mp4"))
     positive("--fps", args.fps, 1, 100)
@@ -125,6 +126,8 @@ def _pick(candidates, case: str, member: dict[int, list[str]]):
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
+    if args.run is not None:
+        positive("--run", args.run, 1, 2**63 - 1)
     require("figures")
     if (args.run is None) == (args.width is None):
         raise CLIError("give --run ID (one run's learning) or --width MM (a sweep point)")

@@ -59,7 +59,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import SettingsError
-from ..files import regular_file
+from ..files import check_path_text, clipped, regular_file
 from ..shipped import folder
 from ..tomlfile import read_toml
 from .angles import cos_sin_float
@@ -92,6 +92,7 @@ def shipped() -> list[str]:
 
 def resolve(name: str) -> Path:
     """The file of a scenario given by shipped name or by path."""
+    check_path_text(name, "world.name =")
     here = SHIPPED / f"{name}.toml"
     if "/" not in name and not name.endswith(".toml") and here.exists():
         return here
@@ -99,8 +100,8 @@ def resolve(name: str) -> Path:
     if p.suffix == ".toml" and p.is_file():
         return p
     raise SettingsError(
-        f"world.name = {name!r} is not allowed: a shipped scenario ({', '.join(shipped())}) "
-        f"or a scenario file (.toml) that exists {FORMAT_HINT}"
+        f"world.name = {clipped(repr(name))} is not allowed: a shipped scenario "
+        f"({', '.join(shipped())}) or a scenario file (.toml) that exists {FORMAT_HINT}"
     )
 
 
@@ -211,17 +212,22 @@ def evaluate(expr: Any, names: dict[str, float], where: str) -> float:
             return _bounded(expr)
         if len(expr) > MAX_EXPRESSION:
             raise SettingsError(f"too long: {len(expr)} characters, at most {MAX_EXPRESSION}")
-        try:
-            tree = ast.parse(expr.strip(), mode="eval").body
-        except (SyntaxError, ValueError, RecursionError, MemoryError):
-            raise SettingsError("not a valid expression") from None
-        return _eval(tree, names, 0)
+        return _eval(_parsed(expr.strip()), names, 0)
     except SettingsError as e:
         raise SettingsError(f"{where} = {shown}: {e}") from None
     except RecursionError:
         raise SettingsError(f"{where} = {shown}: nested too deeply") from None
     except (ArithmeticError, ValueError, TypeError) as e:
         raise SettingsError(f"{where} = {shown} cannot be computed: {e}") from None
+
+
+@lru_cache(maxsize=4096)
+def _parsed(expr: str) -> ast.AST:
+    """An expression's tree, parsed once per text (a sweep builds one map many times)."""
+    try:
+        return ast.parse(expr, mode="eval").body
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        raise SettingsError("not a valid expression") from None
 
 
 def _eval(node: ast.AST, names: dict[str, float], depth: int) -> float:
