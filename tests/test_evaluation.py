@@ -156,7 +156,7 @@ def test_a_schema_3_database_is_read_as_it_is_and_upgraded_when_written(evaluate
     with Store(db) as st:
         assert st.schema == str(SCHEMA_VERSION)
         assert len(st.runs()) == 2
-        later = {**SWEEP, "sweep": {**SWEEP["sweep"], "seed": 2}}
+        later = {**SWEEP, "sweep": {**SWEEP["sweep"], "seed": 2, "name": "ev-later"}}
         run_sweep(parse_spec(later), st, workers=1, progress=False)  # evaluated runs join
         assert sorted(r["eval_trials"] is None for r in st.runs()) == [False, False, True, True]
     with sqlite3.connect(db) as con:

@@ -127,6 +127,14 @@ def _steps(con):
                 "steps IS NULL")  # fmt: skip
 
 
+@pytest.mark.parametrize("forge", ["seed", "width", "temperature"])
+def test_a_forged_run_whose_sweep_record_stays_is_refused_on_reading(db, capsys, forge):
+    with sqlite3.connect(db) as con:
+        {"seed": _seed, "width": _width, "temperature": _temperature}[forge](con)
+    assert main(["runs", str(db)]) == 2
+    assert "are not the 4 its spec gives" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize(("forge", "where"), [
     (_seed, "table trials, row 2, column records."),
     (_width, "table trials, row 2, column records."),
@@ -137,7 +145,11 @@ def _steps(con):
 def test_a_forged_run_reads_as_right_and_the_replay_names_it(db, capsys, forge, where):
     with sqlite3.connect(db) as con:
         forge(con)
-    assert main(["runs", str(db)]) == 0  # every reading check passes
+        # its sweep's record would name other runs than its members (refused on reading):
+        # a forger drops the record, and every reading check passes
+        con.execute("DELETE FROM sweep_runs")
+        con.execute("DELETE FROM sweeps")
+    assert main(["runs", str(db)]) == 0
     capsys.readouterr()
     code, out, err = _verify(db, capsys)
     assert code == 2 and "1 disagree" in err

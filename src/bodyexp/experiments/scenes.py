@@ -33,8 +33,8 @@ from typing import Any
 
 import numpy as np
 
-from ..model.config import SettingsError, read_toml
-from ..model.files import safe_name, write_csv, write_text
+from ..model.config import SettingsError, flatten, read_toml
+from ..model.files import clipped, safe_name, write_csv, write_text
 from ..model.registered import BASELINES
 from ..model.schemes.registry import PAPER_CASES
 from .analysis.points import _bootstrap
@@ -44,6 +44,9 @@ from .sweeps.baseline import straight_line_bound
 
 STUDY_KEYS = ("kind", "name", "cases", "runs", "seed", "trials")
 SCENE_KEYS = ("label", "world", "width", "robots", "settings")
+#: Most scenes of a study, and the longest label of a scene or name of a study.
+MAX_SCENES = 1000
+MAX_LABEL = 200
 #: z for a 95% interval.
 Z95 = 1.959963984540054
 
@@ -75,14 +78,26 @@ def parse_beyond(data: dict[str, Any], source: str = "scenes file") -> BeyondStu
     scenes = data.get("scenes", [])
     if not isinstance(scenes, list) or not scenes:
         raise SettingsError(f"{source}: no [[scenes]]: name at least one scene")
-    name = str(st.get("name", "beyond"))
+    if len(scenes) > MAX_SCENES:
+        raise SettingsError(f"{source}: {len(scenes)} [[scenes]]; at most {MAX_SCENES}")
+    name = st.get("name", "beyond")
+    if not isinstance(name, str) or not name.strip() or len(name) > MAX_LABEL:
+        raise SettingsError(f"{source}: study.name = {clipped(repr(name))} is not allowed: a "
+                            f"text of 1 to {MAX_LABEL} characters")  # fmt: skip
+    flat = flatten(settings)
+    if "trials" in st and "run.trials" in flat:
+        raise SettingsError(f"{source}: study.trials and [settings] 'run.trials' both give "
+                            "run.trials: give one of them")  # fmt: skip
     cases = st.get("cases", [*PAPER_CASES, *BASELINES])
     out, labels = [], set()
     for k, sc in enumerate(scenes):
         check_keys(sc, SCENE_KEYS, f"scenes[{k}].", source)
         if "world" not in sc or "label" not in sc:
             raise SettingsError(f"{source}: scenes[{k}] needs a label and a world")
-        label = str(sc["label"])
+        label = sc["label"]
+        if not isinstance(label, str) or not label.strip() or len(label) > MAX_LABEL:
+            raise SettingsError(f"{source}: scenes[{k}].label = {clipped(repr(label))} is not "
+                                f"allowed: a text of 1 to {MAX_LABEL} characters")  # fmt: skip
         if label in labels:
             raise SettingsError(f"{source}: scenes[{k}].label {label!r} is used twice")
         labels.add(label)
@@ -97,6 +112,12 @@ def parse_beyond(data: dict[str, Any], source: str = "scenes file") -> BeyondStu
         own = sc.get("settings", {})
         if not isinstance(own, dict):
             raise SettingsError(f"{source}: scenes[{k}].settings must be a table of settings")
+        for key, setting in (("world", "world.name"), ("width", "world.width"),
+                             ("robots", "world.robots")):  # fmt: skip
+            if key in sc and (setting in flatten(own) or setting in flat):
+                where = f"scenes[{k}].settings" if setting in flatten(own) else "[settings]"
+                raise SettingsError(f"{source}: scenes[{k}].{key} and {where} {setting!r} "
+                                    f"both give {setting}: give one of them")  # fmt: skip
         merged = {**settings, **own}
         if "run.trials" in own or "trials" in own.get("run", {}):
             del sweep["trials"]  # the scene's own budget

@@ -15,7 +15,16 @@ from ..model.files import write_whole
 from ..model.loop.layout import n_headings
 from ..model.runs.replay import Replay
 from ..model.words import MOVE_NAMES
-from .draw import NOBODY, RequestView, RobotView, Scene, figure_size, leave_room, pyplot
+from .draw import (
+    NOBODY,
+    RequestView,
+    RobotView,
+    Scene,
+    clean_texts,
+    figure_size,
+    leave_room,
+    pyplot,
+)
 
 FORMATS = (".gif", ".mp4")
 
@@ -150,6 +159,7 @@ def animate(rep: Replay, out: str | Path, *, fps: int = 10, every: int | None = 
     if frames[-1] != n - 1:
         frames.append(n - 1)
     fig, draw = figure(rep, note)
+    clean_texts(fig)
 
     def done(k: int) -> None:
         if progress is not None:

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.config import Settings
-from ..model.files import safe_name, write_whole
+from ..model.files import one_line, safe_name, write_whole
 from ..model.words import MOVE_NAMES
 from ..model.world.world import World
 
@@ -316,6 +316,7 @@ def draw_scenario(settings: Settings, out: Path) -> Path:
               for i, ((x, y), (gx, gy), h) in
               enumerate(zip(world.starts, world.goals, world.headings, strict=True))]  # fmt: skip
     scene.update(robots, [], "\n".join(lines))
+    clean_texts(fig)
     leave_room(fig)
     try:
         return write_whole(out, lambda tmp: fig.savefig(tmp, dpi=110, bbox_inches="tight"))
@@ -323,9 +324,21 @@ def draw_scenario(settings: Settings, out: Path) -> Path:
         plt.close(fig)
 
 
+def clean_texts(fig) -> None:
+    """Every text of the figure with its control characters drawn as their escapes
+    (``\\x1b``): names from files and databases are drawn, never acted on or missing."""
+    from matplotlib.text import Text
+
+    for t in fig.findobj(Text):
+        text = t.get_text()
+        if not text.replace("\n", "").isprintable():
+            t.set_text("\n".join(one_line(part) for part in text.split("\n")))
+
+
 def save_figure(fig, out: Path, stem: str, dpi: int = 110) -> list[Path]:
     """``out/stem.png`` and ``out/stem.svg``, each written whole (:func:`write_whole`);
     returns the paths."""
+    clean_texts(fig)
     stem = safe_name(stem)
     return [write_whole(out / f"{stem}.{ext}",
                         lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight"))
@@ -340,6 +353,7 @@ LABEL_GAP = 4.0
 def spaced_labels(ax) -> None:
     """Hide the x tick labels of ``ax`` that would touch the one before them (left to
     right, at the figure's size as laid out); every tick stays."""
+    clean_texts(ax.figure)
     ax.figure.canvas.draw()
     renderer = ax.figure.canvas.get_renderer()
     shown = None

@@ -25,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ...model.files import one_line
+from ...model.errors import SettingsError
+from ...model.files import check_path_text, one_line
 from ...model.words import OUTCOMES
 from . import integrity
 from .integrity import BadValue
@@ -444,27 +445,6 @@ class Store:
         if self.db is not None:
             self.db.close()
             self.db = None
-            if self.readonly:
-                self._tidy()
-
-    def _tidy(self) -> None:
-        """Remove the -wal and -shm files a read-only connection made beside a WAL
-        database, the way SQLite does it: the last connection to close deletes them, and a
-        read-only one cannot. So a writable connection is opened and closed at once: with
-        no one else connected, SQLite checkpoints the empty log (the database's bytes stay
-        the same) and deletes both; with a writer connected, it leaves them to the writer.
-        Files that were there before the database was opened are left alone."""
-        made = [p for p in _siblings(self.path) if p.exists() and p not in self._beside]
-        if not made or not os.access(self.path, os.W_OK):
-            return
-        try:
-            db = sqlite3.connect(self.path, timeout=0.5)
-            try:
-                db.execute("SELECT count(*) FROM sqlite_master").fetchone()
-            finally:
-                db.close()
-        except sqlite3.Error:  # busy or unreadable: the files stay, as SQLite leaves them
-            pass
 
     def __enter__(self) -> Store:
         return self
@@ -475,9 +455,11 @@ class Store:
     # --- writing -------------------------------------------------------------------
     def add_run(self, payload: dict) -> bool:
         """Store one finished run (see :func:`bodyexp.sweep.execute`); False if it was
-        already there."""
+        already there. Checked first as a reader checks a stored run (its row, its
+        evaluations, its records): what a reading command would refuse is not stored."""
         s = payload["summary"]
         st = payload["settings"]
+        self._checked(_as_read, payload)
         with self.transaction():
             cur = self.db.execute(
                 "INSERT OR IGNORE INTO runs (settings_hash, seed, settings, version, started,"
@@ -516,7 +498,21 @@ class Store:
 
     def add_sweep(self, name: str, spec: dict, created: str,
                   keys: Iterable[tuple[str, int]]) -> None:  # fmt: skip
-        """Record a sweep and the (settings hash, seed) of every run it holds."""
+        """Record a sweep and the (settings hash, seed) of every run it holds; checked first
+        as a reader checks a stored sweep. A sweep of that name of other runs is refused
+        (the record would say another sweep's runs were its own); one of the same runs
+        written otherwise takes the new spec."""
+        text = json.dumps(spec, sort_keys=True)
+        self._checked(integrity.sweep_spec, name, text, created)
+        keys = set(keys)
+        if self.db.execute("SELECT 1 FROM sweeps WHERE name = ?", (name,)).fetchone():
+            old = {(h, seed) for _, h, seed in self._members(name)}
+            if old != keys:
+                raise StoreError(
+                    f"{self.path} holds a sweep {_clean(name)!r} of other runs ({len(old)} runs; "
+                    f"this one has {len(keys)}: other axes, seeds or settings): give this one "
+                    "another name (sweep.name), or another database"
+                )
         with self.transaction():
             self.db.execute("INSERT OR REPLACE INTO sweeps VALUES (?, ?, ?)",
                             (name, json.dumps(spec, sort_keys=True), created))  # fmt: skip
@@ -720,9 +716,21 @@ class Store:
 
     def sweep_keys(self, name: str) -> set[tuple[str, int]]:
         """(settings hash, seed) of every run of sweep ``name`` (stored or not), under
-        today's keys."""
+        today's keys; where its spec expands here, they must be the spec's runs (a sweep
+        whose members and spec disagree is refused: what is shown of it would be
+        neither's)."""
         members = {(h, seed) for _, h, seed in self._members(name)}
         if self.keys == 2:
+            from .migrate import spec_members
+
+            spec = self.db.execute("SELECT spec FROM sweeps WHERE name = ?", (name,)).fetchone()
+            now = spec_members(spec[0]) if spec is not None else None
+            if now is not None and now != members:
+                raise StoreError(
+                    f"{self.path}: table sweep_runs: the {len(members)} runs of sweep "
+                    f"{_clean(name)!r} are not the {len(now)} its spec gives (table sweeps, row "
+                    f"{_clean(name)!r}, column spec): one of them was changed"
+                )
             return members
         from .migrate import spec_members
 
@@ -748,6 +756,45 @@ class Store:
         """Every stored run's id and records, in the order of the ids."""
         for run in self.runs():
             yield run["id"], self._records(run)
+
+
+def _as_read(payload: dict) -> None:
+    """A finished run's row, evaluations and records, checked as a reader checks them
+    once stored (BadValue naming what is wrong)."""
+    from ...model.runs.memory import available_memory
+
+    s, st = payload["summary"], payload["settings"]
+    row = {"id": 1, "settings_hash": s["settings_hash"], "seed": s["seed"],
+           "version": s["version"], "started": payload["started"],
+           "finished": payload["finished"], "status": "done", "world": st["world"]["name"],
+           "width": st["world"]["width"], "case_name": st["case"]["name"],
+           "rule": st["adjustment"]["rule"], "converged": int(s["converged"]),
+           "trials_to_convergence": s["trials_to_convergence"],
+           "steps_at_convergence": s["steps_at_convergence"], "trials_run": s["trials_run"],
+           "env_steps": s["env_steps"], "decisions": s["decisions"],
+           "requests_sent": s["requests_sent"], "requests_accepted": s["requests_accepted"],
+           "outcomes": json.dumps(s["outcomes"]), "request_types": json.dumps(s["request_types"]),
+           "seconds": s["seconds"], "robots": s["robots"]}  # fmt: skip
+    row, settings = integrity.run_row(row, json.dumps(st, sort_keys=True), payload["scenario"])
+    plays = []
+    for k, (key, play) in enumerate(
+        (
+            ("evaluation", integrity.primary_play(st["run"].get("evaluation_temperature", 0.0))),
+            ("sampled", integrity.SAMPLED),
+        )
+    ):
+        ev = s.get(key)
+        if ev is not None:
+            plays.append((k + 1, play, ev["trials"], ev["goals"], ev["steps"]))
+    row.update(integrity.evaluations(1, settings, row["case_name"], plays))
+    integrity.records(
+        payload["records"],
+        1,
+        row["trials_run"],
+        row["robots"],
+        available_memory(),
+        StoredRun(row, settings, payload["scenario"]),
+    )
 
 
 def _stored(r: tuple, plays: list[tuple], keys: int = 2) -> StoredRun:
@@ -814,6 +861,10 @@ def _check_path(path: Path, readonly: bool) -> bool:
     """Refuse a path that cannot be a database file as asked; True if the file exists
     and is not empty."""
     try:
+        check_path_text(path, "the database")
+    except SettingsError as e:
+        raise StoreError(str(e)) from None
+    try:
         return _check_path_unguarded(path, readonly)
     except OSError as e:
         raise StoreError(f"{path} cannot be used: {e.strerror or e}") from None
@@ -859,19 +910,45 @@ def _check_path_unguarded(path: Path, readonly: bool) -> bool:
 
 
 def _connect_ro(path: Path) -> sqlite3.Connection:
-    """A read-only connection. A database in WAL mode whose folder cannot be written
-    (no shared-memory file can be made) is opened as immutable: nobody can be writing
-    it there."""
+    """A connection that reads the database and never changes, creates or deletes a file:
+    of the file alone (SQLite's ``immutable``) where no write-ahead log with content lies
+    beside it; else of the file and its log, through the shared-memory index beside them
+    (a sweep writing it now, or killed). A log without its index is refused: reading it
+    would make the index (open the database for writing once, as a sweep or ``bodyexp
+    verify --record`` does, to bring the log in)."""
     uri = path.resolve().as_uri()
-    db = sqlite3.connect(f"{uri}?mode=ro", uri=True, timeout=BUSY_TIMEOUT)
+    wal, shm = (path.with_name(path.name + s) for s in ("-wal", "-shm"))
     try:
-        db.execute("SELECT count(*) FROM sqlite_master").fetchone()
-        return db
-    except sqlite3.OperationalError:
-        db.close()
-        if os.access(path.parent, os.W_OK):
-            raise
-    return sqlite3.connect(f"{uri}?immutable=1", uri=True)
+        logged = _log_has_frames(wal)
+        indexed = shm.exists()
+    except OSError as e:
+        raise StoreError(f"{path} cannot be used: {e.strerror or e}") from None
+    if not logged:
+        return sqlite3.connect(f"{uri}?immutable=1", uri=True)
+    if not indexed:
+        raise StoreError(
+            f"{path} has a write-ahead log ({wal.name}, {wal.stat().st_size} bytes) beside it "
+            f"but no {shm.name}: its last writes are in the log, and reading them would make "
+            "a file; a command that reads only leaves it so: open it for writing once (a "
+            "sweep, or `bodyexp verify --record`) or read a copy made with `sqlite3 .backup`"
+        )
+    db = sqlite3.connect(f"{uri}?mode=ro", uri=True, timeout=BUSY_TIMEOUT)
+    db.execute("PRAGMA query_only = ON")
+    return db
+
+
+#: The first four bytes of a write-ahead log SQLite wrote (its two byte orders).
+WAL_MAGIC = (b"\x37\x7f\x06\x82", b"\x37\x7f\x06\x83")
+
+
+def _log_has_frames(wal: Path) -> bool:
+    """Whether a write-ahead log beside a database can hold writes: it exists, is longer
+    than its header and begins as SQLite begins one (a log of anything else has no frame
+    SQLite would read: the database is the file alone)."""
+    if not wal.exists() or wal.stat().st_size <= 32:
+        return False
+    with open(wal, "rb") as f:
+        return f.read(4) in WAL_MAGIC
 
 
 def _explain(path: Path, e: sqlite3.Error) -> str:

@@ -19,6 +19,7 @@ from datetime import UTC, datetime
 from typing import Any
 
 from ...model.config import Settings, SettingsError, from_dict
+from ...model.files import one_line
 from ...version import __version__
 from ..spec import SweepSpec
 from ..storage.store import Store, pack_records
@@ -207,20 +208,25 @@ def run_sweep(spec: SweepSpec | list[SweepSpec], store: Store, *, workers: int |
         done = store.done_keys()
         todo = {(s.hash, seed): (s, seed) for s, seed in tasks if (s.hash, seed) not in done}
         keys = {(s.hash, sd) for s, sd in tasks}
-        other = {r["version"] for r in store.runs(set(done) & keys)}
+        # every run taken as done is checked whole (its row against its records), and a
+        # run of another bodyexp counts only where this one replayed it (verify --record)
+        marks = store.verified()
+        other = {r["version"] for r in store.runs(set(done) & keys, against_records=True)
+                 if marks.get(r["id"], {}).get("version") != __version__}  # fmt: skip
         other.discard(__version__)
         if other:
             raise SettingsError(
                 f"{store.path} holds runs of this sweep made by bodyexp "
                 f"{', '.join(sorted(other))}; this is {__version__}, whose runs may differ: "
-                "give a new --db"
+                f"replay them with this one (`bodyexp verify {store.path} --record`) or give a "
+                "new --db"
             )
         report = SweepReport(total=len(tasks), already=len(tasks) - len(todo))
         for sp in specs:
             store.add_sweep(sp.name, sp.to_dict(), _now(), [(s.hash, sd) for s, sd in sp.tasks()])
         converged_before = sum(r["converged"] for r in store.runs(keys))
         desc = specs[0].name if len(specs) == 1 else f"{len(specs)} sweeps"
-        bar = tqdm(total=len(tasks), initial=report.already, desc=desc, unit="run",
+        bar = tqdm(total=len(tasks), initial=report.already, desc=one_line(desc), unit="run",
                    disable=None if progress else True, dynamic_ncols=True)  # fmt: skip
         bar.set_postfix(converged=converged_before)
         restarts = 0

@@ -19,7 +19,7 @@ from ...model.config import (
     load_toml,
     parse_assignment,
 )
-from ...model.files import regular_file
+from ...model.files import check_path_text, one_line, regular_file
 
 EXIT_USAGE = 2
 #: The largest text file a command reads (a notes file).
@@ -124,11 +124,35 @@ def _writable_ancestor(option: str, p: Path) -> None:
             return
 
 
+def _through_links(option: str, p: Path) -> None:
+    """Refuse an output path that is itself a symbolic link (writing would follow it to
+    somewhere else than the path named); say on stderr which folders on its way are links,
+    and where the output goes then (the user named those folders: followed, and said)."""
+    import sys
+
+    check_path_text(p, option)
+    if p.is_symlink():
+        raise CLIError(f"{option} {str(p)!r} is a symbolic link (to {os.readlink(p)!r}): "
+                       "refusing to write through it; give the folder it leads to, or "
+                       "another path")  # fmt: skip
+    links = [q for q in reversed(p.parents) if q != Path(q.anchor) and q.is_symlink()]
+    for q in links:
+        if not q.exists():
+            raise CLIError(f"{option} {str(p)!r}: {q} is a symbolic link that leads "
+                           "nowhere (dangling, or a loop)")  # fmt: skip
+    if links:
+        shown = ", ".join(f"{q} -> {os.readlink(q)}" for q in links)
+        print(f"bodyexp: note: {option} {str(p)!r} goes through the link{'s' * (len(links) > 1)} "
+              f"{shown}: writing into {p.resolve()}", file=sys.stderr)  # fmt: skip
+
+
 @_guarded
 def output_dir(option: str, path: str | os.PathLike) -> Path:
     """A folder the command writes into (made when needed, with its parents): it must
-    be a folder, or not exist yet under a folder that can be written."""
+    be a folder, or not exist yet under a folder that can be written; not a symbolic link
+    (:func:`_through_links`)."""
     p = Path(path)
+    _through_links(option, p)
     if p.exists():
         if not p.is_dir():
             raise CLIError(f"{option} {str(p)!r} exists and is not a folder")
@@ -141,8 +165,10 @@ def output_dir(option: str, path: str | os.PathLike) -> Path:
 
 @_guarded
 def output_file(option: str, path: str | os.PathLike, suffixes: tuple[str, ...]) -> Path:
-    """A file the command writes: with one of ``suffixes``, not a folder, replaceable."""
+    """A file the command writes: with one of ``suffixes``, not a folder, replaceable, not
+    a symbolic link (:func:`_through_links`)."""
     p = Path(path)
+    _through_links(option, p)
     if p.suffix not in suffixes:
         raise CLIError(f"{option} {str(p)!r}: the file must end in {' or '.join(suffixes)}")
     if p.is_dir():
@@ -225,8 +251,15 @@ def settings_from_args(args: argparse.Namespace) -> Settings:
         raise CLIError(str(e)) from None
 
 
+def echo(text: object, file=None) -> None:
+    """Print ``text`` for a terminal: each of its lines with every control character shown
+    as its escape (a name from a file or a database cannot move the cursor, clear the
+    screen or fake a line)."""
+    print("\n".join(one_line(line) for line in str(text).split("\n")), file=file)
+
+
 def progress_bar(total: int, desc: str, enabled: bool, unit: str = "trial"):
     from tqdm.auto import tqdm
 
-    return tqdm(total=total, desc=desc, unit=unit, disable=None if enabled else True,
+    return tqdm(total=total, desc=one_line(desc), unit=unit, disable=None if enabled else True,
                 dynamic_ncols=True, leave=False)  # fmt: skip

@@ -12,6 +12,7 @@ from ...model.config import SettingsError
 from ...model.files import json_text, safe_name
 from .common import (
     CLIError,
+    echo,
     input_file,
     input_text,
     open_store,
@@ -34,7 +35,7 @@ def _execute_sweep(spec, args, name: str | None = None, seconds: float | None = 
         for extra in sp.extras():
             require(extra)
         for note in sp.notes:
-            print(f"{sp.name}: {note}", file=sys.stderr)
+            echo(f"{sp.name}: {note}", file=sys.stderr)
     executors = Executors(args.workers, args.scheduler)  # refused options write nothing
     try:
         store = open_store(args.db)
@@ -46,7 +47,7 @@ def _execute_sweep(spec, args, name: str | None = None, seconds: float | None = 
     finally:
         executors.close()
     stored = report.already + report.ran
-    print(
+    echo(
         f"{name}: {stored} of {report.total} runs stored in {args.db} "
         f"({report.ran} run now, {report.already} already there; {report.seconds:.1f} s)",
         file=sys.stderr,
@@ -61,7 +62,7 @@ def _execute_sweep(spec, args, name: str | None = None, seconds: float | None = 
               "command again to resume", file=sys.stderr)  # fmt: skip
         return 130
     if report.timed_out:
-        print(f"{name}: stopped at its time budget; {stored} finished runs are kept",
+        echo(f"{name}: stopped at its time budget; {stored} finished runs are kept",
               file=sys.stderr)  # fmt: skip
         return TIMED_OUT
     return 0
@@ -84,7 +85,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     spec = load_spec(_experiment(args.file, "sweep"), quick=args.quick, runs=args.runs)
     if args.dry_run:
         for note in spec.notes:
-            print(f"{spec.name}: {note}", file=sys.stderr)
+            echo(f"{spec.name}: {note}", file=sys.stderr)
         import itertools
 
         from ...model.files import one_line
@@ -137,7 +138,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     title = f"{spec.name} ({world}), {spec.runs} runs per point"
     files = plot_paper_figures(points, out, title)
     files += list(write_tables(points, out))
-    print(Path(out / "points.md").read_text())
+    echo(Path(out / "points.md").read_text())
     for f in files:
         print(f"wrote {f}", file=sys.stderr)
     return 0
@@ -166,7 +167,7 @@ class _Runner:
             store.close()
 
     def say(self, text: str) -> None:
-        print(text, file=sys.stderr)
+        echo(text, file=sys.stderr)
 
 
 #: The command line's flag of each study option.
@@ -209,9 +210,9 @@ def cmd_study(args: argparse.Namespace) -> int:
     for f in outcome.files:
         print(f"wrote {f}", file=sys.stderr)
     if outcome.summary is not None:
-        print(outcome.summary.read_text())
+        echo(outcome.summary.read_text())
     for line in outcome.notes:
-        print(line, file=sys.stderr)
+        echo(line, file=sys.stderr)
     return 0
 
 
@@ -237,7 +238,7 @@ def cmd_baseline(args: argparse.Namespace) -> int:
     print("|---|---:|---:|---:|---:|---:|")
     for r in rows:
         steps = "–" if r["steps"] is None else f"{r['steps']:.1f}"
-        print(f"| {r['world']} | {r['width']:g} | {r['robots']} | {r['converged']}/{r['runs']} | "
+        echo(f"| {r['world']} | {r['width']:g} | {r['robots']} | {r['converged']}/{r['runs']} | "
               f"{steps} | {r['bound']} |")  # fmt: skip
     return 0
 

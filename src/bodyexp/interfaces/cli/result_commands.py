@@ -27,6 +27,10 @@ def _table(rows: list[dict], cols: list[str]) -> str:
 def cmd_runs(args: argparse.Namespace) -> int:
     from ...experiments.storage import catalog
 
+    if args.limit is not None:
+        positive("--limit", args.limit, 0)
+    if args.seed is not None:
+        positive("--seed", args.seed, 0, 2**63 - 1)
     store = open_store(args.db, readonly=True)
     try:
         sweeps = catalog.sweeps(store)

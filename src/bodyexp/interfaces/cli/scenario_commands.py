@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ...model.world import scenario
-from .common import output_file, require, settings_args, settings_from_args
+from .common import echo, output_file, require, settings_args, settings_from_args
 
 
 def cmd_list(args: argparse.Namespace) -> int:
@@ -36,7 +36,7 @@ def cmd_show(args: argparse.Namespace) -> int:
 
     world = settings.build_world()
     path = draw_scenario(settings, out)
-    print(f"wrote {path}: scenario {world.name}, {world.robots} robots "
+    echo(f"wrote {path}: scenario {world.name}, {world.robots} robots "
           f"({scenario.robot_count(settings.world.name)}), {len(world.segments)} wall "
           "segments")  # fmt: skip
     return 0

@@ -6,9 +6,10 @@ import argparse
 import sys
 
 from ...model.config import LEARNING_CASES, WORLDS, SettingsError, non_defaults
-from ...model.files import subfolder
+from ...model.files import one_line, subfolder
 from .common import (
     CLIError,
+    echo,
     open_store,
     output_dir,
     output_file,
@@ -47,7 +48,8 @@ def describe_run(stored, sweeps: list[str]) -> str:
     changed = non_defaults(stored.settings, SHOWN)
     text = ", ".join(f"{k}={v}" for k, v in changed.items()) or "none"
     where = f"sweep {', '.join(sweeps)}, " if sweeps else ""
-    return f"run {stored['id']} ({where}seed {stored['seed']}; settings changed: {text})"
+    # names from the database: shown, in a terminal and in a figure, with their escapes
+    return one_line(f"run {stored['id']} ({where}seed {stored['seed']}; settings changed: {text})")
 
 
 def _replay_of(stored, trial: str, records: dict):
@@ -113,7 +115,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
-    print(f"wrote {path}: {about}, trial {rep.trial} ({rep.steps} steps)")
+    echo(f"wrote {path}: {about}, trial {rep.trial} ({rep.steps} steps)")
     return 0
 
 
@@ -162,14 +164,14 @@ def cmd_plot(args: argparse.Namespace) -> int:
         folder = subfolder(out, f"run{args.run}")
         files = learning_curves(records, title, folder)
         files += request_types(stored["request_types"], title, folder)
-        print(f"drew {about}")
+        echo(f"drew {about}")
     else:
         replays, notes = {}, {}
         for case, r in picks.items():
             replays[case] = _replay_of(r, "last", recorded[case]) if r is not None else None
             if r is not None:
                 notes[case] = describe_run(r, member.get(r["id"], []))
-                print(f"case {case}: drew {notes[case]}")
+                echo(f"case {case}: drew {notes[case]}")
         if not any(replays.values()):
             raise CLIError(f"no converged run at {args.world} width {args.width:g} in {args.db}")
         files = trajectories_side_by_side(replays, out, f"trajectories_{args.world}_{args.width:g}",

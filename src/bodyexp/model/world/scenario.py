@@ -354,7 +354,17 @@ def _build_data(data: dict[str, Any], name: str, overrides: tuple[tuple[str, flo
     for k, wall in enumerate(walls):
         _wall(_table(wall, f"{where}: walls[{k}]"), names, f"{where}: walls[{k}]", segments,
               blocks, polygons)  # fmt: skip
-    if sc.get("boundary", True):
+    boundary = sc.get("boundary", True)
+    if not isinstance(boundary, bool):
+        raise SettingsError(f"{where}: scenario.boundary = {clipped(repr(boundary))} is not "
+                            "allowed: true (the bounds' edges are walls) or false")  # fmt: skip
+    label = sc.get("name", name)
+    if not isinstance(label, str) or not label.strip() or len(label) > 200:
+        raise SettingsError(f"{where}: scenario.name = {clipped(repr(label))} is not allowed: a "
+                            "text of 1 to 200 characters")  # fmt: skip
+    if not isinstance(sc.get("description", ""), str):
+        raise SettingsError(f"{where}: scenario.description must be a text")
+    if boundary:
         segments += _rect_edges(0.0, 0.0, w, h)
     starts, goals, headings = _robots(data, names, where)
     world = World(
@@ -439,7 +449,11 @@ def _robots(data: dict[str, Any], names: dict[str, float], where: str):
                 for k, r in enumerate(listed)]  # fmt: skip
     else:
         each = _table(each, f"{where}: [each_robot]")
-        count = int(round(evaluate(each.get("count", 2), names, f"{where}: each_robot.count")))
+        value = evaluate(each.get("count", 2), names, f"{where}: each_robot.count")
+        if not float(value).is_integer():
+            raise SettingsError(f"{where}: each_robot.count = {value:g} is not allowed: a whole "
+                                "number of robots")  # fmt: skip
+        count = int(value)
         wanted = int(names.get("robots", 0))
         if wanted > 0 and wanted != count:
             if not _names_robots(each.get("count", 2)):
