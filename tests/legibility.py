@@ -98,6 +98,56 @@ def problems(fig, inside_figure: bool = False) -> list[str]:
     found += _ticks_run_together(fig, renderer)
     found += _legend_entries_alike(fig)
     found += _open_markers_on_markers(fig)
+    found += _markup_in_ticks(fig)
+    found += _counts_below_zero(fig)
+    found += _unlabelled_ticks(fig)
+    return found
+
+
+def _markup_in_ticks(fig) -> list[str]:
+    """A tick label that shows mathtext markup (``$\\mathdefault{10^{3}}$``) as text."""
+    found = []
+    for ax in fig.axes:
+        for t in [*ax.get_xticklabels(), *ax.get_yticklabels()]:
+            if _visible_text(t) and ("$" in t.get_text() or "\\" in t.get_text()):
+                found.append(f"tick label {t.get_text()[:30]!r} shows its markup")
+    return found
+
+
+#: Axis labels of quantities that are never below 0.
+COUNTS = ("trials", "steps", "runs")
+
+
+def _counts_below_zero(fig) -> list[str]:
+    """An axis of trials, steps or runs whose view reaches below 0 by more than its
+    margin, or with a marker drawn below 0 (a mark that reads as a negative count)."""
+    found = []
+    for ax in fig.axes:
+        label = ax.get_ylabel()
+        if not any(w in label for w in COUNTS) or ax.get_yscale() != "linear":
+            continue
+        lo, hi = ax.get_ylim()
+        if lo < -0.06 * (hi - lo):
+            found.append(f"the axis {label!r} reaches down to {lo:.0f}")
+        for line in ax.lines:
+            if line.get_transform() != ax.transData:
+                continue
+            y = np.asarray(line.get_ydata(), dtype=float)
+            if (y[np.isfinite(y)] < 0).any():
+                found.append(f"{line.get_label()!r} has a point below 0 on {label!r}")
+    return found
+
+
+def _unlabelled_ticks(fig) -> list[str]:
+    """A tick set at a value (the widths of a sweep) whose label is hidden (matplotlib's
+    get_xticklabels() leaves hidden labels out: the ticks' own labels are read)."""
+    found = []
+    for ax in fig.axes:
+        labels = [t.label1 for t in ax.xaxis.get_major_ticks()]
+        for t in _drawn_ticks(labels, ax.get_xlim(), 0):
+            if t.get_text() and not t.get_visible() and ax.xaxis.get_tick_params().get(
+                    "labelbottom", True):  # fmt: skip
+                found.append(f"the tick at {t.get_text()} has no label shown")
     return found
 
 

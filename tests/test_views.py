@@ -263,7 +263,7 @@ def test_paper_figures_mark_points_that_did_not_converge(tmp_path):
     ]
     plot_paper_figures(points, tmp_path, "test")
     svg = (tmp_path / "fig7.svg").read_text()
-    assert "fewer than" in svg and "converged (open, on the axis)" in svg
+    assert "fewer than" in svg and "converged (open, in the strip below: no value)" in svg
     for width in ("700", "900", "1300"):
         assert f"<!-- {width} -->" in svg
     plot_paper_figures([p for p in points if p.drawn], tmp_path, "all drawn")

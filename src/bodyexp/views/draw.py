@@ -7,6 +7,7 @@ never over its walls.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -350,12 +351,36 @@ def save_figure(fig, out: Path, stem: str, dpi: int = 110) -> list[Path]:
 LABEL_GAP = 4.0
 
 
-def spaced_labels(ax) -> None:
-    """Hide the x tick labels of ``ax`` that would touch the one before them (left to
-    right, at the figure's size as laid out); every tick stays."""
+def plain_log_ticks(axis) -> None:
+    """A log axis's tick labels as plain numbers ("1000", "100"): the figures draw text
+    as it is (``text.parse_math`` off), so matplotlib's ``$10^{3}$`` would show its
+    markup."""
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    axis.set_minor_formatter(NullFormatter())
+
+
+def _touching(ax, renderer) -> bool:
+    boxes = [t.get_window_extent(renderer) for t in
+             sorted(ax.get_xticklabels(), key=lambda t: t.get_position()[0])
+             if t.get_text() and t.get_visible()]  # fmt: skip
+    return any(b.x0 - a.x1 < LABEL_GAP for a, b in itertools.pairwise(boxes))
+
+
+def spaced_labels(ax, rect=None) -> None:
+    """Every x tick label of ``ax`` readable: turned upright where level ones would touch
+    (at the figure's size as laid out; laid out again within ``rect``, as the caller
+    laid it out), and only where even upright ones would, hidden one after another
+    (every tick stays)."""
     clean_texts(ax.figure)
     ax.figure.canvas.draw()
     renderer = ax.figure.canvas.get_renderer()
+    if _touching(ax, renderer):
+        for label in ax.get_xticklabels():
+            label.set_rotation(90)
+        ax.figure.tight_layout(rect=rect)
+        ax.figure.canvas.draw()
     shown = None
     for label in sorted(ax.get_xticklabels(), key=lambda t: t.get_position()[0]):
         if not label.get_text():

@@ -19,7 +19,7 @@ from ..experiments.analysis.points import MIN_CONVERGED_SHARE, Point
 from ..experiments.sensitivity import Study
 from ..model.config import LEARNING_CASES
 from ..model.schemes import SCHEMES
-from .draw import legend_outside, pyplot, save_figure, spaced_labels
+from .draw import legend_outside, plain_log_ticks, pyplot, save_figure, spaced_labels
 
 #: How each case is drawn: its scheme's colour and marker (bodyexp.model.schemes).
 CASE_STYLE = {s.name: (s.colour, s.marker) for s in SCHEMES}
@@ -33,13 +33,13 @@ def plot_paper_figures(points: list[Point], out: Path, title: str,
     ``reference`` (Fig. 8 only): lines to hold the learners' steps against, by label, each
     a {width: steps or None}; e.g. ORCA's steps and the straight-line bound.
 
-    A width where a case has runs but too few of them converged gets an open symbol on
-    the bottom of the axes (not a point: there is no value to draw), so that it reads as
-    "did not converge" rather than "not run"; every swept width has a tick.
+    A width where a case has runs but too few of them converged is marked with an open
+    symbol in a strip of its own under the panel ("fewer than 75% converged": not a point,
+    there is no value to draw, and no axis of trials or steps), so that it reads as "did
+    not converge" rather than "not run"; every swept width has a tick and its label.
     """
     plt = pyplot()
     from matplotlib.lines import Line2D
-    from matplotlib.transforms import blended_transform_factory
 
     out.mkdir(parents=True, exist_ok=True)
     series: dict[str, list[Point]] = {}
@@ -47,15 +47,19 @@ def plot_paper_figures(points: list[Point], out: Path, title: str,
         series.setdefault(p.label, []).append(p)
     with_ci = any(p.trials_ci is not None for p in points)
     widths = sorted({p.width for p in points})
+    missing = {label: sorted(p.width for p in pts if p.runs and not p.drawn)
+               for label, pts in series.items()}  # fmt: skip
+    any_missing = any(missing.values())
     written = []
     for fig_no, attr, ylabel in ((7, "trials", "trials to convergence"),
                                  (8, "steps", "steps per trial at convergence")):  # fmt: skip
-        rows = 2 if with_ci else 1
-        fig, axes = plt.subplots(rows, 1, figsize=(7.5, 4.4 * rows), squeeze=False,
-                                 sharex=True, height_ratios=[3, 1.3][:rows])  # fmt: skip
+        heights = [3.0, *([0.22 + 0.12 * len(series)] if any_missing else []),
+                   *([1.3] if with_ci else [])]  # fmt: skip
+        fig, axes = plt.subplots(len(heights), 1, figsize=(7.5, 1.5 * sum(heights) + 0.6),
+                                 squeeze=False, sharex=True, height_ratios=heights)  # fmt: skip
         ax = axes[0, 0]
-        bottom = blended_transform_factory(ax.transData, ax.transAxes)
-        any_missing = False
+        strip = axes[1, 0] if any_missing else None
+        rate_ax = axes[-1, 0] if with_ci else None
         for k, (label, pts) in enumerate(series.items()):
             pts = sorted(pts, key=lambda p: p.width)
             color, marker = CASE_STYLE.get(pts[0].case, ("black", "x"))
@@ -65,19 +69,16 @@ def plot_paper_figures(points: list[Point], out: Path, title: str,
             y = np.array([getattr(p, attr) if p.drawn else np.nan for p in pts], dtype=float)
             line = ax.plot(x, y, marker=marker, color=color, label=f"case {label}")[0]
             color = line.get_color()
-            missing = [p.width for p in pts if p.runs and not p.drawn]
-            if missing:
-                any_missing = True
-                level = [0.03 + 0.035 * k] * len(missing)
-                ax.plot(missing, level, transform=bottom, ls="none", marker=marker, mfc="none",
-                        color=color, clip_on=False)  # fmt: skip
+            if strip is not None and missing[label]:
+                strip.plot(missing[label], [len(series) - k] * len(missing[label]), ls="none",
+                           marker=marker, mfc="none", color=color)  # fmt: skip
             ci = [getattr(p, f"{attr}_ci") if p.drawn else None for p in pts]
             if any(c is not None for c in ci):
                 lo = np.array([c[0] if c else np.nan for c in ci])
                 hi = np.array([c[1] if c else np.nan for c in ci])
                 ax.fill_between(x, lo, hi, alpha=0.2, color=color)
-            if rows == 2:
-                axes[1, 0].plot(x, [p.rate for p in pts], marker=marker, color=color)
+            if rate_ax is not None:
+                rate_ax.plot(x, [p.rate for p in pts], marker=marker, color=color)
         if fig_no == 8 and reference:
             styles = (("black", "x", "--"), ("grey", "", ":"))
             for k, (label, by_width) in enumerate(reference.items()):
@@ -88,35 +89,49 @@ def plot_paper_figures(points: list[Point], out: Path, title: str,
         ax.set_ylabel(ylabel)
         if not any(p.drawn for p in points):  # no value to draw: an empty positive axis
             ax.set_ylim(0, 1)
-        elif any_missing:  # keep the band of open markers below every drawn value
-            band = 0.03 + 0.035 * len(series) + 0.03
-            values = [y for ln in ax.get_lines() if ln.get_transform() is not bottom
-                      for y in np.asarray(ln.get_ydata(), float) if np.isfinite(y)]  # fmt: skip
+        else:
             lo, hi = ax.get_ylim()
-            if values:
-                low = min(values)
-                ax.set_ylim(min(lo, low - band * (hi - low) / (1 - band)), hi)
+            ax.set_ylim(max(lo, 0.0), hi)  # no trials or steps below 0
         note = "95% bootstrap CI shaded; " if with_ci else ""
         ax.set_title(f"Fig. {fig_no}: {title}\n({note}points where >= "
                      f"{MIN_CONVERGED_SHARE:.0%} of runs converged)", fontsize=10)  # fmt: skip
         ax.grid(alpha=0.3)
         handles, labels = ax.get_legend_handles_labels()
-        if any_missing:
+        if strip is not None:
+            strip.set_ylim(0.3, len(series) + 0.7)
+            strip.set_yticks([])
+            strip.set_ylabel(f"< {MIN_CONVERGED_SHARE:.0%}\nconverged", fontsize=7,
+                             rotation=0, ha="right", va="center")  # fmt: skip
+            strip.grid(alpha=0.3, axis="x")
             handles.append(Line2D([], [], ls="none", marker="o", mfc="none", color="black"))
-            labels.append(f"fewer than {MIN_CONVERGED_SHARE:.0%} converged (open, on the axis)")
-        legend_outside(ax, handles, labels)
-        if rows == 2:
-            axes[1, 0].set_ylabel("share converged")
-            axes[1, 0].set_ylim(-0.05, 1.05)
-            axes[1, 0].grid(alpha=0.3)
+            labels.append(f"fewer than {MIN_CONVERGED_SHARE:.0%} converged (open, in the "
+                          "strip below: no value)")  # fmt: skip
+        if rate_ax is not None:
+            rate_ax.set_ylabel("share converged")
+            rate_ax.set_ylim(-0.05, 1.05)
+            rate_ax.grid(alpha=0.3)
         last = axes[-1, 0]
         last.set_xticks(widths, [f"{w:g}" for w in widths], fontsize=8)
         last.set_xlabel("road width x [mm]")
-        fig.tight_layout()
-        spaced_labels(last)
+        # the legend under the panels, in columns: the panels keep the figure's width
+        # (every width's tick label fits) and no legend covers a point
+        ncol = 2 if len(labels) > 3 else len(labels)
+        rows_ = -(-len(labels) // max(ncol, 1))
+        below = (0.22 * rows_ + 0.15) / fig.get_size_inches()[1]
+        fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=7.5,
+                   frameon=False, bbox_to_anchor=(0.5, 0.0))  # fmt: skip
+        fig.tight_layout(rect=(0, below, 1, 1))
+        spaced_labels(last, rect=(0, below, 1, 1))
         written += save_figure(fig, out, f"fig{fig_no}", dpi=120)
         plt.close(fig)
     return written
+
+
+def paper_title(label: str, world: str, runs: int, quick: bool) -> str:
+    """The title of a simulation's figures, the same wherever they are drawn (the report,
+    ``bodyexp reproduce``): "Simulation 1 (straightway), quick variant, 4 runs per
+    point"."""
+    return f"{label} ({world}){', quick variant' if quick else ''}, {runs} runs per point"
 
 
 def plot_study(rows: list[dict[str, Any]], study: Study, out: Path) -> list[Path]:
@@ -236,6 +251,7 @@ def plot_beyond(rows: list[dict[str, Any]], out: Path, name: str) -> list[Path]:
     if any(r["steps"] for r in rows):  # a log scale needs a positive value to show
         axes[2].set_ylabel("steps per trial at convergence\n(log scale)")
         axes[2].set_yscale("log")
+        plain_log_ticks(axes[2].yaxis)
     else:
         axes[2].set_ylabel("steps per trial at convergence\n(no run converged)")
     axes[2].set_xticks(x, scenes, rotation=20, ha="right", fontsize=8)

@@ -100,6 +100,14 @@ def request_types(types: dict[str, dict[str, int]], title: str, out: Path) -> li
     return paths
 
 
+def _shared_tail(notes: list[str]) -> str:
+    """The end every note shares from its "; " on ("; settings changed: ...)"), or ""."""
+    if len(notes) < 2:
+        return ""
+    tails = {n[n.find("; ") :] if "; " in n else "" for n in notes}
+    return tails.pop() if len(tails) == 1 else ""
+
+
 def _world(rep):
     """The map a replay was played in (its run's stored scenario), else its settings'."""
     return rep.world if rep.world is not None else rep.settings.build_world()
@@ -108,8 +116,10 @@ def _world(rep):
 def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str,
                               notes: dict[str, str] | None = None) -> list[Path]:  # fmt: skip
     """One panel per case: the world and every robot's path in a replayed trial, one
-    legend for all; ``notes[case]`` (which stored run it is) is printed under the
-    panel's title."""
+    legend for all beside the panels; ``notes[case]`` (which stored run it is) is printed
+    under the panel's title, the part every note shares ("settings changed: ...") once,
+    under the figure's. Panels of a map wider than high are stacked, others side by
+    side."""
     notes = notes or {}
     from .animate import requests_at, robot_views
     from .draw import SIDE, Scene, legend_handles
@@ -121,9 +131,13 @@ def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str,
         raise ValueError("no converged run to draw at this width")
     first = present[0]
     w, h = _world(first).size
-    size = (5 * len(cases) + SIDE, max(3.0, 5 * h / w + 1.6))
-    fig, axes = plt.subplots(1, len(cases), squeeze=False, figsize=size)
-    for ax, case in zip(axes[0], cases, strict=True):
+    stacked = w > 1.5 * h
+    rows, cols = (len(cases), 1) if stacked else (1, len(cases))
+    panel = (6.0, max(1.6, 6.0 * h / w) + 0.9) if stacked else (4.5, max(3.0, 4.5 * h / w + 1.2))
+    size = (panel[0] * cols + SIDE, panel[1] * rows + 0.6)
+    fig, axes = plt.subplots(rows, cols, squeeze=False, figsize=size)
+    shared = _shared_tail(list(notes.values()))
+    for ax, case in zip(axes.flat, cases, strict=True):
         rep = replays[case]
         if rep is None:
             ax.set_title(f"case {case}: no converged run", fontsize=9)
@@ -132,18 +146,22 @@ def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str,
         s = rep.settings
         world = _world(rep)
         title = f"case {case}, seed {rep.seed}, trial {rep.trial}: {rep.steps} steps"
-        if case in notes:
-            title += "\n" + notes[case].replace("; ", ";\n")
+        if case in notes:  # "run 3 (sweep sim1, seed 1" and the shared rest above
+            which = notes[case].removesuffix(shared).rstrip("; ")
+            which = which + ")" if which.count("(") > which.count(")") else which
+            title = f"case {case}: {which}, trial {rep.trial}: {rep.steps} steps"
         scene = Scene(ax, world, s, title=title, legend=False)
         t = rep.steps
         scene.update(robot_views(rep.trajectory, t, n_headings(s)), requests_at(rep.trajectory, t),
                      "")  # fmt: skip
     s = first.settings
-    fig.suptitle(f"Converged trajectories: {s.world.name}, width {s.world.width:g} mm",
-                 fontsize=10)  # fmt: skip
+    head = f"Converged trajectories: {s.world.name}, width {s.world.width:g} mm"
+    fig.suptitle(head + (f"\n{shared.strip('; ()')}" if shared else ""), fontsize=10)
     fig.tight_layout(rect=(0, 0, 1 - SIDE / fig.get_size_inches()[0], 1))
-    fig.legend(handles=legend_handles(_world(first).robots), fontsize=7,
-               loc="upper right", frameon=False)  # fmt: skip
+    right = max(a.get_position().x1 for a in axes.flat)
+    top = max(a.get_position().y1 for a in axes.flat)
+    fig.legend(handles=legend_handles(_world(first).robots), fontsize=7, loc="upper left",
+               bbox_to_anchor=(right + 0.01, top), frameon=False)  # fmt: skip
     paths = save_figure(fig, out, stem)
     plt.close(fig)
     return paths

@@ -20,7 +20,7 @@ from ..experiments.spec import SweepSpec
 from ..experiments.storage.store import Store, StoreError
 from ..model.config import LEARNING_CASES
 from ..model.files import safe_name, subfolder, write_text
-from .figures import plot_paper_figures
+from .figures import paper_title, plot_paper_figures
 from .page import md_code, md_text, render
 
 SIMS = {
@@ -233,7 +233,7 @@ def _sweep_line(store: Store, spec: SweepSpec, replayed: bool = False) -> str:
             f"stored, {trust}")  # fmt: skip
 
 
-def _reference(store: Store, sim: str, spec, points: dict[str, list[Point]]):
+def reference_lines(store: Store, sim: str, spec, points: dict[str, list[Point]]):
     """Fig. 8's references for a simulation: the straight-line bound at every width, and
     ORCA's steps where a sweep ``orca-<sim>`` or ``orca-<sim>-<N>runs`` (``bodyexp
     baseline orca <sim>``) is stored (the one of most runs); and a sentence on how far
@@ -339,9 +339,8 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
                 else ""
             )
             used.append(f"- {label}: {_sweep_line(store, spec, replayed)}{quick}")
-            title = (f"{label} ({world}){', quick variant' if quick else ''}, {spec.runs} runs "
-                     "per point")  # fmt: skip
-            ref, ref_text = _reference(store, sim, spec, {"4": p4})
+            title = paper_title(label, world, spec.runs, bool(quick))
+            ref, ref_text = reference_lines(store, sim, spec, {"4": p4})
             drawn |= _relative(plot_paper_figures(p4, subfolder(out, sim), title, ref), out)
             write_tables(p4, subfolder(out, sim))
             sec = [f"## {label}: {world}", "",
@@ -356,7 +355,7 @@ def build_report(db: str | Path, out: str | Path, notes: str | None = None,
                 used.append(f"- {label}, more seeds: {_sweep_line(store, many)}")
                 t16 = f"{label} ({world}), {many.runs} runs per point"
                 sub = f"{sim}-{many.runs}"
-                ref, ref_text = _reference(store, sim, spec, points_by[sim])
+                ref, ref_text = reference_lines(store, sim, spec, points_by[sim])
                 drawn |= _relative(plot_paper_figures(p16, subfolder(out, sub), t16, ref), out)
                 write_tables(p16, subfolder(out, sub))
                 sec += [f"With {many.runs} runs per point (sweep {md_code(many.name)}; 95% "

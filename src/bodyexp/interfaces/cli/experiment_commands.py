@@ -129,14 +129,25 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     require("figures")
     spec = load_spec(_experiment(args.experiment, "sweep"), quick=args.quick, runs=args.runs)
     out = output_dir("--out", args.out or Path("results") / safe_name(spec.name))
-    from ...views.figures import plot_paper_figures
+    from ...views.figures import paper_title, plot_paper_figures
+    from ...views.report import SIMS, is_quick, reference_lines
 
-    code, points = _sweep_then_read(spec, args, lambda store: sweep_points(store, spec))
+    world = spec.axes["world.name"][0]
+    sim = next((k for k, (_, w, _) in SIMS.items() if w == world), None)
+
+    def read(store):
+        points = sweep_points(store, spec)
+        # Fig. 8's references (the straight-line bound, ORCA where stored), as the report's
+        ref = reference_lines(store, sim, spec, {"4": points})[0] if sim else None
+        return points, ref
+
+    code, got = _sweep_then_read(spec, args, read)
     if code != 0:
         return code
-    world = spec.axes["world.name"][0]
-    title = f"{spec.name} ({world}), {spec.runs} runs per point"
-    files = plot_paper_figures(points, out, title)
+    points, ref = got
+    label = SIMS[sim][0] if sim else spec.name
+    files = plot_paper_figures(points, out, paper_title(label, world, spec.runs, is_quick(spec)),
+                               ref)  # fmt: skip
     files += list(write_tables(points, out))
     echo(Path(out / "points.md").read_text())
     for f in files:
