@@ -296,12 +296,14 @@ def test_workers_stop_when_the_sweep_process_dies(tmp_path):
     workers = _children(proc.pid)
     assert workers
     os.kill(proc.pid, signal.SIGKILL)  # the driver only, not its group
-    proc.communicate()
+    _, err = proc.communicate()
     t0 = time.monotonic()
     while any(_running(w) for w in workers) and time.monotonic() - t0 < 10:
         time.sleep(0.1)
     assert not [w for w in workers if _running(w)], "workers outlived their sweep"
     assert time.monotonic() - t0 < 5
+    time.sleep(1)  # the resource tracker, which outlives the driver, says nothing of it
+    assert b"leaked semaphore" not in (err or b"")
 
 
 @pytest.mark.slow

@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ...model.schemes.registry import PAPER_CASES
-from .points import Point
+from .points import MIN_CONVERGED_SHARE, Point
 
 HOLDS, PARTLY, NOT = "holds", "partly", "does not hold"
 #: Widths counted as "wide" for claim 1, as a share of the widest road of the sweep.
@@ -35,7 +35,8 @@ def _fmt(p: Point | None, attr: str = "trials") -> str:
         return "–"
     v = getattr(p, attr)
     ci = getattr(p, f"{attr}_ci")
-    base = f"{p.converged}/{p.runs} conv."
+    drawn = "drawn" if p.drawn else f"not drawn: fewer than {MIN_CONVERGED_SHARE:.0%}"
+    base = f"{p.converged}/{p.runs} conv. ({drawn})"
     if v is None:
         return base
     text = f"{v:.0f}" if attr == "trials" else f"{v:.1f}"

@@ -118,6 +118,13 @@ def write_tables(points: list[Point], out: Path) -> tuple[Path, Path]:
         t = _fmt_ci(p.trials, p.trials_ci, p.drawn)
         s = _fmt_ci(p.steps, p.steps_ci, p.drawn)
         md.append(f"| {p.label} | {p.width:g} | {p.converged} / {p.runs} | {t} | {s} |")
+    md += [
+        "",
+        f"In parentheses: the mean over the runs that converged at a point that is not "
+        f"drawn (fewer than {MIN_CONVERGED_SHARE:.0%} of its runs converged, as the paper "
+        "draws only where more than 3 of 4 did); \u2013: no run converged. Means over the "
+        "converged runs; [95% bootstrap interval] with 16 runs a point or more.",
+    ]
     md_path = write_text(out / "points.md", "\n".join(md) + "\n")
     return csv_path, md_path
 

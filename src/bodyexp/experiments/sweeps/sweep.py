@@ -130,6 +130,12 @@ class Executors:
         if self.client is not None:
             return self.client.get_executor(pure=False)
         ctx = multiprocessing.get_context("spawn")
+        # after a kill -9 of this process the system frees the pool's semaphores; the
+        # resource tracker's warning that it found them "leaked" is not said
+        quiet = "ignore:resource_tracker:UserWarning"
+        given = os.environ.get("PYTHONWARNINGS", "")
+        if quiet not in given:
+            os.environ["PYTHONWARNINGS"] = f"{given},{quiet}" if given else quiet
         return cf.ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_worker_init)
 
     @staticmethod

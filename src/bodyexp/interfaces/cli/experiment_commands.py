@@ -483,7 +483,12 @@ def register(sub) -> None:
         ),
     )
     p.add_argument("db", metavar="DB", help="results database (read only)")
-    p.add_argument("--out", default="report", metavar="DIR", help="output folder (default report)")
+    p.add_argument(
+        "--out",
+        default="results/report",
+        metavar="DIR",
+        help="output folder (default results/report)",
+    )
     for sim in ("sim1", "sim2"):
         p.add_argument(f"--{sim}", metavar="SWEEP", default=None,
                        help=f"the sweep to report as {'Simulation ' + sim[-1]} (default: the "

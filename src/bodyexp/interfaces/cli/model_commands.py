@@ -41,10 +41,25 @@ def cmd_run(args: argparse.Namespace) -> int:
         result.save(out)
         summary["out"] = str(out)
     if args.json:
-        print(json_text(summary))
+        print(json_text(json_summary(summary)))
     else:
         print(readable(summary, settings))
     return 0
+
+
+def json_summary(s: dict) -> dict:
+    """A run's summary as ``run --json`` prints it: the request counts named by what they
+    count (the decisions taken while a request stood, obeyed or refused, after the
+    requests sent), the rest as stored."""
+    out = {}
+    for key, value in s.items():
+        if key in ("requests_accepted", "requests_refused"):
+            continue
+        out[key] = value
+        if key == "requests_sent":
+            out["decisions_obeying_a_request"] = s["requests_accepted"]
+            out["decisions_refusing_a_request"] = s["requests_refused"]
+    return out
 
 
 def readable(s: dict, settings=None) -> str:

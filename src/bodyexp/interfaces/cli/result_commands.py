@@ -209,5 +209,10 @@ def register(sub) -> None:
     )
     p.add_argument("db", metavar="DB", help="results database")
     p.add_argument("--format", choices=("parquet", "csv"), default="parquet")
-    p.add_argument("--out", metavar="DIR", default="export", help="output folder (default export)")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default="results/export",
+        help="output folder (default results/export)",
+    )
     p.set_defaults(func=cmd_export)

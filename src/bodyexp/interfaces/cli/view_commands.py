@@ -222,5 +222,10 @@ def register(sub) -> None:
     p.add_argument("--sweep", metavar="NAME", default=None,
                    help="with --width: draw runs of this sweep only (default: any; the run "
                         "with the fewest settings changed from the defaults is drawn)")  # fmt: skip
-    p.add_argument("--out", default="plots", metavar="DIR", help="output folder (default plots)")
+    p.add_argument(
+        "--out",
+        default="results/plots",
+        metavar="DIR",
+        help="output folder (default results/plots)",
+    )
     p.set_defaults(func=cmd_plot)

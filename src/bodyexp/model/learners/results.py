@@ -44,6 +44,9 @@ class Records:
         return {name: int(n) for name, n in zip(OUTCOMES, counts, strict=True)}
 
     def outcome_names(self) -> np.ndarray:
+        """Each trial's outcome by name (``"goal"``, ``"robot_collision"``,
+        ``"wall_collision"``, ``"timeout"``): ``records["outcome"]`` holds their codes,
+        the indices of ``bodyexp.OUTCOMES``."""
         return np.array(OUTCOMES)[self.columns["outcome"]]
 
     @property
