@@ -1,6 +1,5 @@
 """Helpers of the tests: small settings, the state arrays of the compiled step functions,
-a figure drawn whole, a results database made by a short sweep, and a scenario whose
-robots' paths never meet."""
+a figure drawn whole, a results database made by a short sweep."""
 
 from __future__ import annotations
 
@@ -89,21 +88,3 @@ def swept(text: str, folder: Path) -> Path:
     with sqlite3.connect(db) as con:
         con.execute("PRAGMA journal_mode=DELETE")
     return db
-
-
-#: A scenario of two robots in lanes far apart: their paths never meet (each learner
-#: must reach both goals there).
-LANES = """
-# two robots in lanes far apart: their paths never meet
-[scenario]
-name = "lanes"
-size = [3000, 3000]
-
-[[robots]]
-start = [500, 750]
-goal = [2500, 750]
-
-[[robots]]
-start = [500, 2250]
-goal = [2500, 2250]
-"""

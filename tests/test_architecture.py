@@ -66,6 +66,7 @@ LAYERS = [
     "bodyexp.views",
     "bodyexp.studies",
     "bodyexp.interfaces",
+    "bodyexp.testing",
 ]
 
 

@@ -10,7 +10,7 @@ pytest.importorskip("benchmarl")
 torch = pytest.importorskip("torch")
 
 from bodyexp.model.config import SettingsError  # noqa: E402
-from helpers import LANES  # noqa: E402
+from bodyexp.testing import LANES  # noqa: E402
 
 # BenchMARL's and its dependencies' own warnings (hydra, torchrl's deprecations) are not
 # bodyexp's

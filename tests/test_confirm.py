@@ -272,3 +272,94 @@ trials = 20
     with open(tmp_path / "e" / "trials.csv", newline="") as f:
         orca = [r for r in csv.DictReader(f) if r["run_id"] == str(rows["ORCA"]["id"])]
     assert [r["outcome"] for r in orca] == ["robot_collision"]
+
+
+def test_the_power_note_counts_from_the_compared_case_rising_or_falling():
+    from bodyexp.experiments.analysis.stats import detectable, runs_needed
+    from bodyexp.studies.confirm import Judged, Protocol, power_note
+
+    proto = Protocol()
+    up = Judged(
+        "A > C",
+        "",
+        "solved",
+        0.1,
+        0.0,
+        0.2,
+        0.01,
+        detail={"direction": "greater", "rate": 0.9, "rate_against": 0.3},
+    )
+    down = Judged(
+        "D < C",
+        "",
+        "solved",
+        -0.5,
+        -0.6,
+        -0.4,
+        0.01,
+        detail={"direction": "less", "rate": 0.05, "rate_against": 0.76},
+    )
+    full = Judged(
+        "B > C",
+        "",
+        "solved",
+        0.05,
+        0.0,
+        0.1,
+        0.2,
+        detail={"direction": "greater", "rate": 0.95, "rate_against": 0.9},
+    )
+    lines = power_note([up, down, full], proto, 32)
+    level = proto.alpha / 3
+    d_up = detectable(32, 0.3, alpha=level)
+    d_down = detectable(32, 1 - 0.76, alpha=level)
+    assert f"from 0.30, 32 seeds a case detect a rise of {d_up:.2f}" in lines[0]
+    assert f"needs {runs_needed(0.3, 0.3, alpha=level)} seeds" in lines[0]
+    # a fall from C's 0.76: the failures rise from 0.24; the case's own 0.05 plays no part
+    assert f"from 0.76, 32 seeds a case detect a fall of {d_down:.2f}" in lines[1]
+    assert f"a fall of 0.3 needs {runs_needed(0.3, 0.24, alpha=level)} seeds" in lines[1]
+    assert "a rise of 0.3 is more than the 0.10 it has room for" in lines[2]
+
+
+def test_again_is_the_power_of_the_same_test_on_a_fresh_block_at_the_effect_found():
+    from statistics import NormalDist
+
+    from bodyexp.experiments.analysis.stats import power
+    from bodyexp.studies.confirm import Judged, again, decide
+
+    up = Judged(
+        "A > C",
+        "",
+        "solved",
+        0.2,
+        0.1,
+        0.3,
+        0.001,
+        detail={"direction": "greater", "rate": 0.6, "rate_against": 0.4, "n": 96, "n_against": 96},
+    )
+    down = Judged(
+        "D < C",
+        "",
+        "solved",
+        -0.3,
+        -0.4,
+        -0.2,
+        0.001,
+        detail={"direction": "less", "rate": 0.1, "rate_against": 0.4, "n": 64, "n_against": 64},
+    )
+    prob = Judged("c-fastest-wide", "", "replication probability", 0.7, 0.6, 0.8, 0.01,
+                  detail={"se": 0.08, "threshold": 0.5, "expect": "replicates"},
+                  difference=False)  # fmt: skip
+    no = Judged("b-fails", "", "replication probability", 0.2, 0.1, 0.3, 0.01,
+                detail={"se": 0.1, "threshold": 0.5, "expect": "does not replicate"},
+                difference=False)  # fmt: skip
+    decide([up, down, prob, no], 0.05)
+    level = 0.05 / 4
+    assert up.again == pytest.approx(power(96, 96, 0.6, 0.4, level))
+    assert down.again == pytest.approx(power(64, 64, 0.9, 0.6, level))  # the failures rise
+    z = NormalDist().inv_cdf(1 - level)
+    assert prob.again == pytest.approx(NormalDist().cdf(0.2 / 0.08 - z))
+    assert no.again == pytest.approx(NormalDist().cdf(0.3 / 0.1 - z))
+    # by hand: power(96, 96, 0.6, 0.4) at 0.0125 lies between the normal approximations
+    assert 0.4 < up.again < 0.75
+    assert again(Judged("x", "", "m", 0.1, 0.0, 0.2, 0.5), level) is None

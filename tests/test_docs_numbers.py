@@ -26,6 +26,19 @@ def _tables(text: str):
             yield scene, cells[1], case, cell
 
 
+def _p_against_c(path: Path) -> dict[tuple[str, str], str]:
+    """The p-value against C of each (scene, case) of a study's ``-vs-c.md`` table, its
+    columns found by their headings (older tables lack the difference's column)."""
+    out, cols = {}, None
+    for line in path.read_text().splitlines():
+        cells = [x.strip() for x in line.strip().strip("|").split("|")]
+        if cells[0] == "scene":
+            cols = {name: i for i, name in enumerate(cells)}
+        elif cols and len(cells) == len(cols) and cells[0] != "---":
+            out[(cells[cols["scene"]], cells[cols["case"]])] = cells[cols["p (Fisher, vs C)"]]
+    return out
+
+
 #: The section of docs/deep.md whose table is the learners-narrow-100k study's.
 COLLISION = "## The collision reward"
 
@@ -89,10 +102,7 @@ def test_the_three_robot_table_of_docs_deep_is_the_studys():
 def test_the_hearing_table_of_docs_deep_is_the_studys():
     with open(ROOT / "docs" / "hearing" / "hearing.csv", newline="") as f:
         stored = {(r["scene"], r["case"]): r for r in csv.DictReader(f)}
-    with open(ROOT / "docs" / "hearing" / "hearing-vs-c.md") as f:
-        p = {(c[0], c[2]): c[5] for line in f
-             for c in [[x.strip() for x in line.strip().strip("|").split("|")]]
-             if len(c) == 7 and c[0] not in ("scene", "---")}  # fmt: skip
+    p = _p_against_c(ROOT / "docs" / "hearing" / "hearing-vs-c.md")
     text = (ROOT / "docs" / "deep.md").read_text()
     part = text.split("## Who hears a request", 1)[1].split("\n## ", 1)[0]
     within, checked = None, 0
@@ -145,10 +155,7 @@ def _check_study_table(study: str, heading: str, scenes: dict[str, str]) -> int:
     with open(path, newline="") as f:
         stored = {(r["scene"], r["case"]): r for r in csv.DictReader(f)
                   if r["case"] != "ORCA"}  # fmt: skip
-    with open(path.with_name(f"{study}-vs-c.md")) as f:
-        p = {(c[0], c[2]): c[5] for line in f
-             for c in [[x.strip() for x in line.strip().strip("|").split("|")]]
-             if len(c) == 7 and c[0] not in ("scene", "---")}  # fmt: skip
+    p = _p_against_c(path.with_name(f"{study}-vs-c.md"))
     text = (ROOT / "docs" / "deep.md").read_text()
     part = text.split(heading, 1)[1].split("\n## ", 1)[0]
     scene, checked = None, 0
@@ -192,10 +199,7 @@ def test_the_temperature_table_is_the_studys():
     path = ROOT / "docs" / "learners-temperature" / "learners-temperature.csv"
     with open(path, newline="") as f:
         stored = {(r["scene"], r["case"]): r for r in csv.DictReader(f)}
-    with open(path.with_name("learners-temperature-vs-c.md")) as f:
-        p = {(c[0], c[2]): c[5] for line in f
-             for c in [[x.strip() for x in line.strip().strip("|").split("|")]]
-             if len(c) == 7 and c[0] not in ("scene", "---")}  # fmt: skip
+    p = _p_against_c(path.with_name("learners-temperature-vs-c.md"))
     text = (ROOT / "docs" / "deep.md").read_text()
     part = text.split("## The temperature: how greedily the tables explore", 1)[1]
     part = part.split("\n## ", 1)[0]

@@ -12,7 +12,7 @@ pytest.importorskip("torchrl")
 from bodyexp import Settings, run  # noqa: E402
 from bodyexp.model.learners.dqn import Options, smdp_target  # noqa: E402
 from bodyexp.model.loop.layout import pack  # noqa: E402
-from helpers import LANES  # noqa: E402
+from bodyexp.testing import LANES  # noqa: E402
 
 #: No rich observation: an empty row per robot.
 NONE = np.zeros((1, 0))

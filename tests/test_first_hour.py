@@ -39,6 +39,20 @@ def test_the_commands_write_under_results_by_default():
         assert str(args.out).startswith("results/"), argv
 
 
+def test_an_animation_without_out_goes_under_results_named_by_its_run_and_trial(
+        tmp_path, monkeypatch, capsys):  # fmt: skip
+    pytest.importorskip("matplotlib")
+    monkeypatch.chdir(tmp_path)
+    f = tmp_path / "s.toml"
+    f.write_text(SWEEP)
+    assert main(["sweep", str(f), "--db", "r.db", "--workers", "1", "--no-progress"]) == 0
+    assert main(["animate", "--db", "r.db", "--run", "1", "--trial", "3", "--every", "5",
+                 "--no-progress"]) == 0  # fmt: skip
+    made = list((tmp_path / "results" / "animations").iterdir())
+    assert [p.name for p in made] == ["run1-trial3.gif"]
+    assert "results/animations/run1-trial3.gif" in capsys.readouterr().out
+
+
 def test_a_quick_variant_without_a_name_is_stored_apart_and_the_full_one_keeps_its_own(
         tmp_path, capsys):  # fmt: skip
     f = tmp_path / "s.toml"
@@ -81,7 +95,7 @@ def test_the_report_says_why_a_claim_holds():
     from bodyexp.experiments.analysis.points import Point
 
     c = claim_c_fails_800([Point("C", "C", 800.0, 4, 2, 900.0, 60.0, None, None, False)])
-    assert c.verdict == "holds" and "2/4 conv. (not drawn: fewer than 75%)" in c.evidence
+    assert c.verdict == "holds" and "not drawn (2/4 conv., fewer than 75%)" in c.evidence
 
 
 def test_points_md_says_what_its_parentheses_mean(tmp_path):

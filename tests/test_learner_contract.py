@@ -1,18 +1,18 @@
 """What every registered learner does, checked by the same tests (parametrized from the
-registry, so that a new learner is tested without editing a test): it reaches both goals
-of two robots whose paths never meet, a fixed seed gives the same numbers twice on the
-CPU, and its runs are sweep runs (stored, exported with their learner, figured)."""
+registry, so that a new learner is tested without editing a test): the contract of
+``bodyexp.testing`` (it learns, a seed gives the same numbers twice on the CPU, its records
+agree with themselves), and its runs are sweep runs (stored, exported with their learner,
+figured)."""
 
 import csv
 import re
 
-import numpy as np
 import pytest
 
-from bodyexp import Settings, run
+from bodyexp import Settings
 from bodyexp.model.errors import SettingsError
 from bodyexp.model.learners import NAMES, learner
-from helpers import LANES
+from bodyexp.testing import check_learner
 
 
 def _available(name):
@@ -24,29 +24,12 @@ def _available(name):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
-def test_every_learner_reaches_both_goals_of_lanes_that_never_meet(name, tmp_path):
+def test_every_learner_keeps_the_contract_users_run_on_theirs(name):
+    """bodyexp.testing.check_learner: it learns two lanes that never meet, a seed gives the
+    same numbers twice, its records agree with themselves, it reads its own section."""
     _available(name)
-    f = tmp_path / "lanes.toml"
-    f.write_text(LANES)
-    s = Settings().replace(**{"learning.learner": name, "world.name": str(f), "case.name": "C",
-                              "run.trials": 3000, "run.evaluation_trials": 20})  # fmt: skip
-    r = run(s, 0)
-    ev = r.evaluation
-    assert ev.trials == 20 and ev.goals >= 18  # its learned policy drives to both goals
-    assert ev.steps < 60  # the straight line at full speed is about 47 steps
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("name", NAMES)
-def test_every_learner_gives_the_same_numbers_twice_for_a_seed(name):
-    _available(name)
-    s = Settings().replace(**{"learning.learner": name, "case.name": "A", "world.width": 2400,
-                              "run.trials": 150, "run.evaluation_trials": 10})  # fmt: skip
-    a, b, c = run(s, 3), run(s, 3), run(s, 4)
-    for col in a.records.columns:
-        np.testing.assert_array_equal(a.records[col], b.records[col], err_msg=col)
-    assert a.evaluation == b.evaluation
-    assert not np.array_equal(a.records["steps"], c.records["steps"])
+    found = check_learner(name)
+    assert found["lanes"]["goals"] >= 18
 
 
 @pytest.mark.slow

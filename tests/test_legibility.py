@@ -29,7 +29,7 @@ def checked(monkeypatch):
         found.extend(f"{stem}: {p}" for p in problems(fig))
         return real(fig, out, stem, dpi)
 
-    for module in ("bodyexp.views.figures", "bodyexp.views.plots"):
+    for module in ("bodyexp.views.figures", "bodyexp.views.plots", "bodyexp.views.forest"):
         monkeypatch.setattr(f"{module}.save_figure", check_then_save)
     yield seen, found
     assert not found, found
@@ -137,6 +137,17 @@ def test_the_replication_figure_is_legible(checked, tmp_path):
                           "request_answer=once, speed_change=every-step")]  # fmt: skip
     plot_replication(held, tmp_path, "search")
     assert checked[0] == ["search-replication"]
+
+
+def test_the_forest_of_the_shipped_confirmations_is_legible(checked, tmp_path):
+    from pathlib import Path
+
+    from bodyexp.studies.confirmations import draw
+
+    tables = sorted(Path(__file__).parent.parent.glob("docs/*/*-confirmation.csv"))
+    assert tables
+    draw(tables, tmp_path, "answer-forest", "Each hypothesis on fresh seeds")
+    assert checked[0] == ["answer-forest"]
 
 
 @pytest.mark.parametrize(("scenario", "width", "robots"),

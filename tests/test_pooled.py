@@ -172,23 +172,29 @@ def test_a_bad_verdict_file_is_refused_naming_the_setting(tmp_path):
             parse_verdict(bad)
 
 
-def test_the_readme_table_of_the_verdict_is_the_stored_studys():
+def test_the_verdict_page_is_the_stored_studys_table():
     from pathlib import Path
 
     from bodyexp.studies.verdict import summary_table
 
     root = Path(__file__).resolve().parents[1]
-    rows = json.loads((root / "docs" / "verdict" / "verdict.json").read_text())
-    readme = (root / "README.md").read_text()
-    start, end = "<!-- verdict table: docs/verdict/verdict.json -->", "<!-- /verdict table -->"
-    assert start in readme and end in readme
-    block = readme.split(start, 1)[1].split(end, 1)[0].strip().splitlines()
-    assert block == summary_table(rows, "worded")
-    # and the docs' page is the study's own output for those rows
-    page = (root / "docs" / "verdict" / "verdict.md").read_text().splitlines()
-    table = summary_table(rows, "worded")
-    at = page.index(table[0])
-    assert page[at : at + len(table)] == table
+    for name in ("verdict", "verdict-confirm"):
+        rows = json.loads((root / "docs" / "verdict" / f"{name}.json").read_text())
+        page = (root / "docs" / "verdict" / f"{name}.md").read_text().splitlines()
+        for need in (3, 4):
+            table = summary_table(rows, "worded", need)
+            at = page.index(
+                table[0],
+                page.index(
+                    next(
+                        line
+                        for line in page
+                        if line.startswith("## The statements as the paper words them")
+                        and f"at {need} of 4" in line
+                    )
+                ),
+            )
+            assert page[at : at + len(table)] == table, (name, need)
 
 
 def test_every_pooled_number_the_docs_quote_is_a_stored_one():
@@ -199,25 +205,26 @@ def test_every_pooled_number_the_docs_quote_is_a_stored_one():
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
-    rows = [r for name in ("verdict", "verdict-sims") if (root / "docs" / name).is_dir()
-            for r in json.loads((root / "docs" / name / f"{name}.json").read_text())]  # fmt: skip
+    files = [
+        ("verdict", "verdict"),
+        ("verdict", "verdict-confirm"),
+        ("verdict-sims", "verdict-sims"),
+    ]
+    rows = [r for folder, name in files
+            for r in json.loads((root / "docs" / folder / f"{name}.json").read_text())]  # fmt: skip
     stored = {(f"{r['probability']:.2f}", f"{r['lo']:.2f}", f"{r['hi']:.2f}") for r in rows}
     obeyed = {f"{round(100 * r['obeyed'])}%" for r in rows if r["obeyed"] is not None}
-    pages = [("README.md", None), ("docs/readings.md", "### The verdict, pooled"),
+    pages = [("docs/readings.md", "### The verdict, pooled"),
              ("docs/readings.md", "(seeds 16-79, `bodyexp study verdict`, whose readings"),
              ("docs/reproduction.md", "pooled over 64"),
              ("docs/reproduction_discussion.md", "pooled over 64")]  # fmt: skip
     found = 0
     for page, marker in pages:
         text = (root / page).read_text()
-        if marker is not None:  # only the paragraph that quotes the study
-            text = text.split(marker, 1)[1].split("\n\n", 1)[0]
-        else:
-            text = text.split("<!-- /verdict table -->", 1)[1].split("\n\n", 2)[1]
+        text = text.split(marker, 1)[1].split("\n\n", 1)[0]  # the paragraph quoting it
         for m in re.finditer(r"(\d\.\d\d)\s+\[(\d\.\d\d),\s+(\d\.\d\d)\]", text):
             assert m.groups() in stored, (page, m.group(0))
             found += 1
-        if page == "README.md":
-            for pct in re.findall(r"\d+%", text):
-                assert pct in obeyed, (page, pct)
+        for pct in re.findall(r"\d+%", text):
+            assert pct in obeyed, (page, pct)
     assert found >= 4

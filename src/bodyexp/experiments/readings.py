@@ -310,7 +310,8 @@ def write_tables(study: ReadingsStudy, screening: list[dict], heldout: list[dict
             ),
         )
     )
-    md = [f"Screening: {len(study.readings)} readings ({study.design} design over "
+    md = ["# The readings, screened and held out", "",
+          f"Screening: {len(study.readings)} readings ({study.design} design over "
           f"{len(study.simulated)} simulated factors, {len(study.factors) - len(study.simulated)} "
           f"read from the same runs), seeds {study.seed}..{study.seed + study.runs - 1}.", "",
           "| rank | reading | 1 | 2 | 3 | 4 | 5 | holds | partly |",

@@ -587,7 +587,8 @@ def write_tables(study: SearchStudy, rows: list[dict], held: list[dict], out: Pa
     def f(v):
         return "–" if v is None else f"{v:.2f}"
 
-    md = [f"Search: {len(rows)} readings of {math.prod(len(d.values) for d in study.space)} "
+    md = ["# The search's readings, screened and held out", "",
+          f"Search: {len(rows)} readings of {math.prod(len(d.values) for d in study.space)} "
           f"in the space, screening seeds {study.seed}..{study.seed + study.runs - 1}, a point "
           f"drawn at {study.need} of 4; screening wall time {study.seconds / 60:.0f} min"
           + (f" (budget {study.minutes} min)." if study.minutes else ".")]  # fmt: skip

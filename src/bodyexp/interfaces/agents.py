@@ -1,9 +1,9 @@
 """bodyexp's own SMDP Q-learners, driven through the multi-agent environment's API.
 
 They call the same compiled learning functions as the trial loop
-(:func:`bodyexp.learning.choose`, :func:`bodyexp.learning.credit`) and draw from one
-random stream in the same order (robot 0 first), so a run driven through
-:mod:`bodyexp.env` gives exactly the records and Q-tables of :func:`bodyexp.run`.
+(:func:`bodyexp.model.loop.learning.choose`, :func:`bodyexp.model.loop.learning.credit`)
+and draw from one random stream in the same order (robot 0 first), so a run driven through
+:mod:`bodyexp.interfaces.env` gives exactly the records and Q-tables of :func:`bodyexp.run`.
 """
 
 from __future__ import annotations

@@ -1,9 +1,9 @@
 """The paper's task as a PettingZoo ``ParallelEnv`` (``pip install 'bodyexp[env]'``).
 
 The environment calls the very functions the compiled trial loop calls
-(:func:`bodyexp.kernel.reset`, :func:`bodyexp.kernel.apply_action`,
-:func:`bodyexp.kernel.advance`, :func:`bodyexp.sensing.observe`); only the choice of
-actions comes from outside. One ``step`` is one decision cycle dt for every robot; the
+(:func:`bodyexp.model.loop.kernel.reset`, :func:`bodyexp.model.loop.kernel.apply_action`,
+:func:`bodyexp.model.loop.kernel.advance`, :func:`bodyexp.model.loop.sensing.observe`); only
+the choice of actions comes from outside. One ``step`` is one decision cycle dt for every robot; the
 agents are ``robot_0 .. robot_<n-1>``, as many as the scenario has robots.
 
 SMDP semantics: an agent's action takes effect only at a *decision point*, a step where
@@ -25,7 +25,7 @@ try:
     from gymnasium import spaces
     from pettingzoo import ParallelEnv
 except ImportError as e:  # pragma: no cover
-    raise ImportError("bodyexp.env needs PettingZoo: pip install 'bodyexp[env]'") from e
+    raise ImportError("bodyexp.interfaces.env needs PettingZoo: pip install 'bodyexp[env]'") from e
 
 from ..model.config import LEARNING_CASES, Settings, SettingsError
 from ..model.loop.kernel import (
@@ -210,7 +210,7 @@ class BodyExpEnv(ParallelEnv):
         }
 
     def render(self):
-        """An RGB frame (``render_mode="rgb_array"``) drawn by :class:`bodyexp.draw.Scene`."""
+        """An RGB frame (``render_mode="rgb_array"``) drawn by :class:`bodyexp.views.draw.Scene`."""
         if self.render_mode is None:
             return None
         from ..views.draw import (

@@ -228,10 +228,11 @@ class LearningSettings(Section):
     """One Q-table shared by all robots instead of one each (D: one each, P for two
     robots)."""
     learner: str = setting("q-table", choices=LEARNER_NAMES, by="learners")
-    """Which learner plays the communication cases (bodyexp.model.learners): 'q-table'
-    the paper's SMDP Q-learning with a table per robot (P); 'dqn' SMDP Q-learning with one
-    Q-network shared by the robots (deep.*; the extra bodyexp[deep]). The ORCA baseline is
-    its case, 'ORCA', and takes no learner."""
+    """Which learner plays the communication cases: 'q-table' is the paper's SMDP
+    Q-learning with a table per robot (P); every other value is a learner this project
+    added (D), declared in bodyexp.model.registered with its title, its extra and its own
+    section of the settings (`bodyexp settings` lists them). A baseline is its case
+    ('ORCA') and takes no learner."""
     selection: str = setting(
         "flat", choices=SELECTIONS, kernel=True, by="declared", scheme="speech"
     )
@@ -261,7 +262,8 @@ class AdjustmentSettings(Section):
 
 @dataclass(frozen=True)
 class CaseSettings(Section):
-    """Which of the paper's three cases, and how long a message stands."""
+    """Which communication scheme (the paper's cases A, B, C and this project's), and how
+    long a message stands."""
 
     name: str = setting("A", choices=CASES)
     """'A' requests (speech actions), 'B' own move broadcast as information, 'C' no

@@ -9,7 +9,7 @@ stored once.
 Version 2 of the keys is this one. Version 1 (bodyexp 0.3.0 and before) hashed every
 setting but the summaries' own and some added later at their defaults, whether the run
 read them or not; :func:`key_v1` computes it, to check and migrate the databases written
-then (:mod:`bodyexp.experiments.store`).
+then (:mod:`bodyexp.experiments.storage.store`).
 """
 
 from __future__ import annotations

@@ -30,9 +30,10 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from statistics import NormalDist
 from typing import Any
 
-from ..experiments.analysis.stats import ALPHA, detectable, holm, runs_needed
+from ..experiments.analysis.stats import ALPHA, detectable, holm, power, runs_needed
 from ..model.errors import SettingsError
 from ..model.files import safe_name, write_csv, write_text
 from .base import DONE, Options, Outcome, Runner, Study
@@ -76,6 +77,9 @@ class Judged:
     detail: dict[str, Any] = field(default_factory=dict)
     p_holm: float | None = None
     confirmed: bool | None = None
+    #: The probability that a fresh block of the same size confirms it again, were the
+    #: effect what this block found (at Holm's strictest level; filled by :func:`decide`).
+    again: float | None = None
     #: Whether ``effect`` is a difference (shown with its sign) or a probability.
     difference: bool = True
 
@@ -125,11 +129,36 @@ def confirmation_variant(data: dict[str, Any], block: Block) -> dict[str, Any]:
 
 
 def decide(judged: list[Judged], alpha: float) -> list[Judged]:
-    """Holm's correction over the hypotheses, and each one's verdict."""
+    """Holm's correction over the hypotheses, each one's verdict, and the chance that a
+    fresh block of the same size would confirm it again (:func:`again`)."""
+    level = alpha / max(1, len(judged))
     for j, p in zip(judged, holm([j.p for j in judged]), strict=True):
         j.p_holm = p
         j.confirmed = p is not None and p <= alpha
+        j.again = again(j, level)
     return judged
+
+
+def again(j: Judged, level: float) -> float | None:
+    """The power of the hypothesis's own test at ``level`` on a fresh block of the same
+    size, were the truth what this block found: for two rates the exact power of the
+    one-sided Fisher test at the two observed rates; for a probability against a
+    threshold the normal power of its distance in standard errors. Taken at the observed
+    effect it is optimistic (an effect found significant tends to be found larger than it
+    is), so it marks a confirmation as weak, never as sure."""
+    d = j.detail
+    if d.get("rate_against") is not None:
+        p1, p2 = d["rate"], d["rate_against"]
+        if d.get("direction") == "less":
+            p1, p2 = 1 - p1, 1 - p2
+        return power(int(d["n"]), int(d["n_against"]), p1, p2, level)
+    if d.get("se") is not None and d.get("threshold") is not None:
+        gap = j.effect - d["threshold"]
+        gap = gap if d.get("expect") == "replicates" else -gap
+        if d["se"] <= 0:
+            return 1.0 if gap > 0 else 0.0
+        return NormalDist().cdf(gap / d["se"] - NormalDist().inv_cdf(1 - level))
+    return None
 
 
 def _fmt(v: Any, spec: str = ".2f") -> str:
@@ -145,26 +174,32 @@ def _p(v: float | None) -> str:
 
 
 def power_note(judged: list[Judged], proto: Protocol, runs: int) -> list[str]:
-    """Per hypothesis of two rates: the smallest rise over the compared case's rate that
-    ``runs`` seeds detect with the protocol's power at Holm's strictest level (alpha / m),
-    and the seeds its effect of interest needs."""
+    """Per hypothesis of two rates: the smallest change from the compared case's rate (a
+    rise for 'greater', a fall for 'less') that ``runs`` seeds detect with the protocol's
+    power at Holm's strictest level (alpha / m), and the seeds its effect of interest
+    needs. The power is computed from the compared case's rate, never from the rate the
+    hypothesis is about (a fall from p is a rise of the failures from 1 - p)."""
     m = max(1, len(judged))
     level = proto.alpha / m
     lines = []
     for j in judged:
-        base = j.detail.get("rate_against" if j.detail.get("direction") != "less" else "rate")
-        if base is None:
+        rate = j.detail.get("rate_against")
+        if rate is None:
             continue
-        base = min(base, 1 - 1e-9)
+        less = j.detail.get("direction") == "less"
+        word = "fall" if less else "rise"
+        base = min(1 - rate if less else rate, 1 - 1e-9)
         d = detectable(runs, base, alpha=level, target=proto.power)
-        if proto.effect > 1 - base:
-            needs = f"a rise of {proto.effect:g} is more than the {1 - base:.2f} above it"
+        room = 1 - base
+        if proto.effect > room:
+            needs = f"a {word} of {proto.effect:g} is more than the {room:.2f} it has room for"
         else:
             need = runs_needed(proto.effect, base, alpha=level, target=proto.power)
-            needs = f"a rise of {proto.effect:g} needs {need or 'more than 512'} seeds"
-        lines.append(f"- {j.name}: from {base:.2f}, {runs} seeds a case detect a rise of "
-                     f"{_fmt(d)} or more with power {proto.power:g} at alpha {level:.3g}; "
-                     f"{needs}")  # fmt: skip
+            needs = f"a {word} of {proto.effect:g} needs {need or 'more than 512'} seeds"
+        seen = (f"detect a {word} of {d:.2f} or more" if d is not None
+                else f"detect no {word} at all")  # fmt: skip
+        lines.append(f"- {j.name}: from {rate:.2f}, {runs} seeds a case {seen} with power "
+                     f"{proto.power:g} at alpha {level:.3g}; {needs}")  # fmt: skip
     return lines
 
 
@@ -182,7 +217,9 @@ def write(name: str, judged: list[Judged], explored: list[Judged] | None, block,
             "effect": j.effect, "low": j.low, "high": j.high,
             "improvement": j.improvement, "improvement_low": j.improvement_low,
             "improvement_high": j.improvement_high, "p": j.p, "p_holm": j.p_holm,
-            "confirmed": j.confirmed, "seeds": f"{block.first}-{block.last}",
+            "confirmed": j.confirmed, "again": j.again,
+            "robust": bool(j.confirmed) and j.again is not None and j.again >= proto.power,
+            "seeds": f"{block.first}-{block.last}",
             **{f"detail_{k}": v for k, v in j.detail.items()},
             "explored_effect": None if e is None else e.effect,
             "explored_low": None if e is None else e.low,
@@ -197,27 +234,51 @@ def write(name: str, judged: list[Judged], explored: list[Judged] | None, block,
          "power": proto.power, "effect": proto.effect, "hypotheses": rows},
         indent=1, default=str) + "\n"))  # fmt: skip
     confirmed = sum(bool(j.confirmed) for j in judged)
+    weak = sum(bool(r["confirmed"]) and not r["robust"] for r in rows)
     md = [f"# {name}: the hypotheses on fresh seeds", "",
           f"Confirmation block: seeds {block.first}-{block.last} ({block.runs} a point), from "
           "the seed ledger; no study of the project used them to choose a hypothesis. Each "
           "hypothesis was stated in the study file before this run. Effect: its 95% "
           "interval; p: the one-sided test in the stated direction; Holm: corrected over the "
-          f"study's {len(judged)} hypotheses; **confirmed** when Holm's p <= {proto.alpha:g}.",
-          "", f"{confirmed} of {len(judged)} confirmed.", "",
+          f"study's {len(judged)} hypotheses; **confirmed** when Holm's p <= {proto.alpha:g}. "
+          "Again: the chance that a fresh block of this size confirms it again, were the "
+          "effect what this block found (optimistic: an effect found significant tends to be "
+          f"found larger than it is); a confirmation with again below {proto.power:g} is "
+          "marked *weak*: a lead for a larger block, not a conclusion.",
+          "", f"{confirmed} of {len(judged)} confirmed, {weak} of them weakly.", "",
           "| hypothesis | measure | effect [95%] | P(improvement) [95%] | p | Holm | verdict |"
-          " exploration: effect [95%], Holm |",
-          "|---|---|---|---|---:|---:|---|---|"]  # fmt: skip
+          " again | exploration: effect [95%], Holm |",
+          "|---|---|---|---|---:|---:|---|---:|---|"]  # fmt: skip
     for j in judged:
         e = by_name.get(j.name)
         poi = "–" if j.improvement is None else (
             f"{j.improvement:.2f} [{j.improvement_low:.2f}, {j.improvement_high:.2f}]")  # fmt: skip
         ex = "–" if e is None else f"{e.shown()}, {_p(e.p_holm)}"
-        word = "**confirmed**" if j.confirmed else "not confirmed"
+        weakly = j.again is None or j.again < proto.power
+        word = ("not confirmed" if not j.confirmed else
+                "**confirmed**, *weak*" if weakly else "**confirmed**")  # fmt: skip
         md.append(f"| {j.name} | {j.measure} | {j.shown()} | {poi} | {_p(j.p)} | "
-                  f"{_p(j.p_holm)} | {word} | {ex} |")  # fmt: skip
+                  f"{_p(j.p_holm)} | {word} | {_fmt(j.again)} | {ex} |")  # fmt: skip
     md += ["", *extra] if extra else []
     files.append(write_text(out / f"{base}-confirmation.md", "\n".join(md) + "\n"))
-    return files
+    return [*files, *_forest(name, judged, block, out, base, proto.power)]
+
+
+def _forest(name: str, judged: list[Judged], block, out: Path, base: str,
+            power_level: float) -> list[Path]:  # fmt: skip
+    """The confirmation's forest plot: each hypothesis's effect with its interval."""
+    from ..views.forest import plot_forest
+    from .confirmations import row_of
+
+    rows = [row_of(j.name, j.effect, j.low, j.high, bool(j.confirmed),
+                   j.detail.get("rate_against"), str(j.detail.get("explores", "")),
+                   j.again is not None and j.again >= power_level)
+            for j in judged if j.effect is not None and math.isfinite(j.effect)]  # fmt: skip
+    if not rows:
+        return []
+    title = f"{name}: each hypothesis on fresh seeds {block.first}-{block.last}"
+    return plot_forest([(f"{name} (seeds {block.first}-{block.last})", rows)], out,
+                       f"{base}-confirmation-forest", title)  # fmt: skip
 
 
 def confirm(found: Study, data: dict[str, Any], source: str, out: Path, runner: Runner,
@@ -241,7 +302,8 @@ def confirm(found: Study, data: dict[str, Any], source: str, out: Path, runner: 
     notes = power_note(judged, proto, block.runs)
     extra = ["## Power", "", *notes] if notes else []
     files = write(variant["study"]["name"], judged, explored, block, proto, out, extra)
-    return Outcome(DONE, [*outcome.files, *files], files[-1], outcome.notes)
+    table = next(f for f in files if f.suffix == ".md")
+    return Outcome(DONE, [*outcome.files, *files], table, outcome.notes)
 
 
 def _explored(found, data, source, store, hyps, proto) -> list[Judged] | None:

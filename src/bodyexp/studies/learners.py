@@ -285,7 +285,8 @@ def write_tables(rows, comps, study: LearnersStudy, out: Path) -> list[Path]:
     name = safe_name(study.name)
     cols = list(rows[0])
     files = [write_csv(out / f"{name}.csv", cols, ([r[c] for c in cols] for r in rows))]
-    md = [f"{study.name}: greedy success (share of evaluation trials in which every robot "
+    md = [f"# {study.name}: every scene, learner and case", "",
+          f"{study.name}: greedy success (share of evaluation trials in which every robot "
           f"reached its goal; mean over runs [95% bootstrap]), the runs that solve the scene "
           f"(greedy success >= {study.solved:g}), greedy steps, ORCA's steps and the "
           "straight-line bound.", "",
@@ -306,7 +307,8 @@ def write_tables(rows, comps, study: LearnersStudy, out: Path) -> list[Path]:
                   f"{r['runs']} | {greedy} | {solving} | {steps} | {r['converged']} | "
                   f"{_fmt(r['orca_steps'], '.1f')} | {r['bound']} |")  # fmt: skip
     files.append(write_text(out / f"{name}.md", "\n".join(md) + "\n"))
-    vs = [f"Each case against C in every scene, for every learner (C's own numbers in "
+    vs = [f"# {study.name}: each case against C", "",
+          f"Each case against C in every scene, for every learner (C's own numbers in "
           f"parentheses): greedy success, the runs that solve the scene (greedy success >= "
           f"{study.solved:g}), the difference of the two rates of solving runs with "
           "Newcombe's 95% interval, the two-sided p-value of Fisher's exact test (not "

@@ -342,7 +342,8 @@ def judge_hypotheses(data, source, store, hypotheses: list[Hypothesis],
                           v.p_value(h.expect),
                           detail={"statement": h.statement, "reading": h.reading,
                                   "need": h.need, "set": h.set, "expect": h.expect,
-                                  "verdict": v.verdict, "resamples": v.resamples},
+                                  "verdict": v.verdict, "resamples": v.resamples,
+                                  "se": v.se, "threshold": THRESHOLD},
                           difference=False))  # fmt: skip
     return out
 

@@ -35,8 +35,9 @@ def _fmt(p: Point | None, attr: str = "trials") -> str:
         return "–"
     v = getattr(p, attr)
     ci = getattr(p, f"{attr}_ci")
-    drawn = "drawn" if p.drawn else f"not drawn: fewer than {MIN_CONVERGED_SHARE:.0%}"
-    base = f"{p.converged}/{p.runs} conv. ({drawn})"
+    base = f"{p.converged}/{p.runs} conv."
+    if not p.drawn:  # why it is not drawn, beside the count that says so
+        return f"not drawn ({base}, fewer than {MIN_CONVERGED_SHARE:.0%})"
     if v is None:
         return base
     text = f"{v:.0f}" if attr == "trials" else f"{v:.1f}"
@@ -44,7 +45,7 @@ def _fmt(p: Point | None, attr: str = "trials") -> str:
         text += (
             f" [{ci[0]:.0f}, {ci[1]:.0f}]" if attr == "trials" else f" [{ci[0]:.1f}, {ci[1]:.1f}]"
         )
-    return f"{text} ({base})" if p.drawn else f"not drawn ({base})"
+    return f"{text} ({base})"
 
 
 def _fewest(drawn: dict[str, Point], attr: str) -> str | None:

@@ -454,8 +454,8 @@ class Store:
 
     # --- writing -------------------------------------------------------------------
     def add_run(self, payload: dict) -> bool:
-        """Store one finished run (see :func:`bodyexp.sweep.execute`); False if it was
-        already there. Checked first as a reader checks a stored run (its row, its
+        """Store one finished run (see :func:`bodyexp.experiments.sweeps.sweep.execute`);
+        False if it was already there. Checked first as a reader checks a stored run (its row, its
         evaluations, its records): what a reading command would refuse is not stored."""
         s = payload["summary"]
         st = payload["settings"]

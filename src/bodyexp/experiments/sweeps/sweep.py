@@ -187,7 +187,7 @@ def run_sweep(spec: SweepSpec | list[SweepSpec], store: Store, *, workers: int |
     Ctrl-C stops at once (the runs in flight are abandoned) and keeps every finished
     run; so does a crashed worker, whose pool is restarted and the missing runs
     resubmitted. While it runs the sweep holds the database: a second sweep into it is
-    refused (:class:`bodyexp.store.StoreBusy`), naming this one.
+    refused (:class:`bodyexp.experiments.storage.store.StoreBusy`), naming this one.
     """
     import signal
     import threading

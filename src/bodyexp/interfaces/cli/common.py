@@ -179,6 +179,17 @@ def output_file(option: str, path: str | os.PathLike, suffixes: tuple[str, ...])
     return p
 
 
+def _case_help() -> str:
+    """The cases, from the scheme registry and the baselines' declarations."""
+    from ...model.registered import DECLARED
+    from ...model.schemes import SCHEMES
+
+    parts = [f"{s.name}: {s.title}" for s in SCHEMES]
+    parts += [f"{d.baseline}: {d.title}" + (f" (extra bodyexp[{d.extra}])" if d.extra else "")
+              for d in DECLARED.values() if d.baseline]  # fmt: skip
+    return "; ".join(parts).replace("%", "%%")
+
+
 def open_store(path: str, readonly: bool = False):
     """The results database at ``path``: for reading only (it must exist; nothing is
     written), or for a sweep (created if missing)."""
@@ -207,8 +218,7 @@ def settings_args(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--case",
         choices=CASES,
-        help="A requests, B broadcast moves, C none, ORCA the classical "
-        "baseline (extra bodyexp[orca])",
+        help=_case_help(),
     )
     g.add_argument("--rule", choices=ADJUSTMENT_RULES, help="action adjustment (adjustment.rule)")
     g.add_argument("--trials", type=int, metavar="N", help="trial budget (run.trials)")

@@ -18,6 +18,9 @@ from .common import (
     require,
 )
 
+#: Where an animation goes when no ``--out`` is given.
+DEFAULT_ANIMATIONS = "results/animations"
+
 #: Settings a run's description leaves out: they are in its title already.
 SHOWN = ("world.name", "world.width", "case.name")
 
@@ -82,7 +85,9 @@ def _replay_of(stored, trial: str, records: dict):
 def cmd_animate(args: argparse.Namespace) -> int:
     positive("--run", args.run, 1, 2**63 - 1)  # a database's ids are 64-bit integers
     require("figures")
-    out = output_file("--out", args.out, (".gif", ".mp4"))
+    given = args.out is not None
+    out = output_file("--out", args.out if given else DEFAULT_ANIMATIONS + "/run.gif",
+                      (".gif", ".mp4"))  # fmt: skip
     positive("--fps", args.fps, 1, 100)
     if args.every is not None:
         positive("--every", args.every, 1)
@@ -101,6 +106,9 @@ def cmd_animate(args: argparse.Namespace) -> int:
     finally:
         store.close()
     rep = _replay_of(stored, args.trial, records)
+    if not given:  # named after what it shows, once the trial is known
+        out = output_file("--out", out.with_name(f"run{args.run}-trial{rep.trial}.gif"),
+                          (".gif",))  # fmt: skip
     about = describe_run(stored, sweeps)
     bar = None
 
@@ -197,7 +205,9 @@ def register(sub) -> None:
     p.add_argument("--trial", default="last", metavar="N|first-converged|last",
                    help="trial number, the first trial of the converging streak, or the last "
                         "(default last)")  # fmt: skip
-    p.add_argument("--out", required=True, metavar="FILE.gif", help="FILE.gif or FILE.mp4")
+    p.add_argument("--out", default=None, metavar="FILE.gif",
+                   help=f"FILE.gif or FILE.mp4 (default "
+                        f"{DEFAULT_ANIMATIONS}/runID-trialN.gif)")  # fmt: skip
     p.add_argument("--fps", type=int, default=10, help="frames per second, 1..100 (default 10)")
     p.add_argument("--every", type=int, default=None, metavar="K",
                    help="draw every K-th step (default: at most 400 frames)")  # fmt: skip
@@ -229,3 +239,39 @@ def register(sub) -> None:
         help="output folder (default results/plots)",
     )
     p.set_defaults(func=cmd_plot)
+
+    p = sub.add_parser(
+        "forest",
+        help="draw confirmation tables as one forest plot: each hypothesis's effect and interval",
+        description=(
+            "Reads the confirmation tables that `bodyexp study FILE --confirm` writes "
+            "(<name>-confirmation.csv), checking every cell, and draws them as one forest "
+            "plot (PNG and SVG): each hypothesis's effect with its 95%% interval, a group per "
+            "table, confirmed ones filled. Differences of two rates are drawn against 0, "
+            "replication probabilities against 0.5."
+        ),
+    )
+    p.add_argument("tables", nargs="+", metavar="CSV",
+                   help="confirmation tables, drawn in this order")  # fmt: skip
+    p.add_argument("--out", default="results/figures", metavar="DIR",
+                   help="output folder (default results/figures)")  # fmt: skip
+    p.add_argument("--name", default="forest", help="file name without suffix (default forest)")
+    p.add_argument("--title", default="Each hypothesis on fresh seeds",
+                   help="the figure's title")  # fmt: skip
+    p.set_defaults(func=cmd_forest)
+
+
+def cmd_forest(args: argparse.Namespace) -> int:
+    require("figures")
+    out = output_dir("--out", args.out)
+    if len(args.tables) > 50:
+        raise CLIError(f"{len(args.tables)} tables: at most 50 in one figure")
+    from ...studies.confirmations import draw
+
+    try:
+        paths = draw(args.tables, out, args.name, one_line(args.title)[:200])
+    except SettingsError as e:
+        raise CLIError(str(e)) from None
+    for path in paths:
+        echo(f"wrote {path}")
+    return 0

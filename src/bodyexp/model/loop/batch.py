@@ -1,7 +1,7 @@
 """A batched world: B independent worlds of one setting (any scenario, any number of
 robots) stepped in one compiled call, for learners that train on many worlds at once.
 
-A step is the environment's (:class:`bodyexp.interfaces.env.RobotEnv`) for every world:
+A step is the environment's (:class:`bodyexp.interfaces.env.BodyExpEnv`) for every world:
 each robot at a decision point (active, its discrete state changed since its previous
 decision) executes its action, the world advances one cycle with the trial loop's own
 step functions (:func:`bodyexp.model.loop.kernel.act`, ``advance``, ``observe``), and

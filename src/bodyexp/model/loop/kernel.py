@@ -2,7 +2,7 @@
 
 The step functions (:func:`reset`, :func:`apply_action`, :func:`advance`) are the
 whole dynamics. :func:`run_trials` drives them with the SMDP learners of
-:mod:`bodyexp.learning`; the multi-agent environment drives the very same functions
+:mod:`bodyexp.model.loop.learning`; the multi-agent environment drives the very same functions
 with actions from outside.
 """
 
@@ -386,7 +386,7 @@ def _trial_loop(robots: int):
         (``rf`` .. ``event``, ``tmp`` 4 x n ints, ``w``) are work space of the
         caller's. Returns the number of steps.
         """
-        # views that numba does not reference-count (see bodyexp.jit.unmanaged); the
+        # views that numba does not reference-count (see bodyexp.model.jit.unmanaged); the
         # caller holds every array for the duration of the call
         segments, starts, goals = unmanaged(segments), unmanaged(starts), unmanaged(goals)
         head0, cos_t, sin_t, p = unmanaged(head0), unmanaged(cos_t), unmanaged(sin_t), unmanaged(p)

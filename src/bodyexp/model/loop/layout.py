@@ -130,7 +130,7 @@ RULE_BOLTZMANN, RULE_GREEDY, RULE_ALWAYS, RULE_NEVER, RULE_JOINT, RULE_BOTH = _i
 # --- robot rows ---------------------------------------------------------------
 #: rf columns: position, speed (mm/s), distance to goal at the start of the step,
 #: distance to the nearest wall point and the exact direction to it, (p - q, r - s)
-#: (kept by reset and advance; see bodyexp.geometry).
+#: (kept by reset and advance; see bodyexp.model.world.geometry).
 X, Y, SPEED, DGOAL, WALL_D, WALL_P, WALL_Q, WALL_R, WALL_S = 0, 1, 2, 3, 4, 5, 6, 7, 8
 N_RF = 9
 #: ri columns: heading index, active (not at goal), outgoing signal (request in A,
@@ -269,7 +269,7 @@ DIR_STRIDE = 5
 
 
 def direction(degrees: Fraction) -> tuple[float, float, float, float, float]:
-    """A boundary direction for :func:`bodyexp.predicates.side`: at a multiple of 45
+    """A boundary direction for :func:`bodyexp.model.world.predicates.side`: at a multiple of 45
     degrees the exact octant vector (components -1, 0, 1; flag 1), else the unit vector
     in double-double (high parts, low parts; flag 0)."""
     if (degrees / 45).denominator == 1:

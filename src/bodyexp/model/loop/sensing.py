@@ -67,7 +67,7 @@ from .layout import (
 @jit_inline
 def sector(p, q, r, s, h, table, base, n):
     """Sector (0..n-1, counter-clockwise) of the vector ``(p - q, r - s)`` seen from
-    heading index ``h``, decided exactly (see :mod:`bodyexp.predicates`).
+    heading index ``h``, decided exactly (see :mod:`bodyexp.model.world.predicates`).
 
     ``table[base:]`` holds the world-frame directions of the n boundaries for every
     heading (``layout.boundary_table``); sector k lies between boundary k (included)
@@ -163,7 +163,7 @@ def sense_wall(x, y, h, segments, p):
     Among equally near points within the sensing range the one in the lowest wall
     sector (front, left, back, right) is taken, so that situations that are rotations
     of each other see the same wall. Returns (distance, p, q, r, s): the exact
-    direction ``(p - q, r - s)`` to the point (see :mod:`bodyexp.geometry`); distance
+    direction ``(p - q, r - s)`` to the point (see :mod:`bodyexp.model.world.geometry`); distance
     ``inf`` without walls.
     """
     best = math.inf

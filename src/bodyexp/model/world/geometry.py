@@ -5,7 +5,7 @@ Walls and the outer boundary are line segments ``(ax, ay, bx, by)`` in an
 
 The nearest point of a segment is returned with an exact description of the direction
 from the robot to it, as four floats ``(p, q, r, s)`` meaning ``(p - q, r - s)`` (see
-:mod:`bodyexp.predicates`): for an end point or the foot on an axis-aligned wall this
+:mod:`bodyexp.model.world.predicates`): for an end point or the foot on an axis-aligned wall this
 is the offset itself (the foot on a horizontal wall is straight above or below the
 robot, so ``p - q`` is exactly 0, never a rounding unit off); for the foot on an
 oblique wall it is the wall's normal, which is exactly the direction of the foot.

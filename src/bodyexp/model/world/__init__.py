@@ -1,0 +1,1 @@
+"""The world: maps as data, scenario files and the exact geometry of the heading grid."""
