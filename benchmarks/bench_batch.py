@@ -21,7 +21,7 @@ import numpy as np
 
 from bodyexp import Settings
 from bodyexp.model.loop.batch import BatchedWorld
-from bodyexp.model.loop.layout import RUNNING
+from bodyexp.model.words import RUNNING
 
 
 def batched(settings: Settings, batch: int, steps: int) -> dict:

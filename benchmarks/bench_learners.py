@@ -21,7 +21,7 @@ import numpy as np
 
 from bodyexp import Settings, run
 from bodyexp.model.loop.batch import BatchedWorld
-from bodyexp.model.loop.layout import RUNNING
+from bodyexp.model.words import RUNNING
 
 #: Where each learner keeps its number of worlds.
 WORLDS = {"dqn": "deep.worlds", "ppo": "ppo.worlds", "vdn": "vdn.worlds"}

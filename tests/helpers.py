@@ -8,6 +8,7 @@ from pathlib import Path
 
 from bodyexp import Settings
 from bodyexp.model.loop.model import Model
+from bodyexp.model.loop.rng import seed_state
 
 
 def whole_draw(fig):
@@ -33,12 +34,13 @@ class Sim:
 
     def __init__(self, s: Settings):
         from bodyexp.model.loop.kernel import reset, trial_arrays
-        from bodyexp.model.loop.layout import n_actions
+        from bodyexp.model.loop.spaces import n_actions
 
         self.model = Model.build(s)
         n = self.model.robots
         arrays = trial_arrays(n, n_actions(self.model.settings))
         self.rf, self.ri, self.li, self.lf, self.reward, self.event = arrays[:6]
+        self.rng = seed_state(0)  # the channel's draws (none on the paper's perfect channel)
         w = self.model.world
         reset(
             self.rf,

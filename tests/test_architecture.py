@@ -80,8 +80,9 @@ def _layer(m: str, layers: list) -> int | None:
 #: The modules of the model's base, which import nothing of the model above them: the
 #: words, errors, files, compiled-code decorator, package data, a setting's declaration,
 #: the schemes' declarations and the learners' (their settings sections among them).
-BASE = tuple(f"bodyexp.model.{m}" for m in ("declare", "errors", "files", "jit", "registered",
-                                            "schemes", "shipped", "tomlfile", "words"))  # fmt: skip
+BASE = tuple(f"bodyexp.model.{m}" for m in ("declare", "errors", "files", "jit", "records",
+                                            "registered", "schemes", "shipped", "tomlfile",
+                                            "words"))  # fmt: skip
 
 
 #: Inside the model: its base, the world, who reads each setting and a run's key, the
@@ -110,3 +111,13 @@ def test_every_module_of_the_model_is_in_one_of_its_layers():
     loose = [m for m in GRAPH
              if m.startswith("bodyexp.model.") and _layer(m, MODEL_LAYERS) is None]  # fmt: skip
     assert not loose, loose
+
+
+def test_the_compiled_loop_s_slots_are_read_by_the_loop_and_its_learners_only():
+    """``loop/layout.py`` (the parameter vector's slots, the robots' array columns) is the
+    compiled code's: what sizes a table or names a record column outside it asks
+    ``loop/spaces.py`` and ``model/records.py``."""
+    inside = ("bodyexp.model.loop", "bodyexp.model.learners")
+    users = sorted(a for a, deps in GRAPH.items() if "bodyexp.model.loop.layout" in deps
+                   and not a.startswith(inside))  # fmt: skip
+    assert not users, users

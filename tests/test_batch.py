@@ -6,8 +6,8 @@ import pytest
 from bodyexp import Settings
 from bodyexp.model.loop.batch import BatchedWorld
 from bodyexp.model.loop.kernel import NO_EVENT
-from bodyexp.model.loop.layout import RUNNING
 from bodyexp.model.schemes.registry import NAMES
+from bodyexp.model.words import RUNNING
 
 pytest.importorskip("pettingzoo")
 

@@ -4,7 +4,7 @@ import pytest
 
 from bodyexp import Settings, SettingsError, from_dict, load_toml
 from bodyexp.model.config import describe, parse_assignment
-from bodyexp.model.loop.layout import n_actions, n_states
+from bodyexp.model.loop.spaces import n_actions, n_states
 
 
 def test_defaults_are_the_model_contract():
@@ -62,7 +62,7 @@ def test_settings_are_frozen():
         ("learning.alpha", 1.5, "(0, 1]"),
         ("learning.gamma", 2, "[0, 1]"),
         ("world.name", "maze", "a shipped scenario (circle-6, corridor-3, crossroad"),
-        ("case.name", "Z", "A, B, C, D, E, ORCA"),
+        ("case.name", "Z", "A, B, C, D, E, F, ORCA"),
         ("adjustment.rule", "sometimes", "boltzmann, greedy, always, never"),
         ("world.width", 299, "robot.diameter"),
         ("robot.turn_step", 50, "divisor of 360"),

@@ -161,3 +161,22 @@ def test_a_missing_cuda_device_is_named():
 
     with pytest.raises(SettingsError, match=r"deep\.device = 'cuda'"):
         run(_small(**{"deep.device": "cuda"}), 0)
+
+
+def test_the_network_input_is_the_environments_one_hot_encoding():
+    """One encoding of Table 2's state: the network learners' Encoder writes the batched
+    world's own one-hot (the TorchRL env's ``("robot", "onehot")``)."""
+    from bodyexp.model.learners.networks import Encoder
+    from bodyexp.model.loop.batch import BatchedWorld
+    from bodyexp.model.loop.spaces import state_shape
+
+    s = Settings().replace(**{"case.name": "A", "world.name": "crossroad-4"})
+    world = BatchedWorld(s, 6)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        world.step(rng.integers(0, world.n_actions, (6, world.robots)))
+    out, _ = world.outputs(reward=False, onehot=True)
+    hot = out[8].reshape(6 * world.robots, -1)
+    enc = Encoder(state_shape(s), 0, torch.device("cpu"))
+    assert np.array_equal(enc(world.state.reshape(-1)).numpy(), hot)
+    assert (hot.sum(axis=1) == len(state_shape(s))).all()

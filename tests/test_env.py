@@ -8,8 +8,9 @@ from pettingzoo.test import parallel_api_test, parallel_seed_test
 from bodyexp import run
 from bodyexp.interfaces.agents import SMDPQLearners
 from bodyexp.interfaces.env import parallel_env
-from bodyexp.model.loop.layout import OUTCOMES, rec_float, rec_int
+from bodyexp.model.records import rec_float, rec_int
 from bodyexp.model.schemes.registry import NAMES
+from bodyexp.model.words import OUTCOMES
 from helpers import settings, whole_draw
 
 

@@ -9,7 +9,7 @@ from bodyexp import Settings
 from bodyexp.model.loop.batch import BatchedWorld
 from bodyexp.model.loop.epochs import EpochWorld
 from bodyexp.model.loop.kernel import NO_EVENT
-from bodyexp.model.loop.layout import RUNNING
+from bodyexp.model.words import RUNNING
 
 # compiles the batched world's step and the epoch's (tens of seconds with an empty cache)
 pytestmark = pytest.mark.slow

@@ -16,7 +16,7 @@ from bodyexp.experiments.storage.store import SCHEMA_VERSION, Store, StoreError
 from bodyexp.experiments.sweeps.sweep import run_sweep
 from bodyexp.interfaces.cli import main
 from bodyexp.model.config import from_dict
-from bodyexp.model.learners.tabular import evaluate_table, play_table
+from bodyexp.model.learners.play import evaluate_values, play_values
 from bodyexp.model.loop.model import Model
 from bodyexp.model.loop.rng import seed_state
 
@@ -36,8 +36,8 @@ def test_a_greedy_evaluation_draws_nothing_where_no_two_values_tie(case):
                                "evaluation_temperature": temperature}})  # fmt: skip
         model = Model.build(s)
         q = np.random.default_rng(7).normal(size=model.new_q().shape)
-        a, _ = play_table(model, q, seed_state(1), 30)
-        b, _ = play_table(model, q, seed_state(2), 30)
+        a, _ = play_values(model, q, seed_state(1), 30)
+        b, _ = play_values(model, q, seed_state(2), 30)
         assert np.array_equal(a, b) is same, temperature
 
 
@@ -46,9 +46,9 @@ def test_an_evaluation_leaves_the_values_as_learned_and_repeats():
     model = Model.build(s)
     q = np.random.default_rng(3).normal(size=model.new_q().shape)
     kept = q.copy()
-    first, _ = play_table(model, q, seed_state(5), 50)
+    first, _ = play_values(model, q, seed_state(5), 50)
     assert np.array_equal(q, kept)
-    again, _ = play_table(model, q, seed_state(5), 50)
+    again, _ = play_values(model, q, seed_state(5), 50)
     assert np.array_equal(again, first)
     assert first.shape[0] == 50
 
@@ -61,7 +61,7 @@ def test_a_converged_run_is_evaluated_and_its_untrained_values_are_not_as_good()
     assert result.evaluation.rate >= 0.9  # the learned passing, played greedily
     assert result.evaluation.steps is not None and result.evaluation.steps > 0
     model = Model.build(s)
-    untrained = evaluate_table(model, replace(result, q=model.new_q()), seed_state(0))
+    untrained = evaluate_values(model, replace(result, q=model.new_q()), seed_state(0))
     assert untrained.goals < result.evaluation.goals
     assert bodyexp.run(s, 0).evaluation == result.evaluation  # settings and seed decide it
     assert bodyexp.run(from_dict({"world": {"width": 1500}}), 0).evaluation is None

@@ -4,43 +4,30 @@ import numpy as np
 import pytest
 
 from bodyexp.model.loop.kernel import COLLIDED, NO_EVENT, REACHED, apply_action
-from bodyexp.model.loop.layout import (
-    ACTIVE,
-    GOAL,
-    GPOW,
-    HEAD,
-    L_PENDING,
-    ROBOT_COLLISION,
-    RSUM,
-    RUNNING,
-    SIGNAL,
-    SPEED,
-    WALL_COLLISION,
-    X,
-    Y,
-)
+from bodyexp.model.loop.layout import ACTIVE, GPOW, HEAD, L_PENDING, RSUM, SIGNAL, SPEED, X, Y
 from bodyexp.model.loop.learning import choose, close, credit
 from bodyexp.model.loop.rng import seed_state
+from bodyexp.model.words import GOAL, ROBOT_COLLISION, RUNNING, WALL_COLLISION
 
 
 def test_moves_change_speed_and_heading_once_within_limits(sim_factory):
     sim = sim_factory()
-    apply_action(0, 2, sim.rf, sim.ri, sim.p)  # speed up at 40: stays at the maximum
+    apply_action(0, 2, sim.rf, sim.ri, sim.p, sim.rng)  # speed up at 40: stays at the maximum
     assert sim.rf[0, SPEED] == 40
     for _ in range(20):
-        apply_action(0, 1, sim.rf, sim.ri, sim.p)
+        apply_action(0, 1, sim.rf, sim.ri, sim.p, sim.rng)
     assert sim.rf[0, SPEED] == 10  # clipped at the minimum
-    apply_action(0, 3, sim.rf, sim.ri, sim.p)
+    apply_action(0, 3, sim.rf, sim.ri, sim.p, sim.rng)
     assert sim.ri[0, HEAD] == 1  # +45
-    apply_action(0, 4, sim.rf, sim.ri, sim.p)
-    apply_action(0, 4, sim.rf, sim.ri, sim.p)
+    apply_action(0, 4, sim.rf, sim.ri, sim.p, sim.rng)
+    apply_action(0, 4, sim.rf, sim.ri, sim.p, sim.rng)
     assert sim.ri[0, HEAD] == 7  # -45 twice, wrapped
 
 
 def test_a_request_is_seen_by_the_receiver_while_it_stands(sim_factory):
     sim = sim_factory(**{"case.name": "A"})
     before = sim.observe(1)
-    apply_action(0, 5 + 2, sim.rf, sim.ri, sim.p)  # robot 0: "please speed up"
+    apply_action(0, 5 + 2, sim.rf, sim.ri, sim.p, sim.rng)  # robot 0: "please speed up"
     assert sim.rf[0, SPEED] == 40 and sim.ri[0, HEAD] == 0  # own motion unchanged
     assert sim.ri[0, SIGNAL] == 2
     after = sim.observe(1)
@@ -48,13 +35,13 @@ def test_a_request_is_seen_by_the_receiver_while_it_stands(sim_factory):
     for _ in range(5):
         sim.advance()
     assert sim.observe(1) == sim.observe(1) and sim.ri[0, SIGNAL] == 2  # still standing
-    apply_action(0, 0, sim.rf, sim.ri, sim.p)  # the sender's next decision: a move
+    apply_action(0, 0, sim.rf, sim.ri, sim.p, sim.rng)  # the sender's next decision: a move
     assert sim.ri[0, SIGNAL] == -1
 
 
 def test_request_lifetime_limits_visibility(sim_factory):
     sim = sim_factory(**{"case.name": "A", "case.request_lifetime": 2})
-    apply_action(0, 8, sim.rf, sim.ri, sim.p)
+    apply_action(0, 8, sim.rf, sim.ri, sim.p, sim.rng)
     sim.advance()
     sim.advance()
     assert sim.ri[0, SIGNAL] == 3
@@ -64,13 +51,13 @@ def test_request_lifetime_limits_visibility(sim_factory):
 
 def test_case_b_broadcasts_the_latest_move(sim_factory):
     sim = sim_factory(**{"case.name": "B"})
-    apply_action(0, 4, sim.rf, sim.ri, sim.p)
+    apply_action(0, 4, sim.rf, sim.ri, sim.p, sim.rng)
     assert sim.ri[0, SIGNAL] == 4
 
 
 def test_case_c_sends_nothing(sim_factory):
     sim = sim_factory(**{"case.name": "C"})
-    apply_action(0, 4, sim.rf, sim.ri, sim.p)
+    apply_action(0, 4, sim.rf, sim.ri, sim.p, sim.rng)
     assert sim.ri[0, SIGNAL] == -1
 
 
@@ -79,7 +66,7 @@ def test_motion_and_progress_reward(sim_factory):
     assert sim.advance() == RUNNING
     assert sim.rf[0, X] == 540 and sim.rf[1, X] == 2460 and sim.rf[0, Y] == 750
     np.testing.assert_allclose(sim.reward, [4.0, 4.0])  # 0.1 per mm of progress
-    apply_action(0, 3, sim.rf, sim.ri, sim.p)  # turn left 45
+    apply_action(0, 3, sim.rf, sim.ri, sim.p, sim.rng)  # turn left 45
     sim.advance()
     assert sim.rf[0, Y] == pytest.approx(750 + 40 / np.sqrt(2))
     assert 0 < sim.reward[0] < 4.0

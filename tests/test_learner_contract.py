@@ -91,7 +91,7 @@ def test_the_settings_are_the_models_sections_and_each_learners_own():
     own = {d.section: d.settings for d in DECLARED.values() if d.section}
     assert {"orca", "deep", "ppo", "vdn"} <= set(own)
     sections = {f.name: f.default_factory for f in dataclasses.fields(config.Settings)}
-    core = ["world", "robot", "sensing", "learning", "adjustment", "case", "run"]
+    core = ["world", "robot", "sensing", "learning", "adjustment", "case", "channel", "run"]
     assert list(sections) == [*core, *own]
     assert all(sections[k] is cls for k, cls in own.items())
     text = (Path(config.__file__)).read_text()

@@ -8,18 +8,8 @@ import pytest
 from bodyexp import Settings, SettingsError, run
 from bodyexp.experiments.analysis.points import solution_steps
 from bodyexp.model.loop.kernel import apply_action
-from bodyexp.model.loop.layout import (
-    ACTIVE,
-    DSTATE,
-    FASTER,
-    HEAD,
-    KEEP,
-    LEFT,
-    SEEN,
-    SENDER,
-    SLOWER,
-    SPEED,
-)
+from bodyexp.model.loop.layout import ACTIVE, DSTATE, HEAD, SEEN, SENDER, SPEED
+from bodyexp.model.words import FASTER, KEEP, LEFT, SLOWER
 from helpers import Sim, settings
 
 SPEAK = 5  # speech k = 5..9 asks "please do move k - 5"
@@ -34,22 +24,22 @@ def _both_observe(sim):
 def test_a_request_is_answered_at_each_decision_or_once(answer):
     sim = Sim(settings(**{"case.name": "A", "case.request_answer": answer}))
     _both_observe(sim)
-    apply_action(0, SPEAK + LEFT, sim.rf, sim.ri, sim.p)  # robot 0 asks robot 1: "left"
+    apply_action(0, SPEAK + LEFT, sim.rf, sim.ri, sim.p, sim.rng)  # robot 0 asks robot 1: "left"
     sim.observe(1)
     assert (sim.ri[1, SEEN], sim.ri[1, SENDER]) == (LEFT, 0)
-    apply_action(1, LEFT, sim.rf, sim.ri, sim.p)  # robot 1 obeys at this decision
+    apply_action(1, LEFT, sim.rf, sim.ri, sim.p, sim.rng)  # robot 1 obeys at this decision
     sim.observe(1)
     if answer == "each-decision":  # the request stands: offered again at the next decision
         assert sim.ri[1, SEEN] == LEFT
-        apply_action(1, KEEP, sim.rf, sim.ri, sim.p)
+        apply_action(1, KEEP, sim.rf, sim.ri, sim.p, sim.rng)
         sim.observe(1)
         assert sim.ri[1, SEEN] == LEFT
     else:  # answered: gone for robot 1, though robot 0 still holds it
         assert sim.ri[1, SEEN] == -1 and sim.ri[0, 2] == LEFT  # ri[0, SIGNAL]
-        apply_action(0, SPEAK + LEFT, sim.rf, sim.ri, sim.p)  # asked again: a new request
+        apply_action(0, SPEAK + LEFT, sim.rf, sim.ri, sim.p, sim.rng)  # asked again: a new request
         sim.observe(1)
         assert sim.ri[1, SEEN] == LEFT
-        apply_action(1, KEEP, sim.rf, sim.ri, sim.p)  # refused: answered just the same
+        apply_action(1, KEEP, sim.rf, sim.ri, sim.p, sim.rng)  # refused: answered just the same
         sim.observe(1)
         assert sim.ri[1, SEEN] == -1
 
@@ -63,14 +53,14 @@ def test_an_answered_request_stays_answered_with_several_speakers(tmp_path):
                           "case.request_answer": "once"}))  # fmt: skip
     for i in range(4):
         sim.observe(i)
-    apply_action(3, SPEAK + FASTER, sim.rf, sim.ri, sim.p)  # robot 3 asks robot 0
-    apply_action(1, SPEAK + SLOWER, sim.rf, sim.ri, sim.p)  # robot 1 asks robot 0 too
+    apply_action(3, SPEAK + FASTER, sim.rf, sim.ri, sim.p, sim.rng)  # robot 3 asks robot 0
+    apply_action(1, SPEAK + SLOWER, sim.rf, sim.ri, sim.p, sim.rng)  # robot 1 asks robot 0 too
     sim.observe(0)
     assert (sim.ri[0, SEEN], sim.ri[0, SENDER]) == (SLOWER, 1)  # the one it perceives
-    apply_action(0, KEEP, sim.rf, sim.ri, sim.p)
+    apply_action(0, KEEP, sim.rf, sim.ri, sim.p, sim.rng)
     sim.observe(0)
     assert (sim.ri[0, SEEN], sim.ri[0, SENDER]) == (FASTER, 3)  # then the other one
-    apply_action(0, FASTER, sim.rf, sim.ri, sim.p)
+    apply_action(0, FASTER, sim.rf, sim.ri, sim.p, sim.rng)
     sim.observe(0)
     assert sim.ri[0, SEEN] == -1  # both answered; neither comes back
 
@@ -80,7 +70,7 @@ def test_a_speed_change_is_applied_once_or_at_every_step(change):
     sim = Sim(settings(**{"case.name": "C", "robot.speed_change": change}))
     _both_observe(sim)
     v0 = sim.rf[0, SPEED]
-    apply_action(0, SLOWER, sim.rf, sim.ri, sim.p)
+    apply_action(0, SLOWER, sim.rf, sim.ri, sim.p, sim.rng)
     speeds = []
     for _ in range(3):
         sim.advance()
@@ -89,15 +79,17 @@ def test_a_speed_change_is_applied_once_or_at_every_step(change):
         assert speeds == [v0 - 2, v0 - 2, v0 - 2]
     else:
         assert speeds == [v0 - 2, v0 - 4, v0 - 6]
-    apply_action(0, KEEP, sim.rf, sim.ri, sim.p)  # the next decision ends the acceleration
+    apply_action(0, KEEP, sim.rf, sim.ri, sim.p, sim.rng)  # the next decision ends the acceleration
     sim.advance()
     assert sim.rf[0, SPEED] == speeds[-1]
-    apply_action(0, FASTER, sim.rf, sim.ri, sim.p)  # faster: up to the limit, never beyond
+    apply_action(0, FASTER, sim.rf, sim.ri, sim.p, sim.rng)  # faster: up to the limit, never beyond
     for _ in range(10):
         sim.advance()
     assert sim.rf[0, SPEED] == (speeds[-1] + 2 if change == "once" else 40.0)
     sim = Sim(settings(**{"case.name": "C", "robot.speed_change": change}))
-    apply_action(1, SLOWER, sim.rf, sim.ri, sim.p)  # slower: down to the limit, never below
+    apply_action(
+        1, SLOWER, sim.rf, sim.ri, sim.p, sim.rng
+    )  # slower: down to the limit, never below
     for _ in range(16):
         sim.advance()
     assert sim.rf[1, SPEED] == (38.0 if change == "once" else 10.0)
@@ -108,14 +100,16 @@ def test_the_speakers_body_keeps_its_motion_or_its_last_move(body):
     sim = Sim(settings(**{"case.name": "A", "case.speaker_body": body}))
     _both_observe(sim)
     h0, v0 = sim.ri[0, HEAD], sim.rf[0, SPEED]
-    apply_action(0, SPEAK + SLOWER, sim.rf, sim.ri, sim.p)  # no move yet: nothing to repeat
+    apply_action(
+        0, SPEAK + SLOWER, sim.rf, sim.ri, sim.p, sim.rng
+    )  # no move yet: nothing to repeat
     assert (sim.ri[0, HEAD], sim.rf[0, SPEED]) == (h0, v0)
-    apply_action(0, LEFT, sim.rf, sim.ri, sim.p)
-    apply_action(0, SPEAK + SLOWER, sim.rf, sim.ri, sim.p)
+    apply_action(0, LEFT, sim.rf, sim.ri, sim.p, sim.rng)
+    apply_action(0, SPEAK + SLOWER, sim.rf, sim.ri, sim.p, sim.rng)
     turns = 1 if body == "keep-motion" else 2
     assert sim.ri[0, HEAD] == (h0 + turns) % 8 and sim.rf[0, SPEED] == v0
-    apply_action(0, SLOWER, sim.rf, sim.ri, sim.p)
-    apply_action(0, SPEAK + KEEP, sim.rf, sim.ri, sim.p)
+    apply_action(0, SLOWER, sim.rf, sim.ri, sim.p, sim.rng)
+    apply_action(0, SPEAK + KEEP, sim.rf, sim.ri, sim.p, sim.rng)
     assert sim.rf[0, SPEED] == (v0 - 2 if body == "keep-motion" else v0 - 4)
 
 

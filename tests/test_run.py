@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from bodyexp import run
-from bodyexp.model.loop.layout import GOAL, OUTCOMES, TIMEOUT
+from bodyexp.model.words import GOAL, OUTCOMES, TIMEOUT
 from helpers import settings
 
 # distance in mm: a run that converges within 300 trials (the defaults need thousands)
@@ -264,6 +264,8 @@ MATRIX = {
     ("crossroad", 1000.0, "D"): "c723a2b85ed18cc8",
     ("straightway", 800.0, "E"): "cd4e256e0642dba0",
     ("crossroad", 1000.0, "E"): "1c0395a2dfdf2b03",
+    ("straightway", 800.0, "F"): "ff2f7f277b6eceac",
+    ("crossroad", 1000.0, "F"): "4e8b6c974c333bb5",
 }
 
 

@@ -12,11 +12,8 @@ from bodyexp.interfaces.cli import main
 from bodyexp.model.loop.kernel import COLLIDED, NO_EVENT, REACHED, apply_action
 from bodyexp.model.loop.layout import (
     ACTIVE,
-    GOAL,
     HEAD,
     PERCEIVED,
-    ROBOT_COLLISION,
-    RUNNING,
     SEEN,
     SENDER,
     SIGNAL,
@@ -24,6 +21,7 @@ from bodyexp.model.loop.layout import (
     X,
     Y,
 )
+from bodyexp.model.words import GOAL, ROBOT_COLLISION, RUNNING
 from bodyexp.model.world import scenario
 from helpers import Sim, settings
 
@@ -240,13 +238,13 @@ def test_a_request_goes_to_the_perceived_robot_and_is_seen_by_it_only(tmp_path):
     sim = _sim(tmp_path, **{"case.name": "A"})
     for i in range(4):
         sim.observe(i)
-    apply_action(3, 5 + 2, sim.rf, sim.ri, sim.p)  # robot 3 perceives robot 0: "faster"
+    apply_action(3, 5 + 2, sim.rf, sim.ri, sim.p, sim.rng)  # robot 3 perceives robot 0: "faster"
     for i in range(4):
         sim.observe(i)
     assert (sim.ri[0, SEEN], sim.ri[0, SENDER]) == (2, 3)  # from a robot it does not perceive
     assert sim.ri[1, SEEN] == -1 and sim.ri[2, SEEN] == -1
     # robot 1, which robot 0 perceives, asks too: that request wins
-    apply_action(1, 5 + 3, sim.rf, sim.ri, sim.p)
+    apply_action(1, 5 + 3, sim.rf, sim.ri, sim.p, sim.rng)
     sim.observe(0)
     assert (sim.ri[0, SEEN], sim.ri[0, SENDER]) == (3, 1)
     # two robots ask robot 2, which perceives neither: the nearer one's request
@@ -267,8 +265,8 @@ def test_case_b_shows_the_perceived_robots_latest_move(tmp_path):
     sim = _sim(tmp_path, **{"case.name": "B"})
     for i in range(4):
         sim.observe(i)
-    apply_action(1, 4, sim.rf, sim.ri, sim.p)
-    apply_action(3, 3, sim.rf, sim.ri, sim.p)
+    apply_action(1, 4, sim.rf, sim.ri, sim.p, sim.rng)
+    apply_action(3, 3, sim.rf, sim.ri, sim.p, sim.rng)
     sim.observe(0)
     assert sim.ri[0, PERCEIVED] == 1 and sim.ri[0, SEEN] == 4
 

@@ -5,8 +5,9 @@ import pytest
 
 from bodyexp import Settings, run
 from bodyexp.model.config import CASES, LEARNING_CASES
-from bodyexp.model.loop.layout import N_MOVES, SLOWER, n_actions, n_states, state_shape
+from bodyexp.model.loop.spaces import n_actions, n_states, state_shape
 from bodyexp.model.schemes import NAMES, SCHEMES, Scheme, scheme
+from bodyexp.model.words import N_MOVES, SLOWER
 from helpers import settings
 
 
@@ -21,7 +22,7 @@ def test_what_each_scheme_declares_sizes_its_state_and_actions():
     for name, comm, actions in (("A", 6, 10), ("B", 6, 5), ("C", 1, 5), ("D", 18, 10)):
         s = Settings().replace(**{"case.name": name})
         assert state_shape(s)[4] == comm and n_states(s) == base * comm, name
-        assert n_actions(s) == actions == scheme(name).n_actions, name
+        assert n_actions(s) == actions == scheme(name).n_actions(), name
 
 
 @pytest.mark.parametrize(("kw", "message"), [
@@ -104,7 +105,7 @@ def test_a_case_that_is_no_scheme_is_refused_not_read_as_c():
     from types import SimpleNamespace
 
     from bodyexp.model.errors import SettingsError
-    from bodyexp.model.loop.layout import scheme_of
+    from bodyexp.model.loop.spaces import scheme_of
 
     assert scheme_of(SimpleNamespace(case=SimpleNamespace(name="ORCA"))).name == "C"
     assert scheme_of(SimpleNamespace(case=SimpleNamespace(name="D"))).name == "D"

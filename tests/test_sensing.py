@@ -6,8 +6,9 @@ from hypothesis import given
 from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
-from bodyexp.model.loop.layout import HEAD, SIGNAL, SPEED, TARGET, boundary_table, state_shape
+from bodyexp.model.loop.layout import HEAD, SIGNAL, SPEED, TARGET, boundary_table
 from bodyexp.model.loop.sensing import decode, encode, sector, sector_from
+from bodyexp.model.loop.spaces import state_shape
 from helpers import settings
 
 

@@ -66,7 +66,9 @@ def test_a_scheme_that_does_not_say_what_it_declares_breaks_the_contract(monkeyp
 
     import bodyexp.testing as testing
 
-    liar = SimpleNamespace(n_actions=10, message="none", speech=False)  # C, claiming 10 actions
+    liar = SimpleNamespace(
+        n_actions=lambda symbols=0: 10, message="none", speech=False
+    )  # C, claiming 10
     monkeypatch.setattr(testing, "scheme_of", lambda name: liar)
     with pytest.raises(ContractError, match="10 declared"):
         check_scheme("C")

@@ -37,7 +37,7 @@ def test_torchrl_checks_the_env_specs(case, scenario, robots, steps):
     assert td["next", "robot", "reward"].shape == (5, 40, env.robots, 1)
     assert td["next", "robot", "reward"].dtype == torch.float32
     # the one-hot state is the flat index's components
-    from bodyexp.model.loop.layout import state_shape
+    from bodyexp.model.loop.spaces import state_shape
 
     shape = state_shape(env.settings)
     idx = td["robot", "observation"].reshape(-1).numpy()

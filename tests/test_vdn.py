@@ -90,12 +90,12 @@ def test_a_missing_cuda_device_is_named():
 def test_the_learned_network_is_one_q_table_of_every_state():
     """``RunResult.q`` is the network's values of every Table 2 state, the table the
     evaluation plays."""
-    from bodyexp.model.learners.dqn import Encoder
-    from bodyexp.model.loop.layout import n_states
+    from bodyexp.model.learners.networks import Encoder
+    from bodyexp.model.loop.spaces import n_states, state_shape
 
     s = _short()
     r = run(s, 0)
     assert r.q.shape == (1, n_states(s), 10)
     with torch.no_grad():
-        q = r.network(Encoder(s, torch.device("cpu"), rich=False)(np.arange(n_states(s))))
+        q = r.network(Encoder(state_shape(s), 0, torch.device("cpu"))(np.arange(n_states(s))))
     assert np.allclose(r.q[0], q.double().numpy())

@@ -157,13 +157,14 @@ def check_scheme(name: str) -> dict:
        ``case.request_lifetime``.
 
     Returns the run's counts."""
-    from .model.loop.layout import n_actions, state_shape
+    from .model.loop.spaces import n_actions, state_shape
 
     sch = scheme_of(name)
     s = Settings().replace(**{"case.name": name, "world.width": 1200, "run.trials": 300})
     silent = Settings().replace(**{"case.name": "C"})
-    _require(n_actions(s) == sch.n_actions, f"case {name}: {n_actions(s)} actions in the "
-             f"compiled loop, {sch.n_actions} declared")  # fmt: skip
+    declared = sch.n_actions(s.case.symbols)
+    _require(n_actions(s) == declared, f"case {name}: {n_actions(s)} actions in the "
+             f"compiled loop, {declared} declared")  # fmt: skip
     if sch.message == "none":
         _require(state_shape(s) == state_shape(silent),
                  f"case {name} sends nothing yet its state differs from case C's")  # fmt: skip

@@ -14,7 +14,6 @@ import numpy as np
 
 from ..model.config import Settings
 from ..model.loop.kernel import trial_arrays
-from ..model.loop.layout import state_shape
 from ..model.loop.learning import (
     carries_value,
     choose,
@@ -25,6 +24,7 @@ from ..model.loop.learning import (
 )
 from ..model.loop.model import Model
 from ..model.loop.rng import seed_state
+from ..model.loop.spaces import state_shape
 from ..model.schemes import scheme
 from ..model.words import N_MOVES
 

@@ -38,24 +38,11 @@ from ..model.loop.kernel import (
     reset,
     trial_arrays,
 )
-from ..model.loop.layout import (
-    ACTIVE,
-    HEAD,
-    MESSAGE,
-    MESSAGE_REQUEST,
-    PERCEIVED,
-    SEEN,
-    SENDER,
-    SIGNAL,
-    SPEED,
-    TARGET,
-    X,
-    Y,
-    n_actions,
-    state_shape,
-)
 from ..model.loop.model import Model
+from ..model.loop.rng import seed_state
+from ..model.loop.robots import robot, speaks_requests
 from ..model.loop.sensing import observe
+from ..model.loop.spaces import n_actions, state_shape
 from ..model.words import OUTCOMES, RUNNING, TIMEOUT
 from .agents import agent_names
 
@@ -95,6 +82,7 @@ class BodyExpEnv(ParallelEnv):
             n, n_actions(self.settings)
         )
         self._state = np.zeros(n, dtype=np.int64)
+        self._rng = seed_state(0)  # the channel's draws; reseeded by reset(seed)
         self.t = 0
         self._trails: list[list[tuple[float, float]]] = [[] for _ in range(n)]
         # (sender, receiver) -> (move, accepted): the latest answer to a sender's request
@@ -116,6 +104,8 @@ class BodyExpEnv(ParallelEnv):
             for k, a in enumerate(self.names):
                 self.action_spaces[a].seed(seed + k)
                 self.observation_spaces[a].seed(seed + k)
+            # the channel's draws (a channel that loses messages, channel.loss)
+            self._rng = seed_state(int(seed))
         m = self.model
         w = m.world
         reset(self.rf, self.ri, w.segments, w.starts, w.goals, m.head0, m.p)
@@ -146,13 +136,13 @@ class BodyExpEnv(ParallelEnv):
                 raise ValueError(f"step: action {a!r} of {agent} is not allowed: 0..{n - 1}")
             if decisions[i]:
                 a = int(a)
-                answer = act(i, a, self._state[i], seen[i], self.rf, self.ri, m.p)
+                answer = act(i, a, self._state[i], seen[i], self.rf, self.ri, m.p, self._rng)
                 executed[i] = a
                 # a new decision: any earlier answer to robot i is stale
                 self._answers = {key: v for key, v in self._answers.items() if key[0] != i}
                 if answer >= 0:
                     accepted[i] = answer == 1
-                    self._answers[int(self.ri[i, SENDER]), i] = (int(seen[i]), bool(accepted[i]))
+                    self._answers[self._robot(i).sender, i] = (int(seen[i]), bool(accepted[i]))
         status = advance(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,
                          m.sin_t, self._reward, self._event, self.model.robots)  # fmt: skip
         self.t += 1
@@ -161,7 +151,8 @@ class BodyExpEnv(ParallelEnv):
         if ends:
             outcome = OUTCOMES[TIMEOUT if status == RUNNING else status]
         for i in range(len(self.names)):
-            self._trails[i].append((float(self.rf[i, X]), float(self.rf[i, Y])))
+            r = self._robot(i)
+            self._trails[i].append((r.x, r.y))
             self._state[i] = self._observe(i)
         obs, rewards, terms, truncs, infos = {}, {}, {}, {}, {}
         for i in alive:
@@ -176,6 +167,9 @@ class BodyExpEnv(ParallelEnv):
         return obs, rewards, terms, truncs, infos
 
     # --- helpers ---------------------------------------------------------------------
+    def _robot(self, i: int):
+        return robot(self.rf, self.ri, i)
+
     def _observe(self, i: int) -> int:
         m = self.model
         return int(observe(i, self.rf, self.ri, m.world.goals, m.p))
@@ -199,9 +193,9 @@ class BodyExpEnv(ParallelEnv):
             "decision": self._is_decision(i),
             "state": int(self._state[i]),
             "request": self._request_seen(i),
-            "message": int(self.ri[i, SEEN]),
-            "perceived": int(self.ri[i, PERCEIVED]),
-            "sender": int(self.ri[i, SENDER]),
+            "message": self._robot(i).seen,
+            "perceived": self._robot(i).perceived,
+            "sender": self._robot(i).sender,
             "executed": executed,
             "accepted": accepted,
             "event": {NO_EVENT: None, REACHED: "goal"}.get(event, "collision"),
@@ -236,23 +230,21 @@ class BodyExpEnv(ParallelEnv):
                                 f"{s.world.width:g} mm, case {s.case.name}")  # fmt: skip
             leave_room(self._fig)
         n_head = len(self.model.cos_t)
-        robots = [
-            RobotView(float(self.rf[i, X]), float(self.rf[i, Y]),
-                      360.0 * float(self.ri[i, HEAD]) / n_head, float(self.rf[i, SPEED]),
-                      np.array(self._trails[i]), bool(self.ri[i, ACTIVE]))
-            for i in range(len(self.names))
-        ]  # fmt: skip
+        now = [self._robot(i) for i in range(len(self.names))]
+        robots = [RobotView(r.x, r.y, 360.0 * r.heading / n_head, r.speed,
+                            np.array(self._trails[i]), r.active)
+                  for i, r in enumerate(now)]  # fmt: skip
         reqs = []
-        if int(self.model.p[MESSAGE]) == MESSAGE_REQUEST:
+        if speaks_requests(self.model.p):
             n = len(self.names)
             for k in range(n):
-                move, to = int(self.ri[k, SIGNAL]), int(self.ri[k, TARGET])
+                move, to = now[k].signal, now[k].target
                 if move < 0:
                     continue
                 # its addressee, or every robot that hears it or has answered it
                 hearers = [to] if to >= 0 else [
                     r for r in range(n) if r != k and (
-                        (int(self.ri[r, SENDER]) == k and int(self.ri[r, SEEN]) == move)
+                        (now[r].sender == k and now[r].seen == move)
                         or self._answers.get((k, r), (-1,))[0] == move)]  # fmt: skip
                 for r in hearers:
                     answer = self._answers.get((k, r))

@@ -57,7 +57,7 @@ from ..model.config import Settings
 from ..model.loop.batch import BatchedWorld
 from ..model.loop.epochs import EpochWorld
 from ..model.loop.features import batch_features, feature_size
-from ..model.loop.layout import n_states
+from ..model.loop.spaces import n_states
 from ..model.words import RUNNING
 
 #: A TensorDict without the checks of its shapes (tensordict's own fast constructor where

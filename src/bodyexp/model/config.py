@@ -11,6 +11,7 @@ import functools
 import itertools
 import json
 import math
+import textwrap
 import typing
 import weakref
 from collections.abc import Callable
@@ -36,6 +37,7 @@ from .registered import BASELINES
 from .registered import NAMES as LEARNER_NAMES
 from .registered import SECTIONS as LEARNER_SECTIONS
 from .schemes import NAMES as SCHEME_NAMES
+from .schemes.base import MAX_SYMBOLS
 from .tomlfile import read_toml
 
 #: The paper's worlds (shipped scenarios); any other shipped scenario or a scenario file
@@ -300,6 +302,35 @@ class CaseSettings(Section):
     range hears (``hearers = "range"``, case E): a robot hears a standing message while
     it is at most this far from the speaker (D: `sensing.near_distance`, the distance
     at which another robot is perceived as near)."""
+    symbols: int = setting(
+        4, lo=2, hi=MAX_SYMBOLS, kernel=True, by="learners", scheme="symbols", later=True
+    )
+    """How many symbols a robot may say, for a scheme whose messages are symbols (case F):
+    its speech actions are one per symbol, and a hearer's message feature has one value
+    per symbol and one for none (D: 4, between the paper's two-valued "request or not"
+    and its five requests; 2..8)."""
+
+
+@dataclass(frozen=True)
+class ChannelSettings(Section):
+    """The channel every message crosses (D throughout: the paper's channel is perfect,
+    and so are the defaults): a message may be lost, may arrive late, and may be heard
+    only within a range. A scheme that sends nothing reads none of these."""
+
+    loss: float = setting(0.0, lo=0, hi=1, kernel=True, by="learners", scheme="messages",
+                          later=True)  # fmt: skip
+    """Probability that a message is lost: drawn once when it is sent, a lost message is
+    heard by no robot while it stands (D: 0, none lost, the paper's channel; 1: none
+    heard)."""
+    delay: int = setting(0, lo=0, hi=MAX_STEPS, unit="cycles", kernel=True, by="learners",
+                         scheme="messages", later=True)  # fmt: skip
+    """Cycles a message is heard later than on the paper's channel; it then stands as long
+    as it would have (``case.request_lifetime``) (D: 0, heard at once, the paper's)."""
+    range: float = setting(0.0, lo=0, hi=MAX_LENGTH, unit="mm", note="0 = no limit",
+                           kernel=True, by="learners", scheme="open", later=True)  # fmt: skip
+    """How far a message is heard, mm, where the scheme sets no range of its own (case E
+    hears within case.hearing_range): a robot hears a standing message only while it is
+    at most this far from the speaker (D: 0, at any distance, the paper's)."""
 
 
 @dataclass(frozen=True)
@@ -345,6 +376,7 @@ class Settings:
     learning: LearningSettings = field(default_factory=LearningSettings)
     adjustment: AdjustmentSettings = field(default_factory=AdjustmentSettings)
     case: CaseSettings = field(default_factory=CaseSettings)
+    channel: ChannelSettings = field(default_factory=ChannelSettings)
     run: RunSettings = field(default_factory=RunSettings)
     # then each learner's own section, as the learner declares it (orca.*, deep.*, ppo.*:
     # bodyexp.model.registered)
@@ -600,15 +632,17 @@ def describe() -> list[tuple[str, str, Any, str]]:
     rows = []
     for section, cls in SECTIONS.items():
         docs: dict[str, str] = {}
-        tree = ast.parse(inspect.getsource(cls))
-        body = tree.body[0].body  # type: ignore[attr-defined]
-        for node, nxt in itertools.pairwise(body):
-            if (
-                isinstance(node, ast.AnnAssign)
-                and isinstance(nxt, ast.Expr)
-                and isinstance(nxt.value, ast.Constant)
-            ):
-                docs[node.target.id] = " ".join(str(nxt.value.value).split())  # type: ignore[attr-defined]
+        # a section on a shared base: the base's docstrings, then the section's own
+        for klass in reversed([k for k in cls.__mro__ if dataclasses.is_dataclass(k)]):
+            tree = ast.parse(textwrap.dedent(inspect.getsource(klass)))
+            body = tree.body[0].body  # type: ignore[attr-defined]
+            for node, nxt in itertools.pairwise(body):
+                if (
+                    isinstance(node, ast.AnnAssign)
+                    and isinstance(nxt, ast.Expr)
+                    and isinstance(nxt.value, ast.Constant)
+                ):
+                    docs[node.target.id] = " ".join(str(nxt.value.value).split())  # type: ignore[attr-defined]
         inst = cls()
         for name, typ in _field_types(cls).items():
             default = getattr(inst, name)

@@ -51,7 +51,7 @@ def _within(key: str, value: Any, lo: float, hi: float, *, lo_open: bool = False
 #: fields say. See :mod:`bodyexp.model.readers`.
 BY = ("runs", "learners", "declared", "analysis")
 #: What a run's scheme must do for a setting to be read (``scheme``; "" any scheme).
-SCHEME_PARTS = ("messages", "requests", "speech", "range")
+SCHEME_PARTS = ("messages", "requests", "speech", "range", "symbols", "open")
 
 
 def setting(default: Any, *, lo: float | None = None, hi: float | None = None,
@@ -80,6 +80,14 @@ def setting(default: Any, *, lo: float | None = None, hi: float | None = None,
                                             "unit": unit, "note": note, "choices": choices,
                                             "kernel": kernel, "by": by, "scheme": scheme,
                                             "given": given, "later": later})  # fmt: skip
+
+
+def again(section: type, name: str, default: Any) -> Any:
+    """The declaration of setting ``name`` of ``section`` (a dataclass) with another
+    default: a learner's section that shares a base section's settings but not all of its
+    defaults says so in one line, the values it takes and who reads it declared once."""
+    f = section.__dataclass_fields__[name]  # type: ignore[attr-defined]
+    return field(default=default, metadata=f.metadata)
 
 
 def _declared(section: str, obj: Any) -> None:

@@ -42,6 +42,9 @@ SCHEME_PARTS = {
     "speech": (lambda sc: sc.speech, "a scheme with speech actions"),
     "range": (lambda sc: sc.hearers == "range",
               "a scheme whose messages are heard within case.hearing_range"),
+    "symbols": (lambda sc: sc.message == "symbol", "a scheme whose messages are symbols"),
+    "open": (lambda sc: sc.message != "none" and sc.hearers != "range",
+             "a scheme that sends messages with no range of its own"),
 }  # fmt: skip
 #: The learner that owns each learner's section of the settings.
 SECTION_OWNER = {d.section: name for name, d in DECLARED.items() if d.section}

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.files import write_whole
-from ..model.loop.layout import n_headings
+from ..model.loop.spaces import n_headings
 from ..model.runs.replay import Replay
 from ..model.words import MOVE_NAMES
 from .draw import (

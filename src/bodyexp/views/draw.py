@@ -149,7 +149,7 @@ class Scene:
             self.arrows.append(heading)
         # one arrow per sender where a request has one addressee, one per other robot
         # where every robot in hearing may hear it
-        from ..model.loop.layout import scheme_of
+        from ..model.loop.spaces import scheme_of
 
         per_sender = self.n - 1 if scheme_of(settings).hearers in ("range", "all") else 1
         self.request_arrows, self.request_texts = [], []

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.loop.layout import n_headings
+from ..model.loop.spaces import n_headings
 from ..model.words import MOVE_NAMES, OUTCOMES
 from .draw import legend_outside, pyplot, save_figure
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from ...model.files import write_csv, write_whole
 from ...model.learners import BASELINES
-from ...model.loop.layout import rec_float, rec_int
+from ...model.records import rec_float, rec_int
 from ...model.words import OUTCOMES
 from .store import EVALUATION_COLUMNS, RUN_COLUMNS, Store
 

@@ -26,7 +26,7 @@ from ...model.errors import SettingsError
 from ...model.keys import KEY_VERSION, key, key_v1
 from ...model.learners import BASELINES
 from ...model.learners.results import Records
-from ...model.loop.layout import rec_float, rec_int
+from ...model.records import rec_float, rec_int
 from ...model.words import GOAL, MOVE_NAMES, OUTCOMES
 from ...model.world.world import MAX_ROBOTS
 

@@ -38,7 +38,7 @@ except ImportError as e:  # the extra is named by the learner registry
 
 from ..config import SettingsError
 from ..loop.batch import BatchedWorld
-from ..loop.features import batch_features, feature_size
+from ..loop.features import feature_size
 from ..loop.kernel import NO_EVENT
 from ..loop.layout import (
     L_ACTION,
@@ -49,15 +49,9 @@ from ..loop.layout import (
     N_ACTIONS,
     N_LF,
     N_LI,
-    R_OUTCOME,
-    R_STEPS,
-    RUNNING,
     SEEN,
     SENDER,
-    n_states,
     pack,
-    rec_int,
-    state_shape,
 )
 from ..loop.learning import (
     begin_options,
@@ -67,71 +61,29 @@ from ..loop.learning import (
     credit_options,
     reset_learner,
 )
+from ..loop.spaces import n_states, state_shape
+from ..records import R_OUTCOME, R_STEPS, rec_int
+from ..words import RUNNING
 from .base import Learner
 from .device import device, one_thread
+from .networks import Encoder, Observer, network
+from .play import evaluate_values
 from .results import Evaluation, RunResult
-from .tabular import evaluate_table
 from .trials import TrialBook
+
+
+def _encoder(s, dev) -> Encoder:
+    """The dqn learner's input: Table 2's state, and the rich observation where
+    ``deep.observation`` asks for it."""
+    d = s.deep
+    rich = feature_size(d.neighbours, d.walls) if d.observation == "rich" else 0
+    return Encoder(state_shape(s), rich, dev)
 
 
 def smdp_target(reward_sum, gamma_n, q_next_max, ended):
     """Eq. 2's target of an option: R + gamma^N max_a' Q'(s', a'), R alone where the
     option ended with the robot's goal or collision."""
     return reward_sum + gamma_n * q_next_max * (~ended).to(reward_sum.dtype)
-
-
-class Encoder:
-    """A robot's input to the network: Table 2's flat state index as one-hot features per
-    component, then (``deep.observation = "rich"``) its rich observation
-    (:mod:`bodyexp.model.loop.features`)."""
-
-    def __init__(self, settings, device, rich: bool | None = None):
-        """``rich``: with the rich observation (default: as ``deep.observation`` says)."""
-        d = settings.deep
-        self.shape = state_shape(settings)
-        self.onehot = int(sum(self.shape))
-        rich = d.observation == "rich" if rich is None else rich
-        self.features = feature_size(d.neighbours, d.walls) if rich else 0
-        self.size = self.onehot + self.features
-        self.offsets = np.concatenate([[0], np.cumsum(self.shape)[:-1]]).astype(np.int64)
-        self.device = device
-
-    def __call__(self, states: np.ndarray, feats: np.ndarray | None = None) -> torch.Tensor:
-        comps = np.stack(np.unravel_index(states, self.shape), axis=1) + self.offsets
-        idx = torch.from_numpy(comps).to(self.device)
-        out = torch.zeros((len(states), self.size), device=self.device)
-        out.scatter_(1, idx, 1.0)
-        if self.features:
-            out[:, self.onehot :] = torch.from_numpy(feats).to(self.device, torch.float32)
-        return out
-
-
-class Observer:
-    """The rich observations of every robot of a batched world, kept up to date (none,
-    an array of width 0, for Table 2's state alone)."""
-
-    def __init__(self, world: BatchedWorld, enc: Encoder):
-        d = world.settings.deep
-        self.world = world
-        self.k, self.walls = d.neighbours, d.walls
-        self.feats = np.zeros((world.batch, world.robots, enc.features))
-
-    def update(self) -> np.ndarray:
-        """The observations now, flat (B * n, size); a new array."""
-        if self.feats.shape[2]:
-            w, m = self.world, self.world.model
-            batch_features(w.rf, w.ri, m.world.goals, m.world.segments, m.cos_t, m.sin_t, m.p,
-                           self.k, self.walls, self.feats)  # fmt: skip
-        w = self.world
-        return self.feats.reshape(w.batch * w.robots, self.feats.shape[2]).copy()
-
-
-def network(inputs: int, hidden: int, actions: int) -> torch.nn.Module:
-    return torch.nn.Sequential(
-        torch.nn.Linear(inputs, hidden), torch.nn.ReLU(),
-        torch.nn.Linear(hidden, hidden), torch.nn.ReLU(),
-        torch.nn.Linear(hidden, actions),
-    )  # fmt: skip
 
 
 class Options:
@@ -235,7 +187,7 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
     nb, n = world.batch, world.robots
     m = nb * n
     n_act = int(p[N_ACTIONS])
-    enc = Encoder(s, dev)
+    enc = _encoder(s, dev)
     net = network(enc.size, d.hidden, n_act).to(dev)
     target = network(enc.size, d.hidden, n_act).to(dev)
     target.load_state_dict(net.state_dict())
@@ -244,7 +196,7 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
     buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(d.replay, device=dev),
                                     batch_size=d.batch)  # fmt: skip
     options = Options(m, enc.features)
-    observer = Observer(world, enc)
+    observer = Observer(world, enc, s.deep.neighbours, s.deep.walls)
     policy = Policy(world, net, enc, options, p)  # at deep.temperature: pack's slot
     book = TrialBook(s, nb, n)
     steps = 0
@@ -330,14 +282,14 @@ def _run_dqn(model, seed, rng, trajectory_of, progress) -> RunResult:
 def evaluate_dqn(model, result: RunResult, rng: np.ndarray) -> Evaluation:
     """The learner interface's ``evaluate``. With Table 2's state as input the network's
     policy is a table (``result.q``), played by the trial loop as the tabular learner's
-    (:func:`~bodyexp.model.learners.tabular.evaluate_table`); with the rich observation it
+    (:func:`~bodyexp.model.learners.play.evaluate_values`); with the rich observation it
     is played in a batched world: ``run.evaluation_trials`` trials shared out among at
     most ``deep.worlds`` worlds (a world's next trial begins only while its share is not
     played, so that short trials are not counted first), no learning, the evaluation's
     temperature."""
     s = model.settings
     if s.deep.observation != "rich":
-        return evaluate_table(model, result, rng)
+        return evaluate_values(model, result, rng)
     with one_thread():
         return _evaluate_network(s, result.network, rng, model.world)  # type: ignore[attr-defined]
 
@@ -348,9 +300,9 @@ def _evaluate_network(s, net, rng, map_) -> Evaluation:
     nb, n = world.batch, world.robots
     share = np.full(nb, trials // nb) + (np.arange(nb) < trials % nb)
     p = pack(s, world.robots, evaluation=True)
-    enc = Encoder(s, next(net.parameters()).device)
+    enc = _encoder(s, next(net.parameters()).device)
     options = Options(nb * n, enc.features)
-    observer = Observer(world, enc)
+    observer = Observer(world, enc, s.deep.neighbours, s.deep.walls)
     policy = Policy(world, net, enc, options, p)
     rec_i = np.zeros((trials, len(rec_int(n))), dtype=np.int64)
     played = 0

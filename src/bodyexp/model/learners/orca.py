@@ -26,20 +26,8 @@ import time
 import numpy as np
 
 from ..config import Settings
-from ..loop.layout import (
-    GOAL,
-    N_MOVES,
-    N_TRAJ,
-    ROBOT_COLLISION,
-    T_HEAD,
-    T_SPEED,
-    T_X,
-    T_Y,
-    TIMEOUT,
-    WALL_COLLISION,
-    rec_float,
-    rec_int,
-)
+from ..records import N_TRAJ, T_HEAD, T_SPEED, T_X, T_Y, rec_float, rec_int
+from ..words import GOAL, N_MOVES, ROBOT_COLLISION, TIMEOUT, WALL_COLLISION
 from ..world.geometry import distance, wall_distance
 from ..world.world import World
 from .base import Learner

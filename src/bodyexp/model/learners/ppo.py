@@ -47,7 +47,9 @@ except ImportError as e:  # the extra is named by the learner registry
 from ..config import SettingsError
 from ..loop.epochs import EpochWorld
 from ..loop.kernel import NO_EVENT
-from ..loop.layout import MESSAGE, MESSAGE_REQUEST, R_OUTCOME, R_STEPS, RUNNING, SEEN, rec_int
+from ..loop.layout import MESSAGE, MESSAGE_REQUEST, SEEN
+from ..records import R_OUTCOME, R_STEPS, rec_int
+from ..words import RUNNING
 from .base import Learner
 from .device import device, one_thread
 from .results import Evaluation, RunResult

@@ -11,19 +11,8 @@ import numpy as np
 from ...version import __version__
 from ..config import Settings
 from ..files import write_text, write_whole
-from ..loop.layout import (
-    FLOAT_COLUMNS,
-    GOAL,
-    MOVE_NAMES,
-    N_MOVES,
-    N_TRAJ,
-    OUTCOMES,
-    R_OUTCOME,
-    R_STEPS,
-    TRAJ_ROBOT,
-    rec_float,
-    rec_int,
-)
+from ..records import FLOAT_COLUMNS, N_TRAJ, R_OUTCOME, R_STEPS, TRAJ_ROBOT, rec_float, rec_int
+from ..words import GOAL, MOVE_NAMES, N_MOVES, OUTCOMES
 
 
 @dataclass

@@ -1,6 +1,5 @@
-"""SMDP Q-learning with tables (the paper's learner), in the compiled trial loop; and
-the evaluation of any policy that is a table of Table 2's states: the values played by
-the same loop with no learning (``run.evaluation_trials``)."""
+"""SMDP Q-learning with tables (the paper's learner), in the compiled trial loop; its
+tables played without learning (:mod:`.play`) are its evaluation."""
 
 from __future__ import annotations
 
@@ -9,17 +8,11 @@ import time
 import numpy as np
 
 from ..loop.kernel import run_trials
-from ..loop.layout import (
-    N_MOVES,
-    N_TRAJ,
-    R_STEPS,
-    n_tables,
-    pack,
-    rec_float,
-    rec_int,
-)
+from ..records import N_TRAJ, R_STEPS, rec_float, rec_int
+from ..words import N_MOVES
 from .base import Learner
-from .results import Evaluation, RunResult, learned, trajectory_table
+from .play import evaluate_values
+from .results import RunResult, learned, trajectory_table
 
 #: Trials per call of the compiled loop between progress updates.
 CHUNK = 1000
@@ -61,37 +54,8 @@ def run_tabular(model, seed: int, rng: np.ndarray, trajectory_of: int | None,
     return result
 
 
-def evaluate_table(model, result: RunResult, rng: np.ndarray) -> Evaluation:
-    """The learner interface's ``evaluate``: ``run.evaluation_trials`` trials of
-    :func:`play_table` with the run's final Q-values (``result.q``), summed up."""
-    rec_i, _ = play_table(model, result.q, rng, model.settings.run.evaluation_trials)
-    return Evaluation.of(rec_i)
-
-
-def play_table(model, q: np.ndarray, rng: np.ndarray,
-               trials: int) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """``trials`` trials of the compiled loop with the Q-values ``q`` (copied: they stay
-    as learned), no learning, and the temperature ``run.evaluation_temperature``;
-    ``rng`` is the run's generator state (advanced). Returns the trials' records
-    (``rec_int`` and ``rec_float`` columns)."""
-    s = model.settings
-    n = model.robots
-    tables = n_tables(s, n)
-    q = np.array(q, dtype=np.float64, order="C")
-    if q.shape[0] == 1 and tables > 1:  # one set of values for every robot (a shared network)
-        q = np.ascontiguousarray(np.repeat(q, tables, axis=0))
-    p = pack(s, n, evaluation=True)
-    rec_i = np.zeros((trials, len(rec_int(n))), dtype=np.int64)
-    rec_f = np.zeros((trials, len(rec_float(n))))
-    w = model.world
-    run_trials(w.segments, w.starts, w.goals, model.head0, model.cos_t, model.sin_t, p, q, rng,
-               np.zeros(2, np.int64), np.zeros((N_MOVES, 3), np.int64), rec_i, rec_f, 0, trials,
-               -1, np.zeros((0, n * N_TRAJ)))  # fmt: skip
-    return rec_i, rec_f
-
-
 LEARNER = Learner(
     name="q-table",
     run=run_tabular,
-    evaluate=evaluate_table,
+    evaluate=evaluate_values,
 )

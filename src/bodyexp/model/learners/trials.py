@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..loop.kernel import REACHED
-from ..loop.layout import GOAL, N_MOVES, R_OUTCOME, R_STEPS, rec_float, rec_int
+from ..records import R_OUTCOME, R_STEPS, rec_float, rec_int
+from ..words import GOAL, N_MOVES
 from .results import RunResult, learned
 
 #: The per-robot counts of a trial, in the order of their blocks of ``rec_int``.

@@ -48,21 +48,15 @@ except ImportError as e:  # the extra is named by the learner registry
 
 from ..config import SettingsError
 from ..loop.epochs import EpochWorld
-from ..loop.layout import (
-    MESSAGE,
-    MESSAGE_REQUEST,
-    N_ACTIONS,
-    RUNNING,
-    SEEN,
-    TIMEOUT,
-    n_states,
-)
+from ..loop.layout import MESSAGE, MESSAGE_REQUEST, N_ACTIONS, SEEN
 from ..loop.learning import carries_value, choose_many
+from ..loop.spaces import n_states, state_shape
+from ..words import RUNNING, TIMEOUT
 from .base import Learner
 from .device import device, one_thread
-from .dqn import Encoder
+from .networks import Encoder
+from .play import evaluate_values
 from .results import RunResult
-from .tabular import evaluate_table
 from .trials import TrialBook
 
 
@@ -117,7 +111,7 @@ def _run_vdn(model, seed, rng, trajectory_of, progress) -> RunResult:
                             "learning.learner = 'vdn': its requests carry no value of the "
                             "speaker's (use boltzmann, greedy, always or never)")  # fmt: skip
     nb, n, n_act = world.batch, world.robots, int(p[N_ACTIONS])
-    enc = Encoder(s, dev, rich=False)
+    enc = Encoder(state_shape(s), 0, dev)
     team = Team(enc.size, v.hidden, n_act, n, dev)
     loss = QMixerLoss(team.local, team.mixer, delay_value=True, loss_function="smooth_l1",
                       action_space="categorical")  # fmt: skip
@@ -198,5 +192,5 @@ def _run_vdn(model, seed, rng, trajectory_of, progress) -> RunResult:
 LEARNER = Learner(
     name="vdn",
     run=run_vdn,
-    evaluate=evaluate_table,  # the network's Q-table (RunResult.q), played by the trial loop
+    evaluate=evaluate_values,  # the network's Q-table (RunResult.q), played by the trial loop
 )

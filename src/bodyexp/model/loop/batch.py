@@ -19,9 +19,12 @@ import numpy as np
 
 from ..config import LEARNING_CASES
 from ..jit import jit, jit_inline, unmanaged
+from ..words import RUNNING, TIMEOUT
 from .kernel import NO_EVENT, act, advance, decides, request_seen, reset
-from .layout import ACTIVE, N_RF, N_RI, RUNNING, TIMEOUT, n_actions, state_shape
+from .layout import ACTIVE, N_RF, N_RI
+from .rng import seed_state
 from .sensing import observe
+from .spaces import n_actions, state_shape
 
 
 @jit_inline
@@ -52,9 +55,10 @@ def _reset(rf, ri, segments, starts, goals, head0, p, which, state, reward, even
 
 @jit
 def _step(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, event, status,
-          steps, max_steps, rw, ev):  # fmt: skip
+          steps, max_steps, rw, ev, rng):  # fmt: skip
     """One cycle of every running world; returns the number of robot-steps taken. ``rw``
-    and ``ev`` (n numbers each) are work space."""
+    and ``ev`` (n numbers each) are work space; ``rng`` (B x 6) each world's generator
+    state, drawn from only by a channel that loses messages or an ablation."""
     nb, n = actions.shape
     rf, ri, segments, goals, p = _views5(rf, ri, segments, goals, p)
     cos_t, sin_t, actions, state, rw = _views5(cos_t, sin_t, actions, state, rw)
@@ -69,7 +73,7 @@ def _step(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, even
         rfb, rib = rf[b], ri[b]
         for i in range(n):
             if decides(i, state[b, i], rib, p):
-                act(i, actions[b, i], state[b, i], request_seen(i, rib, p), rfb, rib, p)
+                act(i, actions[b, i], state[b, i], request_seen(i, rib, p), rfb, rib, p, rng[b])
             taken += rib[i, ACTIVE]
         st = advance(rfb, rib, segments, goals, p, cos_t, sin_t, rw, ev, n)
         steps[b] += 1
@@ -99,6 +103,27 @@ def _flags(ri, state, status, p, decision, active):
 
 
 @jit
+def onehot_into(state, sizes, row):
+    """State index ``state`` one-hot per component into ``row`` (its width the sum of
+    ``sizes``, the components' sizes, the last varying fastest): the network learners'
+    and the environments' one encoding of Table 2's state."""
+    row[:] = 0.0
+    rest = state
+    end = row.shape[0]
+    for c in range(sizes.shape[0] - 1, -1, -1):
+        end -= sizes[c]
+        row[end + rest % sizes[c]] = 1.0
+        rest //= sizes[c]
+
+
+@jit
+def onehot_rows(states, sizes, out):
+    """Each of ``states`` one-hot into its row of ``out`` (:func:`onehot_into`)."""
+    for k in range(states.shape[0]):
+        onehot_into(states[k], sizes, out[k])
+
+
+@jit
 def _outputs(ri, state, status, reward, event, p, ints, bools, flags, reals, sizes, onehot,
              mask):  # fmt: skip
     """A step's results in one pass, into new arrays: ``ints`` (2, B, n) the states and
@@ -111,7 +136,6 @@ def _outputs(ri, state, status, reward, event, p, ints, bools, flags, reals, siz
     Returns whether any world's trial ended."""
     ri, state, p = unmanaged(ri), unmanaged(state), unmanaged(p)
     ended = False
-    width = onehot.shape[2]
     for b in range(ri.shape[0]):
         running = status[b] == RUNNING
         for i in range(ri.shape[1]):
@@ -122,13 +146,7 @@ def _outputs(ri, state, status, reward, event, p, ints, bools, flags, reals, siz
             if reals.shape[0] > 0:
                 reals[b, i, 0] = reward[b, i]
             if onehot.shape[0] > 0:
-                onehot[b, i, :] = 0.0
-                rest = state[b, i]
-                end = width
-                for c in range(sizes.shape[0] - 1, -1, -1):
-                    end -= sizes[c]
-                    onehot[b, i, end + rest % sizes[c]] = 1.0
-                    rest //= sizes[c]
+                onehot_into(state[b, i], sizes, onehot[b, i])
             if mask.shape[0] > 0:
                 mask[b, i, 0] = True
                 for a in range(1, mask.shape[2]):
@@ -148,7 +166,7 @@ class BatchedWorld:
         batch: the number of worlds B.
     """
 
-    def __init__(self, settings, batch: int, world=None):
+    def __init__(self, settings, batch: int, world=None, seed: int = 0):
         from .model import Model
 
         if (
@@ -166,7 +184,7 @@ class BatchedWorld:
         self.batch, self.robots = b, n
         self.n_actions = n_actions(self.settings)
         #: The sizes of the state's components (size, other robot, goal, wall, message,
-        #: speed: :func:`~bodyexp.model.loop.layout.state_shape`).
+        #: speed: :func:`~bodyexp.model.loop.spaces.state_shape`).
         self.sizes = np.array(state_shape(self.settings), dtype=np.int64)
         self.rf = np.zeros((b, n, N_RF))
         self.ri = np.zeros((b, n, N_RI), dtype=np.int64)
@@ -177,6 +195,9 @@ class BatchedWorld:
         self.steps = np.zeros(b, dtype=np.int64)
         self.max_steps = int(self.settings.run.max_steps)
         self._rw, self._ev = np.zeros(n), np.zeros(n, dtype=np.int64)  # a step's work space
+        #: Each world's generator state: world b's of seed ``seed + b`` (the single env's
+        #: of that seed), drawn from only by a channel that loses messages.
+        self.rng = np.stack([seed_state(int(seed) + k) for k in range(b)])
         self.reset()
 
     def reset(self, which: np.ndarray | None = None) -> np.ndarray:
@@ -203,7 +224,7 @@ class BatchedWorld:
         """The step's results as new arrays, in one compiled pass: (observation, event,
         decision, active, reward or None, done, terminated, truncated, one-hot or None,
         action mask or None), per robot (B, n) (the reward (B, n, 1) of ``dtype``, the
-        one-hot state (B, n, sum of :func:`~bodyexp.model.loop.layout.state_shape`)
+        one-hot state (B, n, sum of :func:`~bodyexp.model.loop.spaces.state_shape`)
         float32, the mask (B, n, actions): see :func:`_outputs`) and per world (B, 1);
         and whether any trial ended."""
         b, n = self.batch, self.robots
@@ -247,4 +268,4 @@ class BatchedWorld:
         m = self.model
         return int(_step(self.rf, self.ri, m.world.segments, m.world.goals, m.p, m.cos_t,
                          m.sin_t, actions, self.state, self.reward, self.event, self.status,
-                         self.steps, self.max_steps, self._rw, self._ev))  # fmt: skip
+                         self.steps, self.max_steps, self._rw, self._ev, self.rng))  # fmt: skip

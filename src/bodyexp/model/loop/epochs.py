@@ -31,16 +31,17 @@ from __future__ import annotations
 import numpy as np
 
 from ..jit import jit, unmanaged
+from ..words import RUNNING, TIMEOUT
 from .batch import BatchedWorld
 from .kernel import NO_EVENT, act, advance, decides, request_seen
-from .layout import ACTIVE, GAMMA, RUNNING, TIMEOUT
+from .layout import ACTIVE, GAMMA
 from .sensing import observe
 
 
 @jit
 def _epoch(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, event, status,
            steps, max_steps, rw, ev, pending, rsum, gpow, count, duration, discount,
-           ended, cycles, gained, summed, passed):  # fmt: skip
+           ended, cycles, gained, summed, passed, rng):  # fmt: skip
     """One decision epoch of every running world (see the module's doc); returns the
     robot-steps taken. ``pending``, ``rsum``, ``gpow`` and ``count`` (B x n) are the
     options in progress (Eq. 1's sum, gamma^N, N); ``gained`` (B x n) receives each
@@ -71,7 +72,7 @@ def _epoch(rf, ri, segments, goals, p, cos_t, sin_t, actions, state, reward, eve
         rfb, rib = rf[b], ri[b]
         for i in range(n):
             if decides(i, state[b, i], rib, p):
-                act(i, actions[b, i], state[b, i], request_seen(i, rib, p), rfb, rib, p)
+                act(i, actions[b, i], state[b, i], request_seen(i, rib, p), rfb, rib, p, rng[b])
                 pending[b, i] = True
                 rsum[b, i] = 0.0
                 gpow[b, i] = 1.0
@@ -191,4 +192,4 @@ class EpochWorld:
                           actions, w.state, w.reward, w.event, w.status, w.steps, w.max_steps,
                           w._rw, w._ev, self.pending, self.rsum, self.gpow, self.count,
                           self.duration, self.discount, self.ended, self.cycles, self.gained,
-                          self.summed, self.passed))  # fmt: skip
+                          self.summed, self.passed, w.rng))  # fmt: skip

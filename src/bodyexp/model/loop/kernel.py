@@ -13,6 +13,43 @@ import types
 import numpy as np
 
 from ..jit import announce_compile, compiled, jit, jit_inline, unmanaged
+from ..records import (
+    B_ACC,
+    B_DEC,
+    B_REACHED,
+    B_REF,
+    B_SENT,
+    N_TRAJ,
+    R_OUTCOME,
+    R_STEPS,
+    T_ACTION,
+    T_AGE,
+    T_DECIDED,
+    T_HEAD,
+    T_LOST,
+    T_PERCEIVED,
+    T_REWARD,
+    T_SEEN,
+    T_SELFISH,
+    T_SENDER,
+    T_SIGNAL,
+    T_SPEED,
+    T_TARGET,
+    T_X,
+    T_Y,
+)
+from ..words import (
+    FASTER,
+    GOAL,
+    LEFT,
+    N_MOVES,
+    RIGHT,
+    ROBOT_COLLISION,
+    RUNNING,
+    SLOWER,
+    TIMEOUT,
+    WALL_COLLISION,
+)
 from ..world.geometry import distance
 from .layout import (
     ACCEL,
@@ -21,19 +58,13 @@ from .layout import (
     ANSWER,
     ANSWER_ONCE,
     ANSWERED,
-    B_ACC,
-    B_DEC,
-    B_REACHED,
-    B_REF,
-    B_SENT,
     DECIDE,
     DECIDE_EVERY_CYCLE,
+    DELAY,
     DGOAL,
     DIAMETER,
     DSTATE,
     DT,
-    FASTER,
-    GOAL,
     GOAL_TOL,
     GUESS_GOAL,
     GUESS_OTHER,
@@ -46,36 +77,31 @@ from .layout import (
     HEARD_NONE,
     HEARD_REFUSED,
     LAST_MOVE,
-    LEFT,
     LIFETIME,
+    LOSS,
+    LOST,
     MAX_STEPS,
     MESSAGE,
     MESSAGE_MOVE,
     MESSAGE_REQUEST,
     MU_MM,
     N_ACTIONS,
+    N_CONTENT,
     N_HEAD,
     N_LF,
     N_LI,
-    N_MOVES,
     N_RF,
     N_RI,
     N_ROBOTS,
-    N_TRAJ,
     PERCEIVED,
     R_COLL,
-    R_OUTCOME,
-    R_STEPS,
     RADIUS,
-    RIGHT,
-    ROBOT_COLLISION,
-    RUNNING,
+    SCRAMBLE,
     SEEN,
     SENDER,
     SHARED,
     SIG_AGE,
     SIGNAL,
-    SLOWER,
     SPEAKER,
     SPEAKER_LAST_MOVE,
     SPEED,
@@ -84,26 +110,11 @@ from .layout import (
     SPOKEN,
     STOP_AT_CONV,
     STREAK,
-    T_ACTION,
-    T_DECIDED,
-    T_HEAD,
-    T_PERCEIVED,
-    T_REWARD,
-    T_SEEN,
-    T_SELFISH,
-    T_SENDER,
-    T_SIGNAL,
-    T_SPEED,
-    T_TARGET,
-    T_X,
-    T_Y,
     TARGET,
-    TIMEOUT,
     V0,
     VMAX,
     VMIN,
     VSTEP,
-    WALL_COLLISION,
     WALL_D,
     WALL_P,
     WALL_Q,
@@ -113,6 +124,7 @@ from .layout import (
     Y,
 )
 from .learning import carries_value, choose, close, credit, message_value, reset_learner
+from .rng import uniform
 from .sensing import observe, perceive, sense_wall
 
 #: Per-robot events of a step.
@@ -155,6 +167,7 @@ def reset(rf, ri, segments, starts, goals, head0, p):
         ri[i, GUESS_OTHER] = 0
         ri[i, GUESS_GOAL] = 0
         ri[i, GUESS_WALL] = 0
+        ri[i, LOST] = 0
         for j in range(int(p[N_ROBOTS])):
             ri[i, ANSWERED + j] = -1
     for i in range(int(p[N_ROBOTS])):  # with every robot in place: whom each perceives
@@ -195,17 +208,35 @@ def _move(i, a, rf, ri, p):
 
 
 @jit_inline
-def apply_action(i, a, rf, ri, p):
+def _send(i, content, ri, p, rng):
+    """Robot ``i`` sends a message of ``content`` (a move, a requested move or a symbol)
+    over the channel: lost with probability ``channel.loss`` (drawn once, then heard by
+    no robot while it stands), its content replaced by a random one under the ablation
+    ``random``. No number is drawn on the paper's perfect channel."""
+    ri[i, SIGNAL] = content
+    ri[i, SIG_AGE] = 0
+    ri[i, LOST] = 0
+    loss = p[LOSS]
+    if loss > 0.0 and (loss >= 1.0 or uniform(rng) < loss):
+        ri[i, LOST] = 1
+    if p[SCRAMBLE] > 0.0:
+        ri[i, SIGNAL] = min(int(uniform(rng) * p[N_CONTENT]), int(p[N_CONTENT]) - 1)
+
+
+@jit_inline
+def apply_action(i, a, rf, ri, p, rng):
     """Execute action ``a`` of robot ``i`` at a decision.
 
     A move (0..4) changes the robot's own speed or heading (:func:`_move`). Where the
     scheme's messages are requests it also withdraws the robot's request; where they are
-    moves it is broadcast as the robot's latest move. Speech (5..9, request schemes)
-    makes the request "please do move a - 5" heard by its hearers (the scheme's
-    ``hearers``: the robot it perceives as of its last observation, its addressee; or
-    every robot in range, or every robot), with no answer yet; the speaker's body keeps its
-    motion, or executes its latest move again (``case.speaker_body``). With
-    ``case.request_answer = once`` the request robot ``i`` saw at this decision is
+    moves it is broadcast as the robot's latest move; a symbol stands. Speech (5.., the
+    request and symbol schemes) makes the request "please do move a - 5" heard by its
+    hearers (the scheme's ``hearers``: the robot it perceives as of its last observation,
+    its addressee; or every robot in range, or every robot), with no answer yet, or says
+    symbol a - 5; the speaker's body keeps its motion, or executes its latest move again
+    (``case.speaker_body``). Every message crosses the channel (:func:`_send`; ``rng``
+    is drawn from only where the channel loses messages or an ablation scrambles them).
+    With ``case.request_answer = once`` the request robot ``i`` saw at this decision is
     answered, whatever ``a`` is, and it sees that request no more.
     """
     message = int(p[MESSAGE])
@@ -216,8 +247,7 @@ def apply_action(i, a, rf, ri, p):
         _move(i, a, rf, ri, p)
         ri[i, LAST_MOVE] = a
         if message == MESSAGE_MOVE:
-            ri[i, SIGNAL] = a
-            ri[i, SIG_AGE] = 0
+            _send(i, a, ri, p, rng)
         elif message == MESSAGE_REQUEST:
             ri[i, SIGNAL] = -1
     else:
@@ -225,10 +255,10 @@ def apply_action(i, a, rf, ri, p):
             _move(i, ri[i, LAST_MOVE], rf, ri, p)
         else:
             ri[i, ACCEL] = 0
-        ri[i, SIGNAL] = a - N_MOVES
-        ri[i, SIG_AGE] = 0
+        _send(i, a - N_MOVES, ri, p, rng)
         # the addressee: the robot it perceives, or none where every hearer may answer
-        ri[i, TARGET] = ri[i, PERCEIVED] if int(p[HEARD_BY]) == HEAR_ADDRESSEE else -1
+        addressed = message == MESSAGE_REQUEST and int(p[HEARD_BY]) == HEAR_ADDRESSEE
+        ri[i, TARGET] = ri[i, PERCEIVED] if addressed else -1
         ri[i, SPOKEN] += 1
         ri[i, HEARD] = HEARD_NONE
     ri[i, ACTION] = a
@@ -242,13 +272,13 @@ def request_seen(i, ri, p):
 
 
 @jit_inline
-def act(i, a, state, seen, rf, ri, p):
+def act(i, a, state, seen, rf, ri, p, rng):
     """Robot ``i``, deciding in ``state`` having seen request ``seen`` (-1 none),
     executes action ``a`` (:func:`apply_action`): the decision step of the trial loop,
     the env and the batched world. Returns the answer to the request: 1 accepted (``a``
     is the requested move), 0 refused, -1 no request; the speaker perceives it where its
     scheme says so (``HEARD``: it is written whatever the scheme)."""
-    apply_action(i, a, rf, ri, p)
+    apply_action(i, a, rf, ri, p, rng)
     ri[i, DSTATE] = state
     if seen < 0:
         return -1
@@ -280,6 +310,8 @@ def advance(rf, ri, segments, goals, p, cos_t, sin_t, reward, event, n):
     """
     dt = p[DT]
     life = int(p[LIFETIME])
+    if life > 0:  # a message stands its lifetime from the cycle it is heard
+        life += int(p[DELAY])
     for i in range(n):
         reward[i] = 0.0
         event[i] = NO_EVENT
@@ -352,6 +384,8 @@ def _record(traj, t, i, rf, ri, decided, selfish, seen):
     traj[t, o + T_TARGET] = ri[i, TARGET] if ri[i, SIGNAL] >= 0 else -1
     traj[t, o + T_SENDER] = ri[i, SENDER]
     traj[t, o + T_PERCEIVED] = ri[i, PERCEIVED]
+    traj[t, o + T_LOST] = ri[i, LOST] if ri[i, SIGNAL] >= 0 else 0
+    traj[t, o + T_AGE] = ri[i, SIG_AGE] if ri[i, SIGNAL] >= 0 else -1
 
 
 def _named(fn, suffix: str, **names):
@@ -411,6 +445,7 @@ def _trial_loop(robots: int):
             rec_f[i] = 0.0
         max_steps = int(p[MAX_STEPS])
         carried = carries_value(p)
+        requests = int(p[MESSAGE]) == MESSAGE_REQUEST
         record = traj.shape[0] > 0
         status = RUNNING
         t = 0
@@ -444,11 +479,12 @@ def _trial_loop(robots: int):
                         k = ri[i, SENDER]
                         bonus = message_value(q, 0 if shared else k, k, li, p)
                     a, selfish = choose(q, table, i, obs[i], seen[i], li, lf, p, rng, w, bonus)
-                    answer = act(i, a, obs[i], seen[i], rf, ri, p)
+                    answer = act(i, a, obs[i], seen[i], rf, ri, p, rng)
                     rec_i[r_dec + i] += 1
                     if a >= N_MOVES:
                         rec_i[r_sent + i] += 1
-                        req_types[a - N_MOVES, 0] += 1
+                        if requests:
+                            req_types[a - N_MOVES, 0] += 1
                     if answer >= 0:
                         req_types[seen[i], 1] += 1
                         if answer == 1:

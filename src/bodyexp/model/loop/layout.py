@@ -7,7 +7,6 @@ array ``rf`` and an int array ``ri``. The names below index those arrays.
 
 from __future__ import annotations
 
-import math
 from decimal import Decimal
 from fractions import Fraction
 
@@ -15,7 +14,6 @@ import numpy as np
 
 from ..config import (
     ADJUSTMENT_RULES,
-    CASES,
     DECISIONS,
     PERCEPTIONS,
     REQUEST_ANSWERS,
@@ -25,26 +23,12 @@ from ..config import (
     Settings,
     kernel_settings,
 )
-from ..errors import SettingsError
 from ..registered import DECLARED, playing
-from ..schemes import HEARERS, MESSAGES, NAMES, Scheme, scheme
-from ..words import (  # noqa: F401 (the loop and the learners name them from here too)
-    FASTER,
-    GOAL,
-    KEEP,
-    LEFT,
-    MOVE_NAMES,
-    N_MOVES,
-    OUTCOMES,
-    RIGHT,
-    ROBOT_COLLISION,
-    RUNNING,
-    SLOWER,
-    TIMEOUT,
-    WALL_COLLISION,
-)
+from ..schemes import HEARERS, MESSAGES
+from ..words import N_MOVES
 from ..world.angles import OCTANTS, cos_sin
 from ..world.world import MAX_ROBOTS
+from .spaces import n_headings, scheme_of
 
 # --- parameter vector p -------------------------------------------------------
 #: The slots of p: first every setting the compiled code reads, in the order of the
@@ -58,8 +42,10 @@ _DERIVED = (
     "RADIUS",  # robot.diameter / 2
     "MU_MM",  # learning.mu per mm: mu / learning.distance_unit
     "N_COMM",  # values of the message feature (Scheme.message_values)
+    "N_CONTENT",  # contents a message may carry: the five moves, or case.symbols symbols
+    "SCRAMBLE",  # 1: every message sent carries a random content (an evaluation's ablation)
     "N_ACTIONS",  # the scheme's actions (5, or 10 with speech)
-    "MESSAGE",  # what the scheme sends: MESSAGE_REQUEST, MESSAGE_MOVE, MESSAGE_NONE
+    "MESSAGE",  # what the scheme sends: MESSAGE_REQUEST, MESSAGE_MOVE, MESSAGE_NONE, ..._SYMBOL
     "N_ANSWER",  # values of the answer factor: 3 (none, accepted, refused) or 1
     "HEARD_BY",  # who hears a message: HEAR_ADDRESSEE, HEAR_WITHIN, HEAR_ALL, HEAR_NOBODY
     "N_HEAD",  # headings: 360 / robot.turn_step
@@ -97,6 +83,10 @@ DECIDE = SLOT["robot.decide"]
 SELECTION = SLOT["learning.selection"]
 #: How far a message is heard where its scheme's hearers are within a range, mm.
 HEAR_RANGE = SLOT["case.hearing_range"]
+#: The channel: the probability that a message is lost, the cycles before it is heard, how
+#: far it is heard where the scheme sets no range (0: no limit).
+LOSS, DELAY, CH_RANGE = SLOT["channel.loss"], SLOT["channel.delay"], SLOT["channel.range"]
+N_CONTENT, SCRAMBLE = SLOT["N_CONTENT"], SLOT["SCRAMBLE"]
 RADIUS, MU_MM, N_COMM, N_ACTIONS = SLOT["RADIUS"], SLOT["MU_MM"], SLOT["N_COMM"], SLOT["N_ACTIONS"]
 MESSAGE, N_ANSWER, HEARD_BY = SLOT["MESSAGE"], SLOT["N_ANSWER"], SLOT["HEARD_BY"]
 N_HEAD, N_ROBOTS = SLOT["N_HEAD"], SLOT["N_ROBOTS"]
@@ -116,7 +106,8 @@ ANSWER_EACH, ANSWER_ONCE = _indices(REQUEST_ANSWERS, "each-decision", "once")
 SPEAKER_KEEP, SPEAKER_LAST_MOVE = _indices(SPEAKER_BODIES, "keep-motion", "last-move")
 DECIDE_ON_CHANGE, DECIDE_EVERY_CYCLE = _indices(DECISIONS, "on-change", "every-cycle")
 
-MESSAGE_REQUEST, MESSAGE_MOVE, MESSAGE_NONE = _indices(MESSAGES, "request", "move", "none")
+MESSAGE_REQUEST, MESSAGE_MOVE, MESSAGE_NONE, MESSAGE_SYMBOL = _indices(
+    MESSAGES, "request", "move", "none", "symbol")  # fmt: skip
 HEAR_ADDRESSEE, HEAR_WITHIN, HEAR_ALL, HEAR_NOBODY = _indices(HEARERS, "addressee", "range",
                                                               "all", "nobody")  # fmt: skip
 #: The answer a speaker perceives (``HEARD``): none yet, accepted, refused.
@@ -147,9 +138,10 @@ N_RF = 9
 #: perceived where the scheme says so. GUESS_OTHER, GUESS_GOAL, GUESS_WALL: the sectors
 #: the robot last perceived the other robot, its goal and the wall in, tested first at
 #: its next observation (a hint for speed: the sector perceived does not depend on it).
+#: LOST: the robot's standing message was lost by the channel (heard by no robot).
 HEAD, ACTIVE, SIGNAL, SIG_AGE, DSTATE, ACTION, TARGET, PERCEIVED, SEEN, SENDER = range(10)
 ACCEL, LAST_MOVE, SPOKEN, HEARD = 10, 11, 12, 13
-GUESS_OTHER, GUESS_GOAL, GUESS_WALL, ANSWERED = 14, 15, 16, 17
+GUESS_OTHER, GUESS_GOAL, GUESS_WALL, LOST, ANSWERED = 14, 15, 16, 17, 18
 N_RI = ANSWERED + MAX_ROBOTS
 
 # --- learner rows (one per robot; the SMDP transition in progress) ---------------
@@ -160,73 +152,27 @@ N_LI = 3
 RSUM, GPOW = 0, 1
 N_LF = 2
 
-# --- outcomes and records -----------------------------------------------------
-# OUTCOMES, GOAL .. TIMEOUT and RUNNING: bodyexp.model.words (imported above).
-
-#: Integer per-trial record columns: the trial's, then blocks of one column per robot
-#: (``decisions_0 .. decisions_<n-1>``, then the next block).
-TRIAL_COLUMNS = ("outcome", "steps")
-ROBOT_COLUMNS = ("decisions", "requests_sent", "requests_accepted", "requests_refused",
-                 "reached")  # fmt: skip
-R_OUTCOME, R_STEPS = 0, 1
-#: Block of each per-robot column: robot i's is at 2 + block * n + i.
-B_DEC, B_SENT, B_ACC, B_REF, B_REACHED = range(5)
-#: Float per-trial record columns: each robot's undiscounted return.
-FLOAT_COLUMNS = ("return",)
-
-
-def rec_int(n: int) -> tuple[str, ...]:
-    """Integer record columns of a run of ``n`` robots."""
-    return TRIAL_COLUMNS + tuple(f"{c}_{i}" for c in ROBOT_COLUMNS for i in range(n))
-
-
-def rec_float(n: int) -> tuple[str, ...]:
-    """Float record columns of a run of ``n`` robots."""
-    return tuple(f"{c}_{i}" for c in FLOAT_COLUMNS for i in range(n))
-
-
-#: The columns of the paper's two robots.
-REC_INT = rec_int(2)
-REC_FLOAT = rec_float(2)
-
-#: Trajectory columns per robot (a row per step, the state before the move).
-TRAJ_ROBOT = (
-    "x", "y", "heading", "speed", "decided", "action", "selfish",
-    "request_seen", "signal", "reward", "target", "sender", "perceived",
-)  # fmt: skip
-(T_X, T_Y, T_HEAD, T_SPEED, T_DECIDED, T_ACTION, T_SELFISH, T_SEEN, T_SIGNAL, T_REWARD,
- T_TARGET, T_SENDER, T_PERCEIVED) = range(13)  # fmt: skip
-N_TRAJ = len(TRAJ_ROBOT)
-
-
-def scheme_of(settings: Settings) -> Scheme:
-    """The communication scheme of ``settings``' case; a baseline's case (ORCA, which
-    drives the robots itself) sends nothing, as case C; any other name is refused."""
-    name = settings.case.name
-    if name in NAMES:
-        return scheme(name)
-    if name in CASES:
-        return scheme("C")
-    raise SettingsError(f"case.name = {name!r} is not allowed: one of {', '.join(CASES)}")
-
-
-def n_headings(settings: Settings) -> int:
-    return round(360.0 / settings.robot.turn_step)
-
+#: The ablations of an evaluation: the learned policy played with every message lost, or
+#: with every message's content replaced by a random one.
+ABLATIONS = ("dropped", "random")
 
 #: The temperature that stands for 0 in the compiled code: exp((Q - max Q) / T) is then 1
 #: for the highest values and 0 for every lower one, so Eq. 3 draws among the best.
 GREEDY = 1e-300
 
 
-def pack(settings: Settings, n_robots: int = 2, *, evaluation: bool = False) -> np.ndarray:
+def pack(settings: Settings, n_robots: int = 2, *, evaluation: bool = False,
+         ablation: str = "") -> np.ndarray:  # fmt: skip
     """The parameter vector ``p`` for ``settings`` and ``n_robots`` robots, each slot
     filled once: a setting's slot from that setting, or from the setting that the run's
     learner reads in its place (``Declared.instead``: the dqn learner's
     ``deep.temperature`` in the slot of ``learning.temperature``). With ``evaluation``,
     the vector of the learned policy's evaluation (``run.evaluation_trials``): no
     learning (alpha 0), the temperature ``run.evaluation_temperature`` (0: greedy), no
-    stop at convergence."""
+    stop at convergence; and an ``ablation`` of it (one of :data:`ABLATIONS`): every
+    message ``dropped`` (lost), or ``random`` (its content replaced by a random one)."""
+    if ablation not in ("", *ABLATIONS):
+        raise ValueError(f"ablation = {ablation!r}: one of {', '.join(ABLATIONS)}")
     s = settings
     sn = s.sensing
     n_head = n_headings(s)
@@ -249,8 +195,12 @@ def pack(settings: Settings, n_robots: int = 2, *, evaluation: bool = False) -> 
     p[RADIUS] = s.robot.diameter / 2
     p[MU_MM] = s.learning.mu / s.learning.distance_unit
     sch = scheme_of(s)
-    p[N_COMM] = sch.message_values
-    p[N_ACTIONS] = sch.n_actions
+    p[N_COMM] = sch.message_values(s.case.symbols)
+    p[N_CONTENT] = s.case.symbols if sch.message == "symbol" else N_MOVES
+    if ablation == "dropped":
+        p[LOSS] = 1.0
+    p[SCRAMBLE] = 1.0 if ablation == "random" else 0.0
+    p[N_ACTIONS] = sch.n_actions(s.case.symbols)
     p[MESSAGE] = MESSAGES.index(sch.message)
     p[N_ANSWER] = 3 if sch.answer else 1
     p[HEARD_BY] = HEARERS.index(sch.hearers)
@@ -320,24 +270,3 @@ def heading_index(degrees: float, settings: Settings) -> int:
             f"({settings.robot.turn_step:g})"
         )
     return round(k) % n_headings(settings)
-
-
-def n_tables(settings: Settings, n_robots: int) -> int:
-    """Q-tables of a run: one per robot, or one shared by all."""
-    return 1 if settings.learning.shared_table else n_robots
-
-
-def n_actions(settings: Settings) -> int:
-    return scheme_of(settings).n_actions
-
-
-def state_shape(settings: Settings) -> tuple[int, ...]:
-    """Sizes of the state's components: size, other robot, goal, wall, message, speed.
-    The message's values are the scheme's (``Scheme.message_values``)."""
-    s = settings.sensing
-    n_comm = scheme_of(settings).message_values
-    return (2, s.other_sectors, s.goal_sectors, s.wall_sectors + 1, n_comm, 2)
-
-
-def n_states(settings: Settings) -> int:
-    return math.prod(state_shape(settings))

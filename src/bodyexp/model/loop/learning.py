@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 from ..jit import jit, jit_inline, unmanaged
+from ..words import N_MOVES
 from .layout import (
     ALPHA,
     GAMMA,
@@ -20,7 +21,6 @@ from .layout import (
     L_PENDING,
     L_STATE,
     N_ACTIONS,
-    N_MOVES,
     RSUM,
     RULE,
     RULE_ALWAYS,

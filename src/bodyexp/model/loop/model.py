@@ -9,7 +9,8 @@ import numpy as np
 
 from ..config import Settings
 from ..world.world import World
-from .layout import heading_index, heading_tables, n_actions, n_states, n_tables, pack
+from .layout import heading_index, heading_tables, pack
+from .spaces import n_actions, n_states, n_tables
 
 
 @dataclass

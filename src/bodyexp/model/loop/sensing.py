@@ -23,6 +23,8 @@ from .layout import (
     B_HEAD,
     B_OTHER,
     B_WALL,
+    CH_RANGE,
+    DELAY,
     DIR_STRIDE,
     FAST,
     GUESS_GOAL,
@@ -34,9 +36,11 @@ from .layout import (
     HEAR_WITHIN,
     HEARD,
     HEARD_BY,
+    LOST,
     MESSAGE,
     MESSAGE_MOVE,
     MESSAGE_REQUEST,
+    MESSAGE_SYMBOL,
     N_ANSWER,
     N_COMM,
     N_GOAL,
@@ -49,6 +53,7 @@ from .layout import (
     PERCEIVED,
     SEEN,
     SENDER,
+    SIG_AGE,
     SIGNAL,
     SPEED,
     SPOKEN,
@@ -267,7 +272,7 @@ def perceive(i, rf, ri, p):
     ri[i, PERCEIVED] = j
     msg = -1
     message = int(p[MESSAGE])
-    if (message == MESSAGE_MOVE and _within(j, i, rf, p)) or (
+    if (_broadcast(message) and _within(j, i, rf, p) and _audible(j, i, rf, ri, p)) or (
             message == MESSAGE_REQUEST and _hears_request(j, i, rf, ri, p)):  # fmt: skip
         msg = ri[j, SIGNAL]
     ri[i, SEEN] = msg
@@ -307,8 +312,8 @@ def perceive_among(i, rf, ri, p):
     msg = -1
     sender = -1
     message = int(p[MESSAGE])
-    if message == MESSAGE_MOVE:
-        if _within(j, i, rf, p):
+    if _broadcast(message):
+        if _within(j, i, rf, p) and _audible(j, i, rf, ri, p):
             msg = ri[j, SIGNAL]
             sender = j
     elif message == MESSAGE_REQUEST:
@@ -336,7 +341,7 @@ def _hears_request(j, i, rf, ri, p):
     stands, i is among its hearers (the scheme's ``hearers``: its addressee, within
     ``case.hearing_range`` of j, or any robot) and, with ``case.request_answer = once``,
     i has not answered it yet."""
-    if ri[j, SIGNAL] < 0:
+    if not _audible(j, i, rf, ri, p):
         return False
     by = int(p[HEARD_BY])
     if by == HEAR_ADDRESSEE:
@@ -345,6 +350,30 @@ def _hears_request(j, i, rf, ri, p):
     elif by == HEAR_WITHIN and not _in_range(j, i, rf, p):
         return False
     return int(p[ANSWER]) != ANSWER_ONCE or ri[i, ANSWERED + j] != ri[j, SPOKEN]
+
+
+@jit_inline
+def _broadcast(message):
+    """Whether a scheme's messages are seen by the robot perceiving the speaker, as
+    information (a move, or a symbol), not answered."""
+    return message == MESSAGE_MOVE or message == MESSAGE_SYMBOL
+
+
+@jit_inline
+def _audible(j, i, rf, ri, p):
+    """Whether robot j's message reaches robot i over the channel: one stands, it was not
+    lost (``channel.loss``), it has been underway longer than ``channel.delay`` cycles,
+    and, where the scheme sets no range of its own, i is within ``channel.range`` of j
+    (0: any distance)."""
+    if ri[j, SIGNAL] < 0 or ri[j, LOST] != 0:
+        return False
+    delay = int(p[DELAY])
+    if delay > 0 and ri[j, SIG_AGE] <= delay:  # heard ``delay`` cycles later than at once
+        return False
+    r = p[CH_RANGE]
+    if r > 0.0 and int(p[HEARD_BY]) != HEAR_WITHIN:
+        return distance(rf[j, X], rf[j, Y], rf[i, X], rf[i, Y]) <= r
+    return True
 
 
 @jit_inline

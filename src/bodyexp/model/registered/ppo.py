@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..declare import DEVICES, MAX_REWARD, Section, setting
+from ..declare import MAX_REWARD, again, setting
 from .base import Declared, Instead
+from .networks import NetworkSettings
 
 #: Critics of the policy-gradient learner: each robot's value of its own observation
 #: (IPPO), or of every robot's (MAPPO).
@@ -15,22 +16,21 @@ ACTIVATIONS = ("tanh", "relu")
 
 
 @dataclass(frozen=True)
-class PolicySettings(Section):
+class PolicySettings(NetworkSettings):
     """The policy-gradient learner (``learning.learner = "ppo"``; D throughout: not in
     the paper): TorchRL's PPO losses on the batched world's decision epochs."""
 
-    worlds: int = setting(64, lo=1, hi=100_000)
-    """Worlds trained on at once; trials are counted as they end. (D)"""
+    hidden: int = again(NetworkSettings, "hidden", 64)
+    """Units of each of the two hidden layers of the policy and of the critic. (D)"""
+    lr: float = again(NetworkSettings, "lr", 3e-4)
+    device: str = again(NetworkSettings, "device", "cpu")
+    """Where the networks train: 'cpu', or 'cuda' where a CUDA device is present. (D)"""
     horizon: int = setting(16, lo=1, hi=100_000)
     """Decision epochs of every world collected between updates. (D)"""
     passes: int = setting(4, lo=1, hi=1000)
     """Passes of PPO over each collected batch. (D)"""
     minibatch: int = setting(1024, lo=1, hi=10_000_000)
     """Robot decisions per gradient step. (D)"""
-    lr: float = setting(3e-4, lo=0, hi=1, lo_open=True)
-    """Adam's learning rate. (D)"""
-    hidden: int = setting(64, lo=1, hi=4096)
-    """Units of each of the two hidden layers of the policy and of the critic. (D)"""
     activation: str = setting("tanh", choices=ACTIVATIONS)
     """The activation of those layers: 'tanh' (D: as TorchRL's PPO tutorials), or 'relu',
     which on a CPU costs a fraction of tanh's time (``benchmarks/bench_learners.py``). (D)"""
@@ -44,8 +44,6 @@ class PolicySettings(Section):
     critic: str = setting("local", choices=CRITICS)
     """'local': each robot's value of its own observation (IPPO); 'central': of every
     robot's observation, its own first (MAPPO). (D)"""
-    device: str = setting("cpu", choices=DEVICES)
-    """Where the networks train: 'cpu', or 'cuda' where a CUDA device is present. (D)"""
 
 
 DECLARED = Declared(

@@ -4,37 +4,31 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..declare import DEVICES, MAX_REWARD, Section, setting
+from ..declare import again
 from .base import Declared, Instead
+from .networks import ValueNetworkSettings
 
 
 @dataclass(frozen=True)
-class VdnSettings(Section):
+class VdnSettings(ValueNetworkSettings):
     """The value-factorisation learner (``learning.learner = "vdn"``; D throughout: not
     in the paper): TorchRL's ``QMixerLoss`` with its ``VDNMixer`` on the batched world's
     decision epochs."""
 
-    worlds: int = setting(64, lo=1, hi=100_000)
-    """Worlds trained on at once; trials are counted as they end. (D)"""
-    hidden: int = setting(64, lo=1, hi=4096)
+    hidden: int = again(ValueNetworkSettings, "hidden", 64)
     """Units of each of the two hidden layers of the robots' shared Q-network. (D)"""
-    lr: float = setting(1e-3, lo=0, hi=1, lo_open=True)
-    """Adam's learning rate. (D)"""
-    batch: int = setting(256, lo=1, hi=1_000_000)
+    batch: int = again(ValueNetworkSettings, "batch", 256)
     """Joint transitions (one decision epoch of one world) per gradient step. (D)"""
-    replay: int = setting(100_000, lo=1, hi=100_000_000)
+    replay: int = again(ValueNetworkSettings, "replay", 100_000)
     """Joint transitions the replay buffer keeps (the oldest are dropped). (D)"""
-    train_every: int = setting(1, lo=1, hi=1_000_000)
+    train_every: int = again(ValueNetworkSettings, "train_every", 1)
     """Decision epochs of the batched world between gradient steps. (D)"""
-    target_every: int = setting(200, lo=1, hi=100_000_000)
-    """Gradient steps between copies of the network into the target network. (D)"""
-    warmup: int = setting(1000, lo=0, hi=100_000_000)
+    target_every: int = again(ValueNetworkSettings, "target_every", 200)
+    warmup: int = again(ValueNetworkSettings, "warmup", 1000)
     """Joint transitions stored before the first gradient step. (D)"""
-    temperature: float = setting(0.02, lo=0, hi=MAX_REWARD, lo_open=True)
+    temperature: float = again(ValueNetworkSettings, "temperature", 0.02)
     """Boltzmann temperature of the selection and action adjustment while it learns
     (D: the dqn learner's, ``deep.temperature``, for the same reason)."""
-    device: str = setting("cpu", choices=DEVICES)
-    """Where the network trains: 'cpu', or 'cuda' where a CUDA device is present. (D)"""
 
 
 DECLARED = Declared(

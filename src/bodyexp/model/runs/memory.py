@@ -6,7 +6,8 @@ from __future__ import annotations
 import os
 
 from ..config import Settings, SettingsError
-from ..loop.layout import N_TRAJ, n_actions, n_states, n_tables, rec_float, rec_int
+from ..loop.spaces import n_actions, n_states, n_tables
+from ..records import N_TRAJ, rec_float, rec_int
 
 
 def memory_needed(settings: Settings, trajectory: bool = False,

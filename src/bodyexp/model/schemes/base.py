@@ -18,6 +18,11 @@ Message kinds (what a receiver perceives as the message feature of its state):
 ``move``
     the robot's latest move, broadcast: the robot perceiving the speaker sees it, as
     information; no request, nothing to answer. It lives ``case.request_lifetime`` steps.
+``symbol``
+    one of ``case.symbols`` symbols, chosen by a speech act (Table 1's moves, then one
+    speech action per symbol) and given no meaning in advance: the robot perceiving the
+    speaker sees it, as a move is seen; nothing to answer, no adjustment function. It
+    stands until it expires (``case.request_lifetime``) or the speaker says another.
 
 Who hears a message (``hearers``):
 
@@ -46,11 +51,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-MESSAGES = ("request", "move", "none")
+MESSAGES = ("request", "move", "none", "symbol")
 HEARERS = ("addressee", "range", "all", "nobody")
 #: Who may hear each kind of message; the first is its default.
 HEARERS_OF = {"request": ("addressee", "range", "all"), "move": ("all", "range"),
-              "none": ("nobody",)}  # fmt: skip
+              "none": ("nobody",), "symbol": ("all", "range")}  # fmt: skip
+#: The most symbols a symbol scheme has (``case.symbols``).
+MAX_SYMBOLS = 8
+#: The kinds of message a speech act makes.
+SPOKEN = ("request", "symbol")
 
 
 @dataclass(frozen=True)
@@ -63,7 +72,8 @@ class Scheme:
     title: str
     #: What a message carries (one of :data:`MESSAGES`).
     message: str
-    #: Whether the robots have speech actions (one request per move: Table 1's 5..9).
+    #: Whether the robots have speech actions (one request per move: Table 1's 5..9; or
+    #: one per symbol).
     speech: bool
     #: Whether the speaker perceives the answer to its latest request.
     answer: bool = False
@@ -79,8 +89,9 @@ class Scheme:
         if self.message not in MESSAGES:
             raise ValueError(f"scheme {self.name}: message = {self.message!r} is not allowed: "
                              f"one of {', '.join(MESSAGES)}")  # fmt: skip
-        if self.speech != (self.message == "request"):
-            raise ValueError(f"scheme {self.name}: speech actions go with request messages")
+        if self.speech != (self.message in SPOKEN):
+            raise ValueError(f"scheme {self.name}: speech actions go with request or symbol "
+                             "messages")  # fmt: skip
         if self.answer and self.message != "request":
             raise ValueError(f"scheme {self.name}: only a request has an answer to perceive")
         allowed = HEARERS_OF[self.message]
@@ -90,14 +101,24 @@ class Scheme:
             raise ValueError(f"scheme {self.name}: hearers = {self.hearers!r} is not allowed for "
                              f"a {self.message} message: one of {', '.join(allowed)}")  # fmt: skip
 
-    @property
-    def message_values(self) -> int:
-        """Values of the message feature of a robot's state."""
+    def message_values(self, symbols: int = 0) -> int:
+        """Values of the message feature of a robot's state (``symbols``: the vocabulary of
+        a symbol scheme, ``case.symbols``)."""
         if self.message == "none":
             return 1
+        if self.message == "symbol":
+            return self._vocabulary(symbols) + 1  # a symbol, or none
         return 6 * (3 if self.answer else 1)  # five moves or none; x (none, accepted, refused)
 
-    @property
-    def n_actions(self) -> int:
-        """Table 1's five moves, and a request for each with speech."""
+    def n_actions(self, symbols: int = 0) -> int:
+        """Table 1's five moves, and a request for each with speech (or one speech act
+        per symbol of a symbol scheme)."""
+        if self.message == "symbol":
+            return 5 + self._vocabulary(symbols)
         return 10 if self.speech else 5
+
+    def _vocabulary(self, symbols: int) -> int:
+        if not 2 <= symbols <= MAX_SYMBOLS:
+            raise ValueError(f"scheme {self.name}: its symbols = {symbols} (case.symbols) must "
+                             f"be 2..{MAX_SYMBOLS}")  # fmt: skip
+        return symbols

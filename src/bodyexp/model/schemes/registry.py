@@ -11,7 +11,7 @@ import importlib
 
 from .base import Scheme
 
-REGISTERED = ("case_a", "case_b", "case_c", "case_d", "case_e")
+REGISTERED = ("case_a", "case_b", "case_c", "case_d", "case_e", "case_f")
 
 SCHEMES: tuple[Scheme, ...] = tuple(
     importlib.import_module(f"{__package__}.{m}").SCHEME for m in REGISTERED
