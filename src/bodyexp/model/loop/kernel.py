@@ -76,6 +76,7 @@ from .layout import (
     HEARD_BY,
     HEARD_NONE,
     HEARD_REFUSED,
+    IMPERFECT,
     LAST_MOVE,
     LIFETIME,
     LOSS,
@@ -216,6 +217,13 @@ def _send(i, content, ri, p, rng):
     ri[i, SIGNAL] = content
     ri[i, SIG_AGE] = 0
     ri[i, LOST] = 0
+    if p[IMPERFECT] != 0.0:  # not the paper's channel: out of the trial loop's hot path
+        _cross(i, ri, p, rng)
+
+
+@jit
+def _cross(i, ri, p, rng):
+    """The channel's draws for robot i's message just sent (:func:`_send`)."""
     loss = p[LOSS]
     if loss > 0.0 and (loss >= 1.0 or uniform(rng) < loss):
         ri[i, LOST] = 1

@@ -44,6 +44,7 @@ _DERIVED = (
     "N_COMM",  # values of the message feature (Scheme.message_values)
     "N_CONTENT",  # contents a message may carry: the five moves, or case.symbols symbols
     "SCRAMBLE",  # 1: every message sent carries a random content (an evaluation's ablation)
+    "IMPERFECT",  # 1: the channel loses, delays or limits messages, or scrambles them
     "N_ACTIONS",  # the scheme's actions (5, or 10 with speech)
     "MESSAGE",  # what the scheme sends: MESSAGE_REQUEST, MESSAGE_MOVE, MESSAGE_NONE, ..._SYMBOL
     "N_ANSWER",  # values of the answer factor: 3 (none, accepted, refused) or 1
@@ -86,7 +87,7 @@ HEAR_RANGE = SLOT["case.hearing_range"]
 #: The channel: the probability that a message is lost, the cycles before it is heard, how
 #: far it is heard where the scheme sets no range (0: no limit).
 LOSS, DELAY, CH_RANGE = SLOT["channel.loss"], SLOT["channel.delay"], SLOT["channel.range"]
-N_CONTENT, SCRAMBLE = SLOT["N_CONTENT"], SLOT["SCRAMBLE"]
+N_CONTENT, SCRAMBLE, IMPERFECT = SLOT["N_CONTENT"], SLOT["SCRAMBLE"], SLOT["IMPERFECT"]
 RADIUS, MU_MM, N_COMM, N_ACTIONS = SLOT["RADIUS"], SLOT["MU_MM"], SLOT["N_COMM"], SLOT["N_ACTIONS"]
 MESSAGE, N_ANSWER, HEARD_BY = SLOT["MESSAGE"], SLOT["N_ANSWER"], SLOT["HEARD_BY"]
 N_HEAD, N_ROBOTS = SLOT["N_HEAD"], SLOT["N_ROBOTS"]
@@ -200,6 +201,9 @@ def pack(settings: Settings, n_robots: int = 2, *, evaluation: bool = False,
     if ablation == "dropped":
         p[LOSS] = 1.0
     p[SCRAMBLE] = 1.0 if ablation == "random" else 0.0
+    # the paper's perfect channel takes one test per message: none of the channel's own
+    imperfect = p[LOSS] > 0 or p[DELAY] > 0 or p[CH_RANGE] > 0 or p[SCRAMBLE] > 0
+    p[IMPERFECT] = 1.0 if imperfect else 0.0
     p[N_ACTIONS] = sch.n_actions(s.case.symbols)
     p[MESSAGE] = MESSAGES.index(sch.message)
     p[N_ANSWER] = 3 if sch.answer else 1

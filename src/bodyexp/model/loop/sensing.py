@@ -36,6 +36,7 @@ from .layout import (
     HEAR_WITHIN,
     HEARD,
     HEARD_BY,
+    IMPERFECT,
     LOST,
     MESSAGE,
     MESSAGE_MOVE,
@@ -339,9 +340,9 @@ def perceive_among(i, rf, ri, p):
 def _hears_request(j, i, rf, ri, p):
     """Whether robot i hears a request of robot j that it may still answer: j's request
     stands, i is among its hearers (the scheme's ``hearers``: its addressee, within
-    ``case.hearing_range`` of j, or any robot) and, with ``case.request_answer = once``,
-    i has not answered it yet."""
-    if not _audible(j, i, rf, ri, p):
+    ``case.hearing_range`` of j, or any robot), with ``case.request_answer = once`` i has
+    not answered it yet, and it crossed the channel (:func:`_audible`)."""
+    if ri[j, SIGNAL] < 0:
         return False
     by = int(p[HEARD_BY])
     if by == HEAR_ADDRESSEE:
@@ -349,7 +350,10 @@ def _hears_request(j, i, rf, ri, p):
             return False
     elif by == HEAR_WITHIN and not _in_range(j, i, rf, p):
         return False
-    return int(p[ANSWER]) != ANSWER_ONCE or ri[i, ANSWERED + j] != ri[j, SPOKEN]
+    if int(p[ANSWER]) == ANSWER_ONCE and ri[i, ANSWERED + j] == ri[j, SPOKEN]:
+        return False
+    # the channel last: on the paper's a single test (the hot path of many robots)
+    return p[IMPERFECT] == 0.0 or _reaches(j, i, rf, ri, p)
 
 
 @jit_inline
@@ -365,7 +369,18 @@ def _audible(j, i, rf, ri, p):
     lost (``channel.loss``), it has been underway longer than ``channel.delay`` cycles,
     and, where the scheme sets no range of its own, i is within ``channel.range`` of j
     (0: any distance)."""
-    if ri[j, SIGNAL] < 0 or ri[j, LOST] != 0:
+    if ri[j, SIGNAL] < 0:
+        return False
+    if p[IMPERFECT] == 0.0:  # the paper's channel: every message standing is heard
+        return True
+    return _reaches(j, i, rf, ri, p)
+
+
+@jit
+def _reaches(j, i, rf, ri, p):
+    """:func:`_audible` on a channel that is not the paper's (a call of its own, out of
+    the trial loop's hot path)."""
+    if ri[j, LOST] != 0:
         return False
     delay = int(p[DELAY])
     if delay > 0 and ri[j, SIG_AGE] <= delay:  # heard ``delay`` cycles later than at once
