@@ -54,6 +54,7 @@ nav:
       - The open choices, jointly: readings.md
   - The answer beyond the paper:
       - The answer, confirmed: answer.md
+      - Speech acts, symbols and the channel: channel.md
       - More robots and junctions: beyond.md
       - Networks, PPO, VDN, BenchMARL: deep.md
   - Studies: studies/index.md

@@ -171,3 +171,32 @@ def test_the_channel_runs_in_the_env_and_the_batched_world_as_in_the_loop():
     for _ in range(40):
         world.step(rng.integers(N_MOVES, N_MOVES + 4, (3, world.robots)))
         assert (world.ri[:, :, SEEN] == -1).all()
+
+
+def test_an_animation_draws_lost_late_and_heard_requests_as_the_trajectory_says():
+    from bodyexp.views.animate import channel_of, requests_at
+
+    s = settings(**{"case.name": "A", "channel.loss": 0.5, "channel.delay": 3, **TRIALS})
+    tr = _traj(s, 0, 150)
+    delay, symbols = channel_of(s)
+    assert (delay, symbols) == (3, False)
+    seen = {"lost": 0, "underway": 0, "": 0}
+    for t in range(len(tr["x_0"])):
+        for v in requests_at(tr, t, delay, symbols):
+            k = v.sender
+            seen[v.channel] += 1
+            if v.channel == "lost":
+                assert tr[f"lost_{k}"][t] == 1
+            elif v.channel == "underway":
+                assert 0 <= tr[f"age_{k}"][t] <= delay and tr[f"lost_{k}"][t] == 0
+    assert all(seen.values()), seen
+
+
+def test_a_symbol_is_drawn_to_the_robots_that_saw_it_never_as_a_request():
+    from bodyexp.views.animate import channel_of, requests_at
+
+    s = settings(**{"case.name": "F", **TRIALS})
+    tr = _traj(s, 0, 250)
+    delay, symbols = channel_of(s)
+    views = [v for t in range(len(tr["x_0"])) for v in requests_at(tr, t, delay, symbols)]
+    assert views and all(v.symbol and v.accepted is None for v in views)

@@ -169,7 +169,7 @@ def test_the_learning_curve_figures_tell_every_case_apart_and_label_seconds(monk
     import numpy as np
 
     from bodyexp.studies import learners as ls
-    from bodyexp.views import draw
+    from bodyexp.views import figures
 
     seen = {}
 
@@ -178,7 +178,7 @@ def test_the_learning_curve_figures_tell_every_case_apart_and_label_seconds(monk
         seen[stem] = fig
         return []
 
-    monkeypatch.setattr(draw, "save_figure", capture)
+    monkeypatch.setattr(figures, "save_figure", capture)
     curve = {"share": np.array([0.0, 0.5]), "frames": np.array([1e3, 2e3]),
              "seconds": np.array([0.04, 0.08])}  # fmt: skip
     lines = {("one", "q-table", c): curve for c in "ABCDE"}

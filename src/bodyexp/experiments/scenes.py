@@ -1,5 +1,5 @@
-"""Beyond the paper: cases A, B, C and the ORCA baseline in scenes of more robots and
-junctions, with 95% intervals.
+"""Scenes studies: cases and the ORCA baseline in scenes of any map and number of robots
+(beyond the paper's two), each with 95% intervals.
 
 A scenes file (TOML)::
 
@@ -58,7 +58,7 @@ class Scene:
 
 
 @dataclass(frozen=True)
-class BeyondStudy:
+class ScenesStudy:
     name: str
     cases: list[str]
     runs: int
@@ -69,7 +69,7 @@ class BeyondStudy:
         return [s.spec for s in self.scenes]
 
 
-def parse_beyond(data: dict[str, Any], source: str = "scenes file") -> BeyondStudy:
+def parse_scenes(data: dict[str, Any], source: str = "scenes file") -> ScenesStudy:
     check_keys(data, ("study", "scenes", "settings"), "", source)
     settings = data.get("settings", {})
     if not isinstance(settings, dict):
@@ -80,7 +80,7 @@ def parse_beyond(data: dict[str, Any], source: str = "scenes file") -> BeyondStu
         raise SettingsError(f"{source}: no [[scenes]]: name at least one scene")
     if len(scenes) > MAX_SCENES:
         raise SettingsError(f"{source}: {len(scenes)} [[scenes]]; at most {MAX_SCENES}")
-    name = st.get("name", "beyond")
+    name = st.get("name", "scenes")
     if not isinstance(name, str) or not name.strip() or len(name) > MAX_LABEL:
         raise SettingsError(f"{source}: study.name = {clipped(repr(name))} is not allowed: a "
                             f"text of 1 to {MAX_LABEL} characters")  # fmt: skip
@@ -123,13 +123,13 @@ def parse_beyond(data: dict[str, Any], source: str = "scenes file") -> BeyondStu
             del sweep["trials"]  # the scene's own budget
         spec = {"sweep": sweep, "settings": merged} if merged else {"sweep": sweep}
         out.append(Scene(label, parse_spec(spec, source=f"{source}: {label}")))
-    return BeyondStudy(name, list(cases), out[0].spec.runs, out)
+    return ScenesStudy(name, list(cases), out[0].spec.runs, out)
 
 
-def load_beyond(path: str | Path, quick: bool = False) -> BeyondStudy:
+def load_scenes(path: str | Path, quick: bool = False) -> ScenesStudy:
     """A scenes file, or (``quick``) its ``[quick]`` variant."""
     data = study_variant(read_toml(path, "scenes file"), quick, str(path))
-    return parse_beyond(data, str(path))
+    return parse_scenes(data, str(path))
 
 
 def wilson(k: int, n: int) -> tuple[float, float]:
@@ -143,7 +143,7 @@ def wilson(k: int, n: int) -> tuple[float, float]:
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
-def summarise(store: Store, study: BeyondStudy) -> list[dict[str, Any]]:
+def summarise(store: Store, study: ScenesStudy) -> list[dict[str, Any]]:
     """A row per (scene, case): robots, runs, share converged (ORCA: reached every goal)
     with its 95% interval, trials to convergence and steps (means over the converged runs,
     95% bootstrap intervals); where runs were evaluated (``run.evaluation_trials``), the

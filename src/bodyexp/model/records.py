@@ -35,9 +35,12 @@ REC_FLOAT = rec_float(2)
 TRAJ_ROBOT = (
     "x", "y", "heading", "speed", "decided", "action", "selfish",
     "request_seen", "signal", "reward", "target", "sender", "perceived", "lost", "age",
+    "heard",
 )  # fmt: skip
 (T_X, T_Y, T_HEAD, T_SPEED, T_DECIDED, T_ACTION, T_SELFISH, T_SEEN, T_SIGNAL, T_REWARD,
- T_TARGET, T_SENDER, T_PERCEIVED, T_LOST, T_AGE) = range(15)  # fmt: skip
+ T_TARGET, T_SENDER, T_PERCEIVED, T_LOST, T_AGE, T_HEARD) = range(16)  # fmt: skip
 #: ``lost``: the robot's standing message was lost by the channel (``channel.loss``), heard
-#: by no robot; ``age``: its age in cycles (heard from ``channel.delay`` cycles on).
+#: by no robot; ``age``: its age in cycles (heard from ``channel.delay`` cycles on);
+#: ``heard``: the message the robot sees (of any kind: a request, a move, a symbol; -1
+#: none), where ``request_seen`` is the request it may answer.
 N_TRAJ = len(TRAJ_ROBOT)

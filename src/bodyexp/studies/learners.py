@@ -57,14 +57,13 @@ import numpy as np
 
 from ..experiments.analysis.significance import fisher_exact
 from ..experiments.analysis.stats import Comparison, newcombe
-from ..experiments.scenes import BeyondStudy, parse_beyond, summarise
+from ..experiments.scenes import ScenesStudy, parse_scenes, summarise
 from ..experiments.spec import check_keys
 from ..model.config import SettingsError
 from ..model.files import safe_name, write_csv, write_text
 from ..model.learners import NAMES as LEARNERS
 from ..model.registered import BASELINES
 from ..model.schemes.registry import NAMES as CASES
-from ..views.draw import pyplot
 from .base import DONE, Outcome, Study, example_of
 
 #: The baseline every scene is played by when study.baseline is true (its steps are
@@ -88,7 +87,7 @@ class LearnersStudy:
     cases: list[str]
     learners: list[str]
     #: One scenes study per learner (ORCA, the baseline, with the first).
-    parts: dict[str, BeyondStudy]
+    parts: dict[str, ScenesStudy]
     solved: float
 
     @property
@@ -131,7 +130,7 @@ def parse_learners(data: dict[str, Any], source: str = "learners file") -> Learn
                           **{key: st[key] for key in ("runs", "seed", "trials") if key in st}},
                 "settings": {**settings, "learning.learner": learner},
                 "scenes": data.get("scenes", [])}  # fmt: skip
-        parts[learner] = parse_beyond(part, source)
+        parts[learner] = parse_scenes(part, source)
     return LearnersStudy(name, list(cases), list(learners), parts, float(solved))
 
 
@@ -152,7 +151,7 @@ def rows_of(store, study: LearnersStudy) -> list[dict[str, Any]]:
     return rows
 
 
-def _settings(part: BeyondStudy, scene: str, case: str):
+def _settings(part: ScenesStudy, scene: str, case: str):
     sc = next(s for s in part.scenes if s.label == scene)
     return next(s for s in sc.spec.points() if s.case.name == case)
 
@@ -174,7 +173,7 @@ def _with_parts(rows, study):
         yield r, study.parts[study.learners[0] if r["learner"] in BASELINES else r["learner"]]
 
 
-def _runs(store, part: BeyondStudy, scene: str, case: str) -> list:
+def _runs(store, part: ScenesStudy, scene: str, case: str) -> list:
     sc = next(s for s in part.scenes if s.label == scene)
     for settings in sc.spec.points():
         if settings.case.name == case:
@@ -332,63 +331,10 @@ def write_tables(rows, comps, study: LearnersStudy, out: Path) -> list[Path]:
 
 
 def plot_curves(lines, study: LearnersStudy, out: Path) -> list[Path]:
-    """The learning curves, against frames and against wall time (a figure each): a
-    panel per scene, a colour per learner, a line style per case."""
-    plt = pyplot()
-    from matplotlib.ticker import EngFormatter, MaxNLocator
+    """The learning curves (:func:`bodyexp.views.figures.plot_learning_curves`)."""
+    from ..views.figures import plot_learning_curves
 
-    from ..views.draw import legend_outside, save_figure
-
-    scenes = list(dict.fromkeys(k[0] for k in lines)) or ["(no runs)"]
-    colours = dict(zip(study.learners, plt.rcParams["axes.prop_cycle"].by_key()["color"],
-                       strict=False))  # fmt: skip
-    # a line style per case, with a marker from the fifth case on (four named dashes)
-    dashes = [(d, m) for m in ("", "o", "s", "^") for d in ("-", "--", ":", "-.")]
-    styles = {case: dashes[k % len(dashes)] for k, case in enumerate(study.cases)}
-    files = []
-    for x, label, stem in (("frames", "frames (robot-steps)", "curves-frames"),
-                           ("seconds", "wall time of learning", "curves-time")):  # fmt: skip
-        cols = min(3, len(scenes))
-        rows = math.ceil(len(scenes) / cols)
-        fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols + 2.4, 2.8 * rows),
-                                 squeeze=False)  # fmt: skip
-        for j, scene in enumerate(scenes):
-            ax = axes[j // cols, j % cols]
-            for (sc, learner, case), c in lines.items():
-                if sc == scene:
-                    dash, marker = styles.get(case, ("-", ""))
-                    ax.plot(c[x], c["share"], color=colours.get(learner), linestyle=dash,
-                            marker=marker or None, markevery=0.1, markersize=3,
-                            label=f"{learner}, case {case}")  # fmt: skip
-            ax.set_title(scene, fontsize=8)
-            ax.set_ylim(-0.02, 1.02)
-            ax.grid(alpha=0.3)
-            ax.tick_params(labelsize=7)
-            ax.xaxis.set_major_locator(MaxNLocator(4))
-            # seconds with their unit (80 ms, 1.2 s), so that "m" is not read as minutes
-            ax.xaxis.set_major_formatter(EngFormatter(unit="s" if x == "seconds" else "",
-                                                      sep=""))  # fmt: skip
-            if j // cols == rows - 1 or j + cols >= len(scenes):
-                ax.set_xlabel(label, fontsize=8)
-            if j % cols == 0:
-                ax.set_ylabel(f"share of goal trials\n(windows of {WINDOW})", fontsize=8)
-        for j in range(len(scenes), rows * cols):
-            axes[j // cols, j % cols].set_visible(False)
-        seen = {}  # every learner and case of any panel, once
-        for ax in axes.flat:
-            for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
-                seen.setdefault(lab, h)
-        handles, labels = list(seen.values()), list(seen)
-        if handles:
-            legend_outside(axes[0, cols - 1], handles, labels)
-        fig.suptitle(f"{study.name}: learning curves against {label} (mean over runs; "
-                     "a run that stopped holds its last share)", fontsize=9)  # fmt: skip
-        fig.tight_layout()
-        try:
-            files += save_figure(fig, out, f"{study.name}-{stem}")
-        finally:
-            plt.close(fig)
-    return files
+    return plot_learning_curves(lines, study.name, study.learners, study.cases, WINDOW, out)
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ REGISTERED = {
     "scenes": "scenes",
     "learners": "learners",
     "verdict": "verdict",
+    "channel": "channel",
 }
 KINDS: tuple[str, ...] = tuple(REGISTERED)
 

@@ -10,7 +10,7 @@ from .base import DONE, Outcome, Study, example_of
 def run(data, source, out, runner, options) -> Outcome:
     from ..views.figures import plot_beyond
 
-    study = sc.parse_beyond(data, source)
+    study = sc.parse_scenes(data, source)
     code = runner.sweep(study.specs, study.name)
     if code != DONE:
         return Outcome(code)

@@ -6,6 +6,7 @@ beside the map."""
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Callable
 from pathlib import Path
 
@@ -34,8 +35,12 @@ def robots_in(traj: dict[str, np.ndarray]) -> int:
     return sum(1 for c in traj if c.startswith("x_"))
 
 
-def requests_at(traj: dict[str, np.ndarray], t: int) -> list[RequestView]:
-    """The requests standing at step ``t`` and each one's answer so far.
+def requests_at(traj: dict[str, np.ndarray], t: int, delay: int = 0,
+                symbols: bool = False) -> list[RequestView]:  # fmt: skip
+    """The requests standing at step ``t`` and each one's answer so far (with
+    ``symbols``: the symbols said, case F, each drawn to the robots that saw it). A
+    message the channel lost is drawn as lost, one not heard yet (its age at most
+    ``delay``, ``channel.delay``) as underway.
 
     A request of robot k stands while its signal holds a move, addressed to its
     ``target``; one with no target (a scheme whose requests every robot in hearing
@@ -59,6 +64,19 @@ def requests_at(traj: dict[str, np.ndarray], t: int) -> list[RequestView]:
             start -= 1
         if to < 0 and not _speaks(traj, k, start):
             continue  # a broadcast move, not a request: nothing to draw
+        if f"lost_{k}" in traj and int(traj[f"lost_{k}"][t]):
+            out.append(RequestView(k, move, None, NOBODY, "lost", symbols))
+            continue
+        if delay > 0 and f"age_{k}" in traj and 0 <= int(traj[f"age_{k}"][t]) <= delay:
+            out.append(RequestView(k, move, None, NOBODY, "underway", symbols))
+            continue
+        if symbols:  # seen, never answered
+            seen_by = [r for r in range(n) if r != k and int(traj[f"heard_{r}"][t]) == move
+                       and int(traj[f"sender_{r}"][t]) == k]  # fmt: skip
+            out += [RequestView(k, move, None, r, symbol=True) for r in seen_by] or [
+                RequestView(k, move, None, NOBODY, symbol=True)
+            ]
+            continue
         hearers = [to] if to >= 0 else [r for r in range(n) if r != k and any(
             _sees(traj, r, u, k, move) for u in range(start, t + 1))]  # fmt: skip
         for r in hearers:
@@ -70,6 +88,13 @@ def requests_at(traj: dict[str, np.ndarray], t: int) -> list[RequestView]:
         if not hearers:
             out.append(RequestView(k, move, None, NOBODY))
     return out
+
+
+def channel_of(settings) -> tuple[int, bool]:
+    """The delay of a run's channel, and whether its scheme says symbols."""
+    from ..model.loop.spaces import scheme_of
+
+    return int(settings.channel.delay), scheme_of(settings).message == "symbol"
 
 
 def _sees(traj: dict[str, np.ndarray], r: int, u: int, k: int, move: int) -> bool:
@@ -127,13 +152,17 @@ def figure(rep: Replay, note: str = ""):
     fig, ax = plt.subplots(figsize=figure_size(world))
     outcome = ("goal", "robot collision", "wall collision", "timeout")[int(rep.record["outcome"])]
     title = (f"{s.world.name}, width {s.world.width:g} mm, case {s.case.name}, seed {rep.seed}, "
-             f"trial {rep.trial} ({outcome})") + (f"\n{note}" if note else "")  # fmt: skip
+             f"trial {rep.trial} ({outcome})")  # fmt: skip
+    if note:  # a long list of settings changed, wrapped to the figure's width
+        title += "\n" + textwrap.fill(note, 100)
     leave_room(fig)
     scene = Scene(ax, world, s, title=title)
     n_head = n_headings(s)
 
+    delay, symbols = channel_of(s)
+
     def draw(t: int):
-        scene.update(robot_views(traj, t, n_head), requests_at(traj, t),
+        scene.update(robot_views(traj, t, n_head), requests_at(traj, t, delay, symbols),
                      frame_text(traj, t, steps))  # fmt: skip
         return scene
 

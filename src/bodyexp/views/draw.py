@@ -72,6 +72,11 @@ class RequestView:
     move: int
     accepted: bool | None = None
     receiver: int = -1  # -1: the other robot of two; NOBODY: heard by no robot
+    #: What the channel did with it: "" heard, "lost" (``channel.loss``), "underway" (not
+    #: heard yet: ``channel.delay``).
+    channel: str = ""
+    #: A symbol (case F) rather than a request: ``move`` is the symbol said.
+    symbol: bool = False
 
 
 def figure_size(world: World, width: float = 6.0) -> tuple[float, float]:
@@ -224,9 +229,19 @@ class Scene:
             label.set_text("")
             s = robots[k] if k < len(robots) else None
             offset = (1.4 if k % 2 == 0 else -1.9) * self.radius
-            if mine and s is not None and not heard and NOBODY in to:
+            said = mine[0] if mine else None
+            words = (f"symbol {said.move}" if said.symbol else f"please {MOVE_NAMES[said.move]}"
+                     ) if said is not None else ""  # fmt: skip
+            if said is not None and said.channel and s is not None:
                 label.set_position((s.x, s.y + offset))
-                label.set_text(f"{k}: please {MOVE_NAMES[mine[0].move]} (heard by none)")
+                label.set_text(f"{k}: {words} ({said.channel})")
+            elif mine and s is not None and not heard and NOBODY in to:
+                label.set_position((s.x, s.y + offset))
+                label.set_text(f"{k}: {words} (heard by none)")
+            elif said is not None and said.symbol and heard:
+                t = robots[heard[0][1]]
+                label.set_position(((s.x + t.x) / 2, (s.y + t.y) / 2 + offset))
+                label.set_text(f"{k}\u2192{', '.join(str(to) for _, to in heard)}: {words}")
             elif len(heard) == 1:
                 req, t = heard[0][0], robots[heard[0][1]]
                 answer = {None: " ...", True: ": accepted", False: ": refused"}[req.accepted]

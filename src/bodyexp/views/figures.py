@@ -10,6 +10,7 @@ figures add 95% bootstrap intervals and a panel with the convergence rate per wi
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -295,3 +296,108 @@ def plot_replication(held: list[dict[str, Any]], out: Path, name: str) -> list[P
     paths = save_figure(fig, out, f"{name}-replication")
     plt.close(fig)
     return paths
+
+
+def plot_channel(points: dict[tuple, tuple], scenes: list[str], losses: list, delays: list,
+                 cases: list[str], out: Path, name: str) -> list[Path]:  # fmt: skip
+    """Greedy success against the channel's loss, a panel per scene (rows) and delay
+    (columns), a line per case with its 95% interval: ``points`` maps (scene, loss,
+    delay, case) to (mean, low, high) (None where not measured); PNG and SVG."""
+    plt = pyplot()
+    size = (3.2 * len(delays) + 1.5, 2.6 * len(scenes) + 1.2)
+    fig, axes = plt.subplots(len(scenes), len(delays), squeeze=False, sharex=True, sharey=True,
+                             figsize=size)  # fmt: skip
+    x = np.arange(len(losses))
+    for r, scene in enumerate(scenes):
+        for c, delay in enumerate(delays):
+            ax = axes[r, c]
+            for k, case in enumerate(cases):
+                color, marker = CASE_STYLE.get(case, ("black", "x"))
+                vals = [points.get((scene, loss, delay, case)) for loss in losses]
+                mean = np.array([np.nan if v is None or v[0] is None else v[0] for v in vals])
+                lo = np.array([np.nan if v is None or v[1] is None else v[1] for v in vals])
+                hi = np.array([np.nan if v is None or v[2] is None else v[2] for v in vals])
+                shift = (k - (len(cases) - 1) / 2) * 0.06
+                err = [np.maximum(0, mean - lo), np.maximum(0, hi - mean)]
+                ax.errorbar(x + shift, mean, yerr=err,
+                            color=color, marker=marker, ms=4, lw=1.2, capsize=2,
+                            label=f"case {case}")  # fmt: skip
+            ax.set_ylim(-0.03, 1.03)
+            ax.set_xticks(x, [f"{v:g}" for v in losses])
+            ax.grid(alpha=0.3)
+            if r == 0:
+                ax.set_title(f"delay {delay:g} cycles", fontsize=9)
+            if c == 0:
+                ax.set_ylabel(f"{scene}\ngreedy success", fontsize=8)
+            if r == len(scenes) - 1:
+                ax.set_xlabel("channel.loss", fontsize=8)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(cases), fontsize=8, frameon=False,
+               bbox_to_anchor=(0.5, 0.0))  # fmt: skip
+    fig.suptitle(f"{name}: greedy success (mean over runs, 95% bootstrap interval) against "
+                 "loss and delay", fontsize=10)  # fmt: skip
+    fig.tight_layout(rect=(0, 0.05, 1, 0.97))
+    paths = save_figure(fig, out, f"{name}-success")
+    plt.close(fig)
+    return paths
+
+
+def plot_learning_curves(lines: dict, name: str, learners: list[str], cases: list[str],
+                         window: int, out: Path) -> list[Path]:  # fmt: skip
+    """A study's learning curves, against frames and against wall time (a figure each):
+    ``lines`` maps (scene, learner, case) to the curve's ``frames``, ``seconds`` and
+    ``share`` (of goal trials in windows of ``window``); a panel per scene, a colour per
+    learner, a line style per case."""
+    plt = pyplot()
+    from matplotlib.ticker import EngFormatter, MaxNLocator
+
+    scenes = list(dict.fromkeys(k[0] for k in lines)) or ["(no runs)"]
+    colours = dict(zip(learners, plt.rcParams["axes.prop_cycle"].by_key()["color"],
+                       strict=False))  # fmt: skip
+    # a line style per case, with a marker from the fifth case on (four named dashes)
+    dashes = [(d, m) for m in ("", "o", "s", "^") for d in ("-", "--", ":", "-.")]
+    styles = {case: dashes[k % len(dashes)] for k, case in enumerate(cases)}
+    files = []
+    for x, label, stem in (("frames", "frames (robot-steps)", "curves-frames"),
+                           ("seconds", "wall time of learning", "curves-time")):  # fmt: skip
+        cols = min(3, len(scenes))
+        rows = math.ceil(len(scenes) / cols)
+        fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols + 2.4, 2.8 * rows),
+                                 squeeze=False)  # fmt: skip
+        for j, scene in enumerate(scenes):
+            ax = axes[j // cols, j % cols]
+            for (sc, learner, case), c in lines.items():
+                if sc == scene:
+                    dash, marker = styles.get(case, ("-", ""))
+                    ax.plot(c[x], c["share"], color=colours.get(learner), linestyle=dash,
+                            marker=marker or None, markevery=0.1, markersize=3,
+                            label=f"{learner}, case {case}")  # fmt: skip
+            ax.set_title(scene, fontsize=8)
+            ax.set_ylim(-0.02, 1.02)
+            ax.grid(alpha=0.3)
+            ax.tick_params(labelsize=7)
+            ax.xaxis.set_major_locator(MaxNLocator(4))
+            # seconds with their unit (80 ms, 1.2 s), so that "m" is not read as minutes
+            ax.xaxis.set_major_formatter(EngFormatter(unit="s" if x == "seconds" else "",
+                                                      sep=""))  # fmt: skip
+            if j // cols == rows - 1 or j + cols >= len(scenes):
+                ax.set_xlabel(label, fontsize=8)
+            if j % cols == 0:
+                ax.set_ylabel(f"share of goal trials\n(windows of {window})", fontsize=8)
+        for j in range(len(scenes), rows * cols):
+            axes[j // cols, j % cols].set_visible(False)
+        seen = {}  # every learner and case of any panel, once
+        for ax in axes.flat:
+            for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+                seen.setdefault(lab, h)
+        handles, labels = list(seen.values()), list(seen)
+        if handles:
+            legend_outside(axes[0, cols - 1], handles, labels)
+        fig.suptitle(f"{name}: learning curves against {label} (mean over runs; "
+                     "a run that stopped holds its last share)", fontsize=9)  # fmt: skip
+        fig.tight_layout()
+        try:
+            files += save_figure(fig, out, f"{name}-{stem}")
+        finally:
+            plt.close(fig)
+    return files

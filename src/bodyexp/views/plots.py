@@ -121,7 +121,7 @@ def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str,
     under the figure's. Panels of a map wider than high are stacked, others side by
     side."""
     notes = notes or {}
-    from .animate import requests_at, robot_views
+    from .animate import channel_of, requests_at, robot_views
     from .draw import SIDE, Scene, legend_handles
 
     plt = _pyplot()
@@ -152,8 +152,9 @@ def trajectories_side_by_side(replays: dict[str, object], out: Path, stem: str,
             title = f"case {case}: {which}, trial {rep.trial}: {rep.steps} steps"
         scene = Scene(ax, world, s, title=title, legend=False)
         t = rep.steps
-        scene.update(robot_views(rep.trajectory, t, n_headings(s)), requests_at(rep.trajectory, t),
-                     "")  # fmt: skip
+        delay, symbols = channel_of(s)
+        scene.update(robot_views(rep.trajectory, t, n_headings(s)),
+                     requests_at(rep.trajectory, t, delay, symbols), "")  # fmt: skip
     s = first.settings
     head = f"Converged trajectories: {s.world.name}, width {s.world.width:g} mm"
     fig.suptitle(head + (f"\n{shared.strip('; ()')}" if shared else ""), fontsize=10)

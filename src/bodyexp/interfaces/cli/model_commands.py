@@ -9,6 +9,7 @@ from ...model.files import json_text
 from ...model.registered import BASELINES, extra_of
 from ...model.schemes import scheme
 from .common import (
+    CLIError,
     output_dir,
     positive,
     progress_bar,
@@ -32,11 +33,20 @@ def cmd_run(args: argparse.Namespace) -> int:
         bar.update(done - bar.n)
         bar.set_postfix(streak=streak, refresh=False)
 
+    if args.diagnose is not None:
+        positive("--diagnose", args.diagnose, 1, 100_000)
+        if settings.learning.learner != "q-table" or settings.case.name in BASELINES:
+            raise CLIError("--diagnose plays a learned table: it needs learning.learner = "
+                           "'q-table' and a learning case")  # fmt: skip
     try:
         result = run(settings, args.seed, progress=progress)
     finally:
         bar.close()
     summary = result.summary()
+    if args.diagnose is not None:
+        from ...model.runs.diagnose import diagnose
+
+        summary["diagnosis"] = diagnose(result, args.diagnose, args.seed).to_dict()
     if out is not None:
         result.save(out)
         summary["out"] = str(out)
@@ -50,10 +60,15 @@ def cmd_run(args: argparse.Namespace) -> int:
 def json_summary(s: dict) -> dict:
     """A run's summary as ``run --json`` prints it: the request counts named by what they
     count (the decisions taken while a request stood, obeyed or refused, after the
-    requests sent), the rest as stored."""
+    requests sent; a symbol scheme's speech acts as the symbols said), the rest as
+    stored."""
+    symbols = s.get("case") in LEARNING_CASES and scheme(s["case"]).message == "symbol"
     out = {}
     for key, value in s.items():
         if key in ("requests_accepted", "requests_refused"):
+            continue
+        if key == "requests_sent" and symbols:
+            out["symbols_said"] = value
             continue
         out[key] = value
         if key == "requests_sent":
@@ -91,7 +106,10 @@ def readable(s: dict, settings=None) -> str:
     oc = ", ".join(f"{k} {v}" for k, v in s["outcomes"].items())
     lines.append(f"  trials run {s['trials_run']} ({oc})")
     lines.append(f"  env steps {s['env_steps']}, decisions {s['decisions']}")
-    if s["case"] in LEARNING_CASES and scheme(s["case"]).speech:
+    if s["case"] in LEARNING_CASES and scheme(s["case"]).message == "symbol":
+        lines.append(f"  symbols said {s['requests_sent']} (speech decisions; seen by the robot "
+                     "perceiving the speaker, never answered)")  # fmt: skip
+    elif s["case"] in LEARNING_CASES and scheme(s["case"]).speech:
         seen = s["requests_accepted"] + s["requests_refused"]
         lines.append(
             f"  requests sent {s['requests_sent']} (speech decisions); decisions taken while "
@@ -111,6 +129,19 @@ def readable(s: dict, settings=None) -> str:
                      f"{ev['goals']} of {ev['trials']} trials{length}")  # fmt: skip
     rate = s["env_steps"] / s["seconds"] / 1e6 if s["seconds"] > 0 else float("nan")
     lines.append(f"  {s['seconds']:.2f} s ({rate:.2f} M steps/s), settings {s['settings_hash']}")
+    d = s.get("diagnosis")
+    if d is not None:
+
+        def f(v, spec=".2f"):
+            return "–" if v is None else format(v, spec)
+
+        lines.append(f"  its communication, over {d['trials']} trials of each play: success "
+                     f"{f(d['success'])} as learned, {f(d['success_dropped'])} with every message "
+                     f"dropped, {f(d['success_random'])} with random contents; speech "
+                     f"{f(d['speech_share'])} of the decisions, entropy {f(d['speech_entropy'])} "
+                     f"of {f(d['speech_entropy_max'])} bits; information between the message "
+                     f"heard and the action {f(d['information'], '.3f')} bits; requests obeyed "
+                     f"{f(d['obeyed'])}")  # fmt: skip
     if "out" in s:
         lines.append(f"  written to {s['out']}")
     return "\n".join(lines)
@@ -170,6 +201,11 @@ def register(sub) -> None:
                    help="random seed, an integer in [0, 2**63) (default 0)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--out", metavar="DIR", help="write settings, records and Q-tables here")
+    p.add_argument("--diagnose", type=int, metavar="TRIALS", default=None,
+                   help="then play the learned tables TRIALS trials as learned, with every "
+                        "message dropped and with random contents, and say how the robots "
+                        "speak (entropy) and how much a hearer's action depends on what it "
+                        "heard (mutual information, obeyed share); q-table only")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
 

@@ -26,6 +26,7 @@ from ..records import (
     T_AGE,
     T_DECIDED,
     T_HEAD,
+    T_HEARD,
     T_LOST,
     T_PERCEIVED,
     T_REWARD,
@@ -394,6 +395,7 @@ def _record(traj, t, i, rf, ri, decided, selfish, seen):
     traj[t, o + T_PERCEIVED] = ri[i, PERCEIVED]
     traj[t, o + T_LOST] = ri[i, LOST] if ri[i, SIGNAL] >= 0 else 0
     traj[t, o + T_AGE] = ri[i, SIG_AGE] if ri[i, SIGNAL] >= 0 else -1
+    traj[t, o + T_HEARD] = ri[i, SEEN]
 
 
 def _named(fn, suffix: str, **names):

@@ -7,7 +7,7 @@ import csv
 import pytest
 
 from bodyexp import SettingsError
-from bodyexp.experiments.scenes import load_beyond, parse_beyond, wilson
+from bodyexp.experiments.scenes import load_scenes, parse_scenes, wilson
 from bodyexp.experiments.spec import config_path
 from bodyexp.interfaces.cli import main
 
@@ -41,7 +41,7 @@ def test_wilson_interval():
 
 
 def test_the_shipped_scenes_study():
-    study = load_beyond(config_path("beyond"))
+    study = load_scenes(config_path("beyond"))
     labels = [s.label for s in study.scenes]
     assert {"4-robot crossroad", "doorway", "6-robot circle swap"} <= set(labels)
     robots = sorted(p.build_world().robots for s in study.scenes for p in s.spec.points()[:1]
@@ -63,7 +63,7 @@ def test_a_bad_scenes_file_is_refused_naming_the_problem(tmp_path, text, words):
     import tomllib
 
     with pytest.raises(SettingsError) as e:
-        parse_beyond(tomllib.loads(text))
+        parse_scenes(tomllib.loads(text))
     assert words in str(e.value)
 
 
@@ -95,14 +95,14 @@ def test_a_scenes_study_runs_and_writes_rates_with_intervals(tmp_path, capsys):
 def test_a_scenes_file_sets_settings_for_every_run():
     import tomllib
 
-    study = parse_beyond(tomllib.loads(TINY + '\n[settings]\n"learning.gamma" = 0.5\n'))
+    study = parse_scenes(tomllib.loads(TINY + '\n[settings]\n"learning.gamma" = 0.5\n'))
     assert {p.learning.gamma for s in study.scenes for p in s.spec.points()} == {0.5}
     with pytest.raises(SettingsError, match=r"learning\.bogus"):
-        parse_beyond(tomllib.loads(TINY + '\n[settings]\n"learning.bogus" = 1\n'))
+        parse_scenes(tomllib.loads(TINY + '\n[settings]\n"learning.bogus" = 1\n'))
 
 
 def test_a_scene_has_settings_of_its_own_over_the_files():
-    study = parse_beyond({"study": {"trials": 500, "cases": ["A", "C"]},
+    study = parse_scenes({"study": {"trials": 500, "cases": ["A", "C"]},
                           "settings": {"run.evaluation_trials": 10},
                           "scenes": [{"label": "short", "world": "straightway"},
                                      {"label": "long", "world": "straightway",
@@ -113,13 +113,13 @@ def test_a_scene_has_settings_of_its_own_over_the_files():
     assert {s.learning.temperature for s in long} == {0.1}
     assert {s.run.evaluation_trials for s in short + long} == {10}
     with pytest.raises(SettingsError, match=r"scenes\[0\]\.settings must be a table"):
-        parse_beyond({"scenes": [{"label": "x", "world": "straightway", "settings": 3}]})
+        parse_scenes({"scenes": [{"label": "x", "world": "straightway", "settings": 3}]})
 
 
 @pytest.mark.parametrize(("name", "observation"), [("deep", "table-2"), ("deep-rich", "rich")])
 def test_the_shipped_deep_study_uses_the_deep_learner_in_the_issue_scenes(name, observation):
     pytest.importorskip("torch")
-    study = load_beyond(config_path(name))
+    study = load_scenes(config_path(name))
     points = [p for s in study.scenes for p in s.spec.points()]
     assert {p.learning.learner for p in points} == {"dqn"}
     assert {p.deep.observation for p in points} == {observation}
